@@ -1,0 +1,81 @@
+"""The mapping from joint torques to accelerations, eqs 3–13 of the paper.
+
+Each function is one equation, written once on CasADi types: it takes ``casadi.DM`` numbers or
+``casadi.SX``/``MX`` expressions alike. Without contacts (``l = 0``) the contact terms vanish."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from .quantities import Matrix, Quantities
+
+
+def inertia_weighted_pseudo_inverse(Minv: Matrix, Jc: Matrix) -> Matrix:
+    """Eq 6: ``J#cM = M⁻¹ Jcᵀ (Jc M⁻¹ Jcᵀ)⁻¹`` (n×l)."""
+    MinvJcT = ca.mtimes(Minv, Jc.T)
+    return ca.solve(ca.mtimes(Jc, MinvJcT), MinvJcT.T).T
+
+
+def contact_force_map(Jc_pinv: Matrix, B: Matrix) -> Matrix:
+    """Eq 4: ``Jf = J#cMᵀ B`` (l×k), from joint torques to contact forces."""
+    return ca.mtimes(Jc_pinv.T, B)
+
+
+def contact_force_bias(
+    Jc_pinv: Matrix, Jc: Matrix, Minv: Matrix, h: Matrix, Jc_bias: Matrix
+) -> Matrix:
+    """Eq 5: ``fvg = −J#cMᵀ h + (Jc M⁻¹ Jcᵀ)⁻¹ J̇c q̇``, the contact forces due to gravity and
+    velocity."""
+    return -ca.mtimes(Jc_pinv.T, h) + ca.solve(ca.mtimes(ca.mtimes(Jc, Minv), Jc.T), Jc_bias)
+
+
+def joint_acceleration_bias(Minv: Matrix, h: Matrix, Jc: Matrix, fvg: Matrix) -> Matrix:
+    """Eq 8: ``q̈vg = −M⁻¹ (h + Jcᵀ fvg)``."""
+    return -ca.mtimes(Minv, h + ca.mtimes(Jc.T, fvg))
+
+
+def joint_acceleration_map(Minv: Matrix, B: Matrix, Jc: Matrix, Jf: Matrix) -> Matrix:
+    """Eq 9: ``Jq = M⁻¹ B − M⁻¹ Jcᵀ Jf`` (n×k), from joint torques to joint accelerations."""
+    return ca.mtimes(Minv, B - ca.mtimes(Jc.T, Jf))
+
+
+def task_acceleration_map(J: Matrix, Jq: Matrix) -> Matrix:
+    """Eq 12: ``Jp = J Jq`` (m×k), from joint torques to the point's acceleration."""
+    return ca.mtimes(J, Jq)
+
+
+def task_acceleration_bias(J: Matrix, qdd_vg: Matrix, J_bias: Matrix) -> Matrix:
+    """Eq 13: ``p̈vg = J q̈vg + J̇ q̇``, the ellipsoid's centre."""
+    return ca.mtimes(J, qdd_vg) + J_bias
+
+
+@dataclass(frozen=True)
+class Mapping:
+    """Eqs 7 and 11: ``q̈ = Jq τ + q̈vg`` and ``p̈ = Jp τ + p̈vg``; ``fc = Jf τ + fvg`` (eq 3)."""
+
+    Jf: Matrix
+    fvg: Matrix
+    Jq: Matrix
+    qdd_vg: Matrix
+    Jp: Matrix
+    pdd_vg: Matrix
+
+
+def torque_mapping(x: Quantities) -> Mapping:
+    """Eqs 3–13 from the quantities of eqs 1 and 2."""
+    if x.l == 0:
+        Jf = ca.DM.zeros(0, x.B.shape[1])
+        fvg = ca.DM.zeros(0, 1)
+        Jq = ca.mtimes(x.Minv, x.B)
+        qdd_vg = -ca.mtimes(x.Minv, x.h)
+    else:
+        Jc_pinv = inertia_weighted_pseudo_inverse(x.Minv, x.Jc)
+        Jf = contact_force_map(Jc_pinv, x.B)
+        fvg = contact_force_bias(Jc_pinv, x.Jc, x.Minv, x.h, x.Jc_bias)
+        Jq = joint_acceleration_map(x.Minv, x.B, x.Jc, Jf)
+        qdd_vg = joint_acceleration_bias(x.Minv, x.h, x.Jc, fvg)
+    Jp = task_acceleration_map(x.J, Jq)
+    pdd_vg = task_acceleration_bias(x.J, qdd_vg, x.J_bias)
+    return Mapping(Jf=Jf, fvg=fvg, Jq=Jq, qdd_vg=qdd_vg, Jp=Jp, pdd_vg=pdd_vg)

@@ -1,0 +1,25 @@
+"""Ready robots and the paper's problems."""
+
+from .robots import (
+    FIG1_CONFIGURATIONS,
+    ROBOTS,
+    panda,
+    planar_quadruped,
+    planar_rrr,
+    quadruped_configuration,
+    solo12,
+    talos,
+    ur5,
+)
+
+__all__ = [
+    "FIG1_CONFIGURATIONS",
+    "ROBOTS",
+    "panda",
+    "planar_quadruped",
+    "planar_rrr",
+    "quadruped_configuration",
+    "solo12",
+    "talos",
+    "ur5",
+]

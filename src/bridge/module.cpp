@@ -1,0 +1,63 @@
+// Python entry point: builds the symbolic functions of one model and saves them to a folder.
+#include "bridge.hpp"
+
+#include <casadi/config.h>
+#include <pinocchio/serialization.hpp>
+
+#include <nanobind/nanobind.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/vector.h>
+
+#include <stdexcept>
+
+namespace nb = nanobind;
+
+namespace dynmanip {
+
+VectorSX to_eigen(const casadi::SX & x) {
+  VectorSX out(x.size1());
+  for (casadi_int i = 0; i < x.size1(); ++i) out[i] = x(i);
+  return out;
+}
+
+casadi::Dict function_options() { return casadi::Dict{{"cse", true}}; }
+
+namespace {
+
+void save(const casadi::Function & f, const std::string & directory, const std::string & name) {
+  f.save(directory + "/" + name + ".casadi");
+}
+
+// Builds (when `core`) M, M^-1, h, CoM, integrate, difference, and one function per frame.
+void build(
+  const std::string & serialized_model, bool core, const std::vector<std::size_t> & frames,
+  const std::string & directory) {
+  Model model;
+  model.loadFromString(serialized_model);
+  for (std::size_t frame : frames)
+    if (frame >= model.frames.size())
+      throw std::out_of_range("frame index " + std::to_string(frame) + " is not in the model");
+  const ModelSX model_sx = model.cast<Scalar>();
+  if (core) {
+    save(mass_matrix(model_sx), directory, "M");
+    save(inverse_mass_matrix(model_sx), directory, "Minv");
+    save(nonlinear_effects(model_sx), directory, "h");
+    save(com_kinematics(model_sx), directory, "com");
+    save(integrate(model_sx), directory, "integrate");
+    save(difference(model_sx), directory, "difference");
+  }
+  for (std::size_t frame : frames)
+    save(frame_kinematics(model_sx, frame), directory, "frame_" + std::to_string(frame));
+}
+
+}  // namespace
+}  // namespace dynmanip
+
+NB_MODULE(_bridge, m) {
+  m.doc() = "Pinocchio algorithms on casadi::SX, saved as casadi Functions.";
+  m.def("build", &dynmanip::build, nb::arg("serialized_model"), nb::arg("core"), nb::arg("frames"),
+        nb::arg("directory"),
+        "Build the symbolic functions of a serialized pinocchio model into a folder.");
+  m.attr("casadi_version") = CASADI_VERSION_STRING;
+  m.attr("pinocchio_version") = PINOCCHIO_VERSION;
+}
