@@ -59,7 +59,7 @@ def acceleration_polytope(Jp: np.ndarray, torque_limits: np.ndarray, center=None
     c = np.zeros(m) if center is None else np.asarray(center, dtype=float).ravel()
     G = Jp * tau  # generators
     normals = _facet_normals(G)
-    if normals.size == 0 or np.linalg.matrix_rank(G) < m:
+    if normals.size == 0 or np.linalg.matrix_rank(G, tol=1e-10 * np.abs(G).max()) < m:
         raise DimensionError("the torque map Jp does not span the task space: the set is flat")
     support = np.abs(normals @ G).sum(axis=1)
     normals = np.vstack([normals, -normals])

@@ -115,12 +115,13 @@ def quadruped_configuration(hip_deg: float, knee_deg: float, knees: str = "out")
 
 
 #: The six configurations of Fig 1: hip angle 120° (left column) or 90° (right column), in three
-#: rows of knee posture (straight legs; knees bent 150° outward; knees bent 120° outward).
+#: rows of knee posture (interior knee angle 150°, 135°, 120°, knees bent outward). Straight legs
+#: are avoided: they leave the middle link unable to accelerate vertically (a flat polygon).
 FIG1_CONFIGURATIONS: tuple[tuple[float, float, str], ...] = (
-    (120.0, 180.0, "out"),
-    (90.0, 180.0, "out"),
     (120.0, 150.0, "out"),
     (90.0, 150.0, "out"),
+    (120.0, 135.0, "out"),
+    (90.0, 135.0, "out"),
     (120.0, 120.0, "out"),
     (90.0, 120.0, "out"),
 )

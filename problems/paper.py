@@ -1,0 +1,194 @@
+"""The paper's examples: Example I (Fig 5, Tables 1–2) and Example II (Fig 6, Table 3) on the
+planar RRR robot, and Figs 1–3 on the planar quadruped."""
+
+from __future__ import annotations
+
+import pathlib
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from optimizer import (
+    AccelerationBounds,
+    TorqueBounds,
+    acceleration_polytope,
+    ellipsoid,
+    identity_weighting,
+    minimum_torques,
+    state,
+    torque_and_acceleration_region,
+)
+from optimizer.plotting import (
+    convex_intersection,
+    draw_direction,
+    draw_ellipse,
+    draw_region,
+    draw_robot,
+)
+
+from .robots import FIG1_CONFIGURATIONS, planar_quadruped, planar_rrr, quadruped_configuration
+
+#: Example II: the task (tip position, direction 60°) and the optima of Table 3.
+EXAMPLE2_POSITION = (0.5, 1.5)
+EXAMPLE2_DIRECTION = (np.cos(np.pi / 3), np.sin(np.pi / 3))
+TABLE3_CONFIGURATIONS = {
+    "top": (0.027659, 1.190008, 1.360542),  # maximises d2 (bounded joint accelerations)
+    "bottom": (2.325626, -0.963109, -np.pi / 2),  # maximises d1 (bounded joint torques)
+}
+
+#: Example I (Fig 5): six RRR configurations chosen so that, as in the paper, each odd plot
+#: stretches both ellipses along its row's direction (0°, 45°, 90°) and the even plot does not.
+FIG5_CONFIGURATIONS = (
+    (0.055, 1.523, 0.005),
+    (2.895, 0.336, -0.913),
+    (0.548, -1.270, -0.076),
+    (1.722, -0.656, 0.585),
+    (2.261, 0.565, 0.283),
+    (0.589, 0.657, -0.541),
+)
+FIG5_DIRECTIONS_DEG = (0.0, 45.0, 90.0)
+
+
+def _unit(deg: float) -> np.ndarray:
+    return np.array([np.cos(np.deg2rad(deg)), np.sin(np.deg2rad(deg))])
+
+
+def configuration_metrics(q, direction) -> dict[str, float]:
+    """d1, d2, ‖τ‖, ‖τ‖_M⁻¹ and q̈ of the minimum torques at a planar-RRR configuration."""
+    robot = planar_rrr()
+    s = state(robot, robot.point("tip", "xy"), q)
+    plain = minimum_torques(s, direction, identity_weighting(robot))
+    gauss = minimum_torques(s, direction, AccelerationBounds())
+    return {
+        "d1": ellipsoid(s, TorqueBounds()).length(direction),
+        "d2": ellipsoid(s, AccelerationBounds()).length(direction),
+        "tau": plain.norm,
+        "tau_Minv": gauss.norm,
+        "qdd": plain.joint_accelerations,
+    }
+
+
+def table3() -> dict[str, dict[str, float]]:
+    """Table 3 at the two configurations of Fig 6."""
+    return {
+        k: configuration_metrics(q, EXAMPLE2_DIRECTION) for k, q in TABLE3_CONFIGURATIONS.items()
+    }
+
+
+def tables12() -> list[dict[str, float]]:
+    """Tables 1 and 2 for the six Fig-5 configurations and the three directions."""
+    rows = []
+    for plot, q in enumerate(FIG5_CONFIGURATIONS, start=1):
+        for deg in FIG5_DIRECTIONS_DEG:
+            m = configuration_metrics(q, _unit(deg))
+            rows.append({"plot": plot, "direction_deg": deg, **m})
+    return rows
+
+
+def _quadruped_panel(ax, robot, q, colored: bool, intersect: bool) -> None:
+    point = robot.point("middle", "xy")
+    s = state(robot, point, q)
+    black = ellipsoid(s, TorqueBounds())
+    Jp = s.mapping.Jp.full()
+    poly = acceleration_polytope(Jp, robot.torque_limits, black.center)
+    draw_region(ax, poly.vertices, color="0.8", zorder=0)
+    draw_ellipse(ax, black, color="k", lw=1.2)
+    if colored:
+        for c, color in zip((3, 2, 1), ("red", "gold", "royalblue"), strict=True):
+            weighting = AccelerationBounds(norm=c)
+            e = ellipsoid(s, weighting)
+            region = torque_and_acceleration_region(
+                Jp,
+                robot.torque_limits,
+                s.mapping.Jq.full(),
+                s.quantities.M.full(),
+                norm=c,
+                directions=120,
+            )
+            draw_region(ax, region, color=color, alpha=0.45, zorder=1)
+            if intersect:
+                inside = convex_intersection(e.boundary(120)[:-1], black.boundary(120)[:-1])
+                if inside.size:
+                    ax.plot(*np.vstack([inside, inside[:1]]).T, color=color, lw=1.2)
+            else:
+                draw_ellipse(ax, e, color=color, lw=1.0)
+    inset = ax.inset_axes([0.0, 0.0, 0.3, 0.3])
+    draw_robot(inset, robot, q, marker="middle")
+    inset.margins(0.15)
+    inset.axis("off")
+
+
+def figure_quadruped(path, colored: bool = False, intersect: bool = False) -> pathlib.Path:
+    """Fig 1 (``colored=False``), Fig 2 (``colored=True``) or Fig 3 (``intersect=True``)."""
+    robot = planar_quadruped()
+    fig, axes = plt.subplots(3, 2, figsize=(7, 9), sharex=True, sharey=True)
+    for ax, (hip, knee, knees) in zip(axes.ravel(), FIG1_CONFIGURATIONS, strict=True):
+        _quadruped_panel(ax, robot, quadruped_configuration(hip, knee, knees), colored, intersect)
+        ax.set_title(f"hip {hip:.0f}°, knee {knee:.0f}°", fontsize=9)
+        ax.set_aspect("equal")
+    return _save(fig, path)
+
+
+def figure5(path) -> pathlib.Path:
+    """Fig 5: black (eq 18) and gray (Wq = M) ellipses of the RRR tip in six configurations."""
+    robot = planar_rrr()
+    fig, axes = plt.subplots(3, 2, figsize=(7, 9), sharex=True, sharey=True)
+    for i, (ax, q) in enumerate(zip(axes.ravel(), FIG5_CONFIGURATIONS, strict=True)):
+        s = state(robot, robot.point("tip", "xy"), q)
+        draw_ellipse(ax, ellipsoid(s, TorqueBounds()), color="k", lw=1.5)
+        draw_ellipse(ax, ellipsoid(s, AccelerationBounds()), color="0.55", lw=1.5)
+        for deg in FIG5_DIRECTIONS_DEG:
+            draw_direction(ax, (0, 0), _unit(deg), 2.5, color="tab:blue")
+        ax.set_title(f"plot #{i + 1}", fontsize=9)
+        ax.set_xlim(-5, 5)
+        ax.set_ylim(-5, 5)
+        ax.set_aspect("equal")
+        inset = ax.inset_axes([0.0, 0.0, 0.3, 0.3])
+        draw_robot(inset, robot, q, marker="tip")
+        inset.margins(0.15)
+        inset.axis("off")
+    return _save(fig, path)
+
+
+def figure6(path) -> pathlib.Path:
+    """Fig 6: the two optimal configurations of Example II and their ellipses."""
+    robot = planar_rrr()
+    fig, axes = plt.subplots(2, 2, figsize=(7, 7))
+    for row, key in enumerate(("top", "bottom")):
+        q = TABLE3_CONFIGURATIONS[key]
+        s = state(robot, robot.point("tip", "xy"), q)
+        ax = axes[row, 0]
+        draw_ellipse(ax, ellipsoid(s, TorqueBounds()), color="k", lw=1.5)
+        draw_ellipse(ax, ellipsoid(s, AccelerationBounds()), color="0.55", lw=1.5)
+        draw_direction(ax, (0, 0), EXAMPLE2_DIRECTION, 2.0, color="tab:blue")
+        ax.set_xlim(-3.5, 3.5)
+        ax.set_ylim(-3.5, 3.5)
+        ax.set_aspect("equal")
+        ax.set_title(f"{key}: maximises d{1 if key == 'bottom' else 2}", fontsize=9)
+        draw_robot(axes[row, 1], robot, q, marker="tip")
+        axes[row, 1].plot(*EXAMPLE2_POSITION, "r+", ms=10)
+    return _save(fig, path)
+
+
+def _save(fig, path) -> pathlib.Path:
+    path = pathlib.Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def reproduce_figures(folder) -> list[pathlib.Path]:
+    """Figs 1, 2, 3, 5 and 6 as PNG files in ``folder``."""
+    folder = pathlib.Path(folder)
+    return [
+        figure_quadruped(folder / "fig1.png"),
+        figure_quadruped(folder / "fig2.png", colored=True),
+        figure_quadruped(folder / "fig3.png", colored=True, intersect=True),
+        figure5(folder / "fig5.png"),
+        figure6(folder / "fig6.png"),
+    ]

@@ -1,0 +1,39 @@
+"""The paper's examples as ready problems: Example I's contrast (Fig 5, Tables 1–2), Table 3, and
+the figures written as PNG files."""
+
+import numpy as np
+import pytest
+
+import problems.paper as paper
+
+
+def test_fig5_configurations_show_the_papers_contrast():
+    """In each row the odd plot has both lengths larger along the row's direction (§5.1), and
+    the Table 1/2 duality holds: d1 ‖τ‖ = √3 τmax, d2 ‖τ‖_M⁻¹ = 1."""
+    rows = paper.tables12()
+    assert len(rows) == 18
+    by = {(r["plot"], r["direction_deg"]): r for r in rows}
+    for row, deg in enumerate(paper.FIG5_DIRECTIONS_DEG):
+        odd, even = by[(2 * row + 1, deg)], by[(2 * row + 2, deg)]
+        assert odd["d1"] > 1.4 * even["d1"]
+        assert odd["d2"] > 1.4 * even["d2"]
+        assert odd["tau"] < even["tau"] and odd["tau_Minv"] < even["tau_Minv"]
+    for r in rows:
+        assert r["d1"] * r["tau"] == pytest.approx(np.sqrt(3) * 0.5, rel=1e-9)
+        assert r["d2"] * r["tau_Minv"] == pytest.approx(1.0, rel=1e-9)
+
+
+def test_table3_function():
+    table = paper.table3()
+    assert table["bottom"]["d1"] == pytest.approx(3.1755, abs=5e-4)
+    assert table["top"]["d2"] == pytest.approx(1.7778, abs=5e-4)
+    assert table["bottom"]["d1"] > table["top"]["d1"]
+    assert table["top"]["d2"] > table["bottom"]["d2"]
+
+
+def test_figures_are_written(tmp_path):
+    paths = paper.reproduce_figures(tmp_path)
+    assert [p.name for p in paths] == ["fig1.png", "fig2.png", "fig3.png", "fig5.png", "fig6.png"]
+    for p in paths:
+        assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        assert p.stat().st_size > 20_000
