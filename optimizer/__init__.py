@@ -18,10 +18,13 @@ from .exceptions import (
     FrameError,
     LimitError,
     ModelError,
+    ProblemError,
     WeightingError,
 )
 from .polytope import Polytope, acceleration_polytope, torque_and_acceleration_region
+from .problem import Objective, Problem
 from .robot import COM, Contact, PointOfInterest, Robot
+from .solver import LocalOptimum, Result, optimize_configuration, track
 from .weighting import (
     AccelerationBounds,
     TorqueBounds,
@@ -40,10 +43,15 @@ __all__ = [
     "Ellipsoid",
     "FrameError",
     "LimitError",
+    "LocalOptimum",
     "MinimumTorques",
     "ModelError",
+    "Objective",
     "PointOfInterest",
     "Polytope",
+    "Problem",
+    "ProblemError",
+    "Result",
     "Robot",
     "State",
     "SymbolicModel",
@@ -58,7 +66,9 @@ __all__ = [
     "identity_weighting",
     "manipulability_function",
     "minimum_torques",
+    "optimize_configuration",
     "state",
     "symbolic_model",
     "torque_and_acceleration_region",
+    "track",
 ]

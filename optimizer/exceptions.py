@@ -27,3 +27,7 @@ class LimitError(ModelError):
 
 class WeightingError(DynmanipError):
     """A weighting matrix is not symmetric positive definite or does not fit the robot."""
+
+
+class ProblemError(DynmanipError):
+    """A problem description that cannot be built or read."""

@@ -1,0 +1,190 @@
+"""optimize_configuration and track: Example II (Table 3), real and floating-base robots, paths,
+bad problems, serialisation."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from optimizer import (
+    DimensionError,
+    FrameError,
+    LimitError,
+    Problem,
+    ProblemError,
+    TorqueBounds,
+    ellipsoid,
+    state,
+)
+from optimizer.solver import objective_value, optimize_configuration, track
+from problems.optimization import example2, panda_problem, solo12_problem
+
+EXPECTED = {
+    # metric: (global value, q, second local optimum)
+    "d1": (3.1755, (2.3256, -0.9631, -np.pi / 2), 1.904),
+    "d2": (1.7778, (0.0277, 1.1900, 1.3605), 1.561),
+}
+
+
+def tip_position(problem, q):
+    model, data = problem.robot.model, problem.robot.model.createData()
+    pin.framesForwardKinematics(model, data, q)
+    return data.oMf[model.getFrameId("tip")].translation[:2]
+
+
+@pytest.mark.parametrize("metric", EXPECTED)
+def test_example2_table3(metric):
+    value, q, second = EXPECTED[metric]
+    problem = example2(metric)
+    result = optimize_configuration(problem)
+    assert result.success, result.message
+    assert result.value == pytest.approx(value, abs=1e-3)
+    np.testing.assert_allclose(result.q, q, atol=2e-3)
+    np.testing.assert_allclose(tip_position(problem, result.q), [0.5, 1.5], atol=1e-8)
+    assert np.all(result.q >= problem.lower - 1e-8) and np.all(result.q <= problem.upper + 1e-8)
+    if metric == "d1":  # q3 sits on its lower limit
+        assert result.q[2] == pytest.approx(-np.pi / 2, abs=1e-8)
+    values = [o.value for o in result.optima]
+    assert values[0] == pytest.approx(value, abs=1e-3)
+    assert any(abs(v - second) < 2e-3 for v in values[1:]), values
+    metrics = result.metrics
+    assert metrics["d1"] * metrics["tau_norm"] == pytest.approx(np.sqrt(3) / 2, rel=1e-8)
+    assert metrics["d2"] * metrics["tau_norm_Minv"] == pytest.approx(1.0, rel=1e-8)
+    assert result.iterations > 0 and result.wall_time > 0
+
+
+@pytest.mark.parametrize("metric", EXPECTED)
+def test_example2_global_optimum_for_20_seeds(metric):
+    problem = example2(metric)
+    for seed in range(20):
+        result = optimize_configuration(problem, seed=seed)
+        assert result.value == pytest.approx(EXPECTED[metric][0], abs=1e-3), seed
+
+
+def test_other_objectives_improve_and_hold_the_task():
+    problem = example2("d1")
+    u = [np.cos(np.pi / 3), np.sin(np.pi / 3)]
+
+    def ellipse(q):
+        return ellipsoid(state(problem.robot, problem.point, q), TorqueBounds())
+
+    start = objective_value(problem.maximize_volume(), problem.reference)
+    volume = optimize_configuration(problem)
+    assert volume.success and volume.value > start
+    assert volume.value == pytest.approx(ellipse(volume.q).volume, rel=1e-12)
+    np.testing.assert_allclose(tip_position(problem, volume.q), [0.5, 1.5], atol=1e-8)
+    projection = optimize_configuration(problem.maximize_projection(u))
+    assert projection.value >= ellipse(volume.q).projection(u) - 1e-9
+    assert projection.value >= ellipse(problem.reference).projection(u)
+    # Worst case over two directions (epigraph form): its optimum beats the single-direction
+    # optimum on the worse of the two.
+    worst = optimize_configuration(problem.maximize_length(u, [1.0, 0.0]))
+    e = ellipse(worst.q)
+    assert worst.success
+    assert worst.value == pytest.approx(min(e.length(u), e.length([1.0, 0.0])), rel=1e-9)
+    single = optimize_configuration(problem.maximize_length(u))
+    e_single = ellipse(single.q)
+    assert worst.value >= min(e_single.length(u), e_single.length([1.0, 0.0])) - 1e-9
+
+
+def test_panda_problem_converges_and_improves():
+    problem = panda_problem()
+    start = objective_value(problem, problem.reference)
+    result = optimize_configuration(problem, starts=8)
+    assert result.success, result.message
+    assert result.value > 1.2 * start
+    assert result.constraint_violation <= 1e-8
+    model, data = problem.robot.model, problem.robot.model.createData()
+    pin.framesForwardKinematics(model, data, result.q)
+    hand = data.oMf[model.getFrameId("panda_hand")].translation
+    np.testing.assert_allclose(hand, problem.target, atol=1e-8)
+    assert np.all(result.q >= problem.lower - 1e-8) and np.all(result.q <= problem.upper + 1e-8)
+
+
+def test_floating_base_problem_keeps_feet_and_quaternion():
+    problem = solo12_problem()
+    start = objective_value(problem, problem.reference)
+    result = optimize_configuration(problem, starts=3)
+    assert result.success, result.message
+    assert result.value > start
+    assert np.linalg.norm(result.q[3:7]) == pytest.approx(1.0, abs=1e-12)
+    model = problem.robot.model
+    before, after = model.createData(), model.createData()
+    pin.framesForwardKinematics(model, before, problem.reference)
+    pin.framesForwardKinematics(model, after, result.q)
+    for contact in problem.robot.contacts:
+        fid = model.getFrameId(contact.frame)
+        np.testing.assert_allclose(
+            after.oMf[fid].translation, before.oMf[fid].translation, atol=1e-8
+        )
+    pin.centerOfMass(model, after, result.q)
+    np.testing.assert_allclose(after.com[0], problem.target, atol=1e-8)
+    assert np.all(result.q[7:] >= problem.lower[7:] - 1e-8)
+    assert np.all(result.q[7:] <= problem.upper[7:] + 1e-8)
+
+
+def test_track_a_line_of_targets():
+    problem = example2("d1")
+    targets = np.column_stack([np.linspace(0.5, 0.9, 50), np.linspace(1.5, 1.2, 50)])
+    path = track(problem, targets)
+    assert len(path) == 50 and all(r.success for r in path)
+    qs = np.array([r.q for r in path])
+    step = np.linalg.norm(np.diff(targets, axis=0), axis=1).max()
+    assert np.linalg.norm(np.diff(qs, axis=0), axis=1).max() < 20 * step  # no branch jump
+    for r, target in zip(path, targets, strict=True):
+        np.testing.assert_allclose(tip_position(problem, r.q), target, atol=1e-8)
+    for i in range(0, 50, 7):  # each step is the cold multi-start optimum at its target
+        cold = optimize_configuration(problem, starts=16, target=targets[i])
+        assert path[i].value == pytest.approx(cold.value, rel=1e-6)
+        np.testing.assert_allclose(path[i].q, cold.q, atol=1e-5)
+    warm_iterations = np.mean([r.iterations for r in path[1:]])
+    cold_path = track(problem, targets[:10], warm=False)
+    assert warm_iterations < np.mean([r.iterations for r in cold_path[1:]])
+
+
+def test_track_directions():
+    problem = example2("d2")
+    angles = np.linspace(np.pi / 3, np.pi / 3 + 0.2, 10)
+    path = track(problem, directions=np.column_stack([np.cos(angles), np.sin(angles)]))
+    assert all(r.success for r in path)
+    assert np.linalg.norm(np.diff([r.q for r in path], axis=0), axis=1).max() < 0.2
+
+
+def test_target_outside_workspace_is_infeasible():
+    problem = example2("d1").reach([3.5, 0.2])
+    result = optimize_configuration(problem, starts=4)
+    assert result.status == "infeasible" and not result.success
+    assert "outside the workspace" in result.message
+
+
+def test_bad_problems_raise_at_build_time():
+    problem = example2("d1")
+    with pytest.raises(DimensionError, match="non-zero"):
+        problem.maximize_length([0.0, 0.0])
+    with pytest.raises(DimensionError, match="2 entries"):
+        problem.maximize_length([1.0, 0.0, 0.0])
+    with pytest.raises(LimitError, match="lower joint limit above upper"):
+        problem.limit_joints([1, 0, 0], [0, 1, 1])
+    with pytest.raises(DimensionError, match="3 values"):
+        problem.limit_joints([0, 0], [1, 1])
+    with pytest.raises(FrameError, match="unknown frame"):
+        Problem(problem.robot, problem.robot.point("hand", "xy"))
+    with pytest.raises(DimensionError, match="2 finite values"):
+        problem.reach([0.5])
+    with pytest.raises(ProblemError, match="no contacts"):
+        problem.hold_contacts()
+    with pytest.raises(ProblemError, match="unknown robot"):
+        Problem.from_dict({"robot": "r2d2", "point": {"frame": "tip"}})
+
+
+@pytest.mark.parametrize("suffix", [".json", ".toml"])
+def test_problem_files_round_trip(tmp_path, suffix):
+    problem = solo12_problem() if suffix == ".toml" else example2("d2")
+    path = problem.save(tmp_path / f"problem{suffix}")
+    loaded = Problem.load(path)
+    assert loaded.to_dict() == problem.to_dict()
+    if suffix == ".json":
+        assert optimize_configuration(loaded).value == pytest.approx(1.7778, abs=1e-3)
+    with pytest.raises(ProblemError, match="cannot parse"):
+        bad = tmp_path / f"bad{suffix}"
+        bad.write_text("{ not valid")
+        Problem.load(bad)
