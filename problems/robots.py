@@ -59,6 +59,19 @@ def planar_rrr(
     return Robot(model, torque_limits=[torque_limit] * 3, gravity=gravity, name="planar_rrr")
 
 
+def planar_rrr_design(
+    l1: float = 1.0,
+    l2: float = 1.0,
+    l3: float = 1.0,
+    m1: float = 1.0,
+    m2: float = 1.0,
+    m3: float = 1.0,
+    torque_limit: float = 0.5,
+) -> Robot:
+    """:func:`planar_rrr` with scalar design parameters, for sweeps."""
+    return planar_rrr((l1, l2, l3), (m1, m2, m3), torque_limit)
+
+
 def planar_quadruped(
     length: float = 1.0,
     mass: float = 1.0,

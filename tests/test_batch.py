@@ -1,0 +1,71 @@
+"""Compiled batch metrics equal the core's single evaluations to 1e-12."""
+
+import numpy as np
+import pytest
+from conftest import ready_robot
+
+from optimizer import (
+    AccelerationBounds,
+    DimensionError,
+    TorqueBounds,
+    ellipsoid,
+    identity_weighting,
+    minimum_torques,
+    state,
+)
+from optimizer.batch import METRICS, BatchMetric
+
+CASES = [
+    ("planar_rrr", "tip", "xy", [0.5, 0.8]),
+    ("panda", "panda_hand", "xyz", [0.3, -0.2, 0.9]),
+    ("planar_quadruped", "middle", "xy", [1.0, 0.4]),
+]
+
+
+def core_value(robot, point, q, u, metric, weighting):
+    s = state(robot, point, q)
+    if metric == "torque_norm":
+        return minimum_torques(s, u, identity_weighting(robot)).norm
+    e = ellipsoid(s, weighting)
+    return (
+        {"length": e.length, "projection": e.projection}[metric](u)
+        if metric != "volume"
+        else e.volume
+    )
+
+
+@pytest.mark.parametrize("name, frame, axes, u", CASES)
+@pytest.mark.parametrize("metric", METRICS)
+def test_batch_equals_core(name, frame, axes, u, metric):
+    robot = ready_robot(name)
+    point = robot.point(frame, axes)
+    rng = np.random.default_rng(3)
+    Q = np.array([robot.random_configuration(rng) for _ in range(40)])
+    weightings = [TorqueBounds()]
+    if not robot.contacts:
+        weightings.append(AccelerationBounds())
+    for weighting in weightings:
+        values = BatchMetric(robot, point, metric, weighting)(Q, u)
+        core = np.array([core_value(robot, point, q, u, metric, weighting) for q in Q])
+        np.testing.assert_allclose(values, core, rtol=1e-12, atol=1e-12 * np.abs(core).max())
+
+
+def test_batch_per_configuration_directions_and_errors():
+    robot = ready_robot("planar_rrr")
+    point = robot.point("tip", "xy")
+    d = BatchMetric(robot, point, "length")
+    rng = np.random.default_rng(1)
+    Q = np.array([robot.random_configuration(rng) for _ in range(10)])
+    U = rng.normal(size=(10, 2))
+    np.testing.assert_allclose(
+        d(Q, U), [d(q[None], u)[0] for q, u in zip(Q, U, strict=True)], rtol=1e-15
+    )
+    assert d(np.zeros((1, 3)), [1.0, 0.0])[0] == 0.0  # singular: d = 0, no NaN
+    with pytest.raises(DimensionError, match="3 columns"):
+        d(np.zeros((2, 2)), [1.0, 0.0])
+    with pytest.raises(DimensionError, match="2 entries"):
+        d(Q, [1.0, 0.0, 0.0])
+    with pytest.raises(DimensionError, match="non-zero"):
+        d(Q, [0.0, 0.0])
+    with pytest.raises(DimensionError, match="unknown metric"):
+        BatchMetric(robot, point, "speed")

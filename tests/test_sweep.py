@@ -1,0 +1,122 @@
+"""Design-space sweeps: local pool and Dask give the same Dataset; an interrupted sweep resumes
+without recomputing finished points."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import numpy as np
+import pandas as pd
+import pytest
+import xarray as xr
+
+from optimizer.sweep import SweepError, SweepSpec, run_sweep
+
+SPEC = {
+    "factory": "problems:planar_rrr_design",
+    "parameters": {"l1": [0.8, 1.0, 1.2], "l2": [0.7, 1.3]},
+    "compute": {
+        "kind": "metrics",
+        "point": "tip",
+        "axes": "xy",
+        "direction": [0.5, 0.866],
+        "configurations": 500,
+    },
+}
+
+
+def test_local_pool_and_dask_give_the_same_dataset(tmp_path):
+    from distributed import Client, LocalCluster
+
+    spec = SweepSpec(**SPEC)
+    local = run_sweep(spec, tmp_path / "local.nc", workers=2, progress=False)
+    with (
+        LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        ) as cluster,
+        Client(cluster) as client,
+    ):
+        dask = run_sweep(spec, tmp_path / "dask.zarr", scheduler=client, progress=False)
+    xr.testing.assert_identical(local, dask)
+    assert local["length_max"].shape == (3, 2)
+    assert np.all(local["length_max"] >= local["length_mean"])
+    assert np.all(np.isfinite(local.to_array()))
+    xr.testing.assert_identical(xr.load_dataset(tmp_path / "local.nc"), local)
+    table = pd.read_parquet(tmp_path / "local.parquet")
+    assert len(table) == 6 and {"l1", "l2", "length_max"} <= set(table.columns)
+    # A physical trend: a longer second link (longer and heavier to move, same torques) gives a
+    # smaller mean ellipse.
+    assert float(local["volume_mean"].sel(l1=1.0, l2=1.3)) < float(
+        local["volume_mean"].sel(l1=1.0, l2=0.7)
+    )
+
+
+def test_killed_sweep_resumes_without_recomputing(tmp_path):
+    spec = dict(
+        SPEC,
+        parameters={"l1": list(np.linspace(0.6, 1.4, 6)), "l2": [0.8, 1.2]},
+        compute=dict(SPEC["compute"], configurations=20000),
+    )
+    spec_file = tmp_path / "spec.json"
+    spec_file.write_text(json.dumps(spec))
+    out = tmp_path / "sweep.nc"
+    script = textwrap.dedent(f"""
+        from optimizer.sweep import SweepSpec, run_sweep
+        run_sweep(SweepSpec.load({str(spec_file)!r}), {str(out)!r}, workers=1, progress=False)
+    """)
+    process = subprocess.Popen([sys.executable, "-c", script], start_new_session=True)
+    parts = tmp_path / "sweep.nc.parts"
+    deadline = time.time() + 300
+    while time.time() < deadline and len(list(parts.glob("point_*.json"))) < 3:
+        time.sleep(0.05)
+    os.killpg(process.pid, signal.SIGKILL)
+    process.wait()
+    finished = {p.name: p.stat().st_mtime_ns for p in parts.glob("point_*.json")}
+    assert 3 <= len(finished) < 12, len(finished)
+    assert not out.exists()
+    resumed = run_sweep(SweepSpec.load(spec_file), out, workers=2, progress=False)
+    after = {p.name: p.stat().st_mtime_ns for p in parts.glob("point_*.json")}
+    assert len(after) == 12
+    assert all(after[name] == mtime for name, mtime in finished.items())  # not recomputed
+    fresh = run_sweep(SweepSpec.load(spec_file), tmp_path / "fresh.nc", workers=2, progress=False)
+    xr.testing.assert_identical(resumed, fresh)
+
+
+def test_optimize_sweep_over_torque_limits(tmp_path):
+    spec = SweepSpec(
+        factory="problems:planar_rrr_design",
+        parameters={"torque_limit": [0.5, 1.0]},
+        compute={
+            "kind": "optimize",
+            "starts": 8,
+            "problem": {
+                "point": {"frame": "tip", "axes": "xy"},
+                "objective": {"type": "length", "directions": [[0.5, 0.8660254037844386]]},
+                "position": {"target": [0.5, 1.5]},
+            },
+        },
+    )
+    ds = run_sweep(spec, tmp_path / "opt.nc", workers=1, progress=False)
+    values = ds["value"].values
+    assert values[0] == pytest.approx(3.1755, abs=1e-3)  # Table 3, d1
+    assert values[1] == pytest.approx(2 * values[0], rel=1e-6)  # d1 scales with τmax
+
+
+def test_bad_specs(tmp_path):
+    with pytest.raises(SweepError, match="module:function"):
+        SweepSpec(factory="planar_rrr", parameters={"l1": [1]}, compute={"kind": "metrics"})
+    with pytest.raises(SweepError, match=r"compute\.kind"):
+        SweepSpec(
+            factory="problems:planar_rrr_design", parameters={"l1": [1]}, compute={"kind": "dance"}
+        )
+    with pytest.raises(SweepError, match="no values"):
+        SweepSpec(
+            factory="problems:planar_rrr_design", parameters={"l1": []}, compute={"kind": "metrics"}
+        )
+    spec = SweepSpec(**SPEC)
+    with pytest.raises(SweepError, match=r"\.nc or \.zarr"):
+        run_sweep(spec, tmp_path / "out.csv", progress=False)
