@@ -242,28 +242,34 @@ class Robot:
             raise DimensionError("q and v must be finite")
         return q, v
 
-    def random_configuration(self, rng: np.random.Generator) -> np.ndarray:
-        """A configuration drawn uniformly within the joint limits; unbounded coordinates
-        (|limit| ≥ 1e10) are drawn in [−1, 1], orientations uniformly."""
+    def random_configurations(self, rng: np.random.Generator, count: int) -> np.ndarray:
+        """``count × nq`` configurations drawn uniformly within the joint limits; unbounded
+        coordinates (|limit| ≥ 1e10) are drawn in [−1, 1], orientations uniformly."""
         lower = np.where(np.abs(self.lower) < 1e10, self.lower, -1.0)
         upper = np.where(np.abs(self.upper) < 1e10, self.upper, 1.0)
-        q = pin.neutral(self.model)
+        Q = np.tile(pin.neutral(self.model), (count, 1))
         for joint in self.model.joints[1:]:
-            sl = slice(joint.idx_q, joint.idx_q + joint.nq)
-            if joint.shortname() == "JointModelFreeFlyer":
-                q[sl][:3] = rng.uniform(lower[sl][:3], upper[sl][:3])
-                quat = rng.normal(size=4)
-                q[sl][3:] = quat / np.linalg.norm(quat)
-            elif joint.shortname() == "JointModelPlanar":
-                q[sl][:2] = rng.uniform(lower[sl][:2], upper[sl][:2])
-                theta = rng.uniform(-np.pi, np.pi)
-                q[sl][2:] = [np.cos(theta), np.sin(theta)]
+            a, kind = joint.idx_q, joint.shortname()
+            if kind in _FLOATING:
+                t = 3 if kind == "JointModelFreeFlyer" else 2
+                Q[:, a : a + t] = rng.uniform(lower[a : a + t], upper[a : a + t], (count, t))
+                if t == 3:
+                    quat = rng.normal(size=(count, 4))
+                    Q[:, a + 3 : a + 7] = quat / np.linalg.norm(quat, axis=1, keepdims=True)
+                else:
+                    theta = rng.uniform(-np.pi, np.pi, count)
+                    Q[:, a + 2], Q[:, a + 3] = np.cos(theta), np.sin(theta)
             elif joint.nq == joint.nv:
-                q[sl] = rng.uniform(lower[sl], upper[sl])
+                b = a + joint.nq
+                Q[:, a:b] = rng.uniform(lower[a:b], upper[a:b], (count, joint.nq))
             else:  # unbounded revolute joints (cos, sin)
-                theta = rng.uniform(-np.pi, np.pi)
-                q[sl] = [np.cos(theta), np.sin(theta)]
-        return q
+                theta = rng.uniform(-np.pi, np.pi, count)
+                Q[:, a], Q[:, a + 1] = np.cos(theta), np.sin(theta)
+        return Q
+
+    def random_configuration(self, rng: np.random.Generator) -> np.ndarray:
+        """One configuration as :meth:`random_configurations` draws them."""
+        return self.random_configurations(rng, 1)[0]
 
     def __repr__(self) -> str:
         return (

@@ -124,12 +124,7 @@ def compute_point(spec_data: dict, point: dict) -> dict:
         )
         p = robot.point(compute["point"], compute.get("axes", "xyz"))
         rng = np.random.default_rng(compute.get("seed", 0))
-        Q = np.array(
-            [
-                robot.random_configuration(rng)
-                for _ in range(int(compute.get("configurations", 1000)))
-            ]
-        )
+        Q = robot.random_configurations(rng, int(compute.get("configurations", 1000)))
         u = np.asarray(compute["direction"], dtype=float)
         out = {}
         for metric in ("length", "projection", "volume"):

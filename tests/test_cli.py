@@ -1,0 +1,159 @@
+"""The dynmanip command line, end to end."""
+
+import json
+import pathlib
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from optimizer.cli import EXIT_ERROR, EXIT_NO_SOLUTION, main
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_robots(capsys):
+    code, out, _ = run(capsys, "robots", "planar_rrr")
+    assert code == 0
+    (robot,) = json.loads(out)
+    assert robot["name"] == "planar_rrr" and "tip" in robot["frames"]
+    assert robot["torque_limits"] == [0.5, 0.5, 0.5]
+
+
+def test_metrics(capsys):
+    code, out, _ = run(
+        capsys,
+        "metrics",
+        "--robot",
+        "planar_rrr",
+        "--point",
+        "tip",
+        "--axes",
+        "xy",
+        "--q",
+        "2.325626",
+        "-0.963109",
+        "-1.5707963",
+        "--direction",
+        "0.5",
+        "0.8660254",
+        "--polytope",
+    )
+    assert code == 0
+    data = json.loads(out)
+    assert data["length"] == pytest.approx(3.1755, abs=5e-4)
+    assert data["minimum_torques"]["norm"] == pytest.approx(0.2727, abs=5e-4)
+    assert len(data["polytope"]["vertices"]) >= 4
+    code, out, _ = run(
+        capsys,
+        "metrics",
+        "--robot",
+        "planar_rrr",
+        "--point",
+        "tip",
+        "--axes",
+        "xy",
+        "--weighting",
+        "acceleration",
+        "--q",
+        "0.027659",
+        "1.190008",
+        "1.360542",
+        "--direction",
+        "0.5",
+        "0.8660254",
+    )
+    assert json.loads(out)["length"] == pytest.approx(1.7778, abs=5e-4)
+
+
+def test_metrics_bad_input_exit_code(capsys):
+    code, _, err = run(capsys, "metrics", "--robot", "planar_rrr", "--point", "hand")
+    assert code == EXIT_ERROR and "unknown frame 'hand'" in err
+    code, _, err = run(capsys, "metrics", "--robot", "r2d2", "--point", "tip")
+    assert code == EXIT_ERROR and "unknown robot" in err
+    with pytest.raises(SystemExit) as usage:
+        main(["metrics"])
+    assert usage.value.code == 2
+
+
+def test_optimize_ready_problem_and_file(capsys, tmp_path):
+    png = tmp_path / "opt.png"
+    code, out, _ = run(capsys, "optimize", "example2_d2", "--png", str(png))
+    assert code == 0
+    result = json.loads(out)
+    assert result["status"] == "optimal"
+    assert result["value"] == pytest.approx(1.7778, abs=1e-3)
+    assert png.read_bytes()[:4] == b"\x89PNG"
+    from problems.optimization import example2
+
+    path = example2("d1").reach([3.5, 0.0]).save(tmp_path / "far.toml")
+    code, out, _ = run(capsys, "optimize", str(path), "--starts", "3")
+    assert code == EXIT_NO_SOLUTION
+    assert json.loads(out)["status"] == "infeasible"
+
+
+def test_track(capsys):
+    code, out, _ = run(capsys, "track", "example2_d1", "--end", "0.7", "1.4", "--steps", "5")
+    assert code == 0
+    path = json.loads(out)
+    assert len(path) == 5 and all(step["status"].startswith("optimal") for step in path)
+    np.testing.assert_allclose(path[-1]["target"], [0.7, 1.4])
+    np.testing.assert_allclose(path[-1]["metrics"]["position"], [0.7, 1.4], atol=1e-8)
+
+
+def test_sweep(capsys, tmp_path):
+    spec = tmp_path / "spec.toml"
+    spec.write_text(
+        'factory = "problems:planar_rrr_design"\n'
+        "[parameters]\nl1 = [0.8, 1.2]\n"
+        '[compute]\nkind = "metrics"\npoint = "tip"\naxes = "xy"\n'
+        "direction = [1.0, 0.0]\nconfigurations = 200\n"
+    )
+    code, out, _ = run(
+        capsys,
+        "sweep",
+        str(spec),
+        "--out",
+        str(tmp_path / "s.nc"),
+        "--png",
+        str(tmp_path / "s.png"),
+        "--quiet",
+        "--workers",
+        "1",
+    )
+    assert code == 0
+    summary = json.loads(out)
+    assert summary["points"] == 2 and "length_max" in summary["variables"]
+    assert (tmp_path / "s.png").exists() and (tmp_path / "s.parquet").exists()
+
+
+def test_reproduce(capsys, tmp_path):
+    code, out, _ = run(capsys, "reproduce", "--out", str(tmp_path))
+    assert code == 0
+    lines = out.splitlines()
+    top = next(line for line in lines if line.startswith("top "))
+    bottom = next(line for line in lines if line.startswith("bottom "))
+    assert [float(v) for v in top.split()[1:5]] == pytest.approx(
+        [1.7976, 1.7778, 0.4818, 0.5625], abs=1e-4
+    )
+    assert [float(v) for v in bottom.split()[1:5]] == pytest.approx(
+        [3.1755, 1.5608, 0.2727, 0.6407], abs=1e-4
+    )
+    assert sum(1 for line in lines if line[:4].strip().isdigit()) == 18  # Tables 1-2 rows
+    for name in ("fig1", "fig2", "fig3", "fig5", "fig6"):
+        assert (tmp_path / f"{name}.png").stat().st_size > 20_000
+
+
+def test_console_script_help():
+    beside = pathlib.Path(sys.executable).parent / "dynmanip"  # the venv running the tests
+    exe = str(beside) if beside.exists() else shutil.which("dynmanip")
+    assert exe is not None, "the dynmanip console script is not installed"
+    for argv in ([], ["optimize"], ["sweep"], ["reproduce"], ["metrics"], ["track"], ["robots"]):
+        done = subprocess.run([exe, *argv, "--help"], capture_output=True, text=True)
+        assert done.returncode == 0 and "usage: dynmanip" in done.stdout
