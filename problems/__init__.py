@@ -3,6 +3,7 @@
 from .robots import (
     FIG1_CONFIGURATIONS,
     ROBOTS,
+    iiwa,
     panda,
     planar_quadruped,
     planar_rrr,
@@ -16,6 +17,7 @@ from .robots import (
 __all__ = [
     "FIG1_CONFIGURATIONS",
     "ROBOTS",
+    "iiwa",
     "panda",
     "planar_quadruped",
     "planar_rrr",

@@ -161,6 +161,27 @@ def ur5() -> Robot:
     return Robot(_load("ur5").model, name="ur5")
 
 
+#: KUKA LBR iiwa 14 R820 maximum joint torques (N m) from KUKA's specification; the URDF that
+#: ships offline (in pybullet's data) gives a placeholder 300 N m on every joint.
+IIWA14_TORQUES = (320.0, 320.0, 176.0, 176.0, 110.0, 40.0, 40.0)
+
+
+def iiwa() -> Robot:
+    """KUKA LBR iiwa 14 R820 from the URDF shipped in ``pybullet_data`` (example-robot-data has no
+    iiwa), with the datasheet torque limits :data:`IIWA14_TORQUES`. Needs ``pip install
+    dynmanip[iiwa]`` (the pybullet wheel, for its data only)."""
+    import importlib.util
+    import pathlib
+
+    spec = importlib.util.find_spec("pybullet_data")
+    if spec is None or spec.origin is None:
+        raise ModelError("the iiwa URDF comes with pybullet: pip install 'dynmanip[iiwa]'")
+    urdf = pathlib.Path(spec.origin).parent / "kuka_iiwa" / "model.urdf"
+    model = pin.buildModelFromUrdf(str(urdf))
+    model.name = "iiwa"
+    return Robot(model, torque_limits=IIWA14_TORQUES, name="iiwa")
+
+
 def talos() -> Robot:
     """PAL Talos humanoid on a free-flyer base, both soles as 6-D surface contacts."""
     model = _load("talos").model
@@ -181,6 +202,7 @@ ROBOTS: dict[str, Callable[[], Robot]] = {
     "planar_quadruped": planar_quadruped,
     "panda": panda,
     "ur5": ur5,
+    "iiwa": iiwa,
     "talos": talos,
     "solo12": solo12,
 }

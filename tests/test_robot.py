@@ -63,6 +63,11 @@ def test_real_robots_load_offline():
     assert solo.k == 12 and len(solo.contacts) == 4
     ur5 = problems.ur5()
     assert ur5.k == 6
+    iiwa = problems.iiwa()
+    assert iiwa.k == 7
+    np.testing.assert_allclose(iiwa.torque_limits, problems.robots.IIWA14_TORQUES)
+    assert pin.computeTotalMass(iiwa.model) == pytest.approx(17.5)
+    np.testing.assert_allclose(iiwa.upper[:2], np.deg2rad([170, 120]))
 
 
 def test_errors_share_one_base_class():
