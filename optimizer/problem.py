@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import pathlib
-import tomllib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
@@ -13,6 +12,7 @@ import numpy as np
 import pinocchio as pin
 import tomli_w
 
+from .documents import read_document
 from .ellipsoid import unit_direction
 from .exceptions import DimensionError, LimitError, ProblemError
 from .robot import COM, PointOfInterest, Robot
@@ -236,15 +236,7 @@ class Problem:
     @classmethod
     def load(cls, path: str | pathlib.Path) -> Problem:
         """Read a problem written by :meth:`save` (or by hand)."""
-        path = pathlib.Path(path)
-        if not path.exists():
-            raise ProblemError(f"no problem file {path}")
-        text = path.read_text()
-        try:
-            data = tomllib.loads(text) if path.suffix == ".toml" else json.loads(text)
-        except (tomllib.TOMLDecodeError, json.JSONDecodeError) as error:
-            raise ProblemError(f"cannot parse {path}: {error}") from error
-        return cls.from_dict(data)
+        return cls.from_dict(read_document(path, ProblemError, "problem file"))
 
 
 def _finite(x: np.ndarray) -> list[float | str]:

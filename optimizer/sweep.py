@@ -15,12 +15,12 @@ import itertools
 import json
 import multiprocessing
 import pathlib
-import tomllib
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from .documents import read_document
 from .exceptions import DynmanipError
 
 STATISTICS = ("max", "mean", "min")
@@ -86,14 +86,10 @@ class SweepSpec:
 
     @classmethod
     def load(cls, path) -> SweepSpec:
-        path = pathlib.Path(path)
-        if not path.exists():
-            raise SweepError(f"no sweep spec {path}")
-        text = path.read_text()
+        data = read_document(path, SweepError, "sweep spec")
         try:
-            data = tomllib.loads(text) if path.suffix == ".toml" else json.loads(text)
             return cls(**data)
-        except (tomllib.TOMLDecodeError, json.JSONDecodeError, TypeError) as error:
+        except TypeError as error:
             raise SweepError(f"cannot read the sweep spec {path}: {error}") from error
 
 

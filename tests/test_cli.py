@@ -26,16 +26,13 @@ def test_robots(capsys):
     assert robot["torque_limits"] == [0.5, 0.5, 0.5]
 
 
+RRR_TIP = ["metrics", "--robot", "planar_rrr", "--point", "tip", "--axes", "xy"]
+
+
 def test_metrics(capsys):
     code, out, _ = run(
         capsys,
-        "metrics",
-        "--robot",
-        "planar_rrr",
-        "--point",
-        "tip",
-        "--axes",
-        "xy",
+        *RRR_TIP,
         "--q",
         "2.325626",
         "-0.963109",
@@ -52,13 +49,7 @@ def test_metrics(capsys):
     assert len(data["polytope"]["vertices"]) >= 4
     code, out, _ = run(
         capsys,
-        "metrics",
-        "--robot",
-        "planar_rrr",
-        "--point",
-        "tip",
-        "--axes",
-        "xy",
+        *RRR_TIP,
         "--weighting",
         "acceleration",
         "--q",
