@@ -16,7 +16,7 @@ import casadi as ca
 import numpy as np
 
 from .ellipsoid import ellipsoid as numeric_ellipsoid
-from .ellipsoid import minimum_torques, state
+from .ellipsoid import minimum_torques, state, unit_direction
 from .exceptions import DynmanipError, WeightingError
 from .mapping import torque_mapping
 from .problem import Problem
@@ -77,8 +77,15 @@ class Result:
 
 
 def _vee_skew(R: ca.SX) -> ca.SX:
-    """The axis part of a rotation error: ``vee((R − Rᵀ)/2)`` (zero at the identity)."""
+    """The axis part of a rotation error: ``vee((R − Rᵀ)/2)``, zero at the identity and at
+    half-turns; :func:`_not_half_turn` rules the latter out."""
     return ca.vertcat(R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]) / 2
+
+
+def _not_half_turn(R: ca.SX) -> ca.SX:
+    """``−trace R ≤ 0`` (rotation angle at most 120°): inactive at the identity, so the
+    equality ``vee_skew = 0`` keeps regular constraint gradients while half-turns are excluded."""
+    return -(R[0, 0] + R[1, 1] + R[2, 2])
 
 
 class ConfigurationNLP:
@@ -99,9 +106,9 @@ class ConfigurationNLP:
         q = robot.symbolic.integrate(q_ref, x)
         self.configuration = ca.Function("configuration", [q_ref, x], [q])
 
-        # Constraint parameters fixed by the problem: the held contacts and the orientation.
-        fixed = []
-        g = []
+        # Task position, orientation and held contacts: equalities ``g``, plus inequalities
+        # ``branch`` that keep orientation errors off the half-turn solutions.
+        g, branch = [], []
         if p.target is not None:
             position, _, _ = (
                 robot.symbolic.com(q, ca.DM.zeros(nv))
@@ -112,7 +119,9 @@ class ConfigurationNLP:
             g.append(position[rows] - target)
         if p.orientation is not None:
             _, R, _, _ = robot.symbolic.frame(p.point.frame)(q, ca.DM.zeros(nv))
-            g.append(_vee_skew(ca.mtimes(ca.DM(p.orientation).T, R)))
+            error = ca.mtimes(ca.DM(p.orientation).T, R)
+            g.append(_vee_skew(error))
+            branch.append(_not_half_turn(error))
         if p.hold is not None:
             for contact in robot.contacts:
                 frame = robot.symbolic.frame(contact.frame)
@@ -122,10 +131,12 @@ class ConfigurationNLP:
                 g.append(pos[rows] - pos0[rows])
                 rot_rows = [r - 3 for r in contact.rows if r >= 3]
                 if rot_rows:
-                    g.append(_vee_skew(ca.mtimes(R0.T, R))[rot_rows])
-                fixed.append(contact.frame)
+                    error = ca.mtimes(R0.T, R)
+                    g.append(_vee_skew(error)[rot_rows])
+                    branch.append(_not_half_turn(error))
         self.equalities = ca.vertcat(*g) if g else ca.SX(0, 1)
         n_eq = self.equalities.shape[0]
+        task_constraints = ca.vertcat(self.equalities, *branch)
 
         # The objective on A(q) (v = 0: the ellipsoid's shape does not depend on the velocity).
         xq = evaluate(robot, p.point, q, ca.DM.zeros(nv))
@@ -149,10 +160,11 @@ class ConfigurationNLP:
         else:
             f = -0.5 * ca.log(ca.det(A))
         self.n_eq = n_eq
-        self.n_ineq = len(inequalities)
+        self.n_branch = len(branch)
+        self.n_ineq = len(branch) + len(inequalities)
         variables = ca.vertcat(x, t)
         params = ca.vertcat(q_ref, ca.vec(U), target)
-        constraints = ca.vertcat(self.equalities, *inequalities)
+        constraints = ca.vertcat(task_constraints, *inequalities)
         nlp = {"x": variables, "p": params, "f": f, "g": constraints}
         self.solver = ca.nlpsol("configuration", "ipopt", nlp, {"ipopt": _IPOPT, "print_time": 0})
         warm = dict(
@@ -170,7 +182,7 @@ class ConfigurationNLP:
             "x": x,
             "p": ca.vertcat(q_ref, target, x_start),
             "f": 0.5 * ca.sumsqr(x - x_start),
-            "g": self.equalities,
+            "g": task_constraints,
         }
         self.projector = (
             ca.nlpsol("projection", "ipopt", feasibility, {"ipopt": _IPOPT, "print_time": 0})
@@ -207,6 +219,11 @@ class ConfigurationNLP:
 
     def parameters(self, q_ref, directions, target) -> np.ndarray:
         return np.concatenate([q_ref, np.asarray(directions).ravel(order="F"), target])
+
+    def violation(self, g: np.ndarray) -> float:
+        """Largest violation of ``g`` (equalities first, then inequalities ``≤ 0``)."""
+        equalities = np.abs(g[: self.n_eq]).max(initial=0.0)
+        return float(max(equalities, np.max(g[self.n_eq :], initial=0.0)))
 
     def constraint_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         lbg = np.concatenate([np.zeros(self.n_eq), np.full(self.n_ineq, -np.inf)])
@@ -268,16 +285,17 @@ class _Runner:
         if nlp.projector is None:
             return q_start, True, 0.0
         lbx, ubx = nlp.bounds(q_start)
+        lbg, ubg = nlp.constraint_bounds()
         sol = nlp.projector(
             x0=np.zeros(nlp.nv),
             p=np.concatenate([q_start, target, np.zeros(nlp.nv)]),
             lbx=lbx[: nlp.nv],
             ubx=ubx[: nlp.nv],
-            lbg=0,
-            ubg=0,
+            lbg=lbg[: nlp.n_eq + nlp.n_branch],
+            ubg=ubg[: nlp.n_eq + nlp.n_branch],
         )
         x = sol["x"].full().ravel()
-        violation = float(np.abs(sol["g"].full()).max()) if nlp.n_eq else 0.0
+        violation = nlp.violation(sol["g"].full().ravel())
         q = nlp.configuration(q_start, x).full().ravel()
         return q, violation <= 1e-8, violation
 
@@ -304,9 +322,7 @@ class _Runner:
         x = sol["x"].full().ravel()
         q = nlp.configuration(q_ref, x[: nlp.nv]).full().ravel()
         g = sol["g"].full().ravel()
-        violation = float(np.abs(g[: nlp.n_eq]).max()) if nlp.n_eq else 0.0
-        if nlp.n_ineq:
-            violation = max(violation, float(np.max(g[nlp.n_eq :], initial=0.0)))
+        violation = nlp.violation(g)
         dual = (sol["lam_x"].full().ravel(), sol["lam_g"].full().ravel(), x[-1] if nlp.n_t else 0.0)
         return q, stats, violation, dual
 
@@ -449,11 +465,14 @@ def track(
     warm: bool = True,
     starts: int = 16,
     seed: int = 0,
+    allow_switch: bool = False,
 ) -> list[Result]:
     """Redundancy resolution along a path: re-solve for each task target (rows of ``targets``)
     and/or direction (rows of ``directions``), each step started from the previous optimum
     (primal and dual warm start, so IPOPT stays on the branch it is on). The first step is a
-    multi-start solve. ``warm=False`` solves each step cold from the previous configuration."""
+    multi-start solve. ``warm=False`` solves each step cold from the previous configuration.
+    ``allow_switch=True`` also runs a multi-start at every step and jumps to another branch when
+    it is better (the path may then be discontinuous)."""
     nlp = _nlp_of(problem)
     runner = _Runner(nlp)
     targets = None if targets is None else np.atleast_2d(np.asarray(targets, dtype=float))
@@ -466,14 +485,14 @@ def track(
     for name, seq in (("targets", targets), ("directions", directions)):
         if seq is not None and len(seq) != steps:
             raise DynmanipError(f"{name} has {len(seq)} rows, expected {steps}")
+    if directions is not None:
+        if nlp.directions.shape[1] != 1:
+            raise DynmanipError("tracking directions needs a single-direction objective")
+        directions = np.array([unit_direction(u, problem.task_dimension) for u in directions])
     path: list[Result] = []
     for i in range(steps):
         target = runner.target(None if targets is None else targets[i])
-        U = (
-            nlp.directions
-            if directions is None
-            else np.column_stack([directions[i] / np.linalg.norm(directions[i])])
-        )
+        U = nlp.directions if directions is None else directions[i][:, None]
         if i == 0:
             path.append(optimize_configuration(problem, starts, seed, target, U))
             continue
@@ -485,6 +504,12 @@ def track(
         q, stats, violation, dual = runner.solve(q_ref, U, target, previous if warm else None)
         ok = stats.get("success", False) and violation <= 1e-8
         value = objective_value(problem, q, U) if ok else 0.0
+        if allow_switch:
+            cold = optimize_configuration(problem, starts, seed, target, U)
+            if cold.success and (not ok or cold.value > value * (1 + 1e-9)):
+                cold.message = f"step {i}: switched to a better branch ({cold.message})"
+                path.append(cold)
+                continue
         path.append(
             Result(
                 status=_plain_status(stats) if ok else "infeasible",

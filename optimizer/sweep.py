@@ -50,8 +50,9 @@ class SweepSpec:
         parameters: name → list of values (a grid axis); ``{"sample": n, "low": a, "high": b,
             "seed": s}`` draws n sorted values uniformly instead.
         compute: ``{"kind": "metrics", "point": ..., "axes": ..., "direction": [...],
-            "weighting": "torque"|"acceleration", "configurations": n, "seed": s}`` — d, s and
-            volume over n random configurations (max, mean, min) — or ``{"kind": "optimize",
+            "weighting": "torque"|"acceleration", "configurations": n | {"grid": n},
+            "seed": s}`` — d, s and volume (max, mean, min) over n random configurations or a
+            grid of n values per joint — or ``{"kind": "optimize",
             "problem": {...}}`` with a problem description as in :meth:`Problem.from_dict` but
             without ``robot`` (value, status and the optimal q).
         fixed: keyword arguments passed to the factory unchanged.
@@ -106,6 +107,19 @@ def _values(name: str, spec) -> list:
     return values
 
 
+def _configurations(robot, spec, seed: int) -> np.ndarray:
+    """``n`` random configurations, or ``{"grid": n}``: n values per joint between its limits
+    (fixed-base robots with bounded joints)."""
+    if isinstance(spec, dict):
+        n = int(spec.get("grid", 0))
+        bounded = (np.abs(robot.lower) < 1e10) & (np.abs(robot.upper) < 1e10)
+        if n < 2 or robot.nq != robot.nv or not bounded.all():
+            raise SweepError("a configuration grid needs grid ≥ 2 and bounded joints (nq = nv)")
+        axes = [np.linspace(lo, hi, n) for lo, hi in zip(robot.lower, robot.upper, strict=True)]
+        return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, robot.nq)
+    return robot.random_configurations(np.random.default_rng(seed), int(spec))
+
+
 def compute_point(spec_data: dict, point: dict) -> dict:
     """The outputs at one design point (runs in a worker process)."""
     spec = SweepSpec(**spec_data)
@@ -119,8 +133,7 @@ def compute_point(spec_data: dict, point: dict) -> dict:
             AccelerationBounds() if compute.get("weighting") == "acceleration" else TorqueBounds()
         )
         p = robot.point(compute["point"], compute.get("axes", "xyz"))
-        rng = np.random.default_rng(compute.get("seed", 0))
-        Q = robot.random_configurations(rng, int(compute.get("configurations", 1000)))
+        Q = _configurations(robot, compute.get("configurations", 1000), compute.get("seed", 0))
         u = np.asarray(compute["direction"], dtype=float)
         out = {}
         for metric in ("length", "projection", "volume"):

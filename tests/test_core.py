@@ -21,6 +21,7 @@ from optimizer import (
     manipulability_function,
     minimum_torques,
     state,
+    torque_and_acceleration_region,
 )
 from optimizer.metrics import reduced_manipulability_matrix
 from optimizer.weighting import full_rank_factorization
@@ -234,3 +235,40 @@ def test_bad_inputs():
     )
     with pytest.raises(WeightingError, match="rank deficient"):
         minimum_torques(s, [1.0, 0.0], AccelerationBounds())
+
+
+@pytest.mark.parametrize("name, point, axes", CASES[:3])
+@given(seed=seeds, angle=directions)
+def test_table1_identity_unequal_limits(name, point, axes, seed, angle):
+    """With unequal limits the Table 1 duality reads d1 · ‖τ‖_W = √k for W = diag(1/τ²_max)."""
+    s = random_state(name, seed, point, axes)
+    u = unit(angle, len(axes))
+    d1 = ellipsoid(s, TorqueBounds()).length(u)
+    W = TorqueWeighting(np.diag(1.0 / s.robot.torque_limits**2))
+    assert d1 * minimum_torques(s, u, W).norm == pytest.approx(np.sqrt(s.robot.k), rel=1e-8)
+
+
+@given(seed=seeds)
+def test_torque_and_acceleration_region(seed):
+    """The Fig 2–3 region lies in the torque polygon and in the Wq = M/c² ellipse, and each
+    boundary point is the region's support point along its direction: no feasible torque (box
+    and eq-30 bound, sampled) maps further along it."""
+    s = random_state("planar_quadruped", seed, "middle", "xy")
+    Jp, Jq, M = s.mapping.Jp.full(), s.mapping.Jq.full(), s.quantities.M.full()
+    limits = s.robot.torque_limits
+    poly = acceleration_polytope(Jp, limits)
+    rng = np.random.default_rng(seed)
+    taus = rng.uniform(-1, 1, size=(20000, len(limits))) * limits
+    H = Jq.T @ M @ Jq
+    angles = np.linspace(0.0, 2 * np.pi, 48, endpoint=False)
+    normals = np.column_stack([np.cos(angles), np.sin(angles)])
+    for c in (1.0, 3.0):
+        region = torque_and_acceleration_region(Jp, limits, Jq, M, norm=c, directions=48)
+        e = ellipsoid(s, AccelerationBounds(norm=c))
+        assert poly.contains(region, tolerance=1e-6).all()
+        assert e.contains(region, tolerance=1e-6).all()
+        feasible = taus[np.einsum("ij,jk,ik->i", taus, H, taus) <= c**2] @ Jp.T
+        assert len(feasible) > 10
+        support = np.einsum("ij,ij->i", normals, region)
+        scale = np.abs(region).max()
+        assert np.all((feasible @ normals.T).max(axis=0) <= support + 1e-6 * scale)

@@ -7,6 +7,7 @@ import pytest
 
 from optimizer import (
     DimensionError,
+    DynmanipError,
     FrameError,
     LimitError,
     Problem,
@@ -188,3 +189,34 @@ def test_problem_files_round_trip(tmp_path, suffix):
         bad = tmp_path / f"bad{suffix}"
         bad.write_text("{ not valid")
         Problem.load(bad)
+
+
+def test_track_allow_switch_follows_the_global_optimum():
+    problem = example2("d1")
+    targets = np.column_stack([np.linspace(0.5, 1.2, 4), np.linspace(1.5, 0.6, 4)])
+    path = track(problem, targets, allow_switch=True, starts=12)
+    for r, target in zip(path, targets, strict=True):
+        cold = optimize_configuration(problem, starts=12, target=target)
+        assert r.value >= cold.value * (1 - 1e-6)
+    with pytest.raises(DynmanipError, match="single-direction"):
+        track(example2("d1").maximize_length([1.0, 0.0], [0.0, 1.0]), directions=[[1.0, 0.0]])
+    with pytest.raises(DimensionError, match="non-zero"):
+        track(problem, directions=[[0.0, 0.0]])
+
+
+def test_orientation_constraint_on_panda():
+    problem = panda_problem()
+    model, data = problem.robot.model, problem.robot.model.createData()
+    pin.framesForwardKinematics(model, data, problem.reference)
+    hand = model.getFrameId("panda_hand")
+    rotation = data.oMf[hand].rotation.copy()
+    problem.orient(rotation)
+    start = objective_value(problem, problem.reference)
+    result = optimize_configuration(problem, starts=4)
+    assert result.success, result.message
+    assert result.value >= start
+    pin.framesForwardKinematics(model, data, result.q)
+    np.testing.assert_allclose(data.oMf[hand].rotation, rotation, atol=1e-8)
+    np.testing.assert_allclose(data.oMf[hand].translation, problem.target, atol=1e-8)
+    with pytest.raises(DimensionError, match="rotation matrix"):
+        problem.orient(2 * np.eye(3))

@@ -120,3 +120,28 @@ def test_bad_specs(tmp_path):
     spec = SweepSpec(**SPEC)
     with pytest.raises(SweepError, match=r"\.nc or \.zarr"):
         run_sweep(spec, tmp_path / "out.csv", progress=False)
+
+
+def test_configuration_grid(tmp_path):
+    """Metrics over a configuration grid: the grid's best d along 60° at unit links is at most
+    the optimum of Example II without the position constraint, and grows with τmax linearly."""
+    spec = SweepSpec(
+        factory="problems:planar_rrr_design",
+        parameters={"torque_limit": [0.5, 1.0]},
+        compute={
+            "kind": "metrics",
+            "point": "tip",
+            "axes": "xy",
+            "direction": [0.5, 0.8660254037844386],
+            "configurations": {"grid": 9},
+        },
+    )
+    ds = run_sweep(spec, tmp_path / "grid.nc", workers=1, progress=False)
+    best = ds["length_max"].values
+    assert best[1] == pytest.approx(2 * best[0], rel=1e-12)
+    assert best[0] > 3.1755  # the free optimum beats the one with the tip held at (0.5, 1.5)
+    with pytest.raises(SweepError, match="grid"):
+        from optimizer.sweep import _configurations
+        from problems import planar_quadruped
+
+        _configurations(planar_quadruped(), {"grid": 3}, 0)
