@@ -126,6 +126,19 @@ def _problem(args):
 
     from .problem import Problem
 
+    if args.problem is None:  # built from flags
+        if args.robot is None or args.point is None or args.direction is None:
+            raise DynmanipError("give a problem file or name, or --robot, --point and --direction")
+        robot = _load_robot(args.robot)
+        problem = Problem(
+            robot, robot.point(args.point, args.axes), _weighting(args), robot_name=args.robot
+        )
+        if args.q is not None:
+            problem.start_from(args.q)
+        problem.maximize_length(args.direction)
+        if args.target is not None:
+            problem.reach(args.target)
+        return problem
     if args.problem in PROBLEMS:
         return PROBLEMS[args.problem]()
     return Problem.load(args.problem)
@@ -242,6 +255,16 @@ def cmd_sweep(args) -> int:
     return 0
 
 
+def _weighting_flags(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--weighting", choices=["torque", "acceleration"], default="torque")
+    p.add_argument("--norm", type=float, default=1.0, help="c of Wq = M/c² (acceleration)")
+    p.add_argument(
+        "--unit-normalization",
+        action="store_true",
+        help="k = 1 torque normalisation of the older literature",
+    )
+
+
 def parser() -> argparse.ArgumentParser:
     top = argparse.ArgumentParser(prog="dynmanip", description=__doc__.split("\n\n")[0])
     sub = top.add_subparsers(dest="command", required=True)
@@ -257,13 +280,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--q", type=float, nargs="+", help="configuration (default: a random one)")
     p.add_argument("--v", type=float, nargs="+", help="velocity (default zero)")
     p.add_argument("--direction", type=float, nargs="+", help="desired direction u")
-    p.add_argument("--weighting", choices=["torque", "acceleration"], default="torque")
-    p.add_argument("--norm", type=float, default=1.0, help="c of Wq = M/c² (acceleration)")
-    p.add_argument(
-        "--unit-normalization",
-        action="store_true",
-        help="k = 1 torque normalisation of the older literature",
-    )
+    _weighting_flags(p)
     p.add_argument("--polytope", action="store_true", help="also the exact polytope")
     p.set_defaults(run=cmd_metrics)
 
@@ -274,9 +291,17 @@ def parser() -> argparse.ArgumentParser:
         p = sub.add_parser(name, help=helptext)
         p.add_argument(
             "problem",
-            help="a problem file (.json/.toml) or a ready problem: "
-            "example2_d1, example2_d2, panda, solo12",
+            nargs="?",
+            help="a problem file (.json/.toml) or a ready problem: example2_d1, example2_d2, "
+            "panda, solo12; or build one with --robot, --point, --direction [--target]",
         )
+        p.add_argument("--robot")
+        p.add_argument("--point", help="a frame name or 'com'")
+        p.add_argument("--axes", default="xyz", help="task coordinates (default xyz)")
+        p.add_argument("--direction", type=float, nargs="+", help="maximise d along it")
+        p.add_argument("--target", type=float, nargs="+", help="hold the point here")
+        p.add_argument("--q", type=float, nargs="+", help="reference (first start)")
+        _weighting_flags(p)
         p.add_argument("--starts", type=int, default=16)
         p.set_defaults(run=run)
         if name == "optimize":

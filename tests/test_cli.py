@@ -148,3 +148,41 @@ def test_console_script_help():
     for argv in ([], ["optimize"], ["sweep"], ["reproduce"], ["metrics"], ["track"], ["robots"]):
         done = subprocess.run([exe, *argv, "--help"], capture_output=True, text=True)
         assert done.returncode == 0 and "usage: dynmanip" in done.stdout
+
+
+def test_optimize_from_flags(capsys):
+    code, out, _ = run(
+        capsys,
+        "optimize",
+        "--robot",
+        "planar_rrr",
+        "--point",
+        "tip",
+        "--axes",
+        "xy",
+        "--direction",
+        "0.5",
+        "0.8660254",
+        "--target",
+        "0.5",
+        "1.5",
+        "--weighting",
+        "acceleration",
+        "--q",
+        "1.5707963",
+        "0",
+        "0",
+    )
+    assert code == 0
+    assert json.loads(out)["value"] == pytest.approx(1.7778, abs=1e-3)
+    code, _, err = run(capsys, "optimize", "--robot", "planar_rrr")
+    assert code == EXIT_ERROR and "--direction" in err
+
+
+def test_plot_of_a_spatial_robot_projects_to_a_plane(tmp_path):
+    from optimizer.cli import _plot_result
+    from problems.optimization import PANDA_READY, panda_problem
+
+    path = tmp_path / "panda.png"
+    _plot_result(panda_problem(), PANDA_READY, path)
+    assert path.read_bytes()[:4] == b"\x89PNG" and path.stat().st_size > 10_000
