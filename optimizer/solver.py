@@ -175,7 +175,6 @@ class ConfigurationNLP:
             mu_init=1e-7,
         )
         self.warm_solver = ca.nlpsol("tracking", "ipopt", nlp, {"ipopt": warm, "print_time": 0})
-        self.objective = ca.Function("objective", [variables, params], [f])
         # Feasibility projection of a start: the closest tangent vector meeting the equalities.
         x_start = ca.SX.sym("x_start", nv)
         feasibility = {
