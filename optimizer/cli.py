@@ -169,13 +169,18 @@ def _plot_result(problem, q, path) -> None:
     from .ellipsoid import ellipsoid, state
     from .plotting import draw_direction, draw_ellipse, draw_robot
 
-    axes = "".join(a for a in problem.point.axes if a in "xyz")[:2] or "xy"
+    # The drawing plane: the two translational task axes the first direction uses most.
+    translational = [a for a in problem.point.axes if a in "xyz"] or ["x", "y"]
+    if len(translational) > 2 and problem.objective.directions:
+        u = dict(zip(problem.point.axes, problem.objective.directions[0], strict=True))
+        translational = sorted(sorted(translational, key=lambda a: -abs(u[a]))[:2])
+    axes = "".join(translational[:2])
     fig, (left, right) = plt.subplots(1, 2, figsize=(9, 4.5))
     e = ellipsoid(state(problem.robot, problem.point, q), problem.weighting)
     rows = [problem.point.axes.index(a) for a in axes]
     draw_ellipse(left, e.project(rows), color="k")
-    for u in problem.objective.directions:
-        draw_direction(left, e.center[rows], np.array(u)[rows], e.radii[0], color="tab:blue")
+    for u in problem.objective.directions:  # an arrow of length d (eq 33) along each direction
+        draw_direction(left, e.center[rows], np.array(u)[rows], e.length(u), color="tab:blue")
     left.set_aspect("equal")
     left.set_title("ellipsoid (task-acceleration space)")
     marker = problem.point.frame if problem.point.frame != "com" else None

@@ -50,11 +50,16 @@ def draw_region(ax, points: np.ndarray, **style) -> None:
 
 
 def draw_direction(ax, origin: Sequence[float], u: Sequence[float], length: float, **style):
-    u = np.asarray(u, dtype=float) / np.linalg.norm(u)
+    """An arrow along ``u`` (nothing when ``u`` has no component in the drawn plane)."""
+    norm = np.linalg.norm(u)
+    if norm < 1e-12:
+        return
+    u = np.asarray(u, dtype=float) / norm
     ax.annotate(
         "",
         xy=np.asarray(origin) + length * u,
         xytext=origin,
+        annotation_clip=False,
         arrowprops={"arrowstyle": "->", **style},
     )
 
