@@ -115,7 +115,11 @@ def test_eq27_invariant_to_factorization(seed, data):
     assert Jqc.shape[1] == 3 < s.robot.k  # contacts make Jq lose rank (7 dof, 4 held coords)
     np.testing.assert_allclose(Jqc @ Jqr, Jq, atol=1e-10 * np.abs(Jq).max())
     rng = np.random.default_rng(data.draw(seeds))
-    R = rng.normal(size=(3, 3)) + 3 * np.eye(3)
+    # Any full-rank R; built well conditioned (singular values in [0.5, 2]) so that rounding,
+    # amplified by cond(R)², stays far below the tolerance.
+    U_, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    V_, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    R = U_ @ np.diag(rng.uniform(0.5, 2.0, 3)) @ V_
     J, M = s.quantities.J.full(), s.quantities.M.full()
     A = reduced_manipulability_matrix(ca.DM(J), ca.DM(Jqc), ca.DM(M)).full()
     A_R = reduced_manipulability_matrix(ca.DM(J), ca.DM(Jqc @ R), ca.DM(M)).full()
