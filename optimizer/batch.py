@@ -63,10 +63,8 @@ def metric_function(
     m = torque_mapping(x)
     reduction = None
     if isinstance(weighting, AccelerationBounds):
-        from .ellipsoid import state
-
-        Jq = state(robot, point, robot.random_configuration(np.random.default_rng(0))).mapping.Jq
-        reduction = weighting.reduction(Jq.full())
+        q0 = robot.random_configuration(np.random.default_rng(0))
+        reduction = weighting.reduction_at(robot, point, q0)
     if metric == "torque_norm":
         Wi = identity_weighting(robot).torque_weight_inverse(robot, x, m)
         tau = metrics.minimum_torques(m.Jp, Wi, u / ca.norm_2(u))

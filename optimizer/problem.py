@@ -15,7 +15,7 @@ import tomli_w
 from .documents import read_document
 from .ellipsoid import unit_direction
 from .exceptions import DimensionError, LimitError, ProblemError
-from .robot import COM, PointOfInterest, Robot
+from .robot import COM, PointOfInterest, Robot, bounded
 from .weighting import AccelerationBounds, TorqueBounds, Weighting
 
 OBJECTIVES = ("length", "projection", "volume")
@@ -241,4 +241,4 @@ class Problem:
 
 def _finite(x: np.ndarray) -> list[float | str]:
     """JSON/TOML have no infinity: unbounded limits are written as "inf"/"-inf"."""
-    return [float(v) if abs(v) < 1e10 else ("inf" if v > 0 else "-inf") for v in x]
+    return [float(v) if bounded(v) else ("inf" if v > 0 else "-inf") for v in x]

@@ -16,7 +16,14 @@ from .exceptions import DimensionError, FrameError, LimitError, ModelError
 #: Rows of a 6-D frame quantity (linear first, as the bridge returns them).
 AXES = {"x": 0, "y": 1, "z": 2, "rx": 3, "ry": 4, "rz": 5}
 COM = "com"
+#: Limits at or beyond this magnitude mean "unbounded" (pinocchio stores ±max-float for them).
+UNBOUNDED = 1e10
 _FLOATING = {"JointModelFreeFlyer", "JointModelPlanar"}
+
+
+def bounded(limits: np.ndarray) -> np.ndarray:
+    """Which entries of ``limits`` are real bounds (below :data:`UNBOUNDED` in magnitude)."""
+    return np.abs(np.asarray(limits, dtype=float)) < UNBOUNDED
 
 
 def _axes(axes: str | Sequence[str], allowed: Sequence[str]) -> tuple[str, ...]:
@@ -244,9 +251,9 @@ class Robot:
 
     def random_configurations(self, rng: np.random.Generator, count: int) -> np.ndarray:
         """``count × nq`` configurations drawn uniformly within the joint limits; unbounded
-        coordinates (|limit| ≥ 1e10) are drawn in [−1, 1], orientations uniformly."""
-        lower = np.where(np.abs(self.lower) < 1e10, self.lower, -1.0)
-        upper = np.where(np.abs(self.upper) < 1e10, self.upper, 1.0)
+        coordinates (see :func:`bounded`) are drawn in [−1, 1], orientations uniformly."""
+        lower = np.where(bounded(self.lower), self.lower, -1.0)
+        upper = np.where(bounded(self.upper), self.upper, 1.0)
         Q = np.tile(pin.neutral(self.model), (count, 1))
         for joint in self.model.joints[1:]:
             a, kind = joint.idx_q, joint.shortname()

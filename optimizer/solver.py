@@ -21,6 +21,7 @@ from .exceptions import DynmanipError, WeightingError
 from .mapping import torque_mapping
 from .problem import Problem
 from .quantities import evaluate
+from .robot import bounded
 from .weighting import AccelerationBounds, TorqueBounds, identity_weighting
 
 #: IPOPT's words, in plain ones.
@@ -143,8 +144,7 @@ class ConfigurationNLP:
         m = torque_mapping(xq)
         reduction = None
         if isinstance(p.weighting, AccelerationBounds):
-            s0 = state(robot, p.point, p.reference)
-            reduction = p.weighting.reduction(s0.mapping.Jq.full())
+            reduction = p.weighting.reduction_at(robot, p.point, p.reference)
         A = p.weighting.manipulability_matrix(robot, xq, m, reduction)
         inequalities = []
         kind = p.objective.kind
@@ -208,7 +208,7 @@ class ConfigurationNLP:
                 slice(joint.idx_v, joint.idx_v + joint.nv),
             )
             lower, upper = p.lower[iq], p.upper[iq]
-            finite = (np.abs(lower) < 1e10) & (np.abs(upper) < 1e10)
+            finite = bounded(lower) & bounded(upper)
             lbx[iv] = np.where(finite, lower - q_ref[iq], -np.inf)
             ubx[iv] = np.where(finite, upper - q_ref[iq], np.inf)
         return (
@@ -248,7 +248,7 @@ def _sample_starts(problem: Problem, count: int, rng: np.random.Generator) -> li
                 continue
             if joint.nq == joint.nv:
                 lower, upper = problem.lower[iq], problem.upper[iq]
-                finite = (np.abs(lower) < 1e10) & (np.abs(upper) < 1e10)
+                finite = bounded(lower) & bounded(upper)
                 centre = q[iq]
                 if robot.has_floating_base:  # stay near the stance: contacts must be reachable
                     draw = centre + rng.normal(scale=0.3, size=joint.nq)
@@ -304,11 +304,6 @@ class _Runner:
         lbx, ubx = nlp.bounds(q_ref)
         lbg, ubg = nlp.constraint_bounds()
         x0 = np.zeros(nlp.nv + nlp.n_t)
-        if nlp.n_t:  # the epigraph variable starts at the objective's value
-            logs = [
-                float(self._log_length(q_ref, directions[:, i])) for i in range(directions.shape[1])
-            ]
-            x0[-1] = max(logs)
         args = {"x0": x0, "p": params, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
         solver = nlp.solver
         if warm is not None and warm._dual is not None:
@@ -316,6 +311,8 @@ class _Runner:
             if nlp.n_t:
                 x0[-1] = epigraph
             solver = nlp.warm_solver
+        elif nlp.n_t:  # the epigraph variable t = max ½ log(uᵀA⁻¹u) = −log(min d) at the start
+            x0[-1] = -np.log(max(objective_value(self.problem, q_ref, directions), 1e-300))
         sol = solver(**args)
         stats = solver.stats()
         x = sol["x"].full().ravel()
@@ -324,11 +321,6 @@ class _Runner:
         violation = nlp.violation(g)
         dual = (sol["lam_x"].full().ravel(), sol["lam_g"].full().ravel(), x[-1] if nlp.n_t else 0.0)
         return q, stats, violation, dual
-
-    def _log_length(self, q, u):
-        s = state(self.problem.robot, self.problem.point, q)
-        e = numeric_ellipsoid(s, self.problem.weighting)
-        return -np.log(max(e.length(u), 1e-300))
 
 
 def objective_value(problem: Problem, q: np.ndarray, directions: np.ndarray | None = None) -> float:

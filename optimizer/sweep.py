@@ -22,6 +22,7 @@ import numpy as np
 
 from .documents import read_document
 from .exceptions import DynmanipError
+from .robot import bounded
 
 STATISTICS = ("max", "mean", "min")
 
@@ -112,8 +113,7 @@ def _configurations(robot, spec, seed: int) -> np.ndarray:
     (fixed-base robots with bounded joints)."""
     if isinstance(spec, dict):
         n = int(spec.get("grid", 0))
-        bounded = (np.abs(robot.lower) < 1e10) & (np.abs(robot.upper) < 1e10)
-        if n < 2 or robot.nq != robot.nv or not bounded.all():
+        if n < 2 or robot.nq != robot.nv or not (bounded(robot.lower) & bounded(robot.upper)).all():
             raise SweepError("a configuration grid needs grid ≥ 2 and bounded joints (nq = nv)")
         axes = [np.linspace(lo, hi, n) for lo, hi in zip(robot.lower, robot.upper, strict=True)]
         return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, robot.nq)

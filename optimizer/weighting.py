@@ -12,10 +12,10 @@ import casadi as ca
 import numpy as np
 
 from .exceptions import DimensionError, WeightingError
-from .mapping import Mapping
+from .mapping import Mapping, torque_mapping
 from .metrics import manipulability_matrix, reduced_manipulability_matrix
-from .quantities import Matrix, Quantities, to_numpy
-from .robot import Robot
+from .quantities import Matrix, Quantities, evaluate, to_numpy
+from .robot import PointOfInterest, Robot
 
 #: Singular values below this fraction of the largest count as zero (rank of ``Jq``).
 RANK_TOLERANCE = 1e-9
@@ -144,6 +144,11 @@ class AccelerationBounds(Weighting):
         configuration where ``Jq`` was evaluated: it is smooth in q, so the optimiser can use it."""
         _, Jqr = full_rank_factorization(Jq)
         return None if Jqr.shape[0] == Jq.shape[1] else Jqr.T
+
+    def reduction_at(self, robot: Robot, point: PointOfInterest, q: np.ndarray):
+        """:meth:`reduction` of ``Jq`` evaluated at the configuration ``q`` (zero velocity)."""
+        x = evaluate(robot, point, ca.DM(q), ca.DM.zeros(robot.nv))
+        return self.reduction(to_numpy(torque_mapping(x).Jq))
 
     def manipulability_matrix(
         self, robot: Robot, x: Quantities, m: Mapping, reduction: np.ndarray | None = None
