@@ -16,7 +16,7 @@ import pinocchio as pin
 from scipy.optimize import minimize
 
 from optimizer import optimize_configuration, track
-from optimizer.solver import _sample_starts
+from optimizer.solver import _starts
 from problems.optimization import example2
 
 GLOBAL = {"d1": 3.1755, "d2": 1.7778}
@@ -75,7 +75,7 @@ def main() -> None:
             ours = optimize_configuration(problem, starts=args.starts, seed=seed)
             ours_t += time.perf_counter() - t0
             ours_ok += abs(ours.value - GLOBAL[metric]) < 1e-3
-            starts = _sample_starts(problem, args.starts, np.random.default_rng(seed))
+            starts = list(_starts(problem, args.starts, np.random.default_rng(seed)))
             t0 = time.perf_counter()
             theirs = slsqp_multistart(problem, metric, starts)
             theirs_t += time.perf_counter() - t0

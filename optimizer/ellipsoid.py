@@ -9,25 +9,37 @@ import casadi as ca
 import numpy as np
 
 from . import metrics
-from .exceptions import DimensionError
+from .exceptions import DimensionError, SingularError
 from .mapping import Mapping, torque_mapping
 from .quantities import Quantities, evaluate, to_numpy
 from .robot import PointOfInterest, Robot
+from .validate import check_finite, unit_vector
 from .weighting import TorqueBounds, Weighting
 
 #: Eigenvalues of A below this fraction of the largest make the ellipsoid singular (flat).
 SINGULAR_TOLERANCE = 1e-10
+#: A direction lies in a flat ellipsoid's span when its unit vector has a component below this
+#: off the span; off the span the length is 0 (no acceleration along it is possible).
+SPAN_TOLERANCE = 1e-8
 
 
-def unit_direction(u: Sequence[float], m: int) -> np.ndarray:
+def unit_direction(u: Sequence[float], m: int, field: str = "direction") -> np.ndarray:
     """``u/|u|`` for a task direction of size ``m``, or :class:`DimensionError`."""
-    u = np.asarray(u, dtype=float).ravel()
-    if u.shape != (m,):
-        raise DimensionError(f"the direction must have {m} entries (the task axes), got {u.size}")
-    norm = np.linalg.norm(u)
-    if not np.isfinite(norm) or norm == 0:
-        raise DimensionError(f"the direction must be a non-zero finite vector, got {u}")
-    return u / norm
+    return unit_vector(u, field, m)
+
+
+def span(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(λ, V)``: the eigenvalues of ``A`` above :data:`SINGULAR_TOLERANCE` (relative) and their
+    unit eigenvectors as columns: the subspace a flat ellipsoid spans."""
+    eig, vectors = np.linalg.eigh(A)
+    keep = eig > SINGULAR_TOLERANCE * max(eig[-1], 0.0) if eig[-1] > 0 else np.zeros(eig.size, bool)
+    return eig[keep], vectors[:, keep]
+
+
+def in_span(A: np.ndarray, u: np.ndarray) -> bool:
+    """Whether the unit direction ``u`` lies in the span of ``A`` (see :data:`SPAN_TOLERANCE`)."""
+    _, V = span(A)
+    return bool(np.linalg.norm(u - V @ (V.T @ u)) <= SPAN_TOLERANCE)
 
 
 @dataclass(frozen=True)
@@ -63,9 +75,16 @@ class Ellipsoid:
         return 0.0 if self.singular else float(np.sqrt(np.linalg.det(self.A)))
 
     def length(self, u: Sequence[float]) -> float:
-        """``d`` along ``u`` (eq 33); 0 when the ellipsoid is singular (see :attr:`singular`)."""
+        """``d`` along ``u`` (eq 33). A flat (singular) ellipsoid has, along a direction in its
+        span, its extent ``(uᵀ A⁺ u)^(−1/2)`` (``A⁺`` the pseudo-inverse on the span), and 0
+        along any other direction (see :data:`SPAN_TOLERANCE`)."""
         u = unit_direction(u, self.dimension)
-        return 0.0 if self.singular else float(metrics.length(ca.DM(self.A), ca.DM(u)))
+        if not self.singular:
+            return float(metrics.length(ca.DM(self.A), ca.DM(u)))
+        eig, V = span(self.A)
+        if eig.size == 0 or not in_span(self.A, u):
+            return 0.0
+        return float(1.0 / np.sqrt(np.sum((V.T @ u) ** 2 / eig)))
 
     def projection(self, u: Sequence[float]) -> float:
         """``s`` along ``u`` (eq 35)."""
@@ -105,17 +124,32 @@ class State:
 
 
 def state(robot: Robot, point: PointOfInterest, q, v=None) -> State:
-    """Evaluate eqs 1–13 numerically at ``(q, v)`` (``v`` defaults to zero)."""
+    """Evaluate eqs 1–13 numerically at ``(q, v)`` (``v`` defaults to zero).
+
+    Raises :class:`~optimizer.exceptions.ModelError` naming the contact when the contacts are
+    rank deficient at ``q`` or one of them holds the point of interest, and
+    :class:`~optimizer.exceptions.NumericalError` when a quantity overflows."""
+    if not isinstance(robot, Robot) or not isinstance(point, PointOfInterest):
+        raise DimensionError("give a Robot and a point of interest from robot.point(frame, axes)")
     q, v = robot.check_configuration(q, v)
     robot.point(point.frame, point.axes)  # checks the frame exists in this robot
+    robot.check_contacts(q, point)
     x = evaluate(robot, point, ca.DM(q), ca.DM(v))
-    return State(robot, point, q, v, x, torque_mapping(x))
+    m = torque_mapping(x)
+    check_finite({"M": x.M, "h": x.h, "Jp": m.Jp, "p̈vg": m.pdd_vg}, "the state")
+    return State(robot, point, q, v, x, m)
 
 
 def ellipsoid(s: State, weighting: Weighting | None = None) -> Ellipsoid:
     """The dynamic manipulability ellipsoid (eq 17 or 27) at a :class:`State`."""
     weighting = TorqueBounds() if weighting is None else weighting
+    if not isinstance(weighting, Weighting):
+        raise DimensionError(
+            f"weighting: give TorqueBounds(), AccelerationBounds() or TorqueWeighting(W), got "
+            f"{weighting!r}"
+        )
     A = to_numpy(weighting.manipulability_matrix(s.robot, s.quantities, s.mapping))
+    check_finite({"A": A}, "the ellipsoid")
     return Ellipsoid(center=to_numpy(s.mapping.pdd_vg).ravel(), A=0.5 * (A + A.T))
 
 
@@ -142,13 +176,23 @@ def minimum_torques(s: State, u: Sequence[float], weighting: Weighting) -> Minim
     ``‖τ‖_M⁻¹`` of Table 2 (``Jqᵀ M Jq = M⁻¹`` for a fully actuated robot without contacts)."""
     u = unit_direction(u, s.mapping.Jp.shape[0])
     Wtau_inv = weighting.torque_weight_inverse(s.robot, s.quantities, s.mapping)
-    tau = metrics.minimum_torques(s.mapping.Jp, Wtau_inv, ca.DM(u))
-    norm = float(np.sqrt(float(ca.dot(tau, ca.solve(Wtau_inv, tau)))))
-    return MinimumTorques(
-        torques=to_numpy(tau).ravel(),
-        joint_accelerations=to_numpy(ca.mtimes(s.mapping.Jq, tau)).ravel(),
-        norm=norm,
-    )
+    Jp = s.mapping.Jp
+    A = to_numpy(metrics.manipulability_matrix(Jp, Wtau_inv))
+    if not Ellipsoid(np.zeros(len(u)), 0.5 * (A + A.T)).singular:
+        tau = to_numpy(metrics.minimum_torques(Jp, Wtau_inv, ca.DM(u))).ravel()
+    elif in_span(A, u):  # eq 16 on the span: (Jp Wτ⁻¹ Jpᵀ)⁻¹ becomes the pseudo-inverse
+        eig, V = span(A)
+        tau = to_numpy(Wtau_inv) @ to_numpy(Jp).T @ (V @ ((V.T @ u) / eig))
+    else:
+        raise SingularError(
+            f"direction: no torque accelerates {s.point.frame!r} along {np.round(u, 6).tolist()} "
+            "at this configuration (the ellipsoid is flat and the direction is off its span): "
+            "choose a direction in its span or another configuration"
+        )
+    norm = float(np.sqrt(tau @ np.linalg.solve(to_numpy(Wtau_inv), tau)))
+    qdd = to_numpy(s.mapping.Jq) @ tau
+    check_finite({"τ": tau, "q̈": qdd}, "the minimum torques")
+    return MinimumTorques(torques=tau, joint_accelerations=qdd, norm=norm)
 
 
 def manipulability_function(

@@ -3,9 +3,10 @@ is built: a robot, a point of interest, a weighting, an objective and constraint
 
 from __future__ import annotations
 
+import contextlib
 import json
 import pathlib
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -13,9 +14,10 @@ import pinocchio as pin
 import tomli_w
 
 from .documents import read_document
-from .ellipsoid import unit_direction
-from .exceptions import DimensionError, LimitError, ProblemError
-from .robot import COM, PointOfInterest, Robot, bounded
+from .exceptions import DimensionError, InputError, LimitError, ProblemError
+from .robot import COM, PointOfInterest, Robot, bounded, check_limits
+from .schema import ProblemBodyDoc, ProblemDoc, TorqueBoundsDoc, parse
+from .validate import MAX_DIRECTIONS, rotation_matrix, unit_vector, vector
 from .weighting import AccelerationBounds, TorqueBounds, Weighting
 
 OBJECTIVES = ("length", "projection", "volume")
@@ -51,11 +53,38 @@ class Problem:
     nlp: object | None = field(default=None, repr=False, compare=False)
 
     def __post_init__(self) -> None:
+        if not isinstance(self.robot, Robot):
+            raise ProblemError(f"robot: give a Robot, got {type(self.robot).__name__}")
+        if not isinstance(self.point, PointOfInterest):
+            raise ProblemError(
+                f"point: give a PointOfInterest, e.g. robot.point('tip', 'xy'), got {self.point!r}"
+            )
+        if not isinstance(self.weighting, Weighting):
+            raise ProblemError(
+                "weighting: give TorqueBounds(), AccelerationBounds() or TorqueWeighting(W), got "
+                f"{self.weighting!r}"
+            )
         self.robot.point(self.point.frame, self.point.axes)
         self.lower = self.robot.lower.copy() if self.lower is None else self.lower
         self.upper = self.robot.upper.copy() if self.upper is None else self.upper
-        if self.reference is None:
-            self.reference = pin.neutral(self.robot.model)
+        self._default_reference = self.reference is None
+        if self._default_reference:
+            self.reference = self._inside_limits(pin.neutral(self.robot.model))
+        else:
+            self.start_from(self.reference)
+
+    def _inside_limits(self, q: np.ndarray) -> np.ndarray:
+        """``q`` with its Euclidean coordinates clipped into the joint limits."""
+        q = q.copy()
+        for joint in self.robot.model.joints[1:]:
+            if joint.nq == joint.nv:
+                iq = slice(joint.idx_q, joint.idx_q + joint.nq)
+                q[iq] = np.clip(q[iq], self.lower[iq], self.upper[iq])
+        return q
+
+    def _changed(self) -> Problem:
+        self.nlp = None
+        return self
 
     @property
     def task_dimension(self) -> int:
@@ -64,79 +93,91 @@ class Problem:
     # -- objectives -----------------------------------------------------------------------------
     def maximize_length(self, *directions: Sequence[float]) -> Problem:
         """Maximise d along a direction (eq 33), or the smallest d over several (max-min)."""
-        if not directions:
-            raise ProblemError("maximize_length needs at least one direction")
-        units = tuple(tuple(unit_direction(u, self.task_dimension)) for u in directions)
+        if not 1 <= len(directions) <= MAX_DIRECTIONS:
+            raise ProblemError(
+                f"directions: give 1 to {MAX_DIRECTIONS} directions, got {len(directions)}"
+            )
+        units = tuple(
+            tuple(unit_vector(u, f"directions[{i}]", self.task_dimension))
+            for i, u in enumerate(directions)
+        )
         self.objective = Objective("length", units)
-        self.nlp = None
-        return self
+        return self._changed()
 
     def maximize_projection(self, direction: Sequence[float]) -> Problem:
         """Maximise s along ``direction`` (eq 35)."""
-        self.objective = Objective(
-            "projection", (tuple(unit_direction(direction, self.task_dimension)),)
-        )
-        self.nlp = None
-        return self
+        u = unit_vector(direction, "direction", self.task_dimension)
+        self.objective = Objective("projection", (tuple(u),))
+        return self._changed()
 
     def maximize_volume(self) -> Problem:
         """Maximise √det A (§4)."""
         self.objective = Objective("volume", ())
-        self.nlp = None
-        return self
+        return self._changed()
 
     # -- constraints ----------------------------------------------------------------------------
     def limit_joints(self, lower: Sequence[float], upper: Sequence[float]) -> Problem:
-        """Override the robot's joint position limits (nq values each)."""
-        lower = np.asarray(lower, dtype=float).ravel()
-        upper = np.asarray(upper, dtype=float).ravel()
-        if lower.shape != (self.robot.nq,) or upper.shape != (self.robot.nq,):
-            raise DimensionError(f"joint limits need {self.robot.nq} values each")
-        if np.any(np.isnan(lower)) or np.any(np.isnan(upper)) or np.any(lower > upper):
-            raise LimitError(
-                f"lower joint limit above upper at {np.flatnonzero(~(lower <= upper))}"
-            )
-        self.lower, self.upper = lower, upper
-        self.nlp = None
-        return self
+        """Override the robot's joint position limits (nq values each; ±inf leaves a side
+        unbounded). A one-sided limit is kept as a bound."""
+        nq = self.robot.nq
+        lower = vector(lower, "joint_limits.lower", nq, finite=False, magnitude=None)
+        upper = vector(upper, "joint_limits.upper", nq, finite=False, magnitude=None)
+        self.lower, self.upper = check_limits(lower, upper, "joint_limits")
+        if self._default_reference:
+            self.reference = self._inside_limits(self.reference)
+        else:
+            self.start_from(self.reference)
+        return self._changed()
 
     def reach(self, position: Sequence[float], axes: str | Sequence[str] | None = None) -> Problem:
         """Hold the point at ``position`` on its translational task axes (or the given ones)."""
-        names = tuple(a for a in self.point.axes if a in "xyz") if axes is None else tuple(axes)
-        if not names or any(a not in ("x", "y", "z") for a in names):
-            raise DimensionError(f"position axes must be among x, y, z, got {axes!r}")
-        position = np.asarray(position, dtype=float).ravel()
-        if position.shape != (len(names),) or not np.all(np.isfinite(position)):
-            raise DimensionError(f"the target needs {len(names)} finite values for axes {names}")
-        self.target, self.target_axes = position, names
-        self.nlp = None
-        return self
+        if axes is None:
+            names = tuple(a for a in self.point.axes if a in "xyz")
+        elif isinstance(axes, str) and all(a in "xyz" for a in axes):
+            names = tuple(axes)
+        elif not isinstance(axes, str) and all(isinstance(a, str) for a in axes):
+            names = tuple(axes)
+        else:
+            names = ()
+        if not names or any(a not in ("x", "y", "z") for a in names) or len(set(names)) != len(
+            names
+        ):
+            raise DimensionError(
+                f"position.axes: give distinct axes among x, y, z (e.g. 'xy'), got {axes!r}"
+            )
+        self.target = vector(position, "position.target", len(names))
+        self.target_axes = names
+        return self._changed()
 
     def orient(self, rotation: np.ndarray) -> Problem:
         """Hold the point's frame at the rotation matrix ``rotation`` as well."""
-        R = np.asarray(rotation, dtype=float)
         if self.point.frame == COM:
-            raise ProblemError("the centre of mass has no orientation")
-        if R.shape != (3, 3) or not np.allclose(R.T @ R, np.eye(3), atol=1e-9):
-            raise DimensionError("the orientation must be a 3×3 rotation matrix")
-        self.orientation = R
-        self.nlp = None
-        return self
+            raise ProblemError("orientation: the centre of mass has no orientation")
+        self.orientation = rotation_matrix(rotation, "orientation")
+        return self._changed()
 
     def hold_contacts(self, q: Sequence[float] | None = None) -> Problem:
         """Keep every contact of the robot where it is at ``q`` (default the reference)."""
         if not self.robot.contacts:
-            raise ProblemError(f"robot {self.robot.name!r} has no contacts to hold")
+            raise ProblemError(f"hold_contacts: robot {self.robot.name!r} has no contacts to hold")
         q = self.reference if q is None else q
-        self.hold, _ = self.robot.check_configuration(q)
-        self.nlp = None
-        return self
+        self.hold, _ = self.robot.check_configuration(q, field="hold_contacts")
+        return self._changed()
 
     def start_from(self, q: Sequence[float]) -> Problem:
-        """The reference configuration: first start, and the tangent-space origin."""
-        self.reference, _ = self.robot.check_configuration(q)
-        self.nlp = None
-        return self
+        """The reference configuration: first start, and the tangent-space origin. It must lie
+        within the joint limits."""
+        q, _ = self.robot.check_configuration(q, field="reference")
+        outside = np.flatnonzero((q < self.lower) | (q > self.upper))
+        if outside.size:
+            raise LimitError(
+                f"reference: coordinates {outside.tolist()} ({q[outside].tolist()}) lie outside "
+                f"the joint limits [{self.lower[outside].tolist()}, {self.upper[outside].tolist()}]"
+                ": give a start inside them"
+            )
+        self.reference = q
+        self._default_reference = False
+        return self._changed()
 
     # -- serialisation --------------------------------------------------------------------------
     def to_dict(self) -> dict:
@@ -174,52 +215,48 @@ class Problem:
         return data
 
     @classmethod
-    def from_dict(cls, data: dict, robots: dict[str, Callable[[], Robot]] | None = None) -> Problem:
-        """Rebuild a problem; ``robots`` maps names to factories (default the ready robots)."""
-        if robots is None:
-            from problems import ROBOTS
+    def from_dict(cls, data: dict, robots: Mapping[str, Callable[[], Robot]]) -> Problem:
+        """Build a problem from a document (see :class:`~optimizer.schema.ProblemDoc`); the
+        ``robot`` name is looked up in ``robots``, the registry the application hands in (names
+        to factories). Errors name the document's field."""
+        doc = parse(ProblemDoc, data, "problem document")
+        if doc.robot not in robots:
+            raise ProblemError(f"robot: unknown robot {doc.robot!r}; give one of {sorted(robots)}")
+        return cls.from_document(doc, robots[doc.robot](), robot_name=doc.robot)
 
-            robots = ROBOTS
-        try:
-            name = data["robot"]
-            if name not in robots:
-                raise ProblemError(f"unknown robot {name!r}; ready robots: {sorted(robots)}")
-            robot = robots[name]()
-            point = robot.point(data["point"]["frame"], data["point"].get("axes", "xyz"))
-            w = data.get("weighting", {"type": "torque_bounds"})
-            if w["type"] == "torque_bounds":
-                limits = tuple(w["limits"]) if "limits" in w else None
-                weighting: Weighting = TorqueBounds(limits, w.get("per_actuator", True))
-            elif w["type"] == "acceleration_bounds":
-                weighting = AccelerationBounds(norm=w.get("norm", 1.0))
+    @classmethod
+    def from_document(
+        cls, doc: ProblemBodyDoc, robot: Robot, robot_name: str | None = None
+    ) -> Problem:
+        """Build a problem on ``robot`` from a validated document body."""
+        with _field("point"):
+            point = robot.point(doc.point.frame, doc.point.axes)
+        w = doc.weighting
+        with _field("weighting"):
+            if isinstance(w, TorqueBoundsDoc):
+                weighting: Weighting = TorqueBounds(w.limits, w.per_actuator)
+                weighting.limits_of(robot)
             else:
-                raise ProblemError(f"unknown weighting type {w['type']!r}")
-            problem = cls(robot, point, weighting, robot_name=name)
-            if "reference" in data:
-                problem.start_from(data["reference"])
-            objective = data.get("objective", {"type": "length"})
-            kind, directions = objective["type"], objective.get("directions", [])
-            if kind == "length":
-                problem.maximize_length(*directions)
-            elif kind == "projection":
-                problem.maximize_projection(directions[0])
-            elif kind == "volume":
+                weighting = AccelerationBounds(norm=w.norm)
+        problem = cls(robot, point, weighting, robot_name=robot_name)
+        if doc.joint_limits is not None:
+            problem.limit_joints(*doc.joint_limits.arrays())
+        if doc.reference is not None:
+            problem.start_from(doc.reference)
+        objective = doc.objective
+        with _field("objective"):
+            if objective.type == "length":
+                problem.maximize_length(*objective.directions)
+            elif objective.type == "projection":
+                problem.maximize_projection(objective.directions[0])
+            else:
                 problem.maximize_volume()
-            else:
-                raise ProblemError(f"unknown objective {kind!r}; choose one of {OBJECTIVES}")
-            if "joint_limits" in data:
-                limits = data["joint_limits"]
-                problem.limit_joints(
-                    [float(v) for v in limits["lower"]], [float(v) for v in limits["upper"]]
-                )
-            if "position" in data:
-                problem.reach(data["position"]["target"], data["position"].get("axes"))
-            if "orientation" in data:
-                problem.orient(np.array(data["orientation"]))
-            if "hold_contacts" in data:
-                problem.hold_contacts(data["hold_contacts"])
-        except (KeyError, IndexError, TypeError) as error:
-            raise ProblemError(f"malformed problem description: {error!r}") from error
+        if doc.position is not None:
+            problem.reach(doc.position.target, doc.position.axes)
+        if doc.orientation is not None:
+            problem.orient(np.array(doc.orientation))
+        if doc.hold_contacts is not None:
+            problem.hold_contacts(doc.hold_contacts)
         return problem
 
     def save(self, path: str | pathlib.Path) -> pathlib.Path:
@@ -234,9 +271,22 @@ class Problem:
         return path
 
     @classmethod
-    def load(cls, path: str | pathlib.Path) -> Problem:
-        """Read a problem written by :meth:`save` (or by hand)."""
-        return cls.from_dict(read_document(path, ProblemError, "problem file"))
+    def load(cls, path: str | pathlib.Path, robots: Mapping[str, Callable[[], Robot]]) -> Problem:
+        """Read a problem written by :meth:`save` (or by hand); ``robots`` as in
+        :meth:`from_dict`."""
+        return cls.from_dict(read_document(path, ProblemError, "problem file"), robots)
+
+
+@contextlib.contextmanager
+def _field(name: str):
+    """Prefix the message of an input error raised inside with the document field ``name``."""
+    try:
+        yield
+    except InputError as error:
+        message = str(error)
+        if not message.startswith(name):
+            raise type(error)(f"{name}: {message}") from None
+        raise
 
 
 def _finite(x: np.ndarray) -> list[float | str]:

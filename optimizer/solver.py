@@ -1,28 +1,22 @@
-"""``optimize_configuration``: the problem as a smooth NLP on CasADi expressions of the bridge's
-symbolic A(q), solved by IPOPT with exact first and second derivatives, from several starts.
-
-The decision variable is a tangent vector ``x`` at a reference configuration, ``q = q_ref ⊕ x``
-(pinocchio's ``integrate``): free-flyer quaternions stay normalised, nothing is clamped. Maximising
-``d`` is minimising ``½ log(uᵀ A⁻¹ u)`` (eq 33), ``s`` is ``−½ log(uᵀ A u)`` (eq 35), the volume
-``−½ log det A``; the worst case over several directions takes the epigraph form
-``min t  s.t.  ½ log(u_iᵀ A⁻¹ u_i) ≤ t``. Logarithms make the objective scale-free."""
+"""``optimize_configuration`` and ``track``: the problem's NLP (:mod:`optimizer.nlp`) solved by
+IPOPT from several starts, each result checked independently (:mod:`optimizer.verify`) before it
+is called optimal."""
 
 from __future__ import annotations
 
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 
-import casadi as ca
 import numpy as np
 
-from .ellipsoid import ellipsoid as numeric_ellipsoid
-from .ellipsoid import minimum_torques, state, unit_direction
-from .exceptions import DynmanipError, WeightingError
-from .mapping import torque_mapping
+from .exceptions import DimensionError, ProblemError
+from .nlp import ConfigurationNLP
+from .objective import check_objective, configuration_metrics, objective_value
 from .problem import Problem
-from .quantities import evaluate
 from .robot import bounded
-from .weighting import AccelerationBounds, TorqueBounds, identity_weighting
+from .validate import MAX_SEED, MAX_STARTS, MAX_TRACK_STEPS, integer, real_array, vector
+from .verify import residuals, verify
 
 #: IPOPT's words, in plain ones.
 STATUS = {
@@ -34,17 +28,6 @@ STATUS = {
     "Search_Direction_Becomes_Too_Small": "stalled (search direction too small)",
     "Invalid_Number_Detected": "failed (a NaN or infinity appeared: singular configuration?)",
 }
-_IPOPT = {
-    "print_level": 0,
-    "sb": "yes",
-    "tol": 1e-10,
-    "constr_viol_tol": 1e-10,
-    "max_iter": 300,
-    "honor_original_bounds": "yes",
-    "bound_relax_factor": 0.0,
-}
-
-
 @dataclass(frozen=True)
 class LocalOptimum:
     q: np.ndarray
@@ -53,16 +36,21 @@ class LocalOptimum:
 
 @dataclass
 class Result:
-    """What :func:`optimize_configuration` returns.
+    """What :func:`optimize_configuration` and each step of :func:`track` return.
 
-    ``value`` is the objective's metric at ``q`` (d, s, volume, or the smallest d); ``metrics``
-    holds d1 (eq 18), d2 (Wq = M), ‖τ‖ and ‖τ‖_M⁻¹ of the minimum torques and their q̈ for the
-    first direction (``None`` where a weighting is not defined, e.g. rank-deficient Jq)."""
+    ``status`` is ``"optimal"`` only when IPOPT converged and the independent check
+    (:func:`~optimizer.verify.verify`) passed; otherwise it says what failed (``"infeasible"``,
+    ``"rejected: position residual ..."``, ...), ``value`` is ``None`` and :attr:`success` is
+    false. ``value`` is the objective's metric at ``q`` (d, s, volume, or the smallest d);
+    ``metrics`` holds d1 (eq 18), d2 (Wq = M), ‖τ‖ and ‖τ‖_M⁻¹ of the minimum torques and their
+    q̈ for the first direction (``None`` where a quantity is not defined, e.g. ‖τ‖_M⁻¹ for a
+    rank-deficient Jq). ``constraint_violation`` is the largest residual recomputed with
+    numeric pinocchio (``residuals`` by constraint); ``warnings`` lists the starts that failed."""
 
     status: str
     message: str
     q: np.ndarray
-    value: float
+    value: float | None
     metrics: dict
     iterations: int
     wall_time: float
@@ -70,6 +58,8 @@ class Result:
     starts: int = 0
     converged: int = 0
     constraint_violation: float = 0.0
+    residuals: dict = field(default_factory=dict)
+    warnings: list[str] = field(default_factory=list)
     _dual: tuple | None = field(default=None, repr=False)
 
     @property
@@ -77,169 +67,27 @@ class Result:
         return self.status.startswith("optimal")
 
 
-def _vee_skew(R: ca.SX) -> ca.SX:
-    """The axis part of a rotation error: ``vee((R − Rᵀ)/2)``, zero at the identity and at
-    half-turns; :func:`_not_half_turn` rules the latter out."""
-    return ca.vertcat(R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]) / 2
-
-
-def _not_half_turn(R: ca.SX) -> ca.SX:
-    """``−trace R ≤ 0`` (rotation angle at most 120°): inactive at the identity, so the
-    equality ``vee_skew = 0`` keeps regular constraint gradients while half-turns are excluded."""
-    return -(R[0, 0] + R[1, 1] + R[2, 2])
-
-
-class ConfigurationNLP:
-    """The symbolic NLP of a :class:`Problem`; solvers are built once and reused across starts,
-    targets and directions (those are NLP parameters)."""
-
-    def __init__(self, problem: Problem) -> None:
-        self.problem = p = problem
-        robot = p.robot
-        nq, nv = robot.nq, robot.nv
-        self.worst_case = p.objective.kind == "length" and len(p.objective.directions) > 1
-        x = ca.SX.sym("x", nv)
-        t = ca.SX.sym("t", 1 if self.worst_case else 0)
-        q_ref = ca.SX.sym("q_ref", nq)
-        n_dir = max(1, len(p.objective.directions))
-        U = ca.SX.sym("U", p.task_dimension, n_dir)
-        target = ca.SX.sym("target", len(p.target_axes))
-        q = robot.symbolic.integrate(q_ref, x)
-        self.configuration = ca.Function("configuration", [q_ref, x], [q])
-
-        # Task position, orientation and held contacts: equalities ``g``, plus inequalities
-        # ``branch`` that keep orientation errors off the half-turn solutions.
-        g, branch = [], []
-        if p.target is not None:
-            position, _, _ = (
-                robot.symbolic.com(q, ca.DM.zeros(nv))
-                if p.point.frame == "com"
-                else robot.symbolic.frame(p.point.frame)(q, ca.DM.zeros(nv))[:3]
-            )
-            rows = ["xyz".index(a) for a in p.target_axes]
-            g.append(position[rows] - target)
-        if p.orientation is not None:
-            _, R, _, _ = robot.symbolic.frame(p.point.frame)(q, ca.DM.zeros(nv))
-            error = ca.mtimes(ca.DM(p.orientation).T, R)
-            g.append(_vee_skew(error))
-            branch.append(_not_half_turn(error))
-        if p.hold is not None:
-            for contact in robot.contacts:
-                frame = robot.symbolic.frame(contact.frame)
-                pos, R, _, _ = frame(q, ca.DM.zeros(nv))
-                pos0, R0, _, _ = frame(p.hold, np.zeros(nv))
-                rows = [r for r in contact.rows if r < 3]
-                g.append(pos[rows] - pos0[rows])
-                rot_rows = [r - 3 for r in contact.rows if r >= 3]
-                if rot_rows:
-                    error = ca.mtimes(R0.T, R)
-                    g.append(_vee_skew(error)[rot_rows])
-                    branch.append(_not_half_turn(error))
-        self.equalities = ca.vertcat(*g) if g else ca.SX(0, 1)
-        n_eq = self.equalities.shape[0]
-        task_constraints = ca.vertcat(self.equalities, *branch)
-
-        # The objective on A(q) (v = 0: the ellipsoid's shape does not depend on the velocity).
-        xq = evaluate(robot, p.point, q, ca.DM.zeros(nv))
-        m = torque_mapping(xq)
-        reduction = None
-        if isinstance(p.weighting, AccelerationBounds):
-            reduction = p.weighting.reduction_at(robot, p.point, p.reference)
-        A = p.weighting.manipulability_matrix(robot, xq, m, reduction)
-        inequalities = []
-        kind = p.objective.kind
-        if kind == "length":
-            logs = [0.5 * ca.log(ca.dot(U[:, i], ca.solve(A, U[:, i]))) for i in range(n_dir)]
-            if self.worst_case:
-                f = t
-                inequalities = [lg - t for lg in logs]
-            else:
-                f = logs[0]
-        elif kind == "projection":
-            f = -0.5 * ca.log(ca.dot(U[:, 0], ca.mtimes(A, U[:, 0])))
-        else:
-            f = -0.5 * ca.log(ca.det(A))
-        self.n_eq = n_eq
-        self.n_branch = len(branch)
-        self.n_ineq = len(branch) + len(inequalities)
-        variables = ca.vertcat(x, t)
-        params = ca.vertcat(q_ref, ca.vec(U), target)
-        constraints = ca.vertcat(task_constraints, *inequalities)
-        nlp = {"x": variables, "p": params, "f": f, "g": constraints}
-        self.solver = ca.nlpsol("configuration", "ipopt", nlp, {"ipopt": _IPOPT, "print_time": 0})
-        warm = dict(
-            _IPOPT,
-            warm_start_init_point="yes",
-            warm_start_bound_push=1e-9,
-            warm_start_mult_bound_push=1e-9,
-            mu_init=1e-7,
-        )
-        self.warm_solver = ca.nlpsol("tracking", "ipopt", nlp, {"ipopt": warm, "print_time": 0})
-        # Feasibility projection of a start: the closest tangent vector meeting the equalities.
-        x_start = ca.SX.sym("x_start", nv)
-        feasibility = {
-            "x": x,
-            "p": ca.vertcat(q_ref, target, x_start),
-            "f": 0.5 * ca.sumsqr(x - x_start),
-            "g": task_constraints,
-        }
-        self.projector = (
-            ca.nlpsol("projection", "ipopt", feasibility, {"ipopt": _IPOPT, "print_time": 0})
-            if n_eq
-            else None
-        )
-        self.nv = nv
-        self.n_t = t.shape[0]
-        self.directions = (
-            np.array(p.objective.directions).T
-            if p.objective.directions
-            else np.zeros((p.task_dimension, 1))
-        )
-
-    def bounds(self, q_ref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Tangent-space bounds from joint limits of the Euclidean joints (q = q_ref + x there)."""
-        p, model = self.problem, self.problem.robot.model
-        lbx, ubx = np.full(self.nv, -np.inf), np.full(self.nv, np.inf)
-        for joint in model.joints[1:]:
-            if joint.nq != joint.nv:
-                continue
-            iq, iv = (
-                slice(joint.idx_q, joint.idx_q + joint.nq),
-                slice(joint.idx_v, joint.idx_v + joint.nv),
-            )
-            lower, upper = p.lower[iq], p.upper[iq]
-            finite = bounded(lower) & bounded(upper)
-            lbx[iv] = np.where(finite, lower - q_ref[iq], -np.inf)
-            ubx[iv] = np.where(finite, upper - q_ref[iq], np.inf)
-        return (
-            np.concatenate([lbx, np.full(self.n_t, -np.inf)]),
-            np.concatenate([ubx, np.full(self.n_t, np.inf)]),
-        )
-
-    def parameters(self, q_ref, directions, target) -> np.ndarray:
-        return np.concatenate([q_ref, np.asarray(directions).ravel(order="F"), target])
-
-    def violation(self, g: np.ndarray) -> float:
-        """Largest violation of ``g`` (equalities first, then inequalities ``≤ 0``)."""
-        equalities = np.abs(g[: self.n_eq]).max(initial=0.0)
-        return float(max(equalities, np.max(g[self.n_eq :], initial=0.0)))
-
-    def constraint_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        lbg = np.concatenate([np.zeros(self.n_eq), np.full(self.n_ineq, -np.inf)])
-        ubg = np.zeros(self.n_eq + self.n_ineq)
-        return lbg, ubg
-
-
 def _plain_status(stats: dict) -> str:
     status = stats.get("return_status", "unknown")
     return STATUS.get(status, status.replace("_", " ").lower())
 
 
-def _sample_starts(problem: Problem, count: int, rng: np.random.Generator) -> list[np.ndarray]:
-    """The reference first, then configurations drawn within the problem's joint limits (for a
-    floating base: the reference's base with the joints drawn, so contacts are reachable)."""
+def _sampling_box(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
+    """Where starts are drawn, per coordinate: the joint limits, a side left unbounded replaced
+    by the other side ∓ 2π (or the reference ± π when both are unbounded)."""
+    lo, hi, ref = problem.lower, problem.upper, problem.reference
+    low = np.where(bounded(lo), lo, np.where(bounded(hi), hi - 2 * np.pi, ref - np.pi))
+    high = np.where(bounded(hi), hi, np.where(bounded(lo), lo + 2 * np.pi, ref + np.pi))
+    return low, high
+
+
+def _starts(problem: Problem, count: int, rng: np.random.Generator) -> Iterator[np.ndarray]:
+    """The reference first, then ``count − 1`` configurations drawn (lazily) within the problem's
+    joint limits (for a floating base: the reference's base with the joints drawn near the
+    stance, so the contacts stay reachable)."""
     robot, model = problem.robot, problem.robot.model
-    starts = [problem.reference.copy()]
+    low, high = _sampling_box(problem)
+    yield problem.reference.copy()
     for _ in range(count - 1):
         q = problem.reference.copy()
         for joint in model.joints[1:]:
@@ -247,23 +95,15 @@ def _sample_starts(problem: Problem, count: int, rng: np.random.Generator) -> li
             if robot.has_floating_base and joint.id == 1:
                 continue
             if joint.nq == joint.nv:
-                lower, upper = problem.lower[iq], problem.upper[iq]
-                finite = bounded(lower) & bounded(upper)
-                centre = q[iq]
                 if robot.has_floating_base:  # stay near the stance: contacts must be reachable
-                    draw = centre + rng.normal(scale=0.3, size=joint.nq)
-                    q[iq] = np.clip(draw, lower, upper) if finite.all() else draw
+                    draw = q[iq] + rng.normal(scale=0.3, size=joint.nq)
+                    q[iq] = np.clip(draw, problem.lower[iq], problem.upper[iq])
                 else:
-                    q[iq] = np.where(
-                        finite,
-                        rng.uniform(np.where(finite, lower, 0), np.where(finite, upper, 0)),
-                        centre,
-                    )
+                    q[iq] = rng.uniform(low[iq], high[iq])
             elif joint.nq == 2:  # unbounded revolute (cos, sin)
                 angle = rng.uniform(-np.pi, np.pi)
                 q[iq] = [np.cos(angle), np.sin(angle)]
-        starts.append(q)
-    return starts
+        yield q
 
 
 class _Runner:
@@ -272,11 +112,6 @@ class _Runner:
     def __init__(self, nlp: ConfigurationNLP) -> None:
         self.nlp = nlp
         self.problem = nlp.problem
-
-    def target(self, target=None) -> np.ndarray:
-        if target is not None:
-            return np.asarray(target, dtype=float)
-        return self.problem.target if self.problem.target is not None else np.zeros(0)
 
     def project(self, q_start: np.ndarray, target: np.ndarray):
         """``(q, feasible, violation)``: the start moved onto the task constraints."""
@@ -299,6 +134,8 @@ class _Runner:
         return q, violation <= 1e-8, violation
 
     def solve(self, q_ref, directions, target, warm: Result | None = None):
+        """``(q, stats, violation, dual, metric)``: ``metric`` is the solver's own final value
+        of the metric, ``exp(−f)``, which the independent check compares with the numeric one."""
         nlp = self.nlp
         params = nlp.parameters(q_ref, directions, target)
         lbx, ubx = nlp.bounds(q_ref)
@@ -320,43 +157,9 @@ class _Runner:
         g = sol["g"].full().ravel()
         violation = nlp.violation(g)
         dual = (sol["lam_x"].full().ravel(), sol["lam_g"].full().ravel(), x[-1] if nlp.n_t else 0.0)
-        return q, stats, violation, dual
-
-
-def objective_value(problem: Problem, q: np.ndarray, directions: np.ndarray | None = None) -> float:
-    """The metric the problem maximises, at ``q``: d (or the smallest d), s, or the volume."""
-    s = state(problem.robot, problem.point, q)
-    e = numeric_ellipsoid(s, problem.weighting)
-    directions = np.array(problem.objective.directions).T if directions is None else directions
-    if problem.objective.kind == "length":
-        return min(e.length(directions[:, i]) for i in range(directions.shape[1]))
-    if problem.objective.kind == "projection":
-        return e.projection(directions[:, 0])
-    return e.volume
-
-
-def configuration_metrics(problem: Problem, q: np.ndarray, u=None) -> dict:
-    """d1, d2, ‖τ‖, ‖τ‖_M⁻¹ and q̈ of the minimum torques along ``u`` (default the first
-    direction), plus the volume and projection of the problem's weighting."""
-    robot = problem.robot
-    s = state(robot, problem.point, q)
-    e = numeric_ellipsoid(s, problem.weighting)
-    out: dict = {"volume": e.volume, "position": s.quantities.position.full().ravel().tolist()}
-    if u is None:
-        if not problem.objective.directions:
-            return out
-        u = problem.objective.directions[0]
-    out["projection"] = e.projection(u)
-    out["d1"] = numeric_ellipsoid(s, TorqueBounds()).length(u)
-    out["d2"] = numeric_ellipsoid(s, AccelerationBounds()).length(u)
-    plain = minimum_torques(s, u, identity_weighting(robot))
-    out["tau_norm"] = plain.norm
-    out["qdd"] = plain.joint_accelerations.tolist()
-    try:
-        out["tau_norm_Minv"] = minimum_torques(s, u, AccelerationBounds()).norm
-    except WeightingError:
-        out["tau_norm_Minv"] = None  # Jqᵀ M Jq is singular: rank-deficient Jq (contacts)
-    return out
+        with np.errstate(over="ignore"):
+            metric = float(np.exp(-float(sol["f"])))
+        return q, stats, violation, dual, metric
 
 
 def _distinct(problem: Problem, candidates: list[LocalOptimum], tol: float = 1e-4):
@@ -370,82 +173,137 @@ def _distinct(problem: Problem, candidates: list[LocalOptimum], tol: float = 1e-
 
 def _nlp_of(problem: Problem) -> ConfigurationNLP:
     """The problem's NLP, built on first use and kept until the problem changes."""
+    if not isinstance(problem, Problem):
+        raise ProblemError(f"problem: give a Problem, got {type(problem).__name__}")
     if problem.nlp is None:
         problem.nlp = ConfigurationNLP(problem)
     return problem.nlp
+
+
+def _target(problem: Problem, target) -> np.ndarray:
+    if target is None:
+        return problem.target if problem.target is not None else np.zeros(0)
+    if problem.target is None:
+        raise ProblemError("target: the problem holds no position; add one with reach(...)")
+    return vector(target, "target", len(problem.target_axes))
+
+
+def _directions(problem: Problem, nlp: ConfigurationNLP, directions) -> np.ndarray:
+    if directions is None:
+        return nlp.directions
+    if not problem.objective.directions:
+        raise ProblemError("directions: a volume objective takes no direction")
+    m, n = nlp.directions.shape
+    U = real_array(directions, "directions", (m, n) if np.ndim(directions) == 2 else (m,))
+    U = U.reshape(m, n, order="F")
+    norms = np.linalg.norm(U, axis=0)
+    if np.any(norms == 0):
+        raise DimensionError("directions: give directions with a non-zero entry")
+    return U / norms
+
+
+def _checked(problem, q, stats, violation, metric, target, U, metrics=True) -> dict:
+    """The fields of a :class:`Result` for the solver's answer ``q``: status, value and
+    metrics when IPOPT converged and the independent check passed, else the failure."""
+    converged = bool(stats.get("success", False)) and violation <= 1e-8
+    value = objective_value(problem, q, U) if converged else None
+    report = (
+        configuration_metrics(problem, q, U[:, 0] if problem.objective.directions else None)
+        if converged and metrics
+        else {}
+    )
+    check = verify(problem, q, value, report, target, recomputed=metric if converged else None)
+    if not converged:
+        status = _plain_status(stats)
+        status = "infeasible" if status.startswith("optimal") else status
+    elif check.passed:
+        status = _plain_status(stats)
+    else:
+        status = "rejected: " + "; ".join(check.failures)
+    ok = status.startswith("optimal")
+    return {
+        "status": status,
+        "value": value if ok else None,
+        "metrics": report if ok else {},
+        "constraint_violation": check.violation,
+        "residuals": check.residuals,
+    }
 
 
 def optimize_configuration(
     problem: Problem, starts: int = 16, seed: int = 0, target=None, directions=None
 ) -> Result:
     """Solve ``problem`` from ``starts`` deterministic starts (the reference and ``starts − 1``
-    draws seeded by ``seed``), each first projected onto the task constraints, and return the
-    best optimum with the list of distinct local optima.
+    draws seeded by ``seed``; at most :data:`~optimizer.validate.MAX_STARTS`), each first
+    projected onto the task constraints, and return the best optimum with the list of distinct
+    local optima. The best is checked independently (:func:`~optimizer.verify.verify`) before
+    it is called optimal.
 
     ``target`` and ``directions`` override the problem's (as in :func:`track`). A target that no
-    start can reach gives ``status == "infeasible"`` with the smallest residual in the message."""
-    if starts < 1:
-        raise DynmanipError(f"starts must be at least 1, got {starts}")
-    t0 = time.perf_counter()
+    start can reach gives ``status == "infeasible"`` with the smallest residual in the message.
+    A singular objective raises :class:`~optimizer.exceptions.ProblemError`."""
+    starts = integer(starts, "starts", low=1, high=MAX_STARTS)
+    seed = integer(seed, "seed", low=0, high=MAX_SEED)
     nlp = _nlp_of(problem)
+    target = _target(problem, target)
+    U = _directions(problem, nlp, directions)
+    check_objective(problem, U, lambda: _starts(problem, 8, np.random.default_rng(0)))
+    t0 = time.perf_counter()
     runner = _Runner(nlp)
-    target = runner.target(target)
-    U = (
-        nlp.directions
-        if directions is None
-        else np.asarray(directions, dtype=float).reshape(nlp.directions.shape, order="F")
-    )
     rng = np.random.default_rng(seed)
-    candidates, iterations, best_violation, best = [], 0, np.inf, None
-    for q_start in _sample_starts(problem, starts, rng):
+    candidates, iterations, warnings = [], 0, []
+    best, closest = None, (np.inf, problem.reference.copy())
+    for i, q_start in enumerate(_starts(problem, starts, rng)):
         q_proj, feasible, violation = runner.project(q_start, target)
         if not feasible:
-            best_violation = min(best_violation, violation)
+            warnings.append(f"start {i}: no feasible projection (residual {violation:.3g})")
+            closest = min(closest, (violation, q_proj), key=lambda c: c[0])
             continue
-        q, stats, violation, dual = runner.solve(q_proj, U, target)
+        q, stats, violation, dual, metric = runner.solve(q_proj, U, target)
         iterations += int(stats.get("iter_count", 0))
         if not stats.get("success", False) or violation > 1e-8:
-            best_violation = min(best_violation, violation)
+            warnings.append(f"start {i}: {_plain_status(stats)} (residual {violation:.3g})")
+            closest = min(closest, (violation, q), key=lambda c: c[0])
             continue
         value = objective_value(problem, q, U)
         candidates.append(LocalOptimum(q, value))
         if best is None or value > best[0]:
-            best = (value, q, stats, violation, dual)
-    wall = time.perf_counter() - t0
+            best = (value, q, stats, violation, dual, metric)
     if best is None:
+        q = closest[1]
+        residual = verify(problem, q, None, target=target).violation
+        what = "met the constraints" if nlp.n_eq else "converged"
         return Result(
-            status="infeasible",
+            status="infeasible" if nlp.n_eq else "failed: no start converged",
             message=(
-                f"no start met the constraints (smallest residual {best_violation:.3g}): the "
-                "target may be outside the workspace or the limits too tight"
+                f"no start {what} (smallest residual {residual:.3g}): the target may be outside "
+                "the workspace or the limits too tight"
             ),
-            q=problem.reference.copy(),
-            value=0.0,
+            q=q,
+            value=None,
             metrics={},
             iterations=iterations,
-            wall_time=wall,
+            wall_time=time.perf_counter() - t0,
             starts=starts,
-            converged=0,
-            constraint_violation=best_violation,
+            constraint_violation=residual,
+            residuals=residuals(problem, q, target),
+            warnings=warnings,
         )
-    value, q, stats, violation, dual = best
+    value, q, stats, violation, dual, metric = best
     optima = _distinct(problem, candidates)
+    fields = _checked(problem, q, stats, violation, metric, target, U)
     return Result(
-        status=_plain_status(stats),
         message=f"{len(candidates)} of {starts} starts converged; "
         f"{len(optima)} distinct local optima",
         q=q,
-        value=value,
-        metrics=configuration_metrics(
-            problem, q, U[:, 0] if problem.objective.directions else None
-        ),
         iterations=iterations,
-        wall_time=wall,
+        wall_time=time.perf_counter() - t0,
         optima=optima,
         starts=starts,
         converged=len(candidates),
-        constraint_violation=violation,
+        warnings=warnings,
         _dual=dual,
+        **fields,
     )
 
 
@@ -460,61 +318,74 @@ def track(
 ) -> list[Result]:
     """Redundancy resolution along a path: re-solve for each task target (rows of ``targets``)
     and/or direction (rows of ``directions``), each step started from the previous optimum
-    (primal and dual warm start, so IPOPT stays on the branch it is on). The first step is a
-    multi-start solve. ``warm=False`` solves each step cold from the previous configuration.
-    ``allow_switch=True`` also runs a multi-start at every step and jumps to another branch when
-    it is better (the path may then be discontinuous)."""
+    (primal and dual warm start, so IPOPT stays on the branch it is on). The first step, and
+    any step after a failed one, is a multi-start solve. ``warm=False`` solves each step cold
+    from the previous configuration. ``allow_switch=True`` also runs a multi-start at every step
+    and jumps to another branch when it is better (the path may then be discontinuous). At most
+    :data:`~optimizer.validate.MAX_TRACK_STEPS` steps."""
+    starts = integer(starts, "starts", low=1, high=MAX_STARTS)
+    seed = integer(seed, "seed", low=0, high=MAX_SEED)
     nlp = _nlp_of(problem)
     runner = _Runner(nlp)
-    targets = None if targets is None else np.atleast_2d(np.asarray(targets, dtype=float))
-    directions = None if directions is None else np.atleast_2d(np.asarray(directions, dtype=float))
-    steps = (
-        len(targets) if targets is not None else len(directions) if directions is not None else 0
-    )
-    if steps == 0:
-        raise DynmanipError("track needs targets and/or directions")
-    for name, seq in (("targets", targets), ("directions", directions)):
-        if seq is not None and len(seq) != steps:
-            raise DynmanipError(f"{name} has {len(seq)} rows, expected {steps}")
-    if directions is not None:
-        if nlp.directions.shape[1] != 1:
-            raise DynmanipError("tracking directions needs a single-direction objective")
-        directions = np.array([unit_direction(u, problem.task_dimension) for u in directions])
+    rows = {}
+    for name, seq, width in (
+        ("targets", targets, len(problem.target_axes)),
+        ("directions", directions, problem.task_dimension),
+    ):
+        if seq is None:
+            continue
+        if name == "targets" and problem.target is None:
+            raise ProblemError("targets: the problem holds no position; add one with reach(...)")
+        if name == "directions" and nlp.directions.shape[1] != 1:
+            raise ProblemError("directions: tracking directions needs a single-direction objective")
+        array = real_array(seq, name, (-1, width) if np.ndim(seq) == 2 else (width,))
+        rows[name] = np.atleast_2d(array)
+    if not rows:
+        raise ProblemError("track needs targets and/or directions")
+    steps = {len(r) for r in rows.values()}
+    if len(steps) != 1:
+        raise DimensionError(f"targets and directions need the same number of rows, got {steps}")
+    steps = steps.pop()
+    if not 1 <= steps <= MAX_TRACK_STEPS:
+        raise DimensionError(f"targets: give 1 to {MAX_TRACK_STEPS} steps, got {steps}")
     path: list[Result] = []
     for i in range(steps):
-        target = runner.target(None if targets is None else targets[i])
-        U = nlp.directions if directions is None else directions[i][:, None]
-        if i == 0:
-            path.append(optimize_configuration(problem, starts, seed, target, U))
+        target = _target(problem, rows["targets"][i] if "targets" in rows else None)
+        U = (
+            nlp.directions
+            if "directions" not in rows
+            else _directions(problem, nlp, rows["directions"][i])
+        )
+        if i == 0 or not path[-1].success:  # a failed step is no branch to stay on: restart
+            result = optimize_configuration(problem, starts, seed, target, U)
+            result.message = f"step {i}: {result.message}"
+            path.append(result)
             continue
         t0 = time.perf_counter()
         previous = path[-1]
-        q_ref, _, violation = (
-            runner.project(previous.q, target) if not warm else (previous.q, True, 0.0)
+        q_ref = runner.project(previous.q, target)[0] if not warm else previous.q
+        q, stats, violation, dual, metric = runner.solve(
+            q_ref, U, target, previous if warm else None
         )
-        q, stats, violation, dual = runner.solve(q_ref, U, target, previous if warm else None)
-        ok = stats.get("success", False) and violation <= 1e-8
-        value = objective_value(problem, q, U) if ok else 0.0
+        fields = _checked(problem, q, stats, violation, metric, target, U)
+        ok = fields["status"].startswith("optimal")
         if allow_switch:
             cold = optimize_configuration(problem, starts, seed, target, U)
-            if cold.success and (not ok or cold.value > value * (1 + 1e-9)):
+            if cold.success and (not ok or cold.value > fields["value"] * (1 + 1e-9)):
                 cold.message = f"step {i}: switched to a better branch ({cold.message})"
                 path.append(cold)
                 continue
         path.append(
             Result(
-                status=_plain_status(stats) if ok else "infeasible",
                 message=f"step {i}",
                 q=q,
-                value=value,
-                metrics=configuration_metrics(problem, q, U[:, 0]) if ok else {},
                 iterations=int(stats.get("iter_count", 0)),
                 wall_time=time.perf_counter() - t0,
-                optima=[LocalOptimum(q, value)] if ok else [],
+                optima=[LocalOptimum(q, fields["value"])] if ok else [],
                 starts=1,
                 converged=int(ok),
-                constraint_violation=violation,
                 _dual=dual,
+                **fields,
             )
         )
     return path

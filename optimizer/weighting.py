@@ -16,6 +16,7 @@ from .mapping import Mapping, torque_mapping
 from .metrics import manipulability_matrix, reduced_manipulability_matrix
 from .quantities import Matrix, Quantities, evaluate, to_numpy
 from .robot import PointOfInterest, Robot
+from .validate import MAX_NORM, MAX_TORQUE, MIN_NORM, MIN_TORQUE, real_array, scalar
 
 #: Singular values below this fraction of the largest count as zero (rank of ``Jq``).
 RANK_TOLERANCE = 1e-9
@@ -27,13 +28,14 @@ def _is_numeric(x: Matrix) -> bool:
 
 def check_positive_definite(W: np.ndarray, size: int, what: str) -> np.ndarray:
     """``W`` as a float array, or :class:`WeightingError` if not a symmetric PD ``size×size``."""
-    W = np.asarray(W, dtype=float)
-    if W.shape != (size, size):
-        raise DimensionError(f"{what} must be {size}×{size}, got shape {W.shape}")
-    if not np.all(np.isfinite(W)) or not np.allclose(W, W.T, rtol=1e-10, atol=1e-12):
-        raise WeightingError(f"{what} must be finite and symmetric")
-    if np.linalg.eigvalsh(W).min() <= 0:
-        raise WeightingError(f"{what} must be positive definite")
+    W = real_array(W, what, (size, size), magnitude=None)
+    if not np.allclose(W, W.T, rtol=1e-10, atol=1e-12):
+        raise WeightingError(f"{what}: give a symmetric matrix")
+    eig = np.linalg.eigvalsh(W)
+    if not eig[0] > 1e-12 * abs(eig[-1]):
+        raise WeightingError(
+            f"{what}: give a positive-definite matrix (smallest eigenvalue {eig[0]:g})"
+        )
     return W
 
 
@@ -65,14 +67,26 @@ class TorqueBounds(Weighting):
     limits: tuple[float, ...] | None = None
     per_actuator: bool = True
 
+    def __post_init__(self) -> None:
+        if not isinstance(self.per_actuator, bool):
+            raise WeightingError(f"per_actuator: give true or false, got {self.per_actuator!r}")
+        if self.limits is not None:
+            tau = real_array(self.limits, "limits", (-1,), magnitude=None, error=WeightingError)
+            if np.any(tau < MIN_TORQUE) or np.any(tau > MAX_TORQUE):
+                raise WeightingError(
+                    f"limits: give torque limits in [{MIN_TORQUE:g}, {MAX_TORQUE:g}], got {tau}"
+                )
+            object.__setattr__(self, "limits", tuple(tau.tolist()))
+
     def limits_of(self, robot: Robot) -> np.ndarray:
         if self.limits is None:
-            return robot.limited_torques()
+            return robot.torque_limits
         tau = np.asarray(self.limits, dtype=float)
         if tau.shape != (robot.k,):
-            raise DimensionError(f"{robot.k} torque limits expected, got {tau.size}")
-        if not np.all(np.isfinite(tau)) or np.any(tau <= 0):
-            raise WeightingError(f"torque limits must be positive and finite, got {tau}")
+            raise DimensionError(
+                f"limits: give {robot.k} torque limits (one per actuated coordinate), got "
+                f"{tau.size}"
+            )
         return tau
 
     def torque_weight(self, robot: Robot) -> np.ndarray:
@@ -117,8 +131,8 @@ class AccelerationBounds(Weighting):
     norm: float = 1.0
 
     def __post_init__(self) -> None:
-        if not np.isfinite(self.norm) or self.norm <= 0:
-            raise WeightingError(f"the norm c must be positive, got {self.norm}")
+        norm = scalar(self.norm, "norm", low=MIN_NORM, high=MAX_NORM, error=WeightingError)
+        object.__setattr__(self, "norm", norm)
 
     def joint_weight(self, robot: Robot, x: Quantities) -> Matrix:
         """``Wq / c²`` (``M / c²`` by default)."""

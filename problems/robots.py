@@ -55,6 +55,7 @@ def planar_rrr(
     model.addFrame(pin.Frame("tip", parent, 0, _translation(lengths[-1]), pin.FrameType.OP_FRAME))
     model.lowerPositionLimit = np.array([0.0, -np.pi / 2, -np.pi / 2])
     model.upperPositionLimit = np.array([np.pi, np.pi / 2, np.pi / 2])
+    model.effortLimit = np.full(3, float(torque_limit))
     model.gravity = pin.Motion(np.array([0.0, -9.81, 0.0]), np.zeros(3))
     return Robot(model, torque_limits=[torque_limit] * 3, gravity=gravity, name="planar_rrr")
 
@@ -102,6 +103,7 @@ def planar_quadruped(
         )
     model.gravity = pin.Motion(np.array([0.0, -9.81, 0.0]), np.zeros(3))
     limits = [2 * torque_limit, torque_limit, 2 * torque_limit, torque_limit]
+    model.effortLimit = np.concatenate([np.zeros(3), limits])
     return Robot(
         model,
         actuated=["hip_left", "knee_left", "hip_right", "knee_right"],

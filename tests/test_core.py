@@ -223,9 +223,9 @@ def test_bad_inputs():
     e = dynamic_manipulability(robot, p, [0.4, 0.8, -0.5])
     with pytest.raises(DimensionError, match="non-zero"):
         e.length([0.0, 0.0])
-    with pytest.raises(DimensionError, match="2 entries"):
+    with pytest.raises(DimensionError, match="list of 2 numbers"):
         e.length([1.0, 0.0, 0.0])
-    with pytest.raises(WeightingError, match="positive definite"):
+    with pytest.raises(WeightingError, match="positive-definite"):
         dynamic_manipulability(robot, p, [0.4, 0.8, -0.5], weighting=TorqueWeighting(-np.eye(3)))
     with pytest.raises(DimensionError, match="3×3"):
         dynamic_manipulability(robot, p, [0.4, 0.8, -0.5], weighting=TorqueWeighting(np.eye(2)))

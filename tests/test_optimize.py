@@ -17,6 +17,7 @@ from optimizer import (
     state,
 )
 from optimizer.solver import objective_value, optimize_configuration, track
+from problems import ROBOTS
 from problems.optimization import example2, panda_problem, solo12_problem
 
 EXPECTED = {
@@ -161,34 +162,37 @@ def test_bad_problems_raise_at_build_time():
     problem = example2("d1")
     with pytest.raises(DimensionError, match="non-zero"):
         problem.maximize_length([0.0, 0.0])
-    with pytest.raises(DimensionError, match="2 entries"):
+    with pytest.raises(DimensionError, match="list of 2 numbers"):
         problem.maximize_length([1.0, 0.0, 0.0])
-    with pytest.raises(LimitError, match="lower joint limit above upper"):
+    with pytest.raises(LimitError, match="lower limit above upper"):
         problem.limit_joints([1, 0, 0], [0, 1, 1])
-    with pytest.raises(DimensionError, match="3 values"):
+    with pytest.raises(DimensionError, match="list of 3 numbers"):
         problem.limit_joints([0, 0], [1, 1])
     with pytest.raises(FrameError, match="unknown frame"):
         Problem(problem.robot, problem.robot.point("hand", "xy"))
-    with pytest.raises(DimensionError, match="2 finite values"):
+    with pytest.raises(DimensionError, match="list of 2 numbers"):
         problem.reach([0.5])
     with pytest.raises(ProblemError, match="no contacts"):
         problem.hold_contacts()
     with pytest.raises(ProblemError, match="unknown robot"):
-        Problem.from_dict({"robot": "r2d2", "point": {"frame": "tip"}})
+        Problem.from_dict(
+            {"robot": "r2d2", "point": {"frame": "tip"}, "objective": {"directions": [[1, 0]]}},
+            ROBOTS,
+        )
 
 
 @pytest.mark.parametrize("suffix", [".json", ".toml"])
 def test_problem_files_round_trip(tmp_path, suffix):
     problem = solo12_problem() if suffix == ".toml" else example2("d2")
     path = problem.save(tmp_path / f"problem{suffix}")
-    loaded = Problem.load(path)
+    loaded = Problem.load(path, ROBOTS)
     assert loaded.to_dict() == problem.to_dict()
     if suffix == ".json":
         assert optimize_configuration(loaded).value == pytest.approx(1.7778, abs=1e-3)
     with pytest.raises(ProblemError, match="cannot parse"):
         bad = tmp_path / f"bad{suffix}"
         bad.write_text("{ not valid")
-        Problem.load(bad)
+        Problem.load(bad, ROBOTS)
 
 
 def test_track_allow_switch_follows_the_global_optimum():
@@ -218,5 +222,5 @@ def test_orientation_constraint_on_panda():
     pin.framesForwardKinematics(model, data, result.q)
     np.testing.assert_allclose(data.oMf[hand].rotation, rotation, atol=1e-8)
     np.testing.assert_allclose(data.oMf[hand].translation, problem.target, atol=1e-8)
-    with pytest.raises(DimensionError, match="rotation matrix"):
+    with pytest.raises(DimensionError, match="orthonormal"):
         problem.orient(2 * np.eye(3))

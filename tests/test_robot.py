@@ -81,13 +81,13 @@ def test_bad_inputs_raise_clear_errors():
         Robot("not a model")
     with pytest.raises(LimitError, match="positive"):
         Robot(model, torque_limits=[0.5, -1.0, 0.5])
-    with pytest.raises(DimensionError, match="3 torque limits"):
+    with pytest.raises(DimensionError, match="give 3 values"):
         Robot(model, torque_limits=[0.5, 0.5])
     with pytest.raises(LimitError, match="lower limit above upper"):
         Robot(model, position_limits=([0, 1, 0], [1, 0, 1]))
-    with pytest.raises(DimensionError, match="3 values"):
+    with pytest.raises(DimensionError, match="list of 3 numbers"):
         Robot(model, position_limits=([0, 0], [1, 1]))
-    with pytest.raises(ModelError, match="unknown actuated joints"):
+    with pytest.raises(ModelError, match="unknown joints"):
         Robot(model, actuated=["elbow"])
     with pytest.raises(FrameError, match="unknown frame 'hand'"):
         Robot(model, contacts=[Contact.point("hand")])
@@ -100,7 +100,7 @@ def test_bad_inputs_raise_clear_errors():
         PointOfInterest("tip", "xw")
     with pytest.raises(DimensionError, match="axes"):
         PointOfInterest("com", "rz")
-    with pytest.raises(DimensionError, match="3 entries"):
+    with pytest.raises(DimensionError, match="list of 3 numbers"):
         robot.check_configuration([0.0, 1.0])
     with pytest.raises(DimensionError, match="finite"):
         robot.check_configuration([0.0, np.nan, 1.0])
@@ -111,9 +111,8 @@ def test_bad_inputs_raise_clear_errors():
 def test_missing_urdf_torque_limits_are_reported():
     model = pin.buildSampleModelManipulator()
     model.effortLimit[:] = 0.0
-    robot = Robot(model)
     with pytest.raises(LimitError, match="torque_limits="):
-        robot.limited_torques()
+        Robot(model)
 
 
 def test_gravity_switch():

@@ -1,0 +1,83 @@
+"""The numeric side of a problem's objective: its metric at a configuration, the report's
+metrics, and the check that the objective is not singular everywhere."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+
+import numpy as np
+
+from .ellipsoid import ellipsoid as numeric_ellipsoid
+from .ellipsoid import in_span, minimum_torques, state
+from .exceptions import ModelError, ProblemError, SingularError, WeightingError
+from .problem import Problem
+from .weighting import AccelerationBounds, TorqueBounds, identity_weighting
+
+
+def objective_value(problem: Problem, q: np.ndarray, directions: np.ndarray | None = None) -> float:
+    """The metric the problem maximises, at ``q``: d (or the smallest d), s, or the volume."""
+    s = state(problem.robot, problem.point, q)
+    e = numeric_ellipsoid(s, problem.weighting)
+    directions = np.array(problem.objective.directions).T if directions is None else directions
+    if problem.objective.kind == "length":
+        return min(e.length(directions[:, i]) for i in range(directions.shape[1]))
+    if problem.objective.kind == "projection":
+        return e.projection(directions[:, 0])
+    return e.volume
+
+
+def configuration_metrics(problem: Problem, q: np.ndarray, u=None) -> dict:
+    """d1, d2, ‖τ‖, ‖τ‖_M⁻¹ and q̈ of the minimum torques along ``u`` (default the first
+    direction), plus the volume and projection of the problem's weighting. A quantity that is
+    not defined here (a rank-deficient Jq, a direction off a flat ellipsoid) is ``None``."""
+    robot = problem.robot
+    s = state(robot, problem.point, q)
+    e = numeric_ellipsoid(s, problem.weighting)
+    out: dict = {"volume": e.volume, "position": s.quantities.position.full().ravel().tolist()}
+    if u is None:
+        if not problem.objective.directions:
+            return out
+        u = problem.objective.directions[0]
+    out["projection"] = e.projection(u)
+    out["d1"] = numeric_ellipsoid(s, TorqueBounds()).length(u)
+    out["d2"] = numeric_ellipsoid(s, AccelerationBounds()).length(u)
+    try:
+        plain = minimum_torques(s, u, identity_weighting(robot))
+        out["tau_norm"], out["qdd"] = plain.norm, plain.joint_accelerations.tolist()
+    except SingularError:
+        out["tau_norm"], out["qdd"] = None, None
+    try:
+        out["tau_norm_Minv"] = minimum_torques(s, u, AccelerationBounds()).norm
+    except (WeightingError, SingularError):
+        out["tau_norm_Minv"] = None  # Jqᵀ M Jq is singular: rank-deficient Jq (contacts)
+    return out
+
+
+def check_objective(
+    problem: Problem, U: np.ndarray, starts: Callable[[], Iterator[np.ndarray]]
+) -> None:
+    """:class:`ProblemError` when the objective is singular at every configuration ``starts()``
+    yields: the ellipsoid is flat along the direction(s) (or flat at all, for the
+    volume) everywhere, e.g. ``xyz`` task axes on a planar robot. A contact that holds the point
+    of interest raises :class:`~optimizer.exceptions.ModelError`."""
+    for i, q in enumerate(starts()):
+        try:
+            e = numeric_ellipsoid(state(problem.robot, problem.point, q), problem.weighting)
+        except WeightingError:
+            continue
+        except ModelError:
+            if i == 0:
+                raise
+            continue
+        if problem.objective.kind == "volume":
+            if not e.singular:
+                return
+        elif all(in_span(e.A, U[:, j]) for j in range(U.shape[1])):
+            return
+    along = "" if problem.objective.kind == "volume" else f" along {np.round(U.T, 6).tolist()}"
+    raise ProblemError(
+        f"objective: the ellipsoid of {problem.point.frame!r} on axes "
+        f"{''.join(problem.point.axes)} is flat{along} at every configuration tried, so the "
+        "objective is singular (the point cannot accelerate that way): use task axes the point "
+        "moves in (e.g. 'xy' for a planar robot) or another direction"
+    )

@@ -1,0 +1,173 @@
+"""The numeric input boundary of the Python API: user values in, checked float arrays out.
+
+Every check raises a typed :class:`~optimizer.exceptions.InputError` whose message starts with the
+field's name and says what to give instead. The documents (problem files, sweep specs, requests)
+are checked by :mod:`optimizer.schema` and then pass through these same functions."""
+
+from __future__ import annotations
+
+import numbers
+from collections.abc import Sequence
+
+import numpy as np
+
+from .exceptions import DimensionError, InputError
+
+#: Largest magnitude accepted for a coordinate, velocity, target or direction entry (m, rad,
+#: m/s, rad/s): beyond it squares overflow and nothing physical is described.
+MAX_MAGNITUDE = 1e6
+#: Torque limits (N m or N) are accepted in ``[MIN_TORQUE, MAX_TORQUE]``.
+MIN_TORQUE, MAX_TORQUE = 1e-9, 1e9
+#: The norm ``c`` of eq 30 is accepted in ``[MIN_NORM, MAX_NORM]``.
+MIN_NORM, MAX_NORM = 1e-6, 1e6
+#: Upper limits on the work one call may ask for (each is checked before any work starts).
+MAX_STARTS = 1000
+MAX_TRACK_STEPS = 10_000
+MAX_DIRECTIONS = 32
+MAX_CONFIGURATIONS = 10_000_000
+MAX_SWEEP_POINTS = 100_000
+MAX_DOCUMENT_BYTES = 4 * 1024 * 1024
+MAX_SEED = 2**32 - 1
+#: A quaternion or a (cos, sin) pair must have a norm within this of 1.
+UNIT_TOLERANCE = 1e-6
+#: A rotation matrix must satisfy ``‖RᵀR − I‖∞ ≤ ROTATION_TOLERANCE``.
+ROTATION_TOLERANCE = 1e-6
+
+
+def _describe(value) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def real_array(
+    value,
+    field: str,
+    shape: tuple[int, ...] | None = None,
+    *,
+    finite: bool = True,
+    magnitude: float | None = MAX_MAGNITUDE,
+    error: type[InputError] = DimensionError,
+) -> np.ndarray:
+    """``value`` as a float array of ``shape`` (``-1`` entries match any size), or ``error``.
+
+    Rejected: ``None``, strings, booleans, complex or non-numeric entries, ragged nesting, the
+    wrong shape, NaN or infinity (when ``finite``) and entries beyond ``magnitude``."""
+    want = _shape_words(shape)
+    if value is None or isinstance(value, str | bytes | dict):
+        raise error(f"{field}: give {want}, got {_describe(value)}")
+    try:
+        array = np.asarray(value)
+    except (ValueError, TypeError) as exc:  # ragged nesting
+        raise error(f"{field}: give {want}, got {_describe(value)}") from exc
+    if array.dtype == bool or not (
+        np.issubdtype(array.dtype, np.integer) or np.issubdtype(array.dtype, np.floating)
+    ):
+        if array.dtype == object and array.size and all(_is_real(v) for v in array.ravel()):
+            array = array.astype(float)
+        else:
+            raise error(f"{field}: give {want} (real numbers), got {_describe(value)}")
+    array = array.astype(float)
+    if shape is not None:
+        if array.ndim != len(shape) or any(
+            s != -1 and a != s for a, s in zip(array.shape, shape, strict=True)
+        ):
+            got = f"shape {array.shape}" if array.ndim != 1 else f"{array.size} entries"
+            raise error(f"{field}: give {want}, got {got}")
+    if finite and not np.all(np.isfinite(array)):
+        bad = np.flatnonzero(~np.isfinite(array.ravel()))
+        raise error(f"{field}: give finite numbers; entries {bad.tolist()} are NaN or infinite")
+    if magnitude is not None and np.any(np.abs(array[np.isfinite(array)]) > magnitude):
+        raise error(f"{field}: entries must lie within ±{magnitude:g}, got {_describe(value)}")
+    return array
+
+
+def _is_real(v) -> bool:
+    return isinstance(v, numbers.Real) and not isinstance(v, bool | np.bool_)
+
+
+def _shape_words(shape: tuple[int, ...] | None) -> str:
+    if shape is None:
+        return "numbers"
+    if len(shape) == 1:
+        return "a list of numbers" if shape[0] == -1 else f"a list of {shape[0]} numbers"
+    return "a " + "×".join("n" if s == -1 else str(s) for s in shape) + " array of numbers"
+
+
+def vector(value, field: str, size: int | None = None, **options) -> np.ndarray:
+    """A 1-D float vector of ``size`` entries (any size when ``None``); see :func:`real_array`.
+    A scalar is not a vector: give ``[x]``."""
+    return real_array(value, field, (-1 if size is None else size,), **options)
+
+
+def scalar(
+    value,
+    field: str,
+    *,
+    low: float = -np.inf,
+    high: float = np.inf,
+    error: type[InputError] = InputError,
+) -> float:
+    """A finite real number in ``[low, high]``."""
+    if not _is_real(value) or not np.isfinite(float(value)):
+        raise error(f"{field}: give a finite number, got {_describe(value)}")
+    x = float(value)
+    if not low <= x <= high:
+        raise error(f"{field}: give a number in [{low:g}, {high:g}], got {x:g}")
+    return x
+
+
+def integer(value, field: str, *, low: int, high: int, error: type[InputError] = InputError) -> int:
+    """An integer in ``[low, high]``: ``2.0`` is accepted; ``2.5``, ``True``, ``"2"`` are not."""
+    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Integral | float):
+        raise error(f"{field}: give an integer in [{low}, {high}], got {_describe(value)}")
+    if isinstance(value, float) and not (np.isfinite(value) and value.is_integer()):
+        raise error(f"{field}: give an integer in [{low}, {high}], got {_describe(value)}")
+    n = int(value)
+    if not low <= n <= high:
+        raise error(f"{field}: give an integer in [{low}, {high}], got {n}")
+    return n
+
+
+def unit_vector(value, field: str, size: int) -> np.ndarray:
+    """``u/|u|`` for a direction of ``size`` finite entries, not all zero."""
+    u = vector(value, field, size)
+    norm = np.linalg.norm(u)
+    if norm == 0:
+        raise DimensionError(f"{field}: give a direction with a non-zero entry, got all zeros")
+    return u / norm
+
+
+def rotation_matrix(value, field: str) -> np.ndarray:
+    """A proper 3×3 rotation (orthonormal, determinant +1), or :class:`DimensionError`."""
+    R = real_array(value, field, (3, 3))
+    if np.abs(R.T @ R - np.eye(3)).max() > ROTATION_TOLERANCE:
+        raise DimensionError(f"{field}: give an orthonormal 3×3 matrix (RᵀR = I); this one is not")
+    if np.linalg.det(R) < 0:
+        raise DimensionError(
+            f"{field}: this matrix is a reflection (determinant −1), not a rotation: give a "
+            "rotation (determinant +1), e.g. negate one column"
+        )
+    return R
+
+
+def unit_norm(values: Sequence[float], field: str, what: str) -> None:
+    """``values`` must have unit norm (a quaternion or a (cos, sin) pair)."""
+    norm = float(np.linalg.norm(values))
+    if abs(norm - 1.0) > UNIT_TOLERANCE:
+        raise DimensionError(
+            f"{field}: the {what} {np.round(np.asarray(values), 6).tolist()} has norm {norm:.6g};"
+            " give a unit one (divide it by its norm)"
+        )
+
+
+def check_finite(values: dict, what: str) -> None:
+    """Every array in ``values`` is finite, or :class:`NumericalError` naming the first that
+    is not (an overflow: the inputs are out of scale)."""
+    from .exceptions import NumericalError
+
+    for name, x in values.items():
+        if not np.all(np.isfinite(np.asarray(x, dtype=float))):
+            raise NumericalError(
+                f"{what}: {name} is not finite (an overflow): the robot's masses, limits or the "
+                "velocity are out of scale"
+            )
