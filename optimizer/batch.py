@@ -22,6 +22,7 @@ from .exceptions import BridgeError, DimensionError
 from .mapping import torque_mapping
 from .quantities import evaluate
 from .robot import PointOfInterest, Robot
+from .validate import UNIT_TOLERANCE, real_array
 from .weighting import AccelerationBounds, TorqueBounds, Weighting, identity_weighting
 
 METRICS = ("length", "projection", "volume", "torque_norm")
@@ -104,8 +105,7 @@ class BatchMetric:
 
     >>> d = BatchMetric(robot, robot.point("panda_hand"), "length")
     >>> values = d(Q, u)   # Q: N×nq, u: m or N×m
-
-    Non-finite values (singular configurations, where the core reports ``d = 0``) are 0."""
+    """
 
     def __init__(
         self,
@@ -116,6 +116,7 @@ class BatchMetric:
     ) -> None:
         robot.point(point.frame, point.axes)
         self.robot, self.point, self.metric = robot, point, metric
+        self.weighting = TorqueBounds() if weighting is None else weighting
         self.function = metric_function(robot, point, metric, weighting)
         key = hashlib.sha256((self.function.serialize() + ca.__version__).encode()).hexdigest()[:24]
         self.library = cache_root() / robot.symbolic.key / f"batch_{metric}_{key}.so"
@@ -135,21 +136,22 @@ class BatchMetric:
         self._batch.restype = ctypes.c_int
 
     def __call__(self, Q: np.ndarray, u: np.ndarray | None = None) -> np.ndarray:
-        Q = np.ascontiguousarray(np.atleast_2d(Q), dtype=float)
+        """The metric at each row of ``Q`` (N×nq, finite) along ``u`` (m, or N×m; non-zero).
+
+        Rows where the compiled formula is not finite (an exactly singular configuration) are
+        evaluated by the numeric core instead, with its definitions (a flat ellipsoid's length is
+        its extent along its span, 0 off it; its volume is 0)."""
         m = len(self.point.axes)
-        if Q.shape[1] != self.robot.nq:
-            raise DimensionError(f"configurations need {self.robot.nq} columns, got {Q.shape[1]}")
-        u = np.ones(m) if u is None else np.asarray(u, dtype=float)
-        if u.ndim == 1:
-            if u.shape != (m,):
-                raise DimensionError(f"the direction must have {m} entries, got {u.size}")
-            U, stride = np.ascontiguousarray(u), 0
+        Q = np.ascontiguousarray(real_array(Q, "configurations", (-1, self.robot.nq)))
+        self._check_units(Q)
+        if u is None:
+            U, stride = np.ones(m), 0
         else:
-            if u.shape != (len(Q), m):
-                raise DimensionError(f"directions must be {len(Q)}×{m}, got {u.shape}")
-            U, stride = np.ascontiguousarray(u), m
-        if self.metric != "volume" and not np.all(np.linalg.norm(U.reshape(-1, m), axis=1) > 0):
-            raise DimensionError("directions must be non-zero")
+            U = real_array(u, "direction", (m,) if np.ndim(u) == 1 else (len(Q), m))
+            stride = 0 if U.ndim == 1 else m
+            U = np.ascontiguousarray(U)
+            if self.metric != "volume" and not np.all(np.linalg.norm(U.reshape(-1, m), axis=1) > 0):
+                raise DimensionError("direction: give directions with a non-zero entry")
         out = np.empty(len(Q))
         pointer = ctypes.POINTER(ctypes.c_double)
         status = self._batch(
@@ -162,5 +164,35 @@ class BatchMetric:
         )
         if status:
             raise BridgeError(f"the compiled batch metric failed (status {status})")
-        out[~np.isfinite(out)] = 0.0
+        for i in np.flatnonzero(~np.isfinite(out)):
+            out[i] = self._core(Q[i], U if stride == 0 else U[i])
         return out
+
+    def _check_units(self, Q: np.ndarray) -> None:
+        """Quaternions and (cos, sin) pairs in every row have unit norm."""
+        for joint in self.robot.model.joints[1:]:
+            a, kind = joint.idx_q, joint.shortname()
+            if kind == "JointModelFreeFlyer":
+                block = Q[:, a + 3 : a + 7]
+            elif joint.nq == joint.nv + 1:
+                block = Q[:, a + joint.nq - 2 : a + joint.nq]
+            else:
+                continue
+            bad = np.flatnonzero(np.abs(np.linalg.norm(block, axis=1) - 1.0) > UNIT_TOLERANCE)
+            if bad.size:
+                raise DimensionError(
+                    f"configurations: rows {bad[:10].tolist()} have a quaternion or (cos, sin) "
+                    f"pair of joint {joint.id} that is not of unit norm: normalise them"
+                )
+
+    def _core(self, q: np.ndarray, u: np.ndarray) -> float:
+        """The metric at one configuration from the numeric core (see :meth:`__call__`)."""
+        from .ellipsoid import ellipsoid, minimum_torques, state
+
+        s = state(self.robot, self.point, q)
+        if self.metric == "torque_norm":
+            return minimum_torques(s, u, identity_weighting(self.robot)).norm
+        e = ellipsoid(s, self.weighting)
+        return {"length": e.length, "projection": e.projection}.get(
+            self.metric, lambda _: e.volume
+        )(u)

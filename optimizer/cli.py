@@ -2,12 +2,14 @@
 ``reproduce``. Results go to standard output as JSON; errors to standard error.
 
 Exit codes: 0 success, 1 a library error (bad input: the message says what to fix), 2 a usage
-error, 3 an optimisation that found no feasible optimum (the JSON still says why)."""
+error, 3 an optimisation that found no feasible optimum (the JSON still says why), 4 an internal
+error (a bug), 130 interrupted. Output is strict JSON: no NaN or Infinity tokens."""
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import pathlib
 import sys
 from collections.abc import Sequence
@@ -16,38 +18,81 @@ import numpy as np
 
 from .exceptions import DynmanipError
 
-EXIT_ERROR, EXIT_USAGE, EXIT_NO_SOLUTION = 1, 2, 3
+EXIT_ERROR, EXIT_USAGE, EXIT_NO_SOLUTION, EXIT_INTERNAL = 1, 2, 3, 4
+PICTURES = (".png", ".svg", ".pdf")
 
 
 def _jsonable(x):
+    """Plain JSON values; a non-finite float becomes ``null`` (strict JSON has no NaN)."""
     if isinstance(x, dict):
-        return {k: _jsonable(v) for k, v in x.items()}
+        return {str(k): _jsonable(v) for k, v in x.items()}
     if isinstance(x, list | tuple):
         return [_jsonable(v) for v in x]
     if isinstance(x, np.ndarray):
         return _jsonable(x.tolist())
-    if isinstance(x, np.floating | np.integer):
-        return x.item()
+    if isinstance(x, np.floating | np.integer | np.bool_):
+        x = x.item()
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
     return x
 
 
 def _print(data) -> None:
-    print(json.dumps(_jsonable(data), indent=2))
+    print(json.dumps(_jsonable(data), indent=2, allow_nan=False))
+
+
+def _finite_float(text: str) -> float:
+    """argparse type: a finite number (``nan``, ``inf`` are usage errors)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return value
+
+
+def _output_path(path: str | None, flag: str, suffixes: tuple[str, ...]) -> pathlib.Path | None:
+    """Check an output path before any work: a known suffix, an existing folder."""
+    if path is None:
+        return None
+    out = pathlib.Path(path)
+    if out.suffix.lower() not in suffixes:
+        raise DynmanipError(f"{flag}: give a file ending in {' or '.join(suffixes)}, got {path!r}")
+    if not out.parent.is_dir():
+        raise DynmanipError(f"{flag}: the folder {str(out.parent)!r} does not exist")
+    if out.is_dir():
+        raise DynmanipError(f"{flag}: {path!r} is a folder; give a file name")
+    return out
+
+
+def _weighting_document(args) -> dict:
+    """The ``weighting`` table of a problem document, from the weighting flags."""
+    kind = args.weighting or "torque"
+    if kind == "torque":
+        if args.norm is not None:
+            raise DynmanipError("--norm applies to --weighting acceleration only")
+        return {"type": "torque_bounds", "per_actuator": not args.unit_normalization}
+    if args.unit_normalization:
+        raise DynmanipError("--unit-normalization applies to --weighting torque only")
+    return {"type": "acceleration_bounds", "norm": 1.0 if args.norm is None else args.norm}
 
 
 def _weighting(args):
+    from .schema import AccelerationBoundsDoc, TorqueBoundsDoc
     from .weighting import AccelerationBounds, TorqueBounds
 
-    if args.weighting == "torque":
-        return TorqueBounds(per_actuator=not args.unit_normalization)
-    return AccelerationBounds(norm=args.norm)
+    doc = _weighting_document(args)
+    if doc["type"] == "torque_bounds":
+        return TorqueBounds(per_actuator=TorqueBoundsDoc(**doc).per_actuator)
+    return AccelerationBounds(norm=AccelerationBoundsDoc(**doc).norm)
 
 
 def _load_robot(name: str):
     from problems import ROBOTS
 
     if name not in ROBOTS:
-        raise DynmanipError(f"unknown robot {name!r}; ready robots: {', '.join(ROBOTS)}")
+        raise DynmanipError(f"--robot: unknown robot {name!r}; give one of {', '.join(ROBOTS)}")
     return ROBOTS[name]()
 
 
@@ -73,13 +118,21 @@ def cmd_robots(args) -> int:
     return 0
 
 
+def cmd_schema(args) -> int:
+    from .schema import json_schema
+
+    _print(json_schema(args.name))
+    return 0
+
+
 def cmd_metrics(args) -> int:
     from .ellipsoid import ellipsoid, minimum_torques, state
+    from .exceptions import SingularError
     from .polytope import acceleration_polytope
     from .weighting import AccelerationBounds, identity_weighting
 
     robot = _load_robot(args.robot)
-    point = robot.point(args.point, args.axes)
+    point = robot.point(args.point, args.axes or "xyz")
     q = args.q if args.q is not None else robot.random_configuration(np.random.default_rng(0))
     s = state(robot, point, q, args.v)
     e = ellipsoid(s, _weighting(args))
@@ -88,7 +141,7 @@ def cmd_metrics(args) -> int:
         "q": s.q,
         "point": point.frame,
         "axes": point.axes,
-        "weighting": args.weighting,
+        "weighting": args.weighting or "torque",
         "A": e.A,
         "center": e.center,
         "radii": e.radii,
@@ -100,48 +153,77 @@ def cmd_metrics(args) -> int:
         u = args.direction
         out["length"] = e.length(u)
         out["projection"] = e.projection(u)
-        plain = minimum_torques(s, u, identity_weighting(robot))
-        out["minimum_torques"] = {
-            "tau": plain.torques,
-            "norm": plain.norm,
-            "qdd": plain.joint_accelerations,
-        }
         try:
-            out["minimum_torques"]["norm_Minv"] = minimum_torques(s, u, AccelerationBounds()).norm
-        except DynmanipError:
-            out["minimum_torques"]["norm_Minv"] = None
-    if args.polytope and len(point.axes) in (2, 3):
-        poly = acceleration_polytope(s.mapping.Jp.full(), robot.torque_limits, e.center)
-        out["polytope"] = {
-            "vertices": poly.vertices,
-            "normals": poly.normals,
-            "offsets": poly.offsets,
-        }
+            plain = minimum_torques(s, u, identity_weighting(robot))
+            out["minimum_torques"] = {
+                "tau": plain.torques,
+                "norm": plain.norm,
+                "qdd": plain.joint_accelerations,
+            }
+        except SingularError as error:
+            out["minimum_torques"] = None
+            out["minimum_torques_status"] = f"not defined: {error}"
+        if out["minimum_torques"] is not None:
+            try:
+                norm = minimum_torques(s, u, AccelerationBounds()).norm
+            except DynmanipError:
+                norm = None  # Jqᵀ M Jq singular (contacts), or u off a flat ellipsoid
+            out["minimum_torques"]["norm_Minv"] = norm
+    if args.polytope:
+        if len(point.axes) not in (2, 3):
+            raise DynmanipError("--polytope: give a point with 2 or 3 task axes (--axes xy)")
+        try:
+            poly = acceleration_polytope(s.mapping.Jp.full(), robot.torque_limits, e.center)
+            out["polytope"] = {
+                "vertices": poly.vertices,
+                "normals": poly.normals,
+                "offsets": poly.offsets,
+            }
+        except DynmanipError as error:
+            out["polytope"] = None
+            out["polytope_status"] = f"not defined: {error}"
     _print(out)
     return 0
 
 
+_FLAGS = ("robot", "point", "axes", "direction", "target", "q", "weighting", "norm")
+
+
 def _problem(args):
+    from problems import ROBOTS
     from problems.optimization import PROBLEMS
 
     from .problem import Problem
 
-    if args.problem is None:  # built from flags
+    if args.problem is None:  # built from flags, through the same schema as problem files
         if args.robot is None or args.point is None or args.direction is None:
             raise DynmanipError("give a problem file or name, or --robot, --point and --direction")
-        robot = _load_robot(args.robot)
-        problem = Problem(
-            robot, robot.point(args.point, args.axes), _weighting(args), robot_name=args.robot
-        )
+        document: dict = {
+            "robot": args.robot,
+            "point": {"frame": args.point, "axes": args.axes or "xyz"},
+            "weighting": _weighting_document(args),
+            "objective": {"type": "length", "directions": [args.direction]},
+        }
         if args.q is not None:
-            problem.start_from(args.q)
-        problem.maximize_length(args.direction)
+            document["reference"] = args.q
         if args.target is not None:
-            problem.reach(args.target)
-        return problem
+            document["position"] = {"target": args.target}
+        if args.robot not in ROBOTS:
+            raise DynmanipError(
+                f"--robot: unknown robot {args.robot!r}; give one of {list(ROBOTS)}"
+            )
+        return Problem.from_dict(document, ROBOTS)
+    given = [f for f in _FLAGS if getattr(args, f) is not None] + (
+        ["unit-normalization"] if args.unit_normalization else []
+    )
+    if given:
+        raise DynmanipError(
+            f"--{given[0]}: flags build a problem and cannot change the problem {args.problem!r}; "
+            "drop the flags, or drop PROBLEM and give --robot, --point and --direction"
+        )
     if args.problem in PROBLEMS:
         return PROBLEMS[args.problem]()
-    return Problem.load(args.problem)
+    return Problem.load(args.problem, ROBOTS)
 
 
 def _result_json(result) -> dict:
@@ -156,6 +238,8 @@ def _result_json(result) -> dict:
         "starts": result.starts,
         "converged": result.converged,
         "constraint_violation": result.constraint_violation,
+        "residuals": result.residuals,
+        "warnings": len(result.warnings),
         "optima": [{"q": o.q, "value": o.value} for o in result.optima],
     }
 
@@ -191,26 +275,51 @@ def _plot_result(problem, q, path) -> None:
     plt.close(fig)
 
 
+def _plot_plane(problem) -> str:
+    """The plane ``--png`` draws in, or an error before any solving."""
+    translational = [a for a in problem.point.axes if a in "xyz"]
+    if len(translational) < 2:
+        raise DynmanipError(
+            "--png: the picture needs a point with two translational task axes (e.g. --axes xy)"
+        )
+    return "".join(translational)
+
+
 def cmd_optimize(args) -> int:
     from .solver import optimize_configuration
 
+    png = _output_path(args.png, "--png", PICTURES)
     problem = _problem(args)
+    if png is not None:
+        _plot_plane(problem)
     result = optimize_configuration(problem, starts=args.starts, seed=args.seed)
     _print(_result_json(result))
-    if args.png and result.success:
-        _plot_result(problem, result.q, args.png)
+    if png is not None and result.success:
+        try:
+            _plot_result(problem, result.q, png)
+        except OSError as error:
+            raise DynmanipError(f"--png: cannot write {str(png)!r}: {error.strerror}") from None
     return 0 if result.success else EXIT_NO_SOLUTION
 
 
 def cmd_track(args) -> int:
     from .solver import track
+    from .validate import MAX_TRACK_STEPS, integer
 
     problem = _problem(args)
+    if problem.target is None:
+        raise DynmanipError(
+            "track: the problem holds no position: give --target (or a file with one)"
+        )
+    steps = integer(args.steps, "--steps", low=2, high=MAX_TRACK_STEPS)
     start = np.asarray(args.start if args.start is not None else problem.target, dtype=float)
     end = np.asarray(args.end, dtype=float)
-    if start.shape != end.shape:
-        raise DynmanipError(f"--start and --end need the same size, got {start.size}, {end.size}")
-    targets = np.linspace(start, end, args.steps)
+    if start.shape != end.shape or end.shape != problem.target.shape:
+        raise DynmanipError(
+            f"--start and --end: give {problem.target.size} values each (axes "
+            f"{''.join(problem.target_axes)}), got {start.size} and {end.size}"
+        )
+    targets = np.linspace(start, end, steps)
     path = track(problem, targets, warm=not args.cold, starts=args.starts)
     _print([{"target": t, **_result_json(r)} for t, r in zip(targets, path, strict=True)])
     return 0 if all(r.success for r in path) else EXIT_NO_SOLUTION
@@ -220,6 +329,8 @@ def cmd_reproduce(args) -> int:
     import problems.paper as paper
 
     out = pathlib.Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise DynmanipError(f"--out: {args.out!r} is a file; give a folder for the figures")
     table3 = paper.table3()
     print("Table 3 (planar RRR, tip at (0.5, 1.5), direction 60°):")
     print(f"{'plot':8}{'d1':>8}{'d2':>8}{'|tau|':>8}{'|tau|_M^-1':>12}  qdd")
@@ -234,40 +345,52 @@ def cmd_reproduce(args) -> int:
             f"{r['plot']:4d}{r['direction_deg']:6.0f}{r['tau']:8.2f}{r['d1']:8.2f}"
             f"{r['tau_Minv']:12.2f}{r['d2']:8.2f}"
         )
-    paths = paper.reproduce_figures(out)
+    try:
+        paths = paper.reproduce_figures(out)
+    except OSError as error:
+        raise DynmanipError(f"--out: cannot write into {args.out!r}: {error.strerror}") from None
     print("\nFigures: " + ", ".join(str(p) for p in paths))
     return 0
 
 
 def cmd_sweep(args) -> int:
     from .sweep import SweepSpec, run_sweep
+    from .validate import integer
 
-    spec = SweepSpec.load(args.spec)
+    png = _output_path(args.png, "--png", PICTURES)
+    out = _output_path(args.out, "--out", (".nc", ".zarr"))
+    workers = None if args.workers is None else integer(args.workers, "--workers", low=1, high=256)
+    spec = SweepSpec.load(args.spec, allow=args.allow_module or ())
     dataset = run_sweep(
-        spec, args.out, scheduler=args.scheduler, workers=args.workers, progress=not args.quiet
+        spec, out, scheduler=args.scheduler, workers=workers, progress=not args.quiet
     )
     summary = {
-        "output": str(args.out),
+        "output": str(out),
         "points": int(np.prod(list(dataset.sizes.values()))),
-        "variables": list(dataset.data_vars),
+        "failed": int((dataset["error"] != "").sum()),
+        "variables": [v for v in dataset.data_vars if v != "error"],
     }
-    if args.png:
+    if png is not None:
         from .sweep import plot_sweep
 
-        plot_sweep(dataset, args.png)
-        summary["png"] = str(args.png)
+        plot_sweep(dataset, png)
+        summary["png"] = str(png)
     _print(summary)
     return 0
 
 
 def _weighting_flags(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--weighting", choices=["torque", "acceleration"], default="torque")
-    p.add_argument("--norm", type=float, default=1.0, help="c of Wq = M/c² (acceleration)")
+    p.add_argument("--weighting", choices=["torque", "acceleration"], help="default torque")
+    p.add_argument("--norm", type=_finite_float, help="c of Wq = M/c² (acceleration; default 1)")
     p.add_argument(
         "--unit-normalization",
         action="store_true",
         help="k = 1 torque normalisation of the older literature",
     )
+
+
+def _numbers(p: argparse.ArgumentParser, flag: str, helptext: str, **kw) -> None:
+    p.add_argument(flag, type=_finite_float, nargs="+", help=helptext, **kw)
 
 
 def parser() -> argparse.ArgumentParser:
@@ -278,13 +401,17 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("name", nargs="?", help="one robot only")
     p.set_defaults(run=cmd_robots)
 
+    p = sub.add_parser("schema", help="print the JSON Schema of problem files or sweep specs")
+    p.add_argument("name", choices=["problem", "sweep"])
+    p.set_defaults(run=cmd_schema)
+
     p = sub.add_parser("metrics", help="ellipsoid, metrics and polytope at one configuration")
     p.add_argument("--robot", required=True)
     p.add_argument("--point", required=True, help="a frame name or 'com'")
-    p.add_argument("--axes", default="xyz", help="task coordinates, e.g. xy (default xyz)")
-    p.add_argument("--q", type=float, nargs="+", help="configuration (default: a random one)")
-    p.add_argument("--v", type=float, nargs="+", help="velocity (default zero)")
-    p.add_argument("--direction", type=float, nargs="+", help="desired direction u")
+    p.add_argument("--axes", help="task coordinates, e.g. xy (default xyz)")
+    _numbers(p, "--q", "configuration (default: a random one)")
+    _numbers(p, "--v", "velocity (default zero)")
+    _numbers(p, "--direction", "desired direction u")
     _weighting_flags(p)
     p.add_argument("--polytope", action="store_true", help="also the exact polytope")
     p.set_defaults(run=cmd_metrics)
@@ -302,29 +429,33 @@ def parser() -> argparse.ArgumentParser:
         )
         p.add_argument("--robot")
         p.add_argument("--point", help="a frame name or 'com'")
-        p.add_argument("--axes", default="xyz", help="task coordinates (default xyz)")
-        p.add_argument("--direction", type=float, nargs="+", help="maximise d along it")
-        p.add_argument("--target", type=float, nargs="+", help="hold the point here")
-        p.add_argument("--q", type=float, nargs="+", help="reference (first start)")
+        p.add_argument("--axes", help="task coordinates (default xyz)")
+        _numbers(p, "--direction", "maximise d along it")
+        _numbers(p, "--target", "hold the point here")
+        _numbers(p, "--q", "reference (first start)")
         _weighting_flags(p)
-        p.add_argument("--starts", type=int, default=16)
+        p.add_argument("--starts", type=int, default=16, help="1 to 1000 (default 16)")
         p.set_defaults(run=run)
         if name == "optimize":
             p.add_argument("--seed", type=int, default=0)
-            p.add_argument("--png", help="write a picture of the optimum here")
+            p.add_argument("--png", help="write a picture of the optimum here (.png/.svg/.pdf)")
         else:
-            p.add_argument(
-                "--start", type=float, nargs="+", help="first target (default the problem's)"
-            )
-            p.add_argument("--end", type=float, nargs="+", required=True, help="last target")
-            p.add_argument("--steps", type=int, default=50)
+            _numbers(p, "--start", "first target (default the problem's)")
+            _numbers(p, "--end", "last target", required=True)
+            p.add_argument("--steps", type=int, default=50, help="2 to 10000 (default 50)")
             p.add_argument("--cold", action="store_true", help="no warm start")
 
     p = sub.add_parser("sweep", help="run a design-space sweep from a spec file")
     p.add_argument("spec", help="sweep spec (.toml or .json)")
     p.add_argument("--out", required=True, help="output .nc or .zarr (resumable)")
-    p.add_argument("--scheduler", help="Dask scheduler address (default: local process pool)")
-    p.add_argument("--workers", type=int, default=None)
+    p.add_argument("--scheduler", help="Dask scheduler address, tcp://host:port (default: a pool)")
+    p.add_argument("--workers", type=int, default=None, help="pool processes (default: cores)")
+    p.add_argument(
+        "--allow-module",
+        action="append",
+        metavar="MODULE",
+        help="also allow factories from this module (besides problems); repeatable",
+    )
     p.add_argument("--png", help="summary plot")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(run=cmd_sweep)
@@ -342,6 +473,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     except DynmanipError as error:
         print(f"dynmanip: error: {error}", file=sys.stderr)
         return EXIT_ERROR
+    except KeyboardInterrupt:
+        print("dynmanip: interrupted", file=sys.stderr)
+        return 130
+    except Exception as error:  # a bug: say so in one line, never a traceback
+        print(
+            f"dynmanip: internal error (a bug, please report it): {type(error).__name__}: {error}",
+            file=sys.stderr,
+        )
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -50,7 +50,7 @@ class SchemaError(ProblemError):
         self.errors = errors or []
 
 
-class SweepError(ProblemError):
+class SweepError(SchemaError):
     """A sweep spec that cannot be run, or a sweep that could not finish."""
 
 

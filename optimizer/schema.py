@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import keyword
 import math
+import re
 from typing import Annotated, Literal, TypeVar
 
 import numpy as np
@@ -201,7 +202,7 @@ class SweepDoc(Document):
     or a module the user allows), ``parameters`` (name → values, or a sample), ``compute`` and
     ``fixed`` keyword arguments."""
 
-    factory: Annotated[str, Field(pattern=r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$", max_length=200)]
+    factory: Annotated[str, Field(max_length=200)]
     parameters: Annotated[
         dict[str, Annotated[list[Value], Field(min_length=1, max_length=MAX_SWEEP_POINTS)]
              | SampleDoc],
@@ -209,6 +210,13 @@ class SweepDoc(Document):
     ]
     compute: Annotated[MetricsComputeDoc | OptimizeComputeDoc, Field(discriminator="kind")]
     fixed: Annotated[dict[str, Value], Field(max_length=64)] = {}
+
+    @field_validator("factory")
+    @classmethod
+    def _module_function(cls, value: str) -> str:
+        if not re.fullmatch(r"[A-Za-z_][\w.]*:[A-Za-z_]\w*", value):
+            raise ValueError(f"give 'module:function' (e.g. 'problems:planar_rrr'), got {value!r}")
+        return value
 
     @model_validator(mode="after")
     def _names(self) -> SweepDoc:
@@ -230,21 +238,29 @@ SCHEMAS: dict[str, type[Document]] = {"problem": ProblemDoc, "sweep": SweepDoc}
 T = TypeVar("T", bound=Document)
 
 
+#: Tags of the discriminated unions: pydantic puts them in error paths, the document has none.
+_TAGS = {"metrics", "optimize", "torque_bounds", "acceleration_bounds", "SampleDoc", "GridDoc"}
+
+
 def _location(loc: tuple) -> str:
-    parts = [str(p) for p in loc if not str(p).startswith(("function-", "constrained-"))]
+    parts = [
+        str(p)
+        for p in loc
+        if not str(p).startswith(("function-", "constrained-")) and str(p) not in _TAGS
+    ]
     # Union members show up as extra path entries (e.g. 'list[...]'); keep the field names.
     kept = [p for p in parts if "[" not in p and p not in ("str", "int", "float", "bool")]
     return ".".join(kept) or "(document)"
 
 
-def parse(model: type[T], data, what: str) -> T:
+def parse(model: type[T], data, what: str, error: type[SchemaError] = SchemaError) -> T:
     """``data`` validated against ``model``, or :class:`SchemaError` listing every problem as
     ``field: what is wrong`` (the field as a dotted path)."""
     try:
         return model.model_validate(data)
-    except ValidationError as error:
+    except ValidationError as invalid:
         problems: list[tuple[str, str]] = []
-        for item in error.errors(include_url=False):
+        for item in invalid.errors(include_url=False):
             field = _location(item["loc"])
             if item["type"] == "extra_forbidden":
                 message = "unknown key: check its spelling (`dynmanip schema` lists the keys)"
@@ -254,9 +270,9 @@ def parse(model: type[T], data, what: str) -> T:
                 problems.append((field, message))
         lines = "; ".join(f"{f}: {m}" for f, m in problems[:8])
         more = f" (and {len(problems) - 8} more)" if len(problems) > 8 else ""
-        raise SchemaError(f"invalid {what}: {lines}{more}", problems) from None
+        raise error(f"invalid {what}: {lines}{more}", problems) from None
     except RecursionError:
-        raise SchemaError(f"invalid {what}: nested too deeply") from None
+        raise error(f"invalid {what}: nested too deeply") from None
 
 
 def json_schema(name: str) -> dict:

@@ -61,9 +61,9 @@ def test_batch_per_configuration_directions_and_errors():
         d(Q, U), [d(q[None], u)[0] for q, u in zip(Q, U, strict=True)], rtol=1e-15
     )
     assert d(np.zeros((1, 3)), [1.0, 0.0])[0] == 0.0  # singular: d = 0, no NaN
-    with pytest.raises(DimensionError, match="3 columns"):
+    with pytest.raises(DimensionError, match="n×3 array"):
         d(np.zeros((2, 2)), [1.0, 0.0])
-    with pytest.raises(DimensionError, match="2 entries"):
+    with pytest.raises(DimensionError, match="list of 2 numbers"):
         d(Q, [1.0, 0.0, 0.0])
     with pytest.raises(DimensionError, match="non-zero"):
         d(Q, [0.0, 0.0])

@@ -44,7 +44,8 @@ def test_local_pool_and_dask_give_the_same_dataset(tmp_path):
     xr.testing.assert_identical(local, dask)
     assert local["length_max"].shape == (3, 2)
     assert np.all(local["length_max"] >= local["length_mean"])
-    assert np.all(np.isfinite(local.to_array()))
+    assert np.all(np.isfinite(local.drop_vars("error").to_array()))
+    assert (local["error"] == "").all()
     xr.testing.assert_identical(xr.load_dataset(tmp_path / "local.nc"), local)
     table = pd.read_parquet(tmp_path / "local.parquet")
     assert len(table) == 6 and {"l1", "l2", "length_max"} <= set(table.columns)
@@ -109,11 +110,11 @@ def test_optimize_sweep_over_torque_limits(tmp_path):
 def test_bad_specs(tmp_path):
     with pytest.raises(SweepError, match="module:function"):
         SweepSpec(factory="planar_rrr", parameters={"l1": [1]}, compute={"kind": "metrics"})
-    with pytest.raises(SweepError, match=r"compute\.kind"):
+    with pytest.raises(SweepError, match=r"compute: .*'dance'.*'metrics', 'optimize'"):
         SweepSpec(
             factory="problems:planar_rrr_design", parameters={"l1": [1]}, compute={"kind": "dance"}
         )
-    with pytest.raises(SweepError, match="no values"):
+    with pytest.raises(SweepError, match=r"parameters\.l1: List should have at least 1 item"):
         SweepSpec(
             factory="problems:planar_rrr_design", parameters={"l1": []}, compute={"kind": "metrics"}
         )
