@@ -138,11 +138,7 @@ class ConfigurationNLP:
             "f": 0.5 * ca.sumsqr(x - x_start),
             "g": task_constraints,
         }
-        self.projector = (
-            ca.nlpsol("projection", "ipopt", feasibility, _OPTIONS)
-            if n_eq
-            else None
-        )
+        self.projector = ca.nlpsol("projection", "ipopt", feasibility, _OPTIONS) if n_eq else None
         self.nv = nv
         self.n_t = t.shape[0]
         self.directions = (

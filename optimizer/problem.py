@@ -139,8 +139,10 @@ class Problem:
             names = tuple(axes)
         else:
             names = ()
-        if not names or any(a not in ("x", "y", "z") for a in names) or len(set(names)) != len(
-            names
+        if (
+            not names
+            or any(a not in ("x", "y", "z") for a in names)
+            or len(set(names)) != len(names)
         ):
             raise DimensionError(
                 f"position.axes: give distinct axes among x, y, z (e.g. 'xy'), got {axes!r}"

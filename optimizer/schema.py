@@ -35,9 +35,10 @@ Number = Annotated[float, Field(allow_inf_nan=False, ge=-MAX_MAGNITUDE, le=MAX_M
 Torque = Annotated[float, Field(allow_inf_nan=False, ge=MIN_TORQUE, le=MAX_TORQUE)]
 #: A joint limit: a number, or "inf"/"-inf" for an unbounded side (JSON and TOML have no inf).
 Limit = Number | Literal["inf", "-inf"]
-Axes = Annotated[str, Field(min_length=1, max_length=12, pattern=r"^(r?[xyz])+$")] | Annotated[
-    list[Literal["x", "y", "z", "rx", "ry", "rz"]], Field(min_length=1, max_length=6)
-]
+Axes = (
+    Annotated[str, Field(min_length=1, max_length=12, pattern=r"^(r?[xyz])+$")]
+    | Annotated[list[Literal["x", "y", "z", "rx", "ry", "rz"]], Field(min_length=1, max_length=6)]
+)
 Name = Annotated[str, Field(min_length=1, max_length=200)]
 Seed = Annotated[int, Field(ge=0, le=MAX_SEED)]
 Vector = Annotated[list[Number], Field(max_length=1000)]
@@ -124,8 +125,13 @@ class ProblemBodyDoc(Document):
     reference: Vector | None = None
     joint_limits: JointLimitsDoc | None = None
     position: PositionDoc | None = None
-    orientation: Annotated[list[Annotated[list[Number], Field(min_length=3, max_length=3)]],
-                           Field(min_length=3, max_length=3)] | None = None
+    orientation: (
+        Annotated[
+            list[Annotated[list[Number], Field(min_length=3, max_length=3)]],
+            Field(min_length=3, max_length=3),
+        ]
+        | None
+    ) = None
     hold_contacts: Vector | None = None
 
     @field_validator("orientation")
@@ -204,8 +210,10 @@ class SweepDoc(Document):
 
     factory: Annotated[str, Field(max_length=200)]
     parameters: Annotated[
-        dict[str, Annotated[list[Value], Field(min_length=1, max_length=MAX_SWEEP_POINTS)]
-             | SampleDoc],
+        dict[
+            str,
+            Annotated[list[Value], Field(min_length=1, max_length=MAX_SWEEP_POINTS)] | SampleDoc,
+        ],
         Field(min_length=1, max_length=16),
     ]
     compute: Annotated[MetricsComputeDoc | OptimizeComputeDoc, Field(discriminator="kind")]

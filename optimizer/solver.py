@@ -28,6 +28,8 @@ STATUS = {
     "Search_Direction_Becomes_Too_Small": "stalled (search direction too small)",
     "Invalid_Number_Detected": "failed (a NaN or infinity appeared: singular configuration?)",
 }
+
+
 @dataclass(frozen=True)
 class LocalOptimum:
     q: np.ndarray
