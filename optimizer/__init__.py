@@ -16,15 +16,22 @@ from .exceptions import (
     DimensionError,
     DynmanipError,
     FrameError,
+    InputError,
     LimitError,
     ModelError,
+    NumericalError,
     ProblemError,
+    SchemaError,
+    SingularError,
+    SweepError,
     WeightingError,
 )
 from .polytope import Polytope, acceleration_polytope, torque_and_acceleration_region
 from .problem import Objective, Problem
 from .robot import COM, Contact, PointOfInterest, Robot
+from .schema import ProblemDoc, SweepDoc, json_schema
 from .solver import LocalOptimum, Result, optimize_configuration, track
+from .verify import VERIFY_TOLERANCE, Verification, verify
 from .weighting import (
     AccelerationBounds,
     TorqueBounds,
@@ -35,6 +42,7 @@ from .weighting import (
 
 __all__ = [
     "COM",
+    "VERIFY_TOLERANCE",
     "AccelerationBounds",
     "BridgeError",
     "Contact",
@@ -42,21 +50,29 @@ __all__ = [
     "DynmanipError",
     "Ellipsoid",
     "FrameError",
+    "InputError",
     "LimitError",
     "LocalOptimum",
     "MinimumTorques",
     "ModelError",
+    "NumericalError",
     "Objective",
     "PointOfInterest",
     "Polytope",
     "Problem",
+    "ProblemDoc",
     "ProblemError",
     "Result",
     "Robot",
+    "SchemaError",
+    "SingularError",
     "State",
+    "SweepDoc",
+    "SweepError",
     "SymbolicModel",
     "TorqueBounds",
     "TorqueWeighting",
+    "Verification",
     "Weighting",
     "WeightingError",
     "acceleration_polytope",
@@ -64,6 +80,7 @@ __all__ = [
     "dynamic_manipulability",
     "ellipsoid",
     "identity_weighting",
+    "json_schema",
     "manipulability_function",
     "minimum_torques",
     "optimize_configuration",
@@ -71,4 +88,5 @@ __all__ = [
     "symbolic_model",
     "torque_and_acceleration_region",
     "track",
+    "verify",
 ]

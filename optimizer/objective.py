@@ -8,7 +8,7 @@ from collections.abc import Callable, Iterator
 import numpy as np
 
 from .ellipsoid import ellipsoid as numeric_ellipsoid
-from .ellipsoid import in_span, minimum_torques, state
+from .ellipsoid import minimum_torques, state
 from .exceptions import ModelError, ProblemError, SingularError, WeightingError
 from .problem import Problem
 from .weighting import AccelerationBounds, TorqueBounds, identity_weighting
@@ -57,9 +57,9 @@ def check_objective(
     problem: Problem, U: np.ndarray, starts: Callable[[], Iterator[np.ndarray]]
 ) -> None:
     """:class:`ProblemError` when the objective is singular at every configuration ``starts()``
-    yields: the ellipsoid is flat along the direction(s) (or flat at all, for the
-    volume) everywhere, e.g. ``xyz`` task axes on a planar robot. A contact that holds the point
-    of interest raises :class:`~optimizer.exceptions.ModelError`."""
+    yields: the ellipsoid is flat (d of eq 33 and the volume need ``A⁻¹``), or for the
+    projection has no extent along the direction; e.g. ``xyz`` task axes on a planar robot. A
+    contact that holds the point of interest raises :class:`~optimizer.exceptions.ModelError`."""
     for i, q in enumerate(starts()):
         try:
             e = numeric_ellipsoid(state(problem.robot, problem.point, q), problem.weighting)
@@ -69,12 +69,13 @@ def check_objective(
             if i == 0:
                 raise
             continue
-        if problem.objective.kind == "volume":
-            if not e.singular:
+        if problem.objective.kind == "projection":
+            if e.projection(U[:, 0]) > 0:
                 return
-        elif all(in_span(e.A, U[:, j]) for j in range(U.shape[1])):
+        elif not e.singular:  # d (eq 33) and the volume need A⁻¹ in the NLP
             return
-    along = "" if problem.objective.kind == "volume" else f" along {np.round(U.T, 6).tolist()}"
+    projection = problem.objective.kind == "projection"
+    along = f" along {np.round(U[:, 0], 6).tolist()}" if projection else ""
     raise ProblemError(
         f"objective: the ellipsoid of {problem.point.frame!r} on axes "
         f"{''.join(problem.point.axes)} is flat{along} at every configuration tried, so the "

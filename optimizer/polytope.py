@@ -15,6 +15,7 @@ from scipy.optimize import minimize
 from scipy.spatial import ConvexHull
 
 from .exceptions import DimensionError
+from .validate import real_array, vector
 
 
 @dataclass(frozen=True)
@@ -49,14 +50,14 @@ def _facet_normals(G: np.ndarray) -> np.ndarray:
 
 def acceleration_polytope(Jp: np.ndarray, torque_limits: np.ndarray, center=None) -> Polytope:
     """The exact set ``{Jp τ + center : |τ_i| ≤ τ_i,max}`` for 2-D or 3-D task spaces."""
-    Jp = np.atleast_2d(np.asarray(Jp, dtype=float))
+    Jp = real_array(Jp, "Jp", (-1, -1), magnitude=None)
     m, k = Jp.shape
     if m not in (2, 3):
-        raise DimensionError(f"polytopes are computed for 2-D and 3-D task spaces, not {m}-D")
-    tau = np.asarray(torque_limits, dtype=float).ravel()
-    if tau.shape != (k,):
-        raise DimensionError(f"{k} torque limits expected, got {tau.size}")
-    c = np.zeros(m) if center is None else np.asarray(center, dtype=float).ravel()
+        raise DimensionError(f"Jp: polytopes are computed for 2-D and 3-D task spaces, not {m}-D")
+    tau = vector(torque_limits, "torque_limits", k, magnitude=None)
+    if np.any(tau <= 0):
+        raise DimensionError(f"torque_limits: give positive limits, got {tau.tolist()}")
+    c = np.zeros(m) if center is None else vector(center, "center", m, magnitude=None)
     G = Jp * tau  # generators
     normals = _facet_normals(G)
     if normals.size == 0 or np.linalg.matrix_rank(G, tol=1e-10 * np.abs(G).max()) < m:

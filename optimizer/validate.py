@@ -131,10 +131,11 @@ def integer(value, field: str, *, low: int, high: int, error: type[InputError] =
 def unit_vector(value, field: str, size: int) -> np.ndarray:
     """``u/|u|`` for a direction of ``size`` finite entries, not all zero."""
     u = vector(value, field, size)
-    norm = np.linalg.norm(u)
-    if norm == 0:
+    scale = np.abs(u).max(initial=0.0)
+    if scale == 0:
         raise DimensionError(f"{field}: give a direction with a non-zero entry, got all zeros")
-    return u / norm
+    u = u / scale  # no underflow for tiny directions such as [1e-200, 1e-200]
+    return u / np.linalg.norm(u)
 
 
 def rotation_matrix(value, field: str) -> np.ndarray:

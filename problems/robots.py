@@ -32,6 +32,17 @@ def _translation(x: float) -> pin.SE3:
     return pin.SE3(np.eye(3), np.array([x, 0.0, 0.0]))
 
 
+def _check_design(**values) -> None:
+    """Design parameters of the hand-built robots: finite lengths and torque limits > 0,
+    masses ≥ 0 (a massless chain end is caught by :class:`Robot`)."""
+    for name, seq in values.items():
+        for i, x in enumerate(seq):
+            ok = isinstance(x, int | float) and np.isfinite(x) and not isinstance(x, bool)
+            if not ok or (x < 0 if name == "masses" else x <= 0):
+                need = "≥ 0" if name == "masses" else "> 0"
+                raise ModelError(f"{name}[{i}]: give a finite number {need}, got {x!r}")
+
+
 def planar_rrr(
     lengths=(1.0, 1.0, 1.0),
     masses=(1.0, 1.0, 1.0),
@@ -46,6 +57,7 @@ def planar_rrr(
     default, as in the paper's examples (it would only move the ellipse's centre)."""
     if len(lengths) != 3 or len(masses) != 3:
         raise ModelError("planar_rrr takes three link lengths and three masses")
+    _check_design(lengths=lengths, masses=masses, torque_limit=[torque_limit])
     model = pin.Model()
     model.name = "planar_rrr"
     parent, offset = 0, 0.0
@@ -87,6 +99,7 @@ def planar_quadruped(
     (``foot_left``, ``foot_right``) are passive planar point contacts. The hip actuators, on the
     middle link, have twice the torque limit of the knees. The point of interest of Fig 1 is the
     frame ``"middle"`` (the centre of the middle link)."""
+    _check_design(lengths=[length], masses=[mass], torque_limit=[torque_limit])
     model = pin.Model()
     model.name = "planar_quadruped"
     base = model.addJoint(0, pin.JointModelPlanar(), pin.SE3.Identity(), "base")
