@@ -147,7 +147,7 @@ class BatchMetric:
         if u is None:
             U, stride = np.ones(m), 0
         else:
-            U = real_array(u, "direction", (m,) if np.ndim(u) == 1 else (len(Q), m))
+            U = real_array(u, "direction", [(m,), (len(Q), m)])
             stride = 0 if U.ndim == 1 else m
             U = np.ascontiguousarray(U)
             if self.metric != "volume" and not np.all(np.linalg.norm(U.reshape(-1, m), axis=1) > 0):

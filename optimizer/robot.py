@@ -396,6 +396,10 @@ def _check_inertias(model: pin.Model) -> None:
         raise ModelError("the model has no joints")
     M = pin.crba(model, model.createData(), pin.neutral(model))
     M = 0.5 * (M + M.T)
+    if not np.all(np.isfinite(M)):
+        raise ModelError(
+            "the joint-space inertia matrix M overflows: masses or lengths out of scale"
+        )
     eig, vectors = np.linalg.eigh(M)
     if not eig[0] > 1e-12 * max(eig[-1], 1e-300):
         index = int(np.argmax(np.abs(vectors[:, 0])))

@@ -196,7 +196,7 @@ def _directions(problem: Problem, nlp: ConfigurationNLP, directions) -> np.ndarr
     if not problem.objective.directions:
         raise ProblemError("directions: a volume objective takes no direction")
     m, n = nlp.directions.shape
-    U = real_array(directions, "directions", (m, n) if np.ndim(directions) == 2 else (m,))
+    U = real_array(directions, "directions", [(m, n), (m,)] if n == 1 else [(m, n)])
     U = U.reshape(m, n, order="F")
     norms = np.linalg.norm(U, axis=0)
     if np.any(norms == 0):
@@ -340,7 +340,7 @@ def track(
             raise ProblemError("targets: the problem holds no position; add one with reach(...)")
         if name == "directions" and nlp.directions.shape[1] != 1:
             raise ProblemError("directions: tracking directions needs a single-direction objective")
-        array = real_array(seq, name, (-1, width) if np.ndim(seq) == 2 else (width,))
+        array = real_array(seq, name, [(-1, width), (width,)])
         rows[name] = np.atleast_2d(array)
     if not rows:
         raise ProblemError("track needs targets and/or directions")

@@ -141,7 +141,7 @@ class SweepSpec:
             return self.function(**self.fixed, **point)
         except DynmanipError:
             raise
-        except (TypeError, ValueError) as error:
+        except (TypeError, ValueError, ArithmeticError, RuntimeError) as error:
             raise SweepError(f"the factory {self.factory} failed at {point}: {error}") from None
 
     def check(self) -> None:
@@ -171,10 +171,16 @@ class SweepSpec:
         return self.doc.model_dump(exclude_none=True)
 
     @classmethod
-    def load(cls, path, allow: Sequence[str] = ()) -> SweepSpec:
-        data = read_document(path, SweepError, "sweep spec")
-        spec = parse(SweepDoc, data, f"sweep spec {path}", SweepError)
+    def from_dict(cls, data, allow: Sequence[str] = (), what: str = "sweep spec") -> SweepSpec:
+        """A spec from a document (see :class:`~optimizer.schema.SweepDoc`), validated whole."""
+        spec = parse(SweepDoc, data, what, SweepError)
         return cls(**spec.model_dump(exclude_none=True), allow=allow)
+
+    @classmethod
+    def load(cls, path, allow: Sequence[str] = ()) -> SweepSpec:
+        """A spec from a ``.toml`` or ``.json`` file."""
+        data = read_document(path, SweepError, "sweep spec")
+        return cls.from_dict(data, allow, f"sweep spec {path}")
 
 
 def _values(spec: list | SampleDoc) -> list:

@@ -42,17 +42,19 @@ def _describe(value) -> str:
 def real_array(
     value,
     field: str,
-    shape: tuple[int, ...] | None = None,
+    shape: tuple[int, ...] | list[tuple[int, ...]] | None = None,
     *,
     finite: bool = True,
     magnitude: float | None = MAX_MAGNITUDE,
     error: type[InputError] = DimensionError,
 ) -> np.ndarray:
-    """``value`` as a float array of ``shape`` (``-1`` entries match any size), or ``error``.
+    """``value`` as a float array of ``shape`` (``-1`` entries match any size; a list of shapes
+    accepts any of them), or ``error``.
 
     Rejected: ``None``, strings, booleans, complex or non-numeric entries, ragged nesting, the
     wrong shape, NaN or infinity (when ``finite``) and entries beyond ``magnitude``."""
-    want = _shape_words(shape)
+    shapes = [shape] if shape is None or isinstance(shape, tuple) else list(shape)
+    want = " or ".join(_shape_words(s) for s in shapes)
     if value is None or isinstance(value, str | bytes | dict):
         raise error(f"{field}: give {want}, got {_describe(value)}")
     try:
@@ -67,18 +69,21 @@ def real_array(
         else:
             raise error(f"{field}: give {want} (real numbers), got {_describe(value)}")
     array = array.astype(float)
-    if shape is not None:
-        if array.ndim != len(shape) or any(
-            s != -1 and a != s for a, s in zip(array.shape, shape, strict=True)
-        ):
-            got = f"shape {array.shape}" if array.ndim != 1 else f"{array.size} entries"
-            raise error(f"{field}: give {want}, got {got}")
+    if shapes != [None] and not any(_fits(array.shape, s) for s in shapes):
+        got = f"shape {array.shape}" if array.ndim != 1 else f"{array.size} entries"
+        raise error(f"{field}: give {want}, got {got}")
     if finite and not np.all(np.isfinite(array)):
         bad = np.flatnonzero(~np.isfinite(array.ravel()))
         raise error(f"{field}: give finite numbers; entries {bad.tolist()} are NaN or infinite")
     if magnitude is not None and np.any(np.abs(array[np.isfinite(array)]) > magnitude):
         raise error(f"{field}: entries must lie within ±{magnitude:g}, got {_describe(value)}")
     return array
+
+
+def _fits(actual: tuple[int, ...], wanted: tuple[int, ...]) -> bool:
+    return len(actual) == len(wanted) and all(
+        w == -1 or a == w for a, w in zip(actual, wanted, strict=True)
+    )
 
 
 def _is_real(v) -> bool:

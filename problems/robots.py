@@ -33,13 +33,13 @@ def _translation(x: float) -> pin.SE3:
 
 
 def _check_design(**values) -> None:
-    """Design parameters of the hand-built robots: finite lengths and torque limits > 0,
-    masses ≥ 0 (a massless chain end is caught by :class:`Robot`)."""
+    """Design parameters of the hand-built robots: lengths and torque limits in (0, 1e6], masses
+    in [0, 1e6] (a massless chain end is caught by :class:`Robot`)."""
     for name, seq in values.items():
         for i, x in enumerate(seq):
-            ok = isinstance(x, int | float) and np.isfinite(x) and not isinstance(x, bool)
+            ok = isinstance(x, int | float) and not isinstance(x, bool) and abs(x) <= 1e6
             if not ok or (x < 0 if name == "masses" else x <= 0):
-                need = "≥ 0" if name == "masses" else "> 0"
+                need = "in [0, 1e6]" if name == "masses" else "in (0, 1e6]"
                 raise ModelError(f"{name}[{i}]: give a finite number {need}, got {x!r}")
 
 
