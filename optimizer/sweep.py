@@ -19,7 +19,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from .documents import read_document
-from .exceptions import DynmanipError, SweepError
+from .exceptions import DynmanipError, InputError, SweepError
 from .robot import bounded
 from .schema import GridDoc, SampleDoc, SweepDoc, parse
 from .validate import MAX_CONFIGURATIONS
@@ -145,10 +145,27 @@ class SweepSpec:
             raise SweepError(f"the factory {self.factory} failed at {point}: {error}") from None
 
     def check(self) -> None:
-        """A dry run at the first design point: the robot builds and the compute part fits it
-        (frame, axes, direction size, problem document). Later points that fail are recorded."""
-        robot = self.robot(self.points[0])
+        """A dry run at the first design point whose robot builds: the compute part fits it
+        (frame, axes, direction size, problem document). When no point builds, the first
+        point's error; points that fail in the run are recorded."""
+        first, robot = None, None
+        for point in self.points:
+            try:
+                robot = self.robot(point)
+                break
+            except DynmanipError as error:
+                first = first or error
+        if robot is None:
+            raise SweepError(f"no design point builds a robot; the first: {first}") from first
         compute = self.doc.compute
+        try:
+            self._fits(robot, compute)
+        except SweepError:
+            raise
+        except InputError as error:
+            raise SweepError(f"compute: {error}") from None
+
+    def _fits(self, robot, compute) -> None:
         if compute.kind == "metrics":
             point = robot.point(compute.point, compute.axes)
             if len(compute.direction) != len(point.axes):
