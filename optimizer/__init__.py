@@ -31,7 +31,7 @@ from .problem import Objective, Problem
 from .robot import COM, Contact, PointOfInterest, Robot
 from .schema import ProblemDoc, SweepDoc, json_schema
 from .solver import LocalOptimum, Result, optimize_configuration, track
-from .verify import VERIFY_TOLERANCE, Verification, verify
+from .verification import VERIFY_TOLERANCE, Verification, verify
 from .weighting import (
     AccelerationBounds,
     TorqueBounds,

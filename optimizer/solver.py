@@ -1,6 +1,6 @@
 """``optimize_configuration`` and ``track``: the problem's NLP (:mod:`optimizer.nlp`) solved by
-IPOPT from several starts, each result checked independently (:mod:`optimizer.verify`) before it
-is called optimal."""
+IPOPT from several starts, each result checked independently (:mod:`optimizer.verification`)
+before it is called optimal."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ from .objective import check_objective, configuration_metrics, objective_value
 from .problem import Problem
 from .robot import bounded
 from .validate import MAX_SEED, MAX_STARTS, MAX_TRACK_STEPS, integer, real_array, vector
-from .verify import residuals, verify
+from .verification import residuals, verify
 
 #: IPOPT's words, in plain ones.
 STATUS = {
@@ -41,9 +41,9 @@ class Result:
     """What :func:`optimize_configuration` and each step of :func:`track` return.
 
     ``status`` is ``"optimal"`` only when IPOPT converged and the independent check
-    (:func:`~optimizer.verify.verify`) passed; otherwise it says what failed (``"infeasible"``,
-    ``"rejected: position residual ..."``, ...), ``value`` is ``None`` and :attr:`success` is
-    false. ``value`` is the objective's metric at ``q`` (d, s, volume, or the smallest d);
+    (:func:`~optimizer.verification.verify`) passed; otherwise it says what failed
+    (``"infeasible"``, ``"rejected: position residual ..."``, ...), ``value`` is ``None`` and
+    :attr:`success` is false. ``value`` is the objective's metric at ``q`` (d, s, volume, or the smallest d);
     ``metrics`` holds d1 (eq 18), d2 (Wq = M), ‖τ‖ and ‖τ‖_M⁻¹ of the minimum torques and their
     q̈ for the first direction (``None`` where a quantity is not defined, e.g. ‖τ‖_M⁻¹ for a
     rank-deficient Jq). ``constraint_violation`` is the largest residual recomputed with
@@ -238,7 +238,7 @@ def optimize_configuration(
     """Solve ``problem`` from ``starts`` deterministic starts (the reference and ``starts − 1``
     draws seeded by ``seed``; at most :data:`~optimizer.validate.MAX_STARTS`), each first
     projected onto the task constraints, and return the best optimum with the list of distinct
-    local optima. The best is checked independently (:func:`~optimizer.verify.verify`) before
+    local optima. The best is checked independently (:func:`~optimizer.verification.verify`) before
     it is called optimal.
 
     ``target`` and ``directions`` override the problem's (as in :func:`track`). A target that no

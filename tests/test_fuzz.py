@@ -29,7 +29,7 @@ from optimizer import (
 from optimizer.batch import BatchMetric
 from optimizer.cli import main
 from optimizer.sweep import SweepSpec
-from optimizer.verify import VERIFY_TOLERANCE, residuals
+from optimizer.verification import VERIFY_TOLERANCE, residuals
 from problems.optimization import example2, solo12_problem
 
 EXAMPLES = int(FUZZ["examples"])

@@ -4,6 +4,7 @@ bad problems, serialisation."""
 import numpy as np
 import pinocchio as pin
 import pytest
+from conftest import recheck
 
 from optimizer import (
     DimensionError,
@@ -39,6 +40,7 @@ def test_example2_table3(metric):
     problem = example2(metric)
     result = optimize_configuration(problem)
     assert result.success, result.message
+    recheck(problem, result)
     assert result.value == pytest.approx(value, abs=1e-3)
     np.testing.assert_allclose(result.q, q, atol=2e-3)
     np.testing.assert_allclose(tip_position(problem, result.q), [0.5, 1.5], atol=1e-8)
@@ -59,6 +61,7 @@ def test_example2_global_optimum_for_20_seeds(metric):
     problem = example2(metric)
     for seed in range(20):
         result = optimize_configuration(problem, seed=seed)
+        recheck(problem, result)
         assert result.value == pytest.approx(EXPECTED[metric][0], abs=1e-3), seed
 
 
@@ -93,6 +96,7 @@ def test_panda_problem_converges_and_improves():
     start = objective_value(problem, problem.reference)
     result = optimize_configuration(problem, starts=8)
     assert result.success, result.message
+    recheck(problem, result)
     assert result.value > 1.2 * start
     assert result.constraint_violation <= 1e-8
     model, data = problem.robot.model, problem.robot.model.createData()
@@ -107,6 +111,7 @@ def test_floating_base_problem_keeps_feet_and_quaternion():
     start = objective_value(problem, problem.reference)
     result = optimize_configuration(problem, starts=3)
     assert result.success, result.message
+    recheck(problem, result)
     assert result.value > start
     assert np.linalg.norm(result.q[3:7]) == pytest.approx(1.0, abs=1e-12)
     model = problem.robot.model
@@ -134,6 +139,7 @@ def test_track_a_line_of_targets():
     assert np.linalg.norm(np.diff(qs, axis=0), axis=1).max() < 20 * step  # no branch jump
     for r, target in zip(path, targets, strict=True):
         np.testing.assert_allclose(tip_position(problem, r.q), target, atol=1e-8)
+        recheck(problem, r, target)
     for i in range(0, 50, 7):  # each step is the cold multi-start optimum at its target
         cold = optimize_configuration(problem, starts=16, target=targets[i])
         assert path[i].value == pytest.approx(cold.value, rel=1e-6)
@@ -149,6 +155,8 @@ def test_track_directions():
     path = track(problem, directions=np.column_stack([np.cos(angles), np.sin(angles)]))
     assert all(r.success for r in path)
     assert np.linalg.norm(np.diff([r.q for r in path], axis=0), axis=1).max() < 0.2
+    for r in path:
+        recheck(problem, r)
 
 
 def test_target_outside_workspace_is_infeasible():
@@ -218,9 +226,34 @@ def test_orientation_constraint_on_panda():
     start = objective_value(problem, problem.reference)
     result = optimize_configuration(problem, starts=4)
     assert result.success, result.message
+    recheck(problem, result)
     assert result.value >= start
     pin.framesForwardKinematics(model, data, result.q)
     np.testing.assert_allclose(data.oMf[hand].rotation, rotation, atol=1e-8)
     np.testing.assert_allclose(data.oMf[hand].translation, problem.target, atol=1e-8)
     with pytest.raises(DimensionError, match="orthonormal"):
         problem.orient(2 * np.eye(3))
+
+
+def test_a_failed_check_is_never_called_optimal(monkeypatch):
+    """With the check's tolerance below the solver's accuracy, the same solve is rejected: the
+    status names the residual that failed and no value is reported."""
+    import optimizer.verification
+
+    problem = example2("d1")
+    monkeypatch.setattr(optimizer.verification, "VERIFY_TOLERANCE", 1e-300)
+    result = optimize_configuration(problem, starts=2)
+    assert result.status.startswith("rejected: ") and "residual" in result.status
+    assert not result.success and result.value is None and result.metrics == {}
+    assert result.constraint_violation == max(result.residuals.values()) > 0
+
+
+def test_starts_lie_within_one_sided_limits():
+    from optimizer.solver import _starts
+
+    problem = example2("d1").start_from([0.5, 0.0, 0.0])
+    problem.limit_joints([-np.inf, -0.5, -np.inf], [0.6, np.inf, 0.2])
+    starts = np.array(list(_starts(problem, 200, np.random.default_rng(0))))
+    assert np.all(starts[:, 0] <= 0.6) and np.all(starts[:, 1] >= -0.5)
+    assert np.all(starts[:, 2] <= 0.2)
+    assert starts[:, 0].min() < -3.0 and starts[:, 1].max() > 3.0  # the open sides are explored

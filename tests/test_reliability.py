@@ -32,7 +32,7 @@ from optimizer import (
 )
 from optimizer.batch import BatchMetric
 from optimizer.cli import EXIT_ERROR, main
-from optimizer.verify import VERIFY_TOLERANCE, residuals
+from optimizer.verification import VERIFY_TOLERANCE, residuals
 from problems import ROBOTS, planar_quadruped, planar_rrr
 from problems.optimization import SOLO12_STANDING, example2
 
