@@ -43,7 +43,8 @@ class Result:
     ``status`` is ``"optimal"`` only when IPOPT converged and the independent check
     (:func:`~optimizer.verification.verify`) passed; otherwise it says what failed
     (``"infeasible"``, ``"rejected: position residual ..."``, ...), ``value`` is ``None`` and
-    :attr:`success` is false. ``value`` is the objective's metric at ``q`` (d, s, volume, or the smallest d);
+    :attr:`success` is false. ``value`` is the objective's metric at ``q`` (d, s, volume, or the
+    smallest d);
     ``metrics`` holds d1 (eq 18), d2 (Wq = M), ‖τ‖ and ‖τ‖_M⁻¹ of the minimum torques and their
     q̈ for the first direction (``None`` where a quantity is not defined, e.g. ‖τ‖_M⁻¹ for a
     rank-deficient Jq). ``constraint_violation`` is the largest residual recomputed with
