@@ -12,7 +12,15 @@ import pinocchio as pin
 
 from .bridge import SymbolicModel, symbolic_model
 from .exceptions import DimensionError, FrameError, LimitError, ModelError
-from .validate import MAX_TORQUE, MIN_TORQUE, real_array, unit_norm, vector
+from .validate import (
+    MAX_CONFIGURATIONS,
+    MAX_TORQUE,
+    MIN_TORQUE,
+    integer,
+    real_array,
+    unit_norm,
+    vector,
+)
 
 #: Rows of a 6-D frame quantity (linear first, as the bridge returns them).
 AXES = {"x": 0, "y": 1, "z": 2, "rx": 3, "ry": 4, "rz": 5}
@@ -332,6 +340,7 @@ class Robot:
     def random_configurations(self, rng: np.random.Generator, count: int) -> np.ndarray:
         """``count × nq`` configurations drawn uniformly within the joint limits; unbounded
         coordinates (see :func:`bounded`) are drawn in [−1, 1], orientations uniformly."""
+        count = integer(count, "count", low=0, high=MAX_CONFIGURATIONS)
         lower = np.where(bounded(self.lower), self.lower, -1.0)
         upper = np.where(bounded(self.upper), self.upper, 1.0)
         Q = np.tile(pin.neutral(self.model), (count, 1))

@@ -180,9 +180,31 @@ def test_optimize_from_flags(capsys):
 
 
 def test_plot_of_a_spatial_robot_projects_to_a_plane(tmp_path):
-    from optimizer.cli import _plot_result
+    from optimizer.commands import _plot_result
     from problems.optimization import PANDA_READY, panda_problem
 
     path = tmp_path / "panda.png"
     _plot_result(panda_problem(), PANDA_READY, path)
     assert path.read_bytes()[:4] == b"\x89PNG" and path.stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("name, keys", [("problem", {"robot", "point", "objective"}),
+                                        ("sweep", {"factory", "parameters", "compute"})])  # fmt: skip
+def test_schema_command_prints_the_json_schema(capsys, name, keys):
+    code, out, _ = run(capsys, "schema", name)
+    assert code == 0
+    schema = json.loads(out)
+    assert keys <= set(schema["required"]) and schema["additionalProperties"] is False
+    assert keys <= set(schema["properties"])
+    with pytest.raises(SystemExit):
+        main(["schema", "robot"])
+
+
+def test_the_readme_problem_document_solves_example_2(tmp_path, capsys):
+    readme = (pathlib.Path(__file__).parents[1] / "README.md").read_text()
+    block = readme.split("```toml\n", 1)[1].split("```", 1)[0]
+    path = tmp_path / "readme.toml"
+    path.write_text(block)
+    code, out, _ = run(capsys, "optimize", str(path))
+    assert code == 0
+    assert json.loads(out)["value"] == pytest.approx(3.1755, abs=1e-3)  # Table 3, d1

@@ -1,0 +1,363 @@
+"""The ``dynmanip`` commands: each takes the parsed arguments, builds library objects through the
+document schema, runs, and prints strict JSON (no NaN or Infinity tokens) to standard output.
+Bad input raises :class:`~optimizer.exceptions.DynmanipError`; :mod:`optimizer.cli` turns it into
+a one-line message and an exit code."""
+
+from __future__ import annotations
+
+import json
+import math
+import pathlib
+
+import numpy as np
+
+from .exceptions import DynmanipError
+
+EXIT_ERROR, EXIT_USAGE, EXIT_NO_SOLUTION, EXIT_INTERNAL = 1, 2, 3, 4
+PICTURES = (".png", ".svg", ".pdf")
+
+
+def _jsonable(x):
+    """Plain JSON values; a non-finite float becomes ``null`` (strict JSON has no NaN)."""
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _jsonable(x.tolist())
+    if isinstance(x, np.floating | np.integer | np.bool_):
+        x = x.item()
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
+def _print(data) -> None:
+    print(json.dumps(_jsonable(data), indent=2, allow_nan=False))
+
+
+def _output_path(path: str | None, flag: str, suffixes: tuple[str, ...]) -> pathlib.Path | None:
+    """Check an output path before any work: a known suffix, an existing folder."""
+    if path is None:
+        return None
+    out = pathlib.Path(path)
+    if out.suffix.lower() not in suffixes:
+        raise DynmanipError(f"{flag}: give a file ending in {' or '.join(suffixes)}, got {path!r}")
+    if not out.parent.is_dir():
+        raise DynmanipError(f"{flag}: the folder {str(out.parent)!r} does not exist")
+    if out.is_dir():
+        raise DynmanipError(f"{flag}: {path!r} is a folder; give a file name")
+    return out
+
+
+def _weighting_document(args) -> dict:
+    """The ``weighting`` table of a problem document, from the weighting flags."""
+    kind = args.weighting or "torque"
+    if kind == "torque":
+        if args.norm is not None:
+            raise DynmanipError("--norm applies to --weighting acceleration only")
+        return {"type": "torque_bounds", "per_actuator": not args.unit_normalization}
+    if args.unit_normalization:
+        raise DynmanipError("--unit-normalization applies to --weighting torque only")
+    return {"type": "acceleration_bounds", "norm": 1.0 if args.norm is None else args.norm}
+
+
+def _weighting(args):
+    from .schema import AccelerationBoundsDoc, TorqueBoundsDoc
+    from .weighting import AccelerationBounds, TorqueBounds
+
+    doc = _weighting_document(args)
+    if doc["type"] == "torque_bounds":
+        return TorqueBounds(per_actuator=TorqueBoundsDoc(**doc).per_actuator)
+    return AccelerationBounds(norm=AccelerationBoundsDoc(**doc).norm)
+
+
+def _load_robot(name: str):
+    from problems import ROBOTS
+
+    if name not in ROBOTS:
+        raise DynmanipError(f"--robot: unknown robot {name!r}; give one of {', '.join(ROBOTS)}")
+    return ROBOTS[name]()
+
+
+def cmd_robots(args) -> int:
+    from problems import ROBOTS
+
+    names = [args.name] if args.name else list(ROBOTS)
+    out = []
+    for name in names:
+        robot = _load_robot(name)
+        out.append(
+            {
+                "name": name,
+                "nq": robot.nq,
+                "nv": robot.nv,
+                "actuated": list(robot.actuated),
+                "torque_limits": robot.torque_limits,
+                "contacts": [c.frame for c in robot.contacts],
+                "frames": robot.frames,
+            }
+        )
+    _print(out)
+    return 0
+
+
+def cmd_schema(args) -> int:
+    from .schema import json_schema
+
+    _print(json_schema(args.name))
+    return 0
+
+
+def cmd_metrics(args) -> int:
+    from .ellipsoid import ellipsoid, minimum_torques, state
+    from .exceptions import SingularError
+    from .polytope import acceleration_polytope
+    from .weighting import AccelerationBounds, identity_weighting
+
+    robot = _load_robot(args.robot)
+    point = robot.point(args.point, args.axes or "xyz")
+    q = args.q if args.q is not None else robot.random_configuration(np.random.default_rng(0))
+    s = state(robot, point, q, args.v)
+    e = ellipsoid(s, _weighting(args))
+    out = {
+        "robot": args.robot,
+        "q": s.q,
+        "point": point.frame,
+        "axes": point.axes,
+        "weighting": args.weighting or "torque",
+        "A": e.A,
+        "center": e.center,
+        "radii": e.radii,
+        "axes_of_ellipsoid": e.axes,
+        "volume": e.volume,
+        "singular": e.singular,
+    }
+    if args.direction is not None:
+        u = args.direction
+        out["length"] = e.length(u)
+        out["projection"] = e.projection(u)
+        try:
+            plain = minimum_torques(s, u, identity_weighting(robot))
+            out["minimum_torques"] = {
+                "tau": plain.torques,
+                "norm": plain.norm,
+                "qdd": plain.joint_accelerations,
+            }
+        except SingularError as error:
+            out["minimum_torques"] = None
+            out["minimum_torques_status"] = f"not defined: {error}"
+        if out["minimum_torques"] is not None:
+            try:
+                norm = minimum_torques(s, u, AccelerationBounds()).norm
+            except DynmanipError:
+                norm = None  # Jqᵀ M Jq singular (contacts), or u off a flat ellipsoid
+            out["minimum_torques"]["norm_Minv"] = norm
+    if args.polytope:
+        if len(point.axes) not in (2, 3):
+            raise DynmanipError("--polytope: give a point with 2 or 3 task axes (--axes xy)")
+        try:
+            poly = acceleration_polytope(s.mapping.Jp.full(), robot.torque_limits, e.center)
+            out["polytope"] = {
+                "vertices": poly.vertices,
+                "normals": poly.normals,
+                "offsets": poly.offsets,
+            }
+        except DynmanipError as error:
+            out["polytope"] = None
+            out["polytope_status"] = f"not defined: {error}"
+    _print(out)
+    return 0
+
+
+_FLAGS = ("robot", "point", "axes", "direction", "target", "q", "weighting", "norm")
+
+
+def _problem(args):
+    from problems import ROBOTS
+    from problems.optimization import PROBLEMS
+
+    from .problem import Problem
+
+    if args.problem is None:  # built from flags, through the same schema as problem files
+        if args.robot is None or args.point is None or args.direction is None:
+            raise DynmanipError("give a problem file or name, or --robot, --point and --direction")
+        document: dict = {
+            "robot": args.robot,
+            "point": {"frame": args.point, "axes": args.axes or "xyz"},
+            "weighting": _weighting_document(args),
+            "objective": {"type": "length", "directions": [args.direction]},
+        }
+        if args.q is not None:
+            document["reference"] = args.q
+        if args.target is not None:
+            document["position"] = {"target": args.target}
+        if args.robot not in ROBOTS:
+            raise DynmanipError(
+                f"--robot: unknown robot {args.robot!r}; give one of {list(ROBOTS)}"
+            )
+        return Problem.from_dict(document, ROBOTS)
+    given = [f for f in _FLAGS if getattr(args, f) is not None] + (
+        ["unit-normalization"] if args.unit_normalization else []
+    )
+    if given:
+        raise DynmanipError(
+            f"--{given[0]}: flags build a problem and cannot change the problem {args.problem!r}; "
+            "drop the flags, or drop PROBLEM and give --robot, --point and --direction"
+        )
+    if args.problem in PROBLEMS:
+        return PROBLEMS[args.problem]()
+    return Problem.load(args.problem, ROBOTS)
+
+
+def _result_json(result) -> dict:
+    return {
+        "status": result.status,
+        "message": result.message,
+        "q": result.q,
+        "value": result.value,
+        "metrics": result.metrics,
+        "iterations": result.iterations,
+        "wall_time": result.wall_time,
+        "starts": result.starts,
+        "converged": result.converged,
+        "constraint_violation": result.constraint_violation,
+        "residuals": result.residuals,
+        "warnings": len(result.warnings),
+        "optima": [{"q": o.q, "value": o.value} for o in result.optima],
+    }
+
+
+def _plot_result(problem, q, path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .ellipsoid import ellipsoid, state
+    from .plotting import draw_direction, draw_ellipse, draw_robot
+
+    # The drawing plane: the two translational task axes the first direction uses most.
+    translational = [a for a in problem.point.axes if a in "xyz"] or ["x", "y"]
+    if len(translational) > 2 and problem.objective.directions:
+        u = dict(zip(problem.point.axes, problem.objective.directions[0], strict=True))
+        translational = sorted(sorted(translational, key=lambda a: -abs(u[a]))[:2])
+    axes = "".join(translational[:2])
+    fig, (left, right) = plt.subplots(1, 2, figsize=(9, 4.5))
+    e = ellipsoid(state(problem.robot, problem.point, q), problem.weighting)
+    rows = [problem.point.axes.index(a) for a in axes]
+    draw_ellipse(left, e.project(rows), color="k")
+    for u in problem.objective.directions:  # an arrow of length d (eq 33) along each direction
+        draw_direction(left, e.center[rows], np.array(u)[rows], e.length(u), color="tab:blue")
+    left.set_aspect("equal")
+    left.set_title("ellipsoid (task-acceleration space)")
+    marker = problem.point.frame if problem.point.frame != "com" else None
+    draw_robot(right, problem.robot, q, axes=axes, marker=marker)
+    right.set_title(f"optimal configuration ({axes} plane)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def _plot_plane(problem) -> str:
+    """The plane ``--png`` draws in, or an error before any solving."""
+    translational = [a for a in problem.point.axes if a in "xyz"]
+    if len(translational) < 2:
+        raise DynmanipError(
+            "--png: the picture needs a point with two translational task axes (e.g. --axes xy)"
+        )
+    return "".join(translational)
+
+
+def cmd_optimize(args) -> int:
+    from .solver import optimize_configuration
+
+    png = _output_path(args.png, "--png", PICTURES)
+    problem = _problem(args)
+    if png is not None:
+        _plot_plane(problem)
+    result = optimize_configuration(problem, starts=args.starts, seed=args.seed)
+    _print(_result_json(result))
+    if png is not None and result.success:
+        try:
+            _plot_result(problem, result.q, png)
+        except OSError as error:
+            raise DynmanipError(f"--png: cannot write {str(png)!r}: {error.strerror}") from None
+    return 0 if result.success else EXIT_NO_SOLUTION
+
+
+def cmd_track(args) -> int:
+    from .solver import track
+    from .validate import MAX_TRACK_STEPS, integer
+
+    problem = _problem(args)
+    if problem.target is None:
+        raise DynmanipError(
+            "track: the problem holds no position: give --target (or a file with one)"
+        )
+    steps = integer(args.steps, "--steps", low=2, high=MAX_TRACK_STEPS)
+    start = np.asarray(args.start if args.start is not None else problem.target, dtype=float)
+    end = np.asarray(args.end, dtype=float)
+    if start.shape != end.shape or end.shape != problem.target.shape:
+        raise DynmanipError(
+            f"--start and --end: give {problem.target.size} values each (axes "
+            f"{''.join(problem.target_axes)}), got {start.size} and {end.size}"
+        )
+    targets = np.linspace(start, end, steps)
+    path = track(problem, targets, warm=not args.cold, starts=args.starts)
+    _print([{"target": t, **_result_json(r)} for t, r in zip(targets, path, strict=True)])
+    return 0 if all(r.success for r in path) else EXIT_NO_SOLUTION
+
+
+def cmd_reproduce(args) -> int:
+    import problems.paper as paper
+
+    out = pathlib.Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise DynmanipError(f"--out: {args.out!r} is a file; give a folder for the figures")
+    table3 = paper.table3()
+    print("Table 3 (planar RRR, tip at (0.5, 1.5), direction 60°):")
+    print(f"{'plot':8}{'d1':>8}{'d2':>8}{'|tau|':>8}{'|tau|_M^-1':>12}  qdd")
+    for key in ("top", "bottom"):
+        r = table3[key]
+        qdd = ", ".join(f"{v:.3f}" for v in r["qdd"])
+        print(f"{key:8}{r['d1']:8.4f}{r['d2']:8.4f}{r['tau']:8.4f}{r['tau_Minv']:12.4f}  ({qdd})")
+    print("\nTables 1 and 2 (the six Fig-5 configurations chosen by dynmanip):")
+    print(f"{'plot':>4}{'dir':>6}{'|tau|':>8}{'d1':>8}{'|tau|_M^-1':>12}{'d2':>8}")
+    for r in paper.tables12():
+        print(
+            f"{r['plot']:4d}{r['direction_deg']:6.0f}{r['tau']:8.2f}{r['d1']:8.2f}"
+            f"{r['tau_Minv']:12.2f}{r['d2']:8.2f}"
+        )
+    try:
+        paths = paper.reproduce_figures(out)
+    except OSError as error:
+        raise DynmanipError(f"--out: cannot write into {args.out!r}: {error.strerror}") from None
+    print("\nFigures: " + ", ".join(str(p) for p in paths))
+    return 0
+
+
+def cmd_sweep(args) -> int:
+    from .sweep import SweepSpec, run_sweep
+    from .validate import integer
+
+    png = _output_path(args.png, "--png", PICTURES)
+    out = _output_path(args.out, "--out", (".nc", ".zarr"))
+    workers = None if args.workers is None else integer(args.workers, "--workers", low=1, high=256)
+    spec = SweepSpec.load(args.spec, allow=args.allow_module or ())
+    dataset = run_sweep(
+        spec, out, scheduler=args.scheduler, workers=workers, progress=not args.quiet
+    )
+    summary = {
+        "output": str(out),
+        "points": int(np.prod(list(dataset.sizes.values()))),
+        "failed": int((dataset["error"] != "").sum()),
+        "variables": [v for v in dataset.data_vars if v != "error"],
+    }
+    if png is not None:
+        from .sweep import plot_sweep
+
+        plot_sweep(dataset, png)
+        summary["png"] = str(png)
+    _print(summary)
+    return 0
