@@ -188,8 +188,13 @@ def test_plot_of_a_spatial_robot_projects_to_a_plane(tmp_path):
     assert path.read_bytes()[:4] == b"\x89PNG" and path.stat().st_size > 10_000
 
 
-@pytest.mark.parametrize("name, keys", [("problem", {"robot", "point", "objective"}),
-                                        ("sweep", {"factory", "parameters", "compute"})])  # fmt: skip
+SCHEMA_KEYS = [
+    ("problem", {"robot", "point", "objective"}),
+    ("sweep", {"factory", "parameters", "compute"}),
+]
+
+
+@pytest.mark.parametrize("name, keys", SCHEMA_KEYS)
 def test_schema_command_prints_the_json_schema(capsys, name, keys):
     code, out, _ = run(capsys, "schema", name)
     assert code == 0
