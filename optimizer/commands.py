@@ -72,11 +72,11 @@ def _weighting(args):
     return AccelerationBounds(norm=AccelerationBoundsDoc(**doc).norm)
 
 
-def _load_robot(name: str):
+def _load_robot(name: str, field: str = "--robot"):
     from problems import ROBOTS
 
     if name not in ROBOTS:
-        raise DynmanipError(f"--robot: unknown robot {name!r}; give one of {', '.join(ROBOTS)}")
+        raise DynmanipError(f"{field}: unknown robot {name!r}; give one of {', '.join(ROBOTS)}")
     return ROBOTS[name]()
 
 
@@ -86,7 +86,7 @@ def cmd_robots(args) -> int:
     names = [args.name] if args.name else list(ROBOTS)
     out = []
     for name in names:
-        robot = _load_robot(name)
+        robot = _load_robot(name, "robots NAME")
         out.append(
             {
                 "name": name,
