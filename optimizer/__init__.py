@@ -28,9 +28,11 @@ from .exceptions import (
 )
 from .polytope import Polytope, acceleration_polytope, torque_and_acceleration_region
 from .problem import Objective, Problem
+from .resolver import Resolver, Tick
 from .robot import COM, Contact, PointOfInterest, Robot
 from .schema import ProblemDoc, SweepDoc, json_schema
-from .solver import LocalOptimum, Result, optimize_configuration, track
+from .solver import LocalOptimum, Result, optimize_configuration
+from .tracking import track
 from .verification import VERIFY_TOLERANCE, Verification, verify
 from .weighting import (
     AccelerationBounds,
@@ -62,6 +64,7 @@ __all__ = [
     "Problem",
     "ProblemDoc",
     "ProblemError",
+    "Resolver",
     "Result",
     "Robot",
     "SchemaError",
@@ -71,6 +74,7 @@ __all__ = [
     "SweepError",
     "SymbolicModel",
     "TorqueBounds",
+    "Tick",
     "TorqueWeighting",
     "Verification",
     "Weighting",

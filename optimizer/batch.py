@@ -6,18 +6,13 @@ per-configuration Python work)."""
 from __future__ import annotations
 
 import ctypes
-import hashlib
-import os
-import pathlib
-import shutil
-import subprocess
-import tempfile
 
 import casadi as ca
 import numpy as np
 
 from . import metrics
 from .bridge import cache_root
+from .codegen import compile_library, library_path
 from .exceptions import BridgeError, DimensionError
 from .mapping import torque_mapping
 from .quantities import evaluate
@@ -80,26 +75,6 @@ def metric_function(
     return ca.Function("metric", [q, u], [value], ["q", "u"], [metric])
 
 
-def _compile(f: ca.Function, library: pathlib.Path) -> None:
-    compiler = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
-    if compiler is None:
-        raise BridgeError("batch evaluation needs a C compiler (cc or gcc, or $CC)")
-    library.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=library.parent) as scratch:
-        source = pathlib.Path(scratch) / "metric.c"
-        cg = ca.CodeGenerator("metric.c", {"with_header": False})
-        cg.add(f)
-        cg.generate(scratch + "/")
-        work = max(1, int(f.sz_w()))
-        source.write_text(source.read_text() + _LOOP.replace("WORK_SIZE", str(work)))
-        built = pathlib.Path(scratch) / library.name
-        command = [compiler, "-O2", "-shared", "-fPIC", str(source), "-o", str(built), "-lm"]
-        done = subprocess.run(command, capture_output=True, text=True)
-        if done.returncode != 0:
-            raise BridgeError(f"compiling the batch metric failed: {done.stderr[-2000:]}")
-        os.replace(built, library)  # atomic: concurrent processes never see half a library
-
-
 class BatchMetric:
     """A compiled ``metric(q, u)`` for many configurations at once.
 
@@ -118,10 +93,12 @@ class BatchMetric:
         self.robot, self.point, self.metric = robot, point, metric
         self.weighting = TorqueBounds() if weighting is None else weighting
         self.function = metric_function(robot, point, metric, weighting)
-        key = hashlib.sha256((self.function.serialize() + ca.__version__).encode()).hexdigest()[:24]
-        self.library = cache_root() / robot.symbolic.key / f"batch_{metric}_{key}.so"
+        self.library = library_path(
+            self.function, cache_root() / robot.symbolic.key, f"batch_{metric}"
+        )
         if not self.library.exists():
-            _compile(self.function, self.library)
+            work = max(1, int(self.function.sz_w()))
+            compile_library(self.function, self.library, _LOOP.replace("WORK_SIZE", str(work)))
         self._lib = ctypes.CDLL(str(self.library))
         self._batch = self._lib.dynmanip_batch
         pointer = ctypes.POINTER(ctypes.c_double)

@@ -287,7 +287,7 @@ def cmd_optimize(args) -> int:
 
 
 def cmd_track(args) -> int:
-    from .solver import track
+    from .tracking import track
     from .validate import MAX_TRACK_STEPS, integer
 
     problem = _problem(args)
@@ -304,7 +304,7 @@ def cmd_track(args) -> int:
             f"{''.join(problem.target_axes)}), got {start.size} and {end.size}"
         )
     targets = np.linspace(start, end, steps)
-    path = track(problem, targets, warm=not args.cold, starts=args.starts)
+    path = track(problem, targets, warm=not args.cold, starts=args.starts, metrics=True)
     _print([{"target": t, **_result_json(r)} for t, r in zip(targets, path, strict=True)])
     return 0 if all(r.success for r in path) else EXIT_NO_SOLUTION
 

@@ -114,6 +114,16 @@ class ConfigurationNLP:
             f = -0.5 * ca.log(ca.dot(U[:, 0], ca.mtimes(A, U[:, 0])))
         else:
             f = -0.5 * ca.log(ca.det(A))
+        #: The pieces the real-time resolver linearises: tangent x at q_ref, parameters, the
+        #: objective (``None`` for the epigraph form) and the task equalities.
+        self.symbols = {
+            "x": x,
+            "q_ref": q_ref,
+            "U": U,
+            "target": target,
+            "f": None if self.worst_case else f,
+            "equalities": self.equalities,
+        }
         self.n_eq = n_eq
         self.n_branch = len(branch)
         self.n_ineq = len(branch) + len(inequalities)

@@ -17,7 +17,8 @@ from optimizer import (
     ellipsoid,
     state,
 )
-from optimizer.solver import objective_value, optimize_configuration, track
+from optimizer.solver import objective_value, optimize_configuration
+from optimizer.tracking import track
 from problems import ROBOTS
 from problems.optimization import example2, panda_problem, solo12_problem
 

@@ -1,0 +1,258 @@
+"""The real-time resolver: one SQP iteration per control tick, compiled to C.
+
+Each tick linearises the problem at the current configuration ``q`` and solves one convex QP in
+the tangent space (DAQP through CasADi, generated as C together with the rigid-body quantities):
+
+    min_δ  ½ δᵀ H δ + ∇f(q)ᵀ δ
+    s.t.   J_g(q) δ = −g(q)                         (task position, orientation, held contacts)
+           max(q_lo − q, −v_max Δt, −Δ) ≤ δ ≤ min(q_hi − q, v_max Δt, Δ)
+
+and returns ``q ⊕ δ``. ``f`` is the problem's objective (``−log d``, ``−log s`` or
+``−log √det A``), so the step tracks the task and ascends the metric in the task's null space.
+``H`` is a damped BFGS approximation of the Lagrangian's Hessian, carried from tick to tick, so at
+a fixed target the iterations converge (superlinearly) to a KKT point of the converged NLP: the
+same local optimum the tracker finds on that branch. The task rows are elastic (an exact ℓ1
+penalty on slacks): where the linearised task cannot be met within the bounds (far from the task,
+a near-singular task Jacobian, a joint on its limit) the tick moves as close as the bounds allow
+(``status="relaxed"``) instead of failing. Where the metric is not defined (an exact singularity)
+its gradient is dropped for that tick."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+import pinocchio as pin
+
+from .bridge import cache_root
+from .codegen import CompiledFunction
+from .exceptions import BridgeError, ProblemError
+from .problem import Problem
+from .robot import bounded
+from .validate import scalar, vector
+
+#: Largest step of a tick in any tangent coordinate (rad or m) when no velocity limit binds.
+TRUST_REGION = 0.2
+#: The initial Hessian approximation is ``HESSIAN_SCALE · I``.
+HESSIAN_SCALE = 10.0
+#: Added to the Hessian approximation in the QP: its smallest curvature.
+MIN_CURVATURE = 1e-3
+#: ℓ1 penalty on the task rows the linearised step cannot meet (above any multiplier of a
+#: well-posed task), and the small curvature that keeps the QP strictly convex in the slacks.
+PENALTY = 1e3
+SLACK_CURVATURE = 0.1
+
+
+@dataclass(frozen=True)
+class Tick:
+    """One tick: the next configuration ``q``, the metric at the configuration the tick started
+    from (``value``: d, s or the volume; ``None`` where not defined), the largest task residual
+    there, and ``status``: ``"sqp"``, ``"relaxed"`` (the linearised task was out of reach) or
+    ``"failed"`` (the QP failed twice; ``q`` is unchanged, ``task_error`` is ``None``)."""
+
+    q: np.ndarray
+    value: float | None
+    task_error: float | None
+    status: str
+
+
+def _bfgs(H, s, y):
+    """Powell's damped BFGS update of ``H`` with step ``s`` and gradient change ``y`` (stays
+    positive definite). Steps below 1e-6 carry no curvature information above the rounding of
+    ``y``, so they leave ``H`` as it is; eigenvalues are kept at least ``MIN_CURVATURE``."""
+    Hs = ca.mtimes(H, s)
+    sHs = ca.dot(s, Hs)
+    sy = ca.dot(s, y)
+    theta = ca.if_else(sy >= 0.2 * sHs, 1.0, 0.8 * sHs / (sHs - sy + 1e-300))
+    r = theta * y + (1 - theta) * Hs
+    updated = H - ca.mtimes(Hs, Hs.T) / (sHs + 1e-300) + ca.mtimes(r, r.T) / (ca.dot(s, r) + 1e-300)
+    return ca.if_else(ca.dot(s, s) > 1e-12, updated, H)
+
+
+class Resolver:
+    """Real-time redundancy resolution of ``problem``: build once, then call :meth:`step` every
+    control tick.
+
+    Args:
+        problem: a single-direction ``length``, a ``projection`` or a ``volume`` objective, with
+            any of ``reach``, ``orient``, ``hold_contacts`` and joint limits.
+        velocity_limits: nv limits (rad/s or m/s) on the tangent velocity, used with ``dt``.
+        dt: the control period (s); with ``velocity_limits`` it bounds each step.
+        trust_region: the largest step of a tick in any coordinate.
+
+    The first call compiles the tick to C (cached on disk per model and problem structure)."""
+
+    def __init__(
+        self,
+        problem: Problem,
+        *,
+        velocity_limits=None,
+        dt: float | None = None,
+        trust_region: float = TRUST_REGION,
+    ) -> None:
+        from .solver import _nlp_of
+
+        nlp = _nlp_of(problem)
+        if nlp.symbols["f"] is None:
+            raise ProblemError("resolver: give a single-direction objective (no max-min)")
+        robot = problem.robot
+        self.problem, self.nlp = problem, nlp
+        nv, n_eq = robot.nv, nlp.n_eq
+        self.trust_region = scalar(trust_region, "trust_region", low=1e-6, high=10.0)
+        self.velocity_limits = (
+            None
+            if velocity_limits is None
+            else vector(velocity_limits, "velocity_limits", nv, magnitude=None)
+        )
+        if self.velocity_limits is not None and np.any(self.velocity_limits <= 0):
+            raise ProblemError("velocity_limits: give positive limits")
+        self.dt = None if dt is None else scalar(dt, "dt", low=1e-6, high=10.0)
+        self._lower, self._upper, self._select = self._limits()
+        self._tick = CompiledFunction(
+            self._tick_function(), cache_root() / robot.symbolic.key, "resolver"
+        )
+        self.directions = nlp.directions[:, 0]
+        self.reset(problem.reference)
+        self._n_eq = n_eq
+
+    def _limits(self):
+        """Joint limits on the tangent coordinates of the Euclidean joints (±inf elsewhere) and
+        the selection of those coordinates from ``q``."""
+        p, model = self.problem, self.problem.robot.model
+        nv, nq = model.nv, model.nq
+        lower, upper = np.full(nv, -np.inf), np.full(nv, np.inf)
+        select = np.zeros((nv, nq))
+        for joint in model.joints[1:]:
+            if joint.nq != joint.nv:
+                continue
+            for i in range(joint.nq):
+                iq, iv = joint.idx_q + i, joint.idx_v + i
+                select[iv, iq] = 1.0
+                lower[iv] = p.lower[iq] if bounded(p.lower[iq]) else -np.inf
+                upper[iv] = p.upper[iq] if bounded(p.upper[iq]) else np.inf
+        return lower, upper, select
+
+    def _tick_function(self) -> ca.Function:
+        """The whole tick as one CasADi Function (compiled to C)."""
+        sym, robot, nlp = self.nlp.symbols, self.problem.robot, self.nlp
+        x, q_ref, U, target = sym["x"], sym["q_ref"], sym["U"], sym["target"]
+        f, g = sym["f"], sym["equalities"]
+        local = ca.Function(
+            "local",
+            [q_ref, U, target, x],
+            [f, ca.gradient(f, x), g, ca.jacobian(g, x)],
+        )
+        nv, nq, n_eq = robot.nv, robot.nq, nlp.n_eq
+        q = ca.MX.sym("q", nq)
+        u = ca.MX.sym("u", U.shape[0])
+        goal = ca.MX.sym("target", target.shape[0])
+        H = ca.MX.sym("H", nv, nv)
+        s_prev = ca.MX.sym("s_prev", nv)
+        grad_prev = ca.MX.sym("gradL_prev", nv)
+        lam_prev = ca.MX.sym("lam_prev", n_eq)
+        step = ca.MX.sym("step", nv)  # per-coordinate step bound (velocity × dt, trust region)
+        value, grad, residual, Jg = local(q, u, goal, ca.DM.zeros(nv))
+        # At a singularity the metric (or its gradient) is NaN or infinite: drop the gradient.
+        finite = ca.if_else(ca.fabs(grad) < 1e300, 0, 1)  # comparisons are false for NaN and inf
+        broken = ca.sum1(finite) + ca.if_else(ca.fabs(value) < 1e300, 0, 1)
+        grad = ca.if_else(broken == 0, grad, ca.DM.zeros(nv), True)
+        H_new = _bfgs(H, s_prev, grad + ca.mtimes(Jg.T, lam_prev) - grad_prev)
+        H_qp = H_new + MIN_CURVATURE * ca.DM.eye(nv)
+        qv = ca.mtimes(ca.DM(self._select), q)
+        lb = ca.fmax(ca.DM(np.maximum(self._lower, -1e20)) - qv, -step)
+        ub = ca.fmax(ca.fmin(ca.DM(np.minimum(self._upper, 1e20)) - qv, step), lb)
+        # Elastic task rows: Jg δ + σ⁺ − σ⁻ = −g with an exact ℓ1 penalty on σ, so the QP is
+        # always feasible and σ = 0 whenever the linearised task can be met within the bounds.
+        eye = ca.DM.eye(n_eq)
+        Hz = ca.diagcat(H_qp, SLACK_CURVATURE * ca.DM.eye(2 * n_eq))
+        gz = ca.vertcat(grad, PENALTY * ca.DM.ones(2 * n_eq))
+        Az = ca.horzcat(Jg, eye, -eye)
+        zero, inf = ca.DM.zeros(2 * n_eq), ca.DM.inf(2 * n_eq)
+        sparsity = {"h": ca.Sparsity.dense(nv + 2 * n_eq, nv + 2 * n_eq), "a": Az.sparsity()}
+        tolerances = {"primal_tol": 1e-12, "dual_tol": 1e-12, "zero_tol": 1e-14}
+        qp = ca.conic("tick_qp", "daqp", sparsity, {"error_on_fail": False, "daqp": tolerances})
+        sol = qp(
+            h=Hz,
+            g=gz,
+            a=Az,
+            lba=-residual,
+            uba=-residual,
+            lbx=ca.vertcat(lb, zero),
+            ubx=ca.vertcat(ub, inf),
+        )
+        delta, lam = sol["x"][:nv], sol["lam_a"]
+        slack = ca.mmax(sol["x"][nv:]) if n_eq else ca.MX(0)
+        task = ca.mmax(ca.fabs(residual)) if n_eq else ca.MX(0)
+        return ca.Function(
+            "resolver_tick",
+            [q, u, goal, H, s_prev, grad_prev, lam_prev, step],
+            [
+                robot.symbolic.integrate(q, delta),
+                delta,
+                lam,
+                H_new,
+                grad + ca.mtimes(Jg.T, lam),
+                value,
+                task,
+                slack,
+            ],
+            ["q", "u", "target", "H", "s_prev", "gradL_prev", "lam_prev", "step"],
+            ["q_next", "delta", "lam", "H_next", "gradL", "f", "task", "slack"],
+        )
+
+    def reset(self, q=None) -> None:
+        """Forget the Hessian approximation; start the next tick from ``q`` (default the last)."""
+        nv = self.problem.robot.nv
+        if q is not None:
+            self.q = self.problem.robot.check_configuration(q)[0]
+        self._H = HESSIAN_SCALE * np.eye(nv)
+        self._s = np.zeros(nv)
+        self._grad = np.zeros(nv)
+        self._lam = np.zeros(self.nlp.n_eq)
+        step = np.full(nv, self.trust_region)
+        if self.velocity_limits is not None and self.dt is not None:
+            step = np.minimum(step, self.velocity_limits * self.dt)
+        self._step = step
+
+    def step(self, target=None, q=None, direction=None) -> Tick:
+        """One tick toward ``target`` (default the problem's), from ``q`` (default the last
+        tick's result), maximising the metric along ``direction`` (default the problem's)."""
+        p = self.problem
+        if q is not None:
+            self.q = p.robot.check_configuration(q)[0]
+        goal = (
+            (p.target if p.target is not None else np.zeros(0))
+            if target is None
+            else vector(target, "target", len(p.target_axes))
+        )
+        u = (
+            self.directions
+            if direction is None
+            else vector(direction, "direction", len(self.directions))
+        )
+        try:
+            out = self._tick(self.q, u, goal, self._H, self._s, self._grad, self._lam, self._step)
+        except BridgeError:  # the QP failed (an ill-conditioned state): forget the curvature
+            self.reset()
+            try:
+                out = self._tick(
+                    self.q, u, goal, self._H, self._s, self._grad, self._lam, self._step
+                )
+            except BridgeError:  # hold still rather than move anywhere unchecked
+                return Tick(q=self.q.copy(), value=None, task_error=None, status="failed")
+        q_next, delta, lam, H, grad_l, value, task, slack = (x.copy() for x in out)
+        delta, q_next = delta.ravel(), q_next.ravel()
+        # The QP meets its bounds to its tolerance (~1e-12); limits are limits: clip onto them.
+        qv = self._select @ self.q
+        lb = np.maximum(self._lower - qv, -self._step)
+        ub = np.maximum(np.minimum(self._upper - qv, self._step), lb)
+        clipped = np.clip(delta, lb, ub)
+        if np.any(clipped != delta):
+            delta = clipped
+            q_next = pin.integrate(p.robot.model, self.q, delta)
+        self.q = q_next
+        self._s, self._lam, self._grad, self._H = delta, lam.ravel(), grad_l.ravel(), H
+        metric = float(np.exp(-value.item())) if np.isfinite(value.item()) else None
+        status = "sqp" if slack.item() <= 1e-9 * max(1.0, task.item()) else "relaxed"
+        return Tick(q=self.q.copy(), value=metric, task_error=task.item(), status=status)
