@@ -59,7 +59,7 @@ def test_a_moving_target_is_tracked_within_velocity_limits():
     q = resolver.q.copy()
     errors = []
     for i in range(1, 501):  # 0.1 m along y in 0.5 s: 0.2 m/s
-        target = start + [0.0, 0.1 * i / 500, 0.0]
+        target = [*start, 0.0, 0.1 * i / 500, 0.0]
         t = resolver.step(target)
         assert np.all(np.abs(t.q - q) <= vmax * dt + 1e-12)
         q = t.q
