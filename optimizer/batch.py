@@ -6,6 +6,9 @@ per-configuration Python work)."""
 from __future__ import annotations
 
 import ctypes
+import functools
+import os
+from concurrent.futures import ThreadPoolExecutor
 
 import casadi as ca
 import numpy as np
@@ -45,6 +48,11 @@ int dynmanip_batch(const casadi_real* q, long long q_stride, const casadi_real* 
 """
 
 
+@functools.cache
+def _pool() -> ThreadPoolExecutor:
+    return ThreadPoolExecutor(os.cpu_count() or 1, thread_name_prefix="dynmanip-batch")
+
+
 def metric_function(
     robot: Robot, point: PointOfInterest, metric: str, weighting: Weighting | None = None
 ) -> ca.Function:
@@ -80,7 +88,8 @@ class BatchMetric:
 
     >>> d = BatchMetric(robot, robot.point("panda_hand"), "length")
     >>> values = d(Q, u)   # Q: N×nq, u: m or N×m
-    """
+
+    Batches of 4096 rows or more are split across ``threads`` threads (default: every core)."""
 
     def __init__(
         self,
@@ -88,10 +97,12 @@ class BatchMetric:
         point: PointOfInterest,
         metric: str = "length",
         weighting: Weighting | None = None,
+        threads: int | None = None,
     ) -> None:
         robot.point(point.frame, point.axes)
         self.robot, self.point, self.metric = robot, point, metric
         self.weighting = TorqueBounds() if weighting is None else weighting
+        self.threads = max(1, threads if threads is not None else (os.cpu_count() or 1))
         self.function = metric_function(robot, point, metric, weighting)
         self.library = library_path(
             self.function, cache_root() / robot.symbolic.key, f"batch_{metric}"
@@ -119,7 +130,7 @@ class BatchMetric:
         evaluated by the numeric core instead, with its definitions (a flat ellipsoid's length is
         its extent along its span, 0 off it; its volume is 0)."""
         m = len(self.point.axes)
-        Q = np.ascontiguousarray(real_array(Q, "configurations", (-1, self.robot.nq)))
+        Q = np.ascontiguousarray(real_array(Q, "configurations", (-1, self.robot.nq), copy=False))
         self._check_units(Q)
         if u is None:
             U, stride = np.ones(m), 0
@@ -130,20 +141,29 @@ class BatchMetric:
             if self.metric != "volume" and not np.all(np.linalg.norm(U.reshape(-1, m), axis=1) > 0):
                 raise DimensionError("direction: give directions with a non-zero entry")
         out = np.empty(len(Q))
-        pointer = ctypes.POINTER(ctypes.c_double)
-        status = self._batch(
-            Q.ctypes.data_as(pointer),
-            self.robot.nq,
-            U.ctypes.data_as(pointer),
-            stride,
-            out.ctypes.data_as(pointer),
-            len(Q),
-        )
-        if status:
-            raise BridgeError(f"the compiled batch metric failed (status {status})")
+        chunks = np.array_split(np.arange(len(Q)), self.threads if len(Q) >= 4096 else 1)
+        jobs = [(c[0], len(c)) for c in chunks if len(c)]
+        if len(jobs) == 1:
+            statuses = [self._run(Q, U, stride, out, *jobs[0])]
+        else:  # ctypes releases the GIL: the chunks run on all cores at once
+            statuses = list(_pool().map(lambda job: self._run(Q, U, stride, out, *job), jobs))
+        if any(statuses):
+            raise BridgeError(f"the compiled batch metric failed (status {max(statuses)})")
         for i in np.flatnonzero(~np.isfinite(out)):
             out[i] = self._core(Q[i], U if stride == 0 else U[i])
         return out
+
+    def _run(self, Q, U, stride: int, out, start: int, count: int) -> int:
+        """The compiled loop over rows ``start … start + count − 1``."""
+        pointer = ctypes.POINTER(ctypes.c_double)
+        return self._batch(
+            Q[start:].ctypes.data_as(pointer),
+            self.robot.nq,
+            (U[start:] if stride else U).ctypes.data_as(pointer),
+            stride,
+            out[start:].ctypes.data_as(pointer),
+            count,
+        )
 
     def _check_units(self, Q: np.ndarray) -> None:
         """Quaternions and (cos, sin) pairs in every row have unit norm."""

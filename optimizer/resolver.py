@@ -9,7 +9,8 @@ the tangent space (DAQP through CasADi, generated as C together with the rigid-b
 
 and returns ``q ⊕ δ``. ``f`` is the problem's objective (``−log d``, ``−log s`` or
 ``−log √det A``), so the step tracks the task and ascends the metric in the task's null space.
-``H`` is a damped BFGS approximation of the Lagrangian's Hessian, carried from tick to tick, so at
+``H`` is a damped BFGS approximation of the Lagrangian's Hessian, carried from tick to tick (its
+spectrum checked, a restart when it degrades), so at
 a fixed target the iterations converge (superlinearly) to a KKT point of the converged NLP: the
 same local optimum the tracker finds on that branch. The task rows are elastic (an exact ℓ1
 penalty on slacks): where the linearised task cannot be met within the bounds (far from the task,
@@ -36,8 +37,9 @@ from .validate import scalar, vector
 TRUST_REGION = 0.2
 #: The initial Hessian approximation is ``HESSIAN_SCALE · I``.
 HESSIAN_SCALE = 10.0
-#: Added to the Hessian approximation in the QP: its smallest curvature.
-MIN_CURVATURE = 1e-3
+#: The Hessian approximation's eigenvalues are kept in [MIN_CURVATURE, MAX_CURVATURE]; an update
+#: that leaves them restarts it at HESSIAN_SCALE · I.
+MIN_CURVATURE, MAX_CURVATURE = 1e-4, 1e8
 #: ℓ1 penalty on the task rows the linearised step cannot meet (above any multiplier of a
 #: well-posed task), and the small curvature that keeps the QP strictly convex in the slacks.
 PENALTY = 1e3
@@ -57,17 +59,23 @@ class Tick:
     status: str
 
 
-def _bfgs(H, s, y):
-    """Powell's damped BFGS update of ``H`` with step ``s`` and gradient change ``y`` (stays
-    positive definite). Steps below 1e-6 carry no curvature information above the rounding of
-    ``y``, so they leave ``H`` as it is; eigenvalues are kept at least ``MIN_CURVATURE``."""
-    Hs = ca.mtimes(H, s)
-    sHs = ca.dot(s, Hs)
-    sy = ca.dot(s, y)
-    theta = ca.if_else(sy >= 0.2 * sHs, 1.0, 0.8 * sHs / (sHs - sy + 1e-300))
-    r = theta * y + (1 - theta) * Hs
-    updated = H - ca.mtimes(Hs, Hs.T) / (sHs + 1e-300) + ca.mtimes(r, r.T) / (ca.dot(s, r) + 1e-300)
-    return ca.if_else(ca.dot(s, s) > 1e-12, updated, H)
+def damped_bfgs(H: np.ndarray, s: np.ndarray, y: np.ndarray) -> np.ndarray | None:
+    """Powell's damped BFGS update of ``H`` with step ``s`` and gradient change ``y``, or ``None``
+    when the result is not safely positive definite (eigenvalues outside
+    ``[MIN_CURVATURE, MAX_CURVATURE]``, or not finite). Steps below 1e-6 carry no curvature
+    information above the rounding of ``y``: ``H`` is returned as it is."""
+    if s @ s <= 1e-12:
+        return H
+    Hs = H @ s
+    sHs, sy = s @ Hs, s @ y
+    theta = 1.0 if sy >= 0.2 * sHs else 0.8 * sHs / (sHs - sy)
+    r = theta * y + (1.0 - theta) * Hs
+    updated = H - np.outer(Hs, Hs) / sHs + np.outer(r, r) / (s @ r)
+    updated = 0.5 * (updated + updated.T)
+    eig = np.linalg.eigvalsh(updated)
+    if not np.all(np.isfinite(eig)) or eig[0] < MIN_CURVATURE or eig[-1] > MAX_CURVATURE:
+        return None
+    return updated
 
 
 class Resolver:
@@ -148,8 +156,6 @@ class Resolver:
         u = ca.MX.sym("u", U.shape[0])
         goal = ca.MX.sym("target", target.shape[0])
         H = ca.MX.sym("H", nv, nv)
-        s_prev = ca.MX.sym("s_prev", nv)
-        grad_prev = ca.MX.sym("gradL_prev", nv)
         lam_prev = ca.MX.sym("lam_prev", n_eq)
         step = ca.MX.sym("step", nv)  # per-coordinate step bound (velocity × dt, trust region)
         value, grad, residual, Jg = local(q, u, goal, ca.DM.zeros(nv))
@@ -157,15 +163,13 @@ class Resolver:
         finite = ca.if_else(ca.fabs(grad) < 1e300, 0, 1)  # comparisons are false for NaN and inf
         broken = ca.sum1(finite) + ca.if_else(ca.fabs(value) < 1e300, 0, 1)
         grad = ca.if_else(broken == 0, grad, ca.DM.zeros(nv), True)
-        H_new = _bfgs(H, s_prev, grad + ca.mtimes(Jg.T, lam_prev) - grad_prev)
-        H_qp = H_new + MIN_CURVATURE * ca.DM.eye(nv)
         qv = ca.mtimes(ca.DM(self._select), q)
         lb = ca.fmax(ca.DM(np.maximum(self._lower, -1e20)) - qv, -step)
         ub = ca.fmax(ca.fmin(ca.DM(np.minimum(self._upper, 1e20)) - qv, step), lb)
         # Elastic task rows: Jg δ + σ⁺ − σ⁻ = −g with an exact ℓ1 penalty on σ, so the QP is
         # always feasible and σ = 0 whenever the linearised task can be met within the bounds.
         eye = ca.DM.eye(n_eq)
-        Hz = ca.diagcat(H_qp, SLACK_CURVATURE * ca.DM.eye(2 * n_eq))
+        Hz = ca.diagcat(H, SLACK_CURVATURE * ca.DM.eye(2 * n_eq))
         gz = ca.vertcat(grad, PENALTY * ca.DM.ones(2 * n_eq))
         Az = ca.horzcat(Jg, eye, -eye)
         zero, inf = ca.DM.zeros(2 * n_eq), ca.DM.inf(2 * n_eq)
@@ -186,19 +190,19 @@ class Resolver:
         task = ca.mmax(ca.fabs(residual)) if n_eq else ca.MX(0)
         return ca.Function(
             "resolver_tick",
-            [q, u, goal, H, s_prev, grad_prev, lam_prev, step],
+            [q, u, goal, H, lam_prev, step],
             [
                 robot.symbolic.integrate(q, delta),
                 delta,
                 lam,
-                H_new,
+                grad + ca.mtimes(Jg.T, lam_prev),
                 grad + ca.mtimes(Jg.T, lam),
                 value,
                 task,
                 slack,
             ],
-            ["q", "u", "target", "H", "s_prev", "gradL_prev", "lam_prev", "step"],
-            ["q_next", "delta", "lam", "H_next", "gradL", "f", "task", "slack"],
+            ["q", "u", "target", "H", "lam_prev", "step"],
+            ["q_next", "delta", "lam", "gradL_prev_lam", "gradL", "f", "task", "slack"],
         )
 
     def reset(self, q=None) -> None:
@@ -208,7 +212,7 @@ class Resolver:
             self.q = self.problem.robot.check_configuration(q)[0]
         self._H = HESSIAN_SCALE * np.eye(nv)
         self._s = np.zeros(nv)
-        self._grad = np.zeros(nv)
+        self._grad = None
         self._lam = np.zeros(self.nlp.n_eq)
         step = np.full(nv, self.trust_region)
         if self.velocity_limits is not None and self.dt is not None:
@@ -232,16 +236,14 @@ class Resolver:
             else vector(direction, "direction", len(self.directions))
         )
         try:
-            out = self._tick(self.q, u, goal, self._H, self._s, self._grad, self._lam, self._step)
+            out = self._tick(self.q, u, goal, self._H, self._lam, self._step)
         except BridgeError:  # the QP failed (an ill-conditioned state): forget the curvature
             self.reset()
             try:
-                out = self._tick(
-                    self.q, u, goal, self._H, self._s, self._grad, self._lam, self._step
-                )
+                out = self._tick(self.q, u, goal, self._H, self._lam, self._step)
             except BridgeError:  # hold still rather than move anywhere unchecked
                 return Tick(q=self.q.copy(), value=None, task_error=None, status="failed")
-        q_next, delta, lam, H, grad_l, value, task, slack = (x.copy() for x in out)
+        q_next, delta, lam, grad_old, grad_new, value, task, slack = (x.copy() for x in out)
         delta, q_next = delta.ravel(), q_next.ravel()
         # The QP meets its bounds to its tolerance (~1e-12); limits are limits: clip onto them.
         qv = self._select @ self.q
@@ -251,8 +253,11 @@ class Resolver:
         if np.any(clipped != delta):
             delta = clipped
             q_next = pin.integrate(p.robot.model, self.q, delta)
-        self.q = q_next
-        self._s, self._lam, self._grad, self._H = delta, lam.ravel(), grad_l.ravel(), H
+        # BFGS on the step that led here: y = ∇L(q, λ_prev) − ∇L(q_prev, λ_prev).
+        if self._grad is not None:
+            updated = damped_bfgs(self._H, self._s, grad_old.ravel() - self._grad)
+            self._H = HESSIAN_SCALE * np.eye(len(delta)) if updated is None else updated
+        self.q, self._s, self._lam, self._grad = q_next, delta, lam.ravel(), grad_new.ravel()
         metric = float(np.exp(-value.item())) if np.isfinite(value.item()) else None
         status = "sqp" if slack.item() <= 1e-9 * max(1.0, task.item()) else "relaxed"
         return Tick(q=self.q.copy(), value=metric, task_error=task.item(), status=status)

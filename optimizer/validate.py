@@ -47,12 +47,14 @@ def real_array(
     finite: bool = True,
     magnitude: float | None = MAX_MAGNITUDE,
     error: type[InputError] = DimensionError,
+    copy: bool = True,
 ) -> np.ndarray:
     """``value`` as a float array of ``shape`` (``-1`` entries match any size; a list of shapes
     accepts any of them), or ``error``.
 
     Rejected: ``None``, strings, booleans, complex or non-numeric entries, ragged nesting, the
-    wrong shape, NaN or infinity (when ``finite``) and entries beyond ``magnitude``."""
+    wrong shape, NaN or infinity (when ``finite``) and entries beyond ``magnitude``. The result is
+    a new array unless ``copy`` is false (then a float64 input is returned as it is)."""
     shapes = [shape] if shape is None or isinstance(shape, tuple) else list(shape)
     want = " or ".join(_shape_words(s) for s in shapes)
     if value is None or isinstance(value, str | bytes | dict):
@@ -64,14 +66,17 @@ def real_array(
     if array.dtype == bool or not (
         np.issubdtype(array.dtype, np.integer) or np.issubdtype(array.dtype, np.floating)
     ):
-        if array.dtype == object and array.size and all(_is_real(v) for v in array.ravel()):
-            array = array.astype(float)
-        else:
+        if not (array.dtype == object and array.size and all(_is_real(v) for v in array.ravel())):
             raise error(f"{field}: give {want} (real numbers), got {_describe(value)}")
-    array = array.astype(float)
+    array = array.astype(float, copy=copy)
     if shapes != [None] and not any(_fits(array.shape, s) for s in shapes):
         got = f"shape {array.shape}" if array.ndim != 1 else f"{array.size} entries"
         raise error(f"{field}: give {want}, got {got}")
+    largest = np.abs(array).max(initial=0.0)  # one pass over the data; NaN makes it NaN
+    if largest <= (np.inf if magnitude is None else magnitude) or (
+        not finite and magnitude is None
+    ):
+        return array
     if finite and not np.all(np.isfinite(array)):
         bad = np.flatnonzero(~np.isfinite(array.ravel()))
         raise error(f"{field}: give finite numbers; entries {bad.tolist()} are NaN or infinite")

@@ -59,7 +59,7 @@ def test_a_moving_target_is_tracked_within_velocity_limits():
     q = resolver.q.copy()
     errors = []
     for i in range(1, 501):  # 0.1 m along y in 0.5 s: 0.2 m/s
-        target = [*start, 0.0, 0.1 * i / 500, 0.0]
+        target = start + np.array([0.0, 0.1 * i / 500, 0.0])
         t = resolver.step(target)
         assert np.all(np.abs(t.q - q) <= vmax * dt + 1e-12)
         q = t.q
@@ -71,23 +71,25 @@ def test_a_moving_target_is_tracked_within_velocity_limits():
 
 
 def test_a_path_onto_a_joint_limit():
-    """Moving the tip down to the right, to (2.2, −0.8), drives q1 (limited to [0, π]) onto its
-    lower limit: the resolver holds it there exactly, the other joints take over the task, and
-    it tracks back to the start."""
-    problem = example2("d1")
+    """With q1 limited to [1.8, π], moving the tip from (0.5, 1.5) to (1.5, 1.5) drives q1 onto
+    its lower limit: the resolver holds it there exactly, the other joints keep the task, and it
+    tracks back to the start."""
+    problem = example2("d1").start_from([2.3, -0.9, -1.5])
+    problem.limit_joints([1.8, -np.pi / 2, -np.pi / 2], [np.pi, np.pi / 2, np.pi / 2])
     resolver = Resolver(problem)
     for _ in range(100):
         resolver.step()
-    statuses, q1 = [], []
-    path = [np.array([0.5 + 1.7 * s, 1.5 - 2.3 * s]) for s in np.linspace(0, 1, 150)]
+    statuses, q1, errors = [], [], []
+    path = [np.array([0.5 + s, 1.5]) for s in np.linspace(0, 1, 150)]
     for target in path + path[::-1]:
         t = resolver.step(target)
         statuses.append(t.status)
         q1.append(t.q[0])
-        assert np.all(t.q >= problem.lower - 1e-12) and np.all(t.q <= problem.upper + 1e-12)
-        assert t.value is None or np.isfinite(t.value)
-    assert min(q1) == 0.0  # the limit was reached, not crossed
+        errors.append(t.task_error)
+        assert np.all(t.q >= problem.lower) and np.all(t.q <= problem.upper)
+    assert min(q1) == 1.8  # the limit was reached, not crossed
     assert statuses.count("sqp") == len(statuses)  # the task was met all along
+    assert max(errors) < 1.5 / 149  # at most the target's motion in one tick
     for _ in range(50):
         t = resolver.step(path[0])
     assert t.status == "sqp" and np.abs(tip(problem, t.q)[:2] - path[0]).max() < 1e-8
