@@ -74,7 +74,7 @@ def main() -> None:
     args = parser.parse_args()
     problem = panda_problem()
     start = problem.target.copy()
-    targets = [start + [0.0, 0.3 * i / args.steps, 0.0] for i in range(1, args.steps + 1)]
+    targets = [start + np.array([0.0, 0.3 * i / args.steps, 0.0]) for i in range(1, args.steps + 1)]
     ours, tick = run_dynmanip(problem, targets, args.repeats)
     theirs, q_pink = run_pink(problem, targets, args.repeats, dt=1e-3)
     a, b = statistics.median(ours) * 1e6, statistics.median(theirs) * 1e6
