@@ -61,8 +61,8 @@ class Tick:
 
 def damped_bfgs(H: np.ndarray, s: np.ndarray, y: np.ndarray) -> np.ndarray | None:
     """Powell's damped BFGS update of ``H`` with step ``s`` and gradient change ``y``, or ``None``
-    when the result is not safely positive definite (eigenvalues outside
-    ``[MIN_CURVATURE, MAX_CURVATURE]``, or not finite). Steps below 1e-6 carry no curvature
+    when the result is not safely positive definite (an eigenvalue below ``MIN_CURVATURE``, a
+    trace above ``MAX_CURVATURE``, or not finite). Steps below 1e-6 carry no curvature
     information above the rounding of ``y``: ``H`` is returned as it is."""
     if s @ s <= 1e-12:
         return H
@@ -70,10 +70,13 @@ def damped_bfgs(H: np.ndarray, s: np.ndarray, y: np.ndarray) -> np.ndarray | Non
     sHs, sy = s @ Hs, s @ y
     theta = 1.0 if sy >= 0.2 * sHs else 0.8 * sHs / (sHs - sy)
     r = theta * y + (1.0 - theta) * Hs
-    updated = H - np.outer(Hs, Hs) / sHs + np.outer(r, r) / (s @ r)
-    updated = 0.5 * (updated + updated.T)
-    eig = np.linalg.eigvalsh(updated)
-    if not np.all(np.isfinite(eig)) or eig[0] < MIN_CURVATURE or eig[-1] > MAX_CURVATURE:
+    updated = H + (np.outer(r, r) / (s @ r) - np.outer(Hs, Hs) / sHs)
+    trace = np.trace(updated)
+    if not (np.isfinite(trace) and trace <= MAX_CURVATURE):
+        return None
+    try:  # positive definite with margin: a Cholesky factorisation exists
+        np.linalg.cholesky(updated - MIN_CURVATURE * np.eye(len(s)))
+    except np.linalg.LinAlgError:
         return None
     return updated
 

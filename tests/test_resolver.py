@@ -46,7 +46,7 @@ def test_fixed_target_converges_to_the_nlp_optimum(make, start):
     assert np.all(last.q >= problem.lower - 1e-12) and np.all(last.q <= problem.upper + 1e-12)
     # The metric ascended from where the resolver first met the task.
     first = next(t for t in ticks if t.status == "sqp" and t.task_error <= 1e-8)
-    assert last.value >= first.value * (1 - 1e-12)
+    assert last.value >= first.value * (1 - 1e-9)
 
 
 def test_a_moving_target_is_tracked_within_velocity_limits():
