@@ -208,6 +208,11 @@ class Resolver:
             ["q_next", "delta", "lam", "gradL_prev_lam", "gradL", "f", "task", "slack"],
         )
 
+    @property
+    def step_taken(self) -> np.ndarray:
+        """The tangent step of the last tick."""
+        return self._s
+
     def reset(self, q=None) -> None:
         """Forget the Hessian approximation; start the next tick from ``q`` (default the last)."""
         nv = self.problem.robot.nv

@@ -21,7 +21,70 @@ from .solver import (
 )
 from .validate import MAX_SEED, MAX_STARTS, MAX_TRACK_STEPS, integer, real_array
 
-__all__ = ["track"]
+__all__ = ["SQP_ITERATIONS", "SQP_TOLERANCE", "track"]
+
+#: A warm SQP step has converged when its step and the task residual are below this.
+SQP_TOLERANCE = 1e-10
+#: Iterations a warm SQP step may take before IPOPT takes over.
+SQP_ITERATIONS = 60
+
+
+def _resolver(problem: Problem):
+    """The problem's compiled SQP tick, built on first use and kept with its NLP."""
+    from .resolver import Resolver
+
+    nlp = _nlp_of(problem)
+    if getattr(nlp, "resolver", None) is None:
+        nlp.resolver = Resolver(problem)
+    return nlp.resolver
+
+
+def _sqp_step(problem: Problem, q0: np.ndarray, target, U, metrics: bool) -> Result | None:
+    """A converged warm step by SQP from ``q0`` (the curvature carried from the last step), or
+    ``None`` when it does not converge. The result is verified like any other."""
+    from .objective import configuration_metrics
+    from .verification import verify
+
+    resolver = _resolver(problem)
+    resolver.q = np.asarray(q0, dtype=float).copy()
+    tick, iterations, converged = None, 0, False
+    while iterations < SQP_ITERATIONS and not converged:
+        tick = resolver.step(target if target.size else None, direction=U[:, 0] if U.size else None)
+        iterations += 1
+        if tick.status == "failed":
+            return None
+        converged = (
+            tick.status == "sqp"
+            and tick.task_error <= SQP_TOLERANCE
+            and np.abs(resolver.step_taken).max(initial=0.0) <= SQP_TOLERANCE
+        )
+    if not converged:
+        return None
+    if tick.value is None:
+        return None
+    q = resolver.q.copy()
+    report = (
+        configuration_metrics(problem, q, U[:, 0] if problem.objective.directions else None)
+        if metrics
+        else {}
+    )
+    check = verify(problem, q, tick.value, report, target)
+    if not check.passed:
+        return None
+    return Result(
+        status="optimal",
+        message="",
+        q=q,
+        value=tick.value,
+        metrics=report,
+        iterations=iterations,
+        wall_time=0.0,
+        optima=[LocalOptimum(q, tick.value)],
+        starts=1,
+        converged=1,
+        constraint_violation=check.violation,
+        residuals=check.residuals,
+    )
 
 
 def track(
@@ -33,6 +96,7 @@ def track(
     seed: int = 0,
     allow_switch: bool = False,
     metrics: bool = False,
+    method: str = "auto",
 ) -> list[Result]:
     """Redundancy resolution along a path: re-solve for each task target (rows of ``targets``)
     and/or direction (rows of ``directions``), each step started from the previous optimum
@@ -41,7 +105,14 @@ def track(
     from the previous configuration. ``allow_switch=True`` also runs a multi-start at every step
     and jumps to another branch when it is better (the path may then be discontinuous). At most
     :data:`~optimizer.validate.MAX_TRACK_STEPS` steps. The report's metrics (d1, d2, ‖τ‖, ...) of
-    the warm steps are computed only with ``metrics=True``; every step is verified either way."""
+    the warm steps are computed only with ``metrics=True``; every step is verified either way.
+
+    ``method``: ``"sqp"`` solves warm steps with the compiled SQP of the real-time resolver,
+    iterated to convergence (:data:`SQP_TOLERANCE`), falling back to IPOPT when it does not
+    converge in :data:`SQP_ITERATIONS`; ``"ipopt"`` always uses IPOPT; ``"auto"`` (default) is
+    SQP for single-direction objectives, IPOPT otherwise."""
+    if method not in ("auto", "sqp", "ipopt"):
+        raise ProblemError(f"method: give 'auto', 'sqp' or 'ipopt', got {method!r}")
     starts = integer(starts, "starts", low=1, high=MAX_STARTS)
     seed = integer(seed, "seed", low=0, high=MAX_SEED)
     nlp = _nlp_of(problem)
@@ -67,6 +138,8 @@ def track(
     steps = steps.pop()
     if not 1 <= steps <= MAX_TRACK_STEPS:
         raise DimensionError(f"targets: give 1 to {MAX_TRACK_STEPS} steps, got {steps}")
+    if method == "auto":
+        method = "sqp" if nlp.symbols["f"] is not None else "ipopt"
     path: list[Result] = []
     for i in range(steps):
         target = _target(problem, rows["targets"][i] if "targets" in rows else None)
@@ -82,6 +155,12 @@ def track(
             continue
         t0 = time.perf_counter()
         previous = path[-1]
+        if warm and method == "sqp" and not allow_switch:
+            lean = _sqp_step(problem, previous.q, target, U, metrics)
+            if lean is not None:
+                lean.message, lean.wall_time = f"step {i} (SQP)", time.perf_counter() - t0
+                path.append(lean)
+                continue
         q_ref = runner.project(previous.q, target)[0] if not warm else previous.q
         q, stats, violation, dual, metric = runner.solve(
             q_ref, U, target, previous if warm else None

@@ -258,3 +258,20 @@ def test_starts_lie_within_one_sided_limits():
     assert np.all(starts[:, 0] <= 0.6) and np.all(starts[:, 1] >= -0.5)
     assert np.all(starts[:, 2] <= 0.2)
     assert starts[:, 0].min() < -3.0 and starts[:, 1].max() > 3.0  # the open sides are explored
+
+
+@pytest.mark.parametrize("make, offset", [(lambda: example2("d2"), [0.4, -0.3]),
+                                          (panda_problem, [0.0, 0.3, 0.0])])  # fmt: skip
+def test_lean_sqp_tracking_equals_ipopt_tracking(make, offset):
+    """Warm steps by the compiled SQP reach the same optimum as IPOPT's warm steps."""
+    problem = make()
+    targets = [problem.target + np.array(offset) * i / 20 for i in range(21)]
+    lean = track(problem, targets, method="sqp")
+    ipopt = track(problem, targets, method="ipopt")
+    assert all("(SQP)" in r.message for r in lean[1:])
+    for a, b, target in zip(lean, ipopt, targets, strict=True):
+        recheck(problem, a, target)
+        assert a.value == pytest.approx(b.value, rel=1e-8)
+        np.testing.assert_allclose(a.q, b.q, atol=1e-6)
+    with pytest.raises(ProblemError, match="method"):
+        track(problem, targets[:2], method="newton")
