@@ -81,6 +81,22 @@ def damped_bfgs(H: np.ndarray, s: np.ndarray, y: np.ndarray) -> np.ndarray | Non
     return updated
 
 
+def _bfgs_graph(H, s, y):
+    """:func:`damped_bfgs` on CasADi expressions (no eigenvalue check: a non-finite update or one
+    whose trace exceeds ``MAX_CURVATURE`` restarts at ``HESSIAN_SCALE · I``)."""
+    Hs = ca.mtimes(H, s)
+    sHs, sy = ca.dot(s, Hs), ca.dot(s, y)
+    theta = ca.if_else(sy >= 0.2 * sHs, 1.0, 0.8 * sHs / (sHs - sy), True)
+    r = theta * y + (1 - theta) * Hs
+    updated = H + ca.mtimes(r, r.T) / ca.dot(s, r) - ca.mtimes(Hs, Hs.T) / sHs
+    trace = ca.trace(updated)
+    sane = ca.logic_and(trace <= MAX_CURVATURE, ca.fabs(trace) < 1e300)
+    sane = ca.logic_and(sane, ca.logic_and(sHs > 0, ca.dot(s, r) > 0))
+    restart = HESSIAN_SCALE * ca.DM.eye(H.shape[0])
+    kept = ca.if_else(sane, updated, restart, True)
+    return ca.if_else(ca.dot(s, s) > 1e-12, kept, H, True)
+
+
 class Resolver:
     """Real-time redundancy resolution of ``problem``: build once, then call :meth:`step` every
     control tick.
@@ -120,9 +136,12 @@ class Resolver:
             raise ProblemError("velocity_limits: give positive limits")
         self.dt = None if dt is None else scalar(dt, "dt", low=1e-6, high=10.0)
         self._lower, self._upper, self._select = self._limits()
+        self._tick_symbolic = self._tick_function()
         self._tick = CompiledFunction(
-            self._tick_function(), cache_root() / robot.symbolic.key, "resolver"
+            self._tick_symbolic, cache_root() / robot.symbolic.key, "resolver"
         )
+        self._converge = None
+        self.iterations = 0
         self.directions = nlp.directions[:, 0]
         self.reset(problem.reference)
         self._n_eq = n_eq
@@ -172,7 +191,7 @@ class Resolver:
         # Elastic task rows: Jg δ + σ⁺ − σ⁻ = −g with an exact ℓ1 penalty on σ, so the QP is
         # always feasible and σ = 0 whenever the linearised task can be met within the bounds.
         eye = ca.DM.eye(n_eq)
-        Hz = ca.diagcat(H, SLACK_CURVATURE * ca.DM.eye(2 * n_eq))
+        Hz = ca.diagcat(H + MIN_CURVATURE * ca.DM.eye(nv), SLACK_CURVATURE * ca.DM.eye(2 * n_eq))
         gz = ca.vertcat(grad, PENALTY * ca.DM.ones(2 * n_eq))
         Az = ca.horzcat(Jg, eye, -eye)
         zero, inf = ca.DM.zeros(2 * n_eq), ca.DM.inf(2 * n_eq)
@@ -207,6 +226,94 @@ class Resolver:
             ["q", "u", "target", "H", "lam_prev", "step"],
             ["q_next", "delta", "lam", "gradL_prev_lam", "gradL", "f", "task", "slack"],
         )
+
+    def _converge_function(self, iterations: int) -> ca.Function:
+        """``iterations`` SQP iterations at a fixed target in one Function (one C call): the tick
+        with the damped BFGS update in the graph (an update that is not finite, or whose trace
+        exceeds ``MAX_CURVATURE``, restarts at ``HESSIAN_SCALE · I``)."""
+        robot, nlp = self.problem.robot, self.nlp
+        nv, nq, n_eq = robot.nv, robot.nq, nlp.n_eq
+        # One iteration as its own Function: the generated C calls it, it is not inlined.
+        xs = ca.MX.sym("q", nq)
+        Hs = ca.MX.sym("H", nv, nv)
+        lams, ss, Bs = ca.MX.sym("lam", n_eq), ca.MX.sym("s", nv), ca.MX.sym("B", nv)
+        u = ca.MX.sym("u", len(self.directions))
+        goal = ca.MX.sym("target", len(self.problem.target_axes))
+        step = ca.MX.sym("step", nv)
+        first = ca.MX.sym("first")  # 1 at the first iteration: no curvature pair yet
+        x_next, delta, lam_new, A, B_new, value, task, slack = self._tick_symbolic(
+            xs, u, goal, Hs, lams, step
+        )
+        H_next = ca.if_else(first > 0, Hs, _bfgs_graph(Hs, ss, A - Bs), True)
+        carried = [ca.MX.sym(n) for n in ("f", "task", "slack")]
+        state = [xs, Hs, lams, ss, Bs, *carried]
+        params = [u, goal, step, first]
+        iteration = ca.Function(
+            "resolver_iteration",
+            state + params,
+            [x_next, H_next, lam_new, delta, B_new, value, task, slack],
+        )
+        stay = ca.Function("resolver_stay", state + params, state)
+        # Converged iterations are skipped (a conditional in the generated C): an early exit.
+        step_or_stay = ca.Function.conditional("resolver_step_or_stay", [stay], iteration)
+        q = ca.MX.sym("q0", nq)
+        current = [
+            q,
+            ca.MX(HESSIAN_SCALE * ca.DM.eye(nv)),
+            ca.MX(ca.DM.zeros(n_eq)),
+            ca.MX(ca.DM.zeros(nv)),
+            ca.MX(ca.DM.zeros(nv)),
+            ca.MX(np.inf),
+            ca.MX(np.inf),
+            ca.MX(np.inf),
+        ]
+        done, count = ca.MX(0), ca.MX(0)
+        for k in range(iterations):
+            more = ca.if_else(done > 0, 0, 1, True)
+            count = count + more
+            current = step_or_stay(more, *current, u, goal, step, 1.0 if k == 0 else 0.0)
+            moved = ca.mmax(ca.fabs(current[3]))
+            done = ca.logic_and(
+                ca.logic_and(moved <= 1e-10, current[6] <= 1e-10), current[7] <= 1e-9
+            )
+        x, value, task, slack = current[0], current[5], current[6], current[7]
+        moved = ca.mmax(ca.fabs(current[3]))
+        return ca.Function(
+            "resolver_converge",
+            [q, u, goal, step],
+            [x, value, task, slack, moved, count],
+            ["q0", "u", "target", "step"],
+            ["q", "f", "task", "slack", "step_size", "iterations"],
+        )
+
+    def converge(self, q0, target=None, direction=None, iterations: int = 200):
+        """SQP at a fixed target from ``q0`` to convergence, at most ``iterations`` in one
+        compiled call: ``(q, metric)`` once the last step and the task residual are below 1e-10
+        (the metric at the configuration before that last, negligible step), or ``None``. The
+        iterations taken are in :attr:`iterations`."""
+        p = self.problem
+        if self._converge is None:
+            self._converge = CompiledFunction(
+                self._converge_function(iterations),
+                cache_root() / p.robot.symbolic.key,
+                "resolver_converge",
+            )
+        goal = (p.target if p.target is not None else np.zeros(0)) if target is None else target
+        u = self.directions if direction is None else direction
+        q = np.asarray(q0, dtype=float)
+        try:
+            out = self._converge(q, u, goal, self._step)
+        except BridgeError:
+            return None
+        q, value, task, slack, moved, count = (x.copy() for x in out)
+        q = q.ravel()
+        self.iterations = int(count.item())
+        converged = max(task.item(), moved.item()) <= 1e-10 and slack.item() <= 1e-9
+        if not (converged and np.all(np.isfinite(q)) and np.isfinite(value.item())):
+            return None
+        qv = self._select @ q  # onto the limits (met to the QP's ~1e-12)
+        q = q + self._select.T @ (np.clip(qv, self._lower, self._upper) - qv)
+        return q, float(np.exp(-value.item()))
 
     @property
     def step_taken(self) -> np.ndarray:

@@ -233,8 +233,48 @@ def _checked(problem, q, stats, violation, metric, target, U, metrics=True) -> d
     }
 
 
+def resolver_of(problem: Problem):
+    """The problem's compiled SQP (:class:`~optimizer.resolver.Resolver`), built on first use and
+    kept with its NLP."""
+    from .resolver import Resolver
+
+    nlp = _nlp_of(problem)
+    if getattr(nlp, "resolver", None) is None:
+        nlp.resolver = Resolver(problem)
+    return nlp.resolver
+
+
+def _check_objective_once(problem: Problem, nlp: ConfigurationNLP, U: np.ndarray) -> None:
+    """:func:`check_objective`, remembered per direction set with the NLP."""
+    checked = nlp.__dict__.setdefault("checked_directions", set())
+    key = U.tobytes()
+    if key not in checked:
+        check_objective(problem, U, lambda: _starts(problem, 8, np.random.default_rng(0)))
+        checked.add(key)
+
+
+def _sqp_candidates(problem, starts, rng, target, U):
+    """Local optima by the compiled SQP from each start: ``(candidates, warnings, iterations)``."""
+    resolver = resolver_of(problem)
+    candidates, warnings, iterations = [], [], 0
+    for i, q_start in enumerate(_starts(problem, starts, rng)):
+        found = resolver.converge(q_start, target if target.size else None, U[:, 0])
+        iterations += resolver.iterations
+        if found is None:
+            warnings.append(f"start {i}: SQP did not converge")
+        else:
+            candidates.append(LocalOptimum(*found))
+    return candidates, warnings, iterations
+
+
 def optimize_configuration(
-    problem: Problem, starts: int = 16, seed: int = 0, target=None, directions=None
+    problem: Problem,
+    starts: int = 32,
+    seed: int = 0,
+    target=None,
+    directions=None,
+    method: str = "auto",
+    metrics: bool = True,
 ) -> Result:
     """Solve ``problem`` from ``starts`` deterministic starts (the reference and ``starts − 1``
     draws seeded by ``seed``; at most :data:`~optimizer.validate.MAX_STARTS`), each first
@@ -244,14 +284,30 @@ def optimize_configuration(
 
     ``target`` and ``directions`` override the problem's (as in :func:`track`). A target that no
     start can reach gives ``status == "infeasible"`` with the smallest residual in the message.
-    A singular objective raises :class:`~optimizer.exceptions.ProblemError`."""
+    A singular objective raises :class:`~optimizer.exceptions.ProblemError`.
+
+    ``method``: ``"sqp"`` solves each start with the compiled SQP of the real-time resolver
+    (one C call per start, about 0.2 ms on the planar RRR, 2 ms on Panda) and falls back to IPOPT
+    when no start converges; ``"ipopt"`` uses IPOPT for every start (with a feasibility projection
+    first); ``"auto"`` (default) is SQP for single-direction objectives. ``metrics=False`` leaves
+    the report's extra metrics out (``Result.metrics`` is then empty)."""
     starts = integer(starts, "starts", low=1, high=MAX_STARTS)
     seed = integer(seed, "seed", low=0, high=MAX_SEED)
+    if method not in ("auto", "sqp", "ipopt"):
+        raise ProblemError(f"method: give 'auto', 'sqp' or 'ipopt', got {method!r}")
     nlp = _nlp_of(problem)
     target = _target(problem, target)
     U = _directions(problem, nlp, directions)
-    check_objective(problem, U, lambda: _starts(problem, 8, np.random.default_rng(0)))
+    _check_objective_once(problem, nlp, U)
     t0 = time.perf_counter()
+    if method == "sqp" or (method == "auto" and nlp.symbols["f"] is not None):
+        candidates, warnings, iterations = _sqp_candidates(
+            problem, starts, np.random.default_rng(seed), target, U
+        )
+        if candidates:
+            result = _sqp_result(problem, candidates, warnings, starts, target, U, metrics, t0)
+            result.iterations = iterations
+            return result
     runner = _Runner(nlp)
     rng = np.random.default_rng(seed)
     candidates, iterations, warnings = [], 0, []
@@ -294,7 +350,7 @@ def optimize_configuration(
         )
     value, q, stats, violation, dual, metric = best
     optima = _distinct(problem, candidates)
-    fields = _checked(problem, q, stats, violation, metric, target, U)
+    fields = _checked(problem, q, stats, violation, metric, target, U, metrics)
     return Result(
         message=f"{len(candidates)} of {starts} starts converged; "
         f"{len(optima)} distinct local optima",
@@ -307,4 +363,32 @@ def optimize_configuration(
         warnings=warnings,
         _dual=dual,
         **fields,
+    )
+
+
+def _sqp_result(problem, candidates, warnings, starts, target, U, metrics, t0) -> Result:
+    """The best SQP optimum, checked independently: constraints by numeric pinocchio, and the
+    SQP's value against the numeric core's (which is the value reported)."""
+    optima = _distinct(problem, candidates)
+    best = optima[0]
+    u = U[:, 0] if problem.objective.directions else None
+    report = configuration_metrics(problem, best.q, u) if metrics else {}
+    numeric = objective_value(problem, best.q, U)
+    check = verify(problem, best.q, best.value, report, target, recomputed=numeric)
+    ok = check.passed
+    return Result(
+        status="optimal" if ok else "rejected: " + "; ".join(check.failures),
+        message=f"{len(candidates)} of {starts} starts converged (SQP); "
+        f"{len(optima)} distinct local optima",
+        q=best.q,
+        value=numeric if ok else None,
+        metrics=report if ok else {},
+        iterations=0,
+        wall_time=time.perf_counter() - t0,
+        optima=optima,
+        starts=starts,
+        converged=len(candidates),
+        constraint_violation=check.violation,
+        residuals=check.residuals,
+        warnings=warnings,
     )

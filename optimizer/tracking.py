@@ -18,6 +18,7 @@ from .solver import (
     _Runner,
     _target,
     optimize_configuration,
+    resolver_of,
 )
 from .validate import MAX_SEED, MAX_STARTS, MAX_TRACK_STEPS, integer, real_array
 
@@ -29,23 +30,13 @@ SQP_TOLERANCE = 1e-10
 SQP_ITERATIONS = 60
 
 
-def _resolver(problem: Problem):
-    """The problem's compiled SQP tick, built on first use and kept with its NLP."""
-    from .resolver import Resolver
-
-    nlp = _nlp_of(problem)
-    if getattr(nlp, "resolver", None) is None:
-        nlp.resolver = Resolver(problem)
-    return nlp.resolver
-
-
 def _sqp_step(problem: Problem, q0: np.ndarray, target, U, metrics: bool) -> Result | None:
     """A converged warm step by SQP from ``q0`` (the curvature carried from the last step), or
     ``None`` when it does not converge. The result is verified like any other."""
     from .objective import configuration_metrics
     from .verification import verify
 
-    resolver = _resolver(problem)
+    resolver = resolver_of(problem)
     resolver.q = np.asarray(q0, dtype=float).copy()
     tick, iterations, converged = None, 0, False
     while iterations < SQP_ITERATIONS and not converged:
