@@ -1,6 +1,7 @@
 """Batch d(q, u) on the 7-dof Panda: dynmanip's compiled batch metric against a numeric
 pinocchio + numpy loop and against pycapacity's acceleration_ellipsoid (same configurations, same
-numbers). Prints configurations per second and the ratios, all measured in this run.
+numbers), on one thread and on every core. Prints configurations per second and the ratios, all
+measured in this run (the loops are single-threaded Python, as a user would write them).
 
     python benchmarks/batch.py [--n 200000]
 """
@@ -55,11 +56,20 @@ def main() -> None:
     rng = np.random.default_rng(0)
     Q = robot.random_configurations(rng, args.n)
     u = np.array([0.0, 0.0, 1.0])
-    metric = BatchMetric(robot, point, "length", TorqueBounds())
-    metric(Q[:1000], u)  # warm up (library loaded, pages touched)
-    t0 = time.perf_counter()
+    single = BatchMetric(robot, point, "length", TorqueBounds(), threads=1)
+    metric = BatchMetric(robot, point, "length", TorqueBounds())  # every core
+    single(Q[:5000], u), metric(Q[:5000], u)  # warm up (library loaded, pages touched)
+
+    def rate(m) -> float:
+        best = np.inf
+        for _ in range(3):
+            t0 = time.perf_counter()
+            m(Q, u)
+            best = min(best, time.perf_counter() - t0)
+        return args.n / best
+
+    one, ours = rate(single), rate(metric)
     values = metric(Q, u)
-    ours = args.n / (time.perf_counter() - t0)
     model, data = robot.model, robot.model.createData()
     frame = model.getFrameId("panda_hand")
     Wtau_inv = np.diag(robot.k * robot.torque_limits**2)
@@ -77,8 +87,12 @@ def main() -> None:
         )
         / np.abs(reference).max()
     )
-    print(f"Panda d(q, u), {args.n} configurations on one core (largest relative gap {gap:.1e})")
-    print(f"  dynmanip BatchMetric : {ours:12,.0f} configurations/s ({1e6 / ours:.3f} µs each)")
+    print(f"Panda d(q, u), {args.n} configurations (largest relative gap {gap:.1e})")
+    print(f"  dynmanip, 1 thread   : {one:12,.0f} configurations/s ({1e6 / one:.3f} µs each)")
+    print(
+        f"  dynmanip, {metric.threads} threads  : {ours:12,.0f} configurations/s -> ratio "
+        f"{ours / one:.2f}x the single thread"
+    )
     print(f"  pinocchio + numpy    : {loop:12,.0f} configurations/s -> ratio {ours / loop:,.0f}x")
     print(
         f"  pycapacity ellipsoid : {capacity:12,.0f} configurations/s -> ratio "

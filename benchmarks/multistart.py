@@ -1,9 +1,14 @@
-"""Example II multi-start: dynmanip (IPOPT, exact derivatives of the symbolic A(q)) against what a
-user would otherwise write — scipy SLSQP on numeric pinocchio + numpy with finite-difference
-gradients — from the same starts; and warm vs cold tracking time per step. Prints ratios measured
-in this run.
+"""Multi-start and converged tracking, each against a baseline measured in the same run.
 
-    python benchmarks/multistart.py [--seeds 10]
+- Example II (both metrics): dynmanip's multi-start (compiled SQP per start) against what a
+  competent user would write: scipy SLSQP on numeric pinocchio (``computeMinverse``, the frame
+  Jacobian as the constraint's exact Jacobian, finite differences for d) from the same 16 starts;
+  and against dynmanip's own IPOPT path. Global optimum found, over ``--seeds`` seeds.
+- Panda hand problem: hits of the best known optimum (169.764) over the seeds, and wall time, for
+  the default multi-start (32 SQP starts) against 16 IPOPT starts (the previous default).
+- Converged warm tracking step, Panda (hand 0.3 m along y) and the planar RRR: SQP against IPOPT.
+
+    python benchmarks/multistart.py [--seeds 20]
 """
 
 from __future__ import annotations
@@ -17,94 +22,134 @@ from scipy.optimize import minimize
 
 from optimizer import optimize_configuration, track
 from optimizer.solver import _starts
-from problems.optimization import example2
+from problems.optimization import example2, panda_problem
 
 GLOBAL = {"d1": 3.1755, "d2": 1.7778}
-
-
-def numpy_length(model, data, tip, q, u, metric):
-    """d(q) along u with numeric pinocchio: A = J M⁻¹ Wτ⁻¹ M⁻ᵀ Jᵀ (d1) or J M⁻¹ Jᵀ (d2)."""
-    M = pin.crba(model, data, q)
-    M = np.triu(M) + np.triu(M, 1).T
-    J = pin.computeFrameJacobian(model, data, q, tip, pin.LOCAL_WORLD_ALIGNED)[:2]
-    Minv = np.linalg.inv(M)
-    A = J @ Minv @ (3 * 0.25 * np.eye(3)) @ Minv @ J.T if metric == "d1" else J @ Minv @ J.T
-    try:
-        value = u @ np.linalg.solve(A, u)
-    except np.linalg.LinAlgError:  # singular configuration: no length along u
-        return 0.0
-    return 1.0 / np.sqrt(value) if value > 0 else 0.0
+PANDA_BEST = 169.764
 
 
 def slsqp_multistart(problem, metric, starts):
+    """The lean baseline: SLSQP on numeric pinocchio, exact constraint Jacobian, FD objective."""
     model, data = problem.robot.model, problem.robot.model.createData()
     tip = model.getFrameId("tip")
     u = np.array(problem.objective.directions[0])
+    Wi = 3 * 0.25 * np.eye(3)  # Wτ⁻¹ of eq 18 with τmax = 0.5, k = 3
+
+    def length(q):
+        Minv = pin.computeMinverse(model, data, q)
+        Minv = np.triu(Minv) + np.triu(Minv, 1).T
+        J = pin.computeFrameJacobian(model, data, q, tip, pin.LOCAL_WORLD_ALIGNED)[:2]
+        JM = J @ Minv
+        A = JM @ Wi @ JM.T if metric == "d1" else JM @ J.T
+        try:
+            return 1.0 / np.sqrt(u @ np.linalg.solve(A, u))
+        except np.linalg.LinAlgError:  # the start is singular (e.g. the arm straight)
+            return 0.0
 
     def position(q):
         pin.framesForwardKinematics(model, data, q)
         return data.oMf[tip].translation[:2] - problem.target
 
+    def position_jacobian(q):
+        return pin.computeFrameJacobian(model, data, q, tip, pin.LOCAL_WORLD_ALIGNED)[:2]
+
     best = -np.inf
     for q0 in starts:
         r = minimize(
-            lambda q: -numpy_length(model, data, tip, q, u, metric),
+            lambda q: -length(q),
             q0,
             method="SLSQP",
             bounds=list(zip(problem.lower, problem.upper, strict=True)),
-            constraints=[{"type": "eq", "fun": position}],
-            options={"ftol": 1e-10, "maxiter": 300},
+            constraints=[{"type": "eq", "fun": position, "jac": position_jacobian}],
+            options={"ftol": 1e-10, "maxiter": 200},
         )
         if r.success and np.abs(position(r.x)).max() < 1e-8:
             best = max(best, -r.fun)
     return best
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, default=10)
-    parser.add_argument("--starts", type=int, default=16)
-    args = parser.parse_args()
-    print(f"Example II, {args.starts} starts, {args.seeds} seeds per metric")
+def timed(call, *args, **kwargs):
+    t0 = time.perf_counter()
+    out = call(*args, **kwargs)
+    return out, time.perf_counter() - t0
+
+
+RUNS = {
+    "sqp16": lambda p, metric, seed: optimize_configuration(p, 16, seed).value,
+    "sqp32": lambda p, metric, seed: optimize_configuration(p, 32, seed).value,
+    "ipopt16": lambda p, metric, seed: optimize_configuration(p, 16, seed, method="ipopt").value,
+    "slsqp16": lambda p, metric, seed: slsqp_multistart(
+        p, metric, list(_starts(p, 16, np.random.default_rng(seed)))
+    ),
+}
+
+
+def example2_rows(seeds: int) -> None:
+    print(f"Example II, {seeds} seeds per metric (median time per multi-start)")
     for metric in ("d1", "d2"):
         problem = example2(metric)
-        optimize_configuration(problem, starts=1)  # build the NLP once, outside the timing
-        ours_t, theirs_t, ours_ok, theirs_ok = 0.0, 0.0, 0, 0
-        for seed in range(args.seeds):
-            t0 = time.perf_counter()
-            ours = optimize_configuration(problem, starts=args.starts, seed=seed)
-            ours_t += time.perf_counter() - t0
-            ours_ok += abs(ours.value - GLOBAL[metric]) < 1e-3
-            starts = list(_starts(problem, args.starts, np.random.default_rng(seed)))
-            t0 = time.perf_counter()
-            theirs = slsqp_multistart(problem, metric, starts)
-            theirs_t += time.perf_counter() - t0
-            theirs_ok += abs(theirs - GLOBAL[metric]) < 1e-3
-        n = args.seeds
+        optimize_configuration(problem, starts=2)  # build and compile once, outside the timing
+        optimize_configuration(problem, starts=2, method="ipopt")
+        rows = {"sqp16": [], "sqp32": [], "ipopt16": [], "slsqp16": []}
+        hits = dict.fromkeys(rows, 0)
+        for seed in range(seeds):
+            for name, run in RUNS.items():
+                value, seconds = timed(run, problem, metric, seed)
+                rows[name].append(seconds)
+                hits[name] += abs(value - GLOBAL[metric]) < 1e-3
+        median = {k: np.median(v) * 1e3 for k, v in rows.items()}
         print(
-            f"  {metric}: dynmanip {ours_t / n * 1e3:7.1f} ms per multi-start, global found "
-            f"{ours_ok}/{n}; SLSQP+FD {theirs_t / n * 1e3:7.1f} ms, global found {theirs_ok}/{n};"
-            f" speed ratio SLSQP/dynmanip = {theirs_t / ours_t:.2f}"
+            f"  {metric}: "
+            + "; ".join(f"{k} {median[k]:.1f} ms, global {hits[k]}/{seeds}" for k in rows)
         )
-    problem = example2("d1")
-    targets = np.column_stack([np.linspace(0.5, 0.9, 50), np.linspace(1.5, 1.2, 50)])
-    track(problem, targets[:2])
-    warm = track(problem, targets, warm=True)
-    cold = track(problem, targets, warm=False)
-    warm_t = np.mean([r.wall_time for r in warm[1:]])
-    cold_t = np.mean([r.wall_time for r in cold[1:]])
-    cold_multi = []
-    for target in targets[::10]:
-        t0 = time.perf_counter()
-        optimize_configuration(problem, starts=args.starts, target=target)
-        cold_multi.append(time.perf_counter() - t0)
-    print(
-        f"Tracking 50 targets: warm {warm_t * 1e3:.2f} ms/step "
-        f"({np.mean([r.iterations for r in warm[1:]]):.1f} it), cold single start "
-        f"{cold_t * 1e3:.2f} ms/step ({np.mean([r.iterations for r in cold[1:]]):.1f} it), "
-        f"cold multi-start {np.mean(cold_multi) * 1e3:.1f} ms/step; ratio cold/warm = "
-        f"{cold_t / warm_t:.2f}, multi-start/warm = {np.mean(cold_multi) / warm_t:.1f}"
-    )
+        print(
+            f"      ratio SLSQP(16)/SQP(16) = {median['slsqp16'] / median['sqp16']:.1f}, "
+            f"SLSQP(16)/SQP(32) = {median['slsqp16'] / median['sqp32']:.1f}, "
+            f"IPOPT(16)/SQP(16) = {median['ipopt16'] / median['sqp16']:.1f}"
+        )
+
+
+def panda_rows(seeds: int) -> None:
+    problem = panda_problem()
+    optimize_configuration(problem, starts=2)
+    optimize_configuration(problem, starts=2, method="ipopt")
+    for label, kwargs in (
+        ("SQP, 32 starts (default)", {}),
+        ("IPOPT, 16 starts", {"starts": 16, "method": "ipopt"}),
+    ):
+        times, hits = [], 0
+        for seed in range(seeds):
+            result, seconds = timed(optimize_configuration, problem, seed=seed, **kwargs)
+            times.append(seconds)
+            hits += result.value > PANDA_BEST - 1e-3
+        print(f"Panda, {label}: best known {hits}/{seeds} seeds, {np.median(times) * 1e3:.0f} ms")
+
+
+def tracking_rows() -> None:
+    for name, problem, offset in (
+        ("Panda", panda_problem(), np.array([0.0, 0.3, 0.0])),
+        ("planar RRR", example2("d1"), np.array([0.4, -0.3])),
+    ):
+        targets = [problem.target + offset * i / 100 for i in range(101)]
+        track(problem, targets[:3])
+        track(problem, targets[:3], method="ipopt")
+        medians = {}
+        for method in ("sqp", "ipopt"):
+            path = track(problem, targets, method=method)
+            medians[method] = np.median([r.wall_time for r in path[1:]]) * 1e3
+        print(
+            f"Warm track step, {name}: SQP {medians['sqp']:.2f} ms, IPOPT "
+            f"{medians['ipopt']:.2f} ms; ratio {medians['ipopt'] / medians['sqp']:.1f}"
+        )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=20)
+    args = parser.parse_args()
+    example2_rows(args.seeds)
+    panda_rows(args.seeds)
+    tracking_rows()
 
 
 if __name__ == "__main__":

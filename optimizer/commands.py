@@ -223,7 +223,7 @@ def _result_json(result) -> dict:
         "converged": result.converged,
         "constraint_violation": result.constraint_violation,
         "residuals": result.residuals,
-        "warnings": len(result.warnings),
+        "failed_starts": result.failures,
         "optima": [{"q": o.q, "value": o.value} for o in result.optima],
     }
 

@@ -5,6 +5,7 @@ before it is called optimal."""
 from __future__ import annotations
 
 import time
+from collections import Counter
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 
@@ -48,7 +49,8 @@ class Result:
     ``metrics`` holds d1 (eq 18), d2 (Wq = M), ‖τ‖ and ‖τ‖_M⁻¹ of the minimum torques and their
     q̈ for the first direction (``None`` where a quantity is not defined, e.g. ‖τ‖_M⁻¹ for a
     rank-deficient Jq). ``constraint_violation`` is the largest residual recomputed with
-    numeric pinocchio (``residuals`` by constraint); ``warnings`` lists the starts that failed."""
+    numeric pinocchio (``residuals`` by constraint); ``warnings`` lists the starts that failed and
+    :attr:`failures` counts them by reason."""
 
     status: str
     message: str
@@ -68,6 +70,22 @@ class Result:
     @property
     def success(self) -> bool:
         return self.status.startswith("optimal")
+
+    @property
+    def failures(self) -> dict[str, int]:
+        """The starts that did not converge, counted by reason."""
+        return dict(Counter(_reason(w) for w in self.warnings))
+
+
+def _warning(index: int, reason: str, residual: float | None = None) -> str:
+    """``"start i: reason"`` (with the residual where there is one); see :func:`_reason`."""
+    tail = "" if residual is None else f" (residual {residual:.3g})"
+    return f"start {index}: {reason}{tail}"
+
+
+def _reason(warning: str) -> str:
+    """The reason of a :func:`_warning`."""
+    return warning.split(": ", 1)[-1].split(" (residual")[0]
 
 
 def _plain_status(stats: dict) -> str:
@@ -261,7 +279,7 @@ def _sqp_candidates(problem, starts, rng, target, U):
         found = resolver.converge(q_start, target if target.size else None, U[:, 0])
         iterations += resolver.iterations
         if found is None:
-            warnings.append(f"start {i}: SQP did not converge")
+            warnings.append(_warning(i, "SQP did not converge"))
         else:
             candidates.append(LocalOptimum(*found))
     return candidates, warnings, iterations
@@ -315,13 +333,13 @@ def optimize_configuration(
     for i, q_start in enumerate(_starts(problem, starts, rng)):
         q_proj, feasible, violation = runner.project(q_start, target)
         if not feasible:
-            warnings.append(f"start {i}: no feasible projection (residual {violation:.3g})")
+            warnings.append(_warning(i, "no feasible projection", violation))
             closest = min(closest, (violation, q_proj), key=lambda c: c[0])
             continue
         q, stats, violation, dual, metric = runner.solve(q_proj, U, target)
         iterations += int(stats.get("iter_count", 0))
         if not stats.get("success", False) or violation > 1e-8:
-            warnings.append(f"start {i}: {_plain_status(stats)} (residual {violation:.3g})")
+            warnings.append(_warning(i, _plain_status(stats), violation))
             closest = min(closest, (violation, q), key=lambda c: c[0])
             continue
         value = objective_value(problem, q, U)

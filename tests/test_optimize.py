@@ -277,3 +277,12 @@ def test_lean_sqp_tracking_equals_ipopt_tracking(make, offset):
             np.testing.assert_allclose(a.q, b.q, atol=1e-6)
     with pytest.raises(ProblemError, match="method"):
         track(problem, targets[:2], method="newton")
+
+
+def test_failed_starts_are_counted_by_reason():
+    problem = example2("d1")
+    far = optimize_configuration(problem, starts=6, target=[3.5, 0.2], method="ipopt")
+    assert far.status == "infeasible" and far.failures == {"no feasible projection": 6}
+    result = optimize_configuration(problem, starts=32, seed=3)
+    assert sum(result.failures.values()) == result.starts - result.converged
+    assert set(result.failures) <= {"SQP did not converge"}
