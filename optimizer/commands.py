@@ -109,9 +109,18 @@ def cmd_schema(args) -> int:
     return 0
 
 
+def _defined(out: dict, key: str, compute) -> None:
+    """``out[key] = compute()``, or ``None`` beside ``out[key + "_status"]`` saying why the
+    quantity is not defined here (a singular state): strict JSON, never NaN."""
+    try:
+        out[key] = compute()
+    except DynmanipError as error:
+        out[key] = None
+        out[f"{key}_status"] = f"not defined: {error}"
+
+
 def cmd_metrics(args) -> int:
     from .ellipsoid import ellipsoid, minimum_torques, state
-    from .exceptions import SingularError
     from .polytope import acceleration_polytope
     from .weighting import AccelerationBounds, identity_weighting
 
@@ -137,16 +146,12 @@ def cmd_metrics(args) -> int:
         u = args.direction
         out["length"] = e.length(u)
         out["projection"] = e.projection(u)
-        try:
+
+        def torques() -> dict:
             plain = minimum_torques(s, u, identity_weighting(robot))
-            out["minimum_torques"] = {
-                "tau": plain.torques,
-                "norm": plain.norm,
-                "qdd": plain.joint_accelerations,
-            }
-        except SingularError as error:
-            out["minimum_torques"] = None
-            out["minimum_torques_status"] = f"not defined: {error}"
+            return {"tau": plain.torques, "norm": plain.norm, "qdd": plain.joint_accelerations}
+
+        _defined(out, "minimum_torques", torques)
         if out["minimum_torques"] is not None:
             try:
                 norm = minimum_torques(s, u, AccelerationBounds()).norm
@@ -156,16 +161,12 @@ def cmd_metrics(args) -> int:
     if args.polytope:
         if len(point.axes) not in (2, 3):
             raise DynmanipError("--polytope: give a point with 2 or 3 task axes (--axes xy)")
-        try:
+
+        def polytope() -> dict:
             poly = acceleration_polytope(s.mapping.Jp.full(), robot.torque_limits, e.center)
-            out["polytope"] = {
-                "vertices": poly.vertices,
-                "normals": poly.normals,
-                "offsets": poly.offsets,
-            }
-        except DynmanipError as error:
-            out["polytope"] = None
-            out["polytope_status"] = f"not defined: {error}"
+            return {"vertices": poly.vertices, "normals": poly.normals, "offsets": poly.offsets}
+
+        _defined(out, "polytope", polytope)
     _print(out)
     return 0
 

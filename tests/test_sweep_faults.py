@@ -163,13 +163,23 @@ def _sweep_process(tmp_path, spec_file, out):
     )
 
 
-def test_sigint_ends_a_pool_sweep_and_keeps_its_points(tmp_path):
-    spec_file, out = slow_spec(tmp_path), tmp_path / "s.nc"
-    parts = tmp_path / "s.nc.parts"
-    process = _sweep_process(tmp_path, spec_file, out)
-    assert wait_for(lambda: len(stored(parts)) >= 2)
+def _running_sweep(tmp_path, out, points: int):
+    """A CLI pool sweep in a subprocess once it has stored ``points`` points, and its workers."""
+    parts = out.with_name(out.name + ".parts")
+    process = _sweep_process(tmp_path, slow_spec(tmp_path), out)
+    assert wait_for(lambda: len(stored(parts)) >= points)
     children = psutil.Process(process.pid).children(recursive=True)
     assert children
+    return process, children, parts
+
+
+def _gone(children) -> bool:
+    return not any(c.is_running() and c.status() != "zombie" for c in children)
+
+
+def test_sigint_ends_a_pool_sweep_and_keeps_its_points(tmp_path):
+    out = tmp_path / "s.nc"
+    process, children, parts = _running_sweep(tmp_path, out, 2)
     os.killpg(process.pid, signal.SIGINT)  # Ctrl-C reaches the whole process group
     t0 = time.time()
     _, err = process.communicate(timeout=30)
@@ -177,36 +187,22 @@ def test_sigint_ends_a_pool_sweep_and_keeps_its_points(tmp_path):
     assert process.returncode == EXIT_ERROR and "interrupted" in err and "Traceback" not in err
     kept = stored(parts)
     assert 2 <= len(kept) < 40
-    assert wait_for(
-        lambda: not any(c.is_running() and c.status() != "zombie" for c in children), 10
-    )
+    assert wait_for(lambda: _gone(children), 10)
     assert not out.exists()
     for name in kept:  # every stored point is whole
         assert "length_max" in json.loads((parts / name).read_text())["values"]
 
 
 def test_sigterm_to_the_parent_leaves_no_worker(tmp_path):
-    spec_file, out = slow_spec(tmp_path), tmp_path / "s.nc"
-    parts = tmp_path / "s.nc.parts"
-    process = _sweep_process(tmp_path, spec_file, out)
-    assert wait_for(lambda: len(stored(parts)) >= 1)
-    children = psutil.Process(process.pid).children(recursive=True)
-    assert children
+    process, children, _ = _running_sweep(tmp_path, tmp_path / "s.nc", 1)
     process.send_signal(signal.SIGTERM)  # the parent alone
     process.communicate(timeout=30)
-
-    def gone():
-        return not any(c.is_running() and c.status() != "zombie" for c in children)
-
-    assert wait_for(gone, 10)
+    assert wait_for(lambda: _gone(children), 10)
     # Even SIGKILL of the parent takes its workers along (PR_SET_PDEATHSIG).
-    process = _sweep_process(tmp_path, spec_file, tmp_path / "t.nc")
-    assert wait_for(lambda: len(psutil.Process(process.pid).children()) >= 2, 60)
-    children = psutil.Process(process.pid).children(recursive=True)
-    assert wait_for(lambda: len(stored(tmp_path / "t.nc.parts")) >= 1)
+    process, children, _ = _running_sweep(tmp_path, tmp_path / "t.nc", 1)
     process.kill()
     process.communicate(timeout=30)
-    assert wait_for(gone, 10)
+    assert wait_for(lambda: _gone(children), 10)
 
 
 def test_dask_worker_killed_mid_sweep(tmp_path):
@@ -223,17 +219,20 @@ def test_dask_worker_killed_mid_sweep(tmp_path):
         import threading
 
         mtimes: dict = {}
+        killed: list = []
 
         def killer():
             wait_for(lambda: len(stored(parts)) >= 3)
             mtimes.update({n: (parts / n).stat().st_mtime_ns for n in stored(parts)})
-            pids = [w["pid"] for w in client.scheduler_info()["workers"].values()]
+            pids = sorted(client.run(os.getpid).values())  # worker address → its process id
             os.kill(pids[0], signal.SIGKILL)
+            killed.append(pids[0])
 
         thread = threading.Thread(target=killer)
         thread.start()
         ds = run_sweep(spec, out, scheduler=client, progress=False)
         thread.join()
+    assert killed and not psutil.pid_exists(killed[0])  # a worker did die mid-sweep
     assert len(stored(parts)) == 16 and (ds["error"] == "").all()
     assert np.all(np.isfinite(ds["length_max"].values))
     assert mtimes and all((parts / n).stat().st_mtime_ns == t for n, t in mtimes.items())
