@@ -72,7 +72,8 @@ def real_array(
     if shapes != [None] and not any(_fits(array.shape, s) for s in shapes):
         got = f"shape {array.shape}" if array.ndim != 1 else f"{array.size} entries"
         raise error(f"{field}: give {want}, got {got}")
-    largest = np.abs(array).max(initial=0.0)  # one pass over the data; NaN makes it NaN
+    # Two passes and no temporary (a NaN makes both NaN, and the comparison below false).
+    largest = max(array.max(initial=-np.inf), -array.min(initial=np.inf)) if array.size else 0.0
     if largest <= (np.inf if magnitude is None else magnitude) or (
         not finite and magnitude is None
     ):
