@@ -22,6 +22,7 @@ from .commands import (
     cmd_reproduce,
     cmd_robots,
     cmd_schema,
+    cmd_serve,
     cmd_sweep,
     cmd_track,
 )
@@ -121,6 +122,13 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--png", help="summary plot")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(run=cmd_sweep)
+
+    p = sub.add_parser("serve", help="the HTTP/WebSocket service (FastAPI on uvicorn)")
+    p.add_argument("--host", default="127.0.0.1", help="default loopback only")
+    p.add_argument("--port", type=int, default=8750)
+    p.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    p.add_argument("--token-file", help="a file holding the bearer token clients must send")
+    p.set_defaults(run=cmd_serve)
 
     p = sub.add_parser("reproduce", help="the paper's Tables 1-3 as text and Figs 1-3, 5, 6")
     p.add_argument("--out", default="figures", help="folder for the PNG files")

@@ -109,64 +109,24 @@ def cmd_schema(args) -> int:
     return 0
 
 
-def _defined(out: dict, key: str, compute) -> None:
-    """``out[key] = compute()``, or ``None`` beside ``out[key + "_status"]`` saying why the
-    quantity is not defined here (a singular state): strict JSON, never NaN."""
-    try:
-        out[key] = compute()
-    except DynmanipError as error:
-        out[key] = None
-        out[f"{key}_status"] = f"not defined: {error}"
-
-
 def cmd_metrics(args) -> int:
-    from .ellipsoid import ellipsoid, minimum_torques, state
-    from .polytope import acceleration_polytope
-    from .weighting import AccelerationBounds, identity_weighting
+    from .report import metrics_report
 
     robot = _load_robot(args.robot)
     point = robot.point(args.point, args.axes or "xyz")
     q = args.q if args.q is not None else robot.random_configuration(np.random.default_rng(0))
-    s = state(robot, point, q, args.v)
-    e = ellipsoid(s, _weighting(args))
+    report = metrics_report(
+        robot, point, q, args.v, _weighting(args), args.direction, args.polytope
+    )
+    axes = report.pop("axes")
     out = {
         "robot": args.robot,
-        "q": s.q,
         "point": point.frame,
         "axes": point.axes,
         "weighting": args.weighting or "torque",
-        "A": e.A,
-        "center": e.center,
-        "radii": e.radii,
-        "axes_of_ellipsoid": e.axes,
-        "volume": e.volume,
-        "singular": e.singular,
+        **report,
+        "axes_of_ellipsoid": axes,
     }
-    if args.direction is not None:
-        u = args.direction
-        out["length"] = e.length(u)
-        out["projection"] = e.projection(u)
-
-        def torques() -> dict:
-            plain = minimum_torques(s, u, identity_weighting(robot))
-            return {"tau": plain.torques, "norm": plain.norm, "qdd": plain.joint_accelerations}
-
-        _defined(out, "minimum_torques", torques)
-        if out["minimum_torques"] is not None:
-            try:
-                norm = minimum_torques(s, u, AccelerationBounds()).norm
-            except DynmanipError:
-                norm = None  # Jqᵀ M Jq singular (contacts), or u off a flat ellipsoid
-            out["minimum_torques"]["norm_Minv"] = norm
-    if args.polytope:
-        if len(point.axes) not in (2, 3):
-            raise DynmanipError("--polytope: give a point with 2 or 3 task axes (--axes xy)")
-
-        def polytope() -> dict:
-            poly = acceleration_polytope(s.mapping.Jp.full(), robot.torque_limits, e.center)
-            return {"vertices": poly.vertices, "normals": poly.normals, "offsets": poly.offsets}
-
-        _defined(out, "polytope", polytope)
     _print(out)
     return 0
 
@@ -361,4 +321,39 @@ def cmd_sweep(args) -> int:
         plot_sweep(dataset, png)
         summary["png"] = str(png)
     _print(summary)
+    return 0
+
+
+LOOPBACK = ("127.0.0.1", "localhost", "::1")
+
+
+def cmd_serve(args) -> int:
+    """Run the service (uvicorn, ``--workers`` processes); a non-loopback bind needs a token."""
+    import os
+
+    from .validate import integer
+
+    workers = integer(args.workers, "--workers", low=1, high=64)
+    port = integer(args.port, "--port", low=1, high=65535)
+    if args.token_file is not None:
+        path = pathlib.Path(args.token_file)
+        if not path.is_file() or not path.read_text().strip():
+            raise DynmanipError(f"--token-file: {args.token_file!r} is not a file holding a token")
+        os.environ["DYNMANIP_TOKEN_FILE"] = str(path.resolve())
+    elif args.host not in LOOPBACK:
+        raise DynmanipError(
+            f"--host {args.host}: binding beyond loopback needs --token-file (a bearer token)"
+        )
+    else:
+        os.environ.pop("DYNMANIP_TOKEN_FILE", None)
+    import uvicorn
+
+    uvicorn.run(
+        "service.app:app_from_environment",
+        factory=True,
+        host=args.host,
+        port=port,
+        workers=workers,
+        log_level="warning",
+    )
     return 0

@@ -1,0 +1,6 @@
+"""dynmanip's redundancy-resolution service (the application layer): an HTTP and WebSocket API on
+FastAPI, started by ``dynmanip serve``, and a Python :class:`~service.client.Client`."""
+
+from .client import Client, RemoteResolver
+
+__all__ = ["Client", "RemoteResolver"]

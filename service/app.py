@@ -1,0 +1,330 @@
+"""The HTTP and WebSocket API (FastAPI). Versioned under ``/v1``; OpenAPI at ``/openapi.json``,
+interactive docs at ``/docs``; Prometheus metrics at ``/metrics``; ``/v1/health``.
+
+Each worker process keeps its own least-recently-used caches (:data:`ROBOT_CACHE` robots,
+:data:`PROBLEM_CACHE` problems with their compiled solvers, keyed by the problem's structure:
+targets and directions are parameters). No request depends on state another request left, so
+replicas scale behind any HTTP load balancer. Each request has a wall-time limit (504 and
+``status: "timeout"`` past it); more than :data:`MAX_INFLIGHT` solves at once answer 503 with
+``Retry-After``. With a token configured, every route but ``/v1/health`` needs
+``Authorization: Bearer <token>`` (401 otherwise). No CORS."""
+
+from __future__ import annotations
+
+import asyncio
+import hmac
+import json
+import os
+import pathlib
+import threading
+import time
+from collections import OrderedDict
+from collections.abc import Callable
+
+import numpy as np
+from fastapi import Depends, FastAPI, HTTPException, Request, WebSocket, WebSocketDisconnect
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse, PlainTextResponse
+from prometheus_client import CollectorRegistry, Counter, Histogram, generate_latest
+from pydantic import ValidationError
+
+from optimizer import (
+    AccelerationBounds,
+    DynmanipError,
+    InputError,
+    Problem,
+    Resolver,
+    SingularError,
+    TorqueBounds,
+)
+from optimizer.schema import ProblemDoc, TorqueBoundsDoc
+from problems import ROBOTS
+
+from .models import (
+    Health,
+    MetricsOut,
+    MetricsRequest,
+    OptimizeRequest,
+    ResolveStart,
+    ResolveTick,
+    ResultOut,
+    RobotOut,
+    TickOut,
+    TrackRequest,
+)
+
+#: Cache sizes per worker process (least recently used entries are dropped).
+ROBOT_CACHE, PROBLEM_CACHE = 16, 32
+#: Requests larger than this are refused (413).
+MAX_BODY_BYTES = 1024 * 1024
+#: Solves running at once per worker; more answer 503 with Retry-After.
+MAX_INFLIGHT = 4
+#: Default wall-time limit of a request, in seconds.
+REQUEST_TIMEOUT = 60.0
+VERSION = "1"
+
+
+class LRU:
+    """A small thread-safe least-recently-used cache with hit and miss counters."""
+
+    def __init__(self, size: int, counter: Counter, name: str) -> None:
+        self.size, self._items, self._lock = size, OrderedDict(), threading.Lock()
+        self._hits = counter.labels(cache=name, outcome="hit")
+        self._misses = counter.labels(cache=name, outcome="miss")
+
+    def get(self, key, build: Callable):
+        with self._lock:
+            if key in self._items:
+                self._items.move_to_end(key)
+                self._hits.inc()
+                return self._items[key]
+        value = build()  # outside the lock: building a solver takes a while
+        with self._lock:
+            self._misses.inc()
+            self._items[key] = value
+            self._items.move_to_end(key)
+            while len(self._items) > self.size:
+                self._items.popitem(last=False)
+        return value
+
+
+def structure_key(doc: ProblemDoc) -> str:
+    """A problem's structure: its document without the target and the direction values."""
+    data = doc.model_dump()
+    if data.get("position"):
+        data["position"]["target"] = len(data["position"]["target"])
+    data["objective"]["directions"] = len(data["objective"]["directions"])
+    return json.dumps(data, sort_keys=True)
+
+
+def _plain(x):
+    """numpy → JSON-ready lists and floats."""
+    if isinstance(x, dict):
+        return {k: _plain(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_plain(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, np.generic):
+        return x.item()
+    return x
+
+
+def _result(result) -> dict:
+    return {
+        "status": result.status,
+        "message": result.message,
+        "q": result.q.tolist(),
+        "value": result.value,
+        "metrics": _plain(result.metrics),
+        "iterations": result.iterations,
+        "wall_time": result.wall_time,
+        "starts": result.starts,
+        "converged": result.converged,
+        "constraint_violation": result.constraint_violation,
+        "residuals": result.residuals,
+        "failed_starts": result.failures,
+        "optima": [{"q": o.q.tolist(), "value": o.value} for o in result.optima],
+    }
+
+
+def create_app(
+    token: str | None = None,
+    timeout: float = REQUEST_TIMEOUT,
+    max_inflight: int = MAX_INFLIGHT,
+) -> FastAPI:
+    """The service's ASGI application."""
+    registry = CollectorRegistry()
+    requests = Counter("dynmanip_requests", "Requests", ["path", "code"], registry=registry)
+    latency = Histogram("dynmanip_latency_seconds", "Latency", ["path"], registry=registry)
+    caches = Counter("dynmanip_cache", "Cache lookups", ["cache", "outcome"], registry=registry)
+    statuses = Counter("dynmanip_solver_status", "Solver statuses", ["status"], registry=registry)
+    robots = LRU(ROBOT_CACHE, caches, "robots")
+    problems = LRU(PROBLEM_CACHE, caches, "problems")
+    inflight = asyncio.Semaphore(max_inflight)
+    app = FastAPI(
+        title="dynmanip",
+        version=VERSION,
+        description="Dynamic manipulability (Azad, Babič, Mistry 2019): ellipsoids, metrics, "
+        "configuration optimisation and real-time redundancy resolution.",
+    )
+
+    def robot(name: str):
+        if name not in ROBOTS:
+            raise HTTPException(422, f"robot: unknown robot {name!r}; give one of {list(ROBOTS)}")
+        return robots.get(name, ROBOTS[name])
+
+    def problem(doc: ProblemDoc) -> tuple[Problem, threading.Lock]:
+        """A cached problem of this structure (and a lock: its solvers are not thread-safe)."""
+
+        def build():
+            registry_ = {doc.robot: lambda: robot(doc.robot)}
+            return Problem.from_dict(doc.model_dump(), registry_), threading.Lock()
+
+        return problems.get(structure_key(doc), build)
+
+    def authorised(request: Request) -> None:
+        if token is None:
+            return
+        given = request.headers.get("authorization", "")
+        if not hmac.compare_digest(given.encode(), f"Bearer {token}".encode()):
+            raise HTTPException(401, "give Authorization: Bearer <token>")
+
+    @app.middleware("http")
+    async def observe(request: Request, call_next):
+        length = request.headers.get("content-length")
+        if length is not None and (not length.isdigit() or int(length) > MAX_BODY_BYTES):
+            return JSONResponse({"detail": f"the body exceeds {MAX_BODY_BYTES} bytes"}, 413)
+        t0 = time.perf_counter()
+        response = await call_next(request)
+        route = request.scope.get("route")
+        path = route.path if route is not None else "other"
+        latency.labels(path=path).observe(time.perf_counter() - t0)
+        requests.labels(path=path, code=str(response.status_code)).inc()
+        return response
+
+    @app.exception_handler(RequestValidationError)
+    async def invalid_request(request: Request, error: RequestValidationError):
+        """422 naming each field and what is wrong (never echoing the input back: it may hold
+        NaN, which strict JSON cannot carry)."""
+        detail = [
+            {"loc": [str(p) for p in e["loc"]], "msg": str(e["msg"]), "type": str(e["type"])}
+            for e in error.errors()
+        ]
+        return JSONResponse({"detail": detail}, 422)
+
+    @app.exception_handler(DynmanipError)
+    async def library_error(request: Request, error: DynmanipError):
+        code = 422 if isinstance(error, InputError | SingularError) else 500
+        return JSONResponse({"detail": str(error)}, code)
+
+    async def solve(call: Callable):
+        """Run a blocking solve within the limits: 503 when full, 504 past the time limit."""
+        if inflight.locked():
+            raise HTTPException(503, "the service is busy", headers={"Retry-After": "1"})
+        async with inflight:
+            try:
+                return await asyncio.wait_for(asyncio.to_thread(call), timeout)
+            except TimeoutError:
+                statuses.labels(status="timeout").inc()
+                return JSONResponse(
+                    {"status": "timeout", "detail": f"the request ran over {timeout:g} s"}, 504
+                )
+
+    @app.get("/v1/health", response_model=Health)
+    def health() -> dict:
+        return {"status": "ok", "version": VERSION}
+
+    @app.get("/v1/robots", response_model=list[str], dependencies=[Depends(authorised)])
+    def list_robots() -> list[str]:
+        return list(ROBOTS)
+
+    @app.get("/v1/robots/{name}", response_model=RobotOut, dependencies=[Depends(authorised)])
+    def describe_robot(name: str) -> dict:
+        r = robot(name)
+        return {
+            "name": name,
+            "nq": r.nq,
+            "nv": r.nv,
+            "actuated": list(r.actuated),
+            "torque_limits": r.torque_limits.tolist(),
+            "contacts": [c.frame for c in r.contacts],
+            "frames": r.frames,
+        }
+
+    @app.post("/v1/metrics", response_model=MetricsOut, dependencies=[Depends(authorised)])
+    async def metrics(body: MetricsRequest):
+        from optimizer.report import metrics_report
+
+        r = robot(body.robot)
+        w = body.weighting
+        weighting = (
+            TorqueBounds(w.limits, w.per_actuator)
+            if isinstance(w, TorqueBoundsDoc)
+            else AccelerationBounds(norm=w.norm)
+        )
+
+        def run():
+            point = r.point(body.point.frame, body.point.axes)
+            report = metrics_report(r, point, body.q, body.v, weighting, body.direction,
+                                    body.polytope)  # fmt: skip
+            return _plain(report)
+
+        return await solve(run)
+
+    @app.post("/v1/optimize", response_model=ResultOut, dependencies=[Depends(authorised)])
+    async def optimize(body: OptimizeRequest):
+        from optimizer import optimize_configuration
+
+        p, lock = problem(body.problem)
+
+        def run():
+            with lock:
+                directions = None if body.directions is None else np.array(body.directions).T
+                out = optimize_configuration(p, body.starts, body.seed, body.target, directions)
+            statuses.labels(status=out.status.split(":")[0]).inc()
+            return _result(out)
+
+        return await solve(run)
+
+    @app.post("/v1/track", response_model=list[ResultOut], dependencies=[Depends(authorised)])
+    async def track_path(body: TrackRequest):
+        from optimizer import track
+
+        p, lock = problem(body.problem)
+
+        def run():
+            with lock:
+                path = track(p, body.targets, body.directions, starts=body.starts)
+            for r in path:
+                statuses.labels(status=r.status.split(":")[0]).inc()
+            return [_result(r) for r in path]
+
+        return await solve(run)
+
+    @app.get("/metrics", response_class=PlainTextResponse, dependencies=[Depends(authorised)])
+    def prometheus() -> str:
+        return generate_latest(registry).decode()
+
+    @app.websocket("/v1/resolve")
+    async def resolve(socket: WebSocket):
+        """A real-time resolver session: send a :class:`ResolveStart`, then one
+        :class:`ResolveTick` per control tick; each answer is a :class:`TickOut`."""
+        if token is not None and not hmac.compare_digest(
+            socket.headers.get("authorization", "").encode(), f"Bearer {token}".encode()
+        ):
+            await socket.close(code=1008, reason="give Authorization: Bearer <token>")
+            return
+        await socket.accept()
+        try:
+            start = ResolveStart.model_validate(await socket.receive_json())
+            p, _ = problem(start.problem)
+            resolver = await asyncio.to_thread(
+                Resolver, p, velocity_limits=start.velocity_limits, dt=start.dt
+            )
+            await socket.send_json({"ready": True, "q": resolver.q.tolist()})
+            while True:
+                tick = ResolveTick.model_validate(await socket.receive_json())
+                out = resolver.step(tick.target, tick.q, tick.direction)
+                answer = TickOut(
+                    q=out.q.tolist(), value=out.value, task_error=out.task_error, status=out.status
+                )
+                await socket.send_json(answer.model_dump())
+        except WebSocketDisconnect:
+            return
+        except (ValidationError, DynmanipError, ValueError) as error:
+            await socket.send_json({"error": str(error)[:2000]})
+            await socket.close(code=1003)
+
+    return app
+
+
+def app_from_environment() -> FastAPI:
+    """The app ``dynmanip serve`` runs in each worker: the token from ``DYNMANIP_TOKEN_FILE``."""
+    path = os.environ.get("DYNMANIP_TOKEN_FILE")
+    token = pathlib.Path(path).read_text().strip() if path else None
+    timeout = float(os.environ.get("DYNMANIP_REQUEST_TIMEOUT", REQUEST_TIMEOUT))
+    return create_app(token=token or None, timeout=timeout)
+
+
+__all__ = ["app_from_environment", "create_app", "structure_key"]

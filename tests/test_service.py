@@ -1,0 +1,237 @@
+"""The service (issue 10), end to end: real uvicorn servers in subprocesses on free loopback ports,
+round trips through the Python client and with plain HTTP, bad input, auth, a killed worker."""
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+
+import httpx
+import numpy as np
+import psutil
+import pytest
+from conftest import recheck
+
+from optimizer import Ellipsoid, Result, Tick
+from problems.optimization import example2
+from service import Client
+from service.client import ServiceError
+
+U60 = [0.5, np.sqrt(3) / 2]
+TABLE3_BOTTOM = [2.325626, -0.963109, -np.pi / 2]
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def start(*args, env=None):
+    return subprocess.Popen(
+        [sys.executable, "-m", "optimizer.cli", "serve", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        env={**os.environ, **(env or {})},
+    )
+
+
+def wait_healthy(url: str, process, timeout: float = 120.0) -> None:
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        if process.poll() is not None:
+            raise RuntimeError(f"the server exited: {process.communicate()[1][-2000:]}")
+        try:
+            if httpx.get(url + "/v1/health", timeout=2).status_code == 200:
+                return
+        except httpx.HTTPError:
+            time.sleep(0.2)
+    raise RuntimeError("the server did not become healthy")
+
+
+def stop(process) -> None:
+    os.killpg(process.pid, signal.SIGTERM)
+    try:
+        process.communicate(timeout=20)
+    except subprocess.TimeoutExpired:
+        os.killpg(process.pid, signal.SIGKILL)
+        process.communicate()
+
+
+@pytest.fixture(scope="module")
+def server():
+    port = free_port()
+    process = start("--port", str(port), "--workers", "2")
+    url = f"http://127.0.0.1:{port}"
+    wait_healthy(url, process)
+    yield url, process
+    stop(process)
+
+
+@pytest.fixture(scope="module")
+def guarded(tmp_path_factory):
+    """One worker, a bearer token."""
+    token_file = tmp_path_factory.mktemp("token") / "token"
+    token_file.write_text("s3cret-token\n")
+    port = free_port()
+    process = start("--port", str(port), "--token-file", str(token_file))
+    url = f"http://127.0.0.1:{port}"
+    wait_healthy(url, process)
+    yield url, "s3cret-token"
+    stop(process)
+
+
+def test_client_round_trips(server):
+    url, _ = server
+    with Client(url) as client:
+        assert client.health()["status"] == "ok"
+        assert "planar_rrr" in client.robots() and "panda" in client.robots()
+        assert client.robot("planar_rrr")["torque_limits"] == [0.5, 0.5, 0.5]
+        e = client.dynamic_manipulability("planar_rrr", "tip", "xy", TABLE3_BOTTOM)
+        assert isinstance(e, Ellipsoid)
+        assert e.length(U60) == pytest.approx(3.1755, abs=5e-4)  # Table 3, d1
+        for metric, value in (("d1", 3.1755), ("d2", 1.7778)):
+            problem = example2(metric)
+            result = client.optimize_configuration(problem)
+            assert isinstance(result, Result)
+            assert result.value == pytest.approx(value, abs=1e-3)
+            recheck(problem, result)
+        problem = example2("d1")
+        targets = np.column_stack([np.linspace(0.5, 0.7, 5), np.linspace(1.5, 1.4, 5)])
+        path = client.track(problem, targets)
+        assert len(path) == 5 and all(r.success for r in path)
+        for r, target in zip(path, targets, strict=True):
+            recheck(problem, r, target)
+        with client.resolver(problem) as resolver:
+            ticks = [resolver.step() for _ in range(100)]
+        assert isinstance(ticks[-1], Tick) and ticks[-1].status == "sqp"
+        assert ticks[-1].value == pytest.approx(3.1755, abs=1e-3)
+
+
+def test_plain_http(server):
+    url, _ = server
+    body = {
+        "robot": "planar_rrr",
+        "point": {"frame": "tip", "axes": "xy"},
+        "q": TABLE3_BOTTOM,
+        "direction": U60,
+        "polytope": True,
+    }
+    r = httpx.post(url + "/v1/metrics", json=body, timeout=60)
+    assert r.status_code == 200
+    data = r.json()
+    assert data["length"] == pytest.approx(3.1755, abs=5e-4)
+    assert data["minimum_torques"]["norm"] == pytest.approx(0.2727, abs=5e-4)
+    assert len(data["polytope"]["vertices"]) >= 4
+    document = example2("d2").to_dict()
+    r = httpx.post(url + "/v1/optimize", json={"problem": document, "starts": 16}, timeout=60)
+    assert r.status_code == 200 and r.json()["value"] == pytest.approx(1.7778, abs=1e-3)
+    openapi = httpx.get(url + "/openapi.json").json()
+    assert {"/v1/optimize", "/v1/metrics", "/v1/track", "/v1/robots"} <= set(openapi["paths"])
+    assert httpx.get(url + "/docs").status_code == 200
+    assert "dynmanip_requests" in httpx.get(url + "/metrics").text
+
+
+@pytest.mark.parametrize(
+    "path, body, words",
+    [
+        ("/v1/optimize", {"problem": {"robot": "planar_rrr"}, "postion": 1}, "postion"),
+        ("/v1/metrics", {"robot": "r2d2", "point": {"frame": "tip"}, "q": [0]}, "unknown robot"),
+        ("/v1/metrics", {"robot": "planar_rrr", "point": {"frame": "hand"}, "q": [0, 0, 0]},
+         "unknown frame"),
+        ("/v1/metrics", {"robot": "planar_rrr", "point": {"frame": "tip"}, "q": [0, 0]}, "q"),
+        ("/v1/optimize", {"problem": example2("d1").to_dict(), "starts": 10**9}, "starts"),
+    ],
+)  # fmt: skip
+def test_bad_input_is_a_4xx_naming_the_field(server, path, body, words):
+    url, _ = server
+    r = httpx.post(url + path, json=body, timeout=60)
+    assert r.status_code == 422, r.text
+    assert words in r.text
+
+
+def test_malformed_bodies(server):
+    url, _ = server
+    r = httpx.post(url + "/v1/metrics", content=b'{"robot": NaN}', timeout=10,
+                   headers={"content-type": "application/json"})  # fmt: skip
+    assert r.status_code == 422
+    r = httpx.post(url + "/v1/metrics", content=b"x" * (2 * 1024 * 1024), timeout=10)
+    assert r.status_code == 413
+
+
+def test_auth(guarded, tmp_path):
+    url, token = guarded
+    assert httpx.get(url + "/v1/health").status_code == 200
+    assert httpx.get(url + "/v1/robots").status_code == 401
+    wrong = {"Authorization": "Bearer nope"}
+    assert httpx.get(url + "/v1/robots", headers=wrong).status_code == 401
+    with Client(url, token=token) as client:
+        assert "panda" in client.robots()
+        with pytest.raises(ServiceError, match="401"):
+            Client(url, token="nope").robots()
+    # Beyond loopback without a token: refused at start-up (nothing is bound).
+    process = start("--host", "0.0.0.0", "--port", str(free_port()))
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == 1 and "--token-file" in err
+
+
+def test_solvers_are_shared_by_structure(guarded):
+    """Two requests that differ only in the target share one cached problem and its solvers."""
+    url, token = guarded
+    headers = {"Authorization": f"Bearer {token}"}
+
+    def hits() -> float:
+        text = httpx.get(url + "/metrics", headers=headers).text
+        lines = [line for line in text.splitlines() if 'cache="problems",outcome="hit"' in line]
+        return float(lines[0].split()[-1]) if lines else 0.0
+
+    document = example2("d1").to_dict()
+    with Client(url, token=token) as client:
+        first = client.optimize_configuration(document, starts=8)
+        before = hits()
+        second = client.optimize_configuration(document, starts=8, target=[0.6, 1.4])
+    assert hits() == before + 1
+    assert first.success and second.success
+    problem = example2("d1")
+    recheck(problem, second, [0.6, 1.4])
+
+
+def test_a_killed_worker_is_replaced(server):
+    url, process = server
+    workers = psutil.Process(process.pid).children(recursive=True)
+    workers = [w for w in workers if "python" in w.name().lower()]
+    assert len(workers) >= 2
+    document = example2("d2").to_dict()
+    for w in workers[:1]:
+        w.kill()
+    deadline = time.time() + 60
+    answered = 0
+    while time.time() < deadline and answered < 4:
+        try:
+            r = httpx.post(url + "/v1/optimize", json={"problem": document, "starts": 8},
+                           timeout=60)  # fmt: skip
+            if r.status_code == 200:
+                answered += 1
+                assert r.json()["value"] == pytest.approx(1.7778, abs=1e-3)
+        except httpx.HTTPError:
+            time.sleep(0.5)
+    assert answered == 4
+    time.sleep(2)
+    alive = [w for w in psutil.Process(process.pid).children(recursive=True) if w.is_running()]
+    assert len(alive) >= 2  # the dead worker was replaced
+
+
+def test_track_and_resolver_bad_messages(server):
+    url, _ = server
+    with Client(url) as client:
+        with pytest.raises(ServiceError, match="422"):
+            client.track(example2("d1"), targets=[[0.5, 1.5, 0.0]])
+        with pytest.raises(ServiceError):
+            with client.resolver(example2("d1").maximize_length([1, 0], [0, 1])):
+                pass
+    assert json.loads(httpx.get(url + "/v1/health").text)["status"] == "ok"
