@@ -88,6 +88,14 @@ class LRU:
         return value
 
 
+def unprocessable(message: str) -> list[dict]:
+    """A 422 body in FastAPI's own shape (``detail`` a list of ``loc``/``msg``/``type``), the field
+    taken from the message's ``field: ...`` prefix."""
+    field, _, rest = message.partition(": ")
+    loc = ["body", field] if rest and " " not in field else ["body"]
+    return [{"loc": loc, "msg": message, "type": "value_error"}]
+
+
 def structure_key(doc: ProblemDoc) -> str:
     """A problem's structure: its document without the target and the direction values."""
     data = doc.model_dump()
@@ -151,7 +159,8 @@ def create_app(
 
     def robot(name: str):
         if name not in ROBOTS:
-            raise HTTPException(422, f"robot: unknown robot {name!r}; give one of {list(ROBOTS)}")
+            message = f"robot: unknown robot {name!r}; give one of {list(ROBOTS)}"
+            raise HTTPException(422, unprocessable(message))
         return robots.get(name, ROBOTS[name])
 
     def problem(doc: ProblemDoc) -> tuple[Problem, threading.Lock]:
@@ -195,8 +204,9 @@ def create_app(
 
     @app.exception_handler(DynmanipError)
     async def library_error(request: Request, error: DynmanipError):
-        code = 422 if isinstance(error, InputError | SingularError) else 500
-        return JSONResponse({"detail": str(error)}, code)
+        if isinstance(error, InputError | SingularError):
+            return JSONResponse({"detail": unprocessable(str(error))}, 422)
+        return JSONResponse({"detail": str(error)}, 500)
 
     async def solve(call: Callable):
         """Run a blocking solve within the limits: 503 when full, 504 past the time limit."""

@@ -72,6 +72,8 @@ class Client:
                 detail = response.json().get("detail", response.text)
             except ValueError:
                 detail = response.text
+            if isinstance(detail, list):  # validation errors: say each field's message
+                detail = "; ".join(str(d.get("msg", d)) for d in detail)
             raise ServiceError(json.dumps(detail) if not isinstance(detail, str) else detail,
                                response.status_code)  # fmt: skip
         return response.json()

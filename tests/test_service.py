@@ -235,3 +235,41 @@ def test_track_and_resolver_bad_messages(server):
             with client.resolver(example2("d1").maximize_length([1, 0], [0, 1])):
                 pass
     assert json.loads(httpx.get(url + "/v1/health").text)["status"] == "ok"
+
+
+# -- schemathesis against the live OpenAPI document (bounded, CI-sized) --------------------------
+def test_the_api_against_its_openapi_document(server):
+    """Every operation, with schemathesis-generated requests (valid and not): no 5xx, every status
+    code and content type is documented, and every response matches its documented schema. (A
+    schema-valid request may still be refused with a 422 naming the field: an unknown frame or
+    robot, a wrong size; so schemathesis' positive-data-acceptance check does not apply.)"""
+    import schemathesis
+    from hypothesis import HealthCheck, given, settings
+    from schemathesis.checks import (
+        content_type_conformance,
+        not_a_server_error,
+        response_schema_conformance,
+        status_code_conformance,
+    )
+
+    checks = [
+        not_a_server_error,
+        status_code_conformance,
+        content_type_conformance,
+        response_schema_conformance,
+    ]
+
+    url, _ = server
+    schema = schemathesis.openapi.from_url(url + "/openapi.json")
+    examples = int(os.environ.get("DYNMANIP_SCHEMATHESIS_EXAMPLES", "25"))
+    operations = [result.ok() for result in schema.get_all_operations()]
+    assert len(operations) >= 6
+    for operation in operations:
+
+        @given(case=operation.as_strategy())
+        @settings(max_examples=examples, deadline=None, suppress_health_check=list(HealthCheck))
+        def check(case):
+            response = case.call(base_url=url, timeout=60)
+            case.validate_response(response, checks=checks)
+
+        check()
