@@ -149,7 +149,7 @@ def create_app(
     statuses = Counter("dynmanip_solver_status", "Solver statuses", ["status"], registry=registry)
     robots = LRU(ROBOT_CACHE, caches, "robots")
     problems = LRU(PROBLEM_CACHE, caches, "problems")
-    inflight = asyncio.Semaphore(max_inflight)
+    inflight = {"solves": 0}  # solves running in this worker (touched on the event loop only)
     app = FastAPI(
         title="dynmanip",
         version=VERSION,
@@ -209,17 +209,26 @@ def create_app(
         return JSONResponse({"detail": str(error)}, 500)
 
     async def solve(call: Callable):
-        """Run a blocking solve within the limits: 503 when full, 504 past the time limit."""
-        if inflight.locked():
+        """Run a blocking solve within the limits: 503 when ``max_inflight`` solves are running
+        (a timed-out solve counts until its thread ends), 504 past the time limit."""
+        if inflight["solves"] >= max_inflight:
             raise HTTPException(503, "the service is busy", headers={"Retry-After": "1"})
-        async with inflight:
-            try:
-                return await asyncio.wait_for(asyncio.to_thread(call), timeout)
-            except TimeoutError:
-                statuses.labels(status="timeout").inc()
-                return JSONResponse(
-                    {"status": "timeout", "detail": f"the request ran over {timeout:g} s"}, 504
-                )
+        inflight["solves"] += 1
+        task = asyncio.ensure_future(asyncio.to_thread(call))
+
+        def finished(done: asyncio.Future) -> None:
+            inflight["solves"] -= 1
+            if not done.cancelled():
+                done.exception()  # retrieved: a solve that ran over may still fail later
+
+        task.add_done_callback(finished)
+        try:
+            return await asyncio.wait_for(asyncio.shield(task), timeout)
+        except TimeoutError:
+            statuses.labels(status="timeout").inc()
+            return JSONResponse(
+                {"status": "timeout", "detail": f"the request ran over {timeout:g} s"}, 504
+            )
 
     @app.get("/v1/health", response_model=Health)
     def health() -> dict:
@@ -246,7 +255,6 @@ def create_app(
     async def metrics(body: MetricsRequest):
         from optimizer.report import metrics_report
 
-        r = robot(body.robot)
         w = body.weighting
         weighting = (
             TorqueBounds(w.limits, w.per_actuator)
@@ -255,6 +263,7 @@ def create_app(
         )
 
         def run():
+            r = robot(body.robot)
             point = r.point(body.point.frame, body.point.axes)
             report = metrics_report(r, point, body.q, body.v, weighting, body.direction,
                                     body.polytope)  # fmt: skip
@@ -266,9 +275,8 @@ def create_app(
     async def optimize(body: OptimizeRequest):
         from optimizer import optimize_configuration
 
-        p, lock = problem(body.problem)
-
         def run():
+            p, lock = problem(body.problem)  # in the worker thread: building takes a while
             with lock:
                 directions = None if body.directions is None else np.array(body.directions).T
                 out = optimize_configuration(p, body.starts, body.seed, body.target, directions)
@@ -281,9 +289,8 @@ def create_app(
     async def track_path(body: TrackRequest):
         from optimizer import track
 
-        p, lock = problem(body.problem)
-
         def run():
+            p, lock = problem(body.problem)
             with lock:
                 path = track(p, body.targets, body.directions, starts=body.starts)
             for r in path:
@@ -308,10 +315,12 @@ def create_app(
         await socket.accept()
         try:
             start = ResolveStart.model_validate(await socket.receive_json())
-            p, _ = problem(start.problem)
-            resolver = await asyncio.to_thread(
-                Resolver, p, velocity_limits=start.velocity_limits, dt=start.dt
-            )
+
+            def build():
+                p, _ = problem(start.problem)
+                return Resolver(p, velocity_limits=start.velocity_limits, dt=start.dt)
+
+            resolver = await asyncio.to_thread(build)
             await socket.send_json({"ready": True, "q": resolver.q.tolist()})
             while True:
                 tick = ResolveTick.model_validate(await socket.receive_json())
@@ -330,11 +339,13 @@ def create_app(
 
 
 def app_from_environment() -> FastAPI:
-    """The app ``dynmanip serve`` runs in each worker: the token from ``DYNMANIP_TOKEN_FILE``."""
+    """The app ``dynmanip serve`` runs in each worker: the token from ``DYNMANIP_TOKEN_FILE``, the
+    limits from ``DYNMANIP_REQUEST_TIMEOUT`` (s) and ``DYNMANIP_MAX_INFLIGHT``."""
     path = os.environ.get("DYNMANIP_TOKEN_FILE")
     token = pathlib.Path(path).read_text().strip() if path else None
     timeout = float(os.environ.get("DYNMANIP_REQUEST_TIMEOUT", REQUEST_TIMEOUT))
-    return create_app(token=token or None, timeout=timeout)
+    inflight = int(os.environ.get("DYNMANIP_MAX_INFLIGHT", MAX_INFLIGHT))
+    return create_app(token=token or None, timeout=timeout, max_inflight=inflight)
 
 
 __all__ = ["app_from_environment", "create_app", "structure_key"]

@@ -201,6 +201,84 @@ def test_solvers_are_shared_by_structure(guarded):
     recheck(problem, second, [0.6, 1.4])
 
 
+@pytest.fixture(scope="module")
+def tight():
+    """One worker, a 0.3 s time limit, one solve at a time."""
+    port = free_port()
+    env = {"DYNMANIP_REQUEST_TIMEOUT": "0.3", "DYNMANIP_MAX_INFLIGHT": "1"}
+    process = start("--port", str(port), env=env)
+    url = f"http://127.0.0.1:{port}"
+    wait_healthy(url, process)
+    yield url
+    stop(process)
+
+
+def test_time_limit_and_a_full_queue(tight):
+    import concurrent.futures
+
+    from problems.optimization import panda_problem
+
+    slow = {"problem": panda_problem().to_dict(), "starts": 400}
+    with concurrent.futures.ThreadPoolExecutor(2) as pool:
+        first = pool.submit(httpx.post, tight + "/v1/optimize", json=slow, timeout=60)
+        time.sleep(0.1)
+        second = pool.submit(httpx.post, tight + "/v1/optimize", json=slow, timeout=60)
+        answers = sorted([first.result(), second.result()], key=lambda r: r.status_code)
+    busy, late = answers[0], answers[1]
+    assert busy.status_code == 503 and busy.headers["retry-after"] == "1"
+    assert late.status_code == 504 and late.json()["status"] == "timeout"
+    time.sleep(1.0)
+    fast = httpx.get(tight + "/v1/robots/planar_rrr", timeout=10)
+    assert fast.status_code == 200
+
+
+def test_a_worker_killed_mid_request_is_replaced(server):
+    """One worker dies while it solves: that request fails plainly, the others go on."""
+    import concurrent.futures
+
+    from problems.optimization import panda_problem
+
+    url, process = server
+    workers = [w for w in psutil.Process(process.pid).children() if w.is_running()]
+    assert len(workers) >= 2
+    slow = {"problem": panda_problem().to_dict(), "starts": 300}
+    with concurrent.futures.ThreadPoolExecutor(1) as pool:
+        pending = pool.submit(httpx.post, url + "/v1/optimize", json=slow, timeout=120)
+        time.sleep(1.0)
+        before = {w.pid: w.cpu_times().user for w in workers}
+        time.sleep(0.5)
+        busy = max(workers, key=lambda w: w.cpu_times().user - before[w.pid])
+        busy.kill()
+        try:
+            answer = pending.result()
+            assert answer.status_code >= 500  # the solving worker is gone
+        except httpx.HTTPError:
+            pass  # the connection was dropped: the client sees a transport error
+    answered, deadline = 0, time.time() + 60
+    document = example2("d2").to_dict()
+    while time.time() < deadline and answered < 4:
+        try:
+            r = httpx.post(url + "/v1/optimize", json={"problem": document, "starts": 8},
+                           timeout=60)  # fmt: skip
+        except httpx.HTTPError:
+            time.sleep(0.5)
+            continue
+        assert r.status_code == 200 and r.json()["value"] == pytest.approx(1.7778, abs=1e-3)
+        answered += 1
+    assert answered == 4
+    assert wait_for_workers(process, len(workers))
+
+
+def wait_for_workers(process, count: int, timeout: float = 30.0) -> bool:
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        alive = [w for w in psutil.Process(process.pid).children() if w.is_running()]
+        if len([w for w in alive if w.status() != "zombie"]) >= count:
+            return True
+        time.sleep(0.3)
+    return False
+
+
 def test_a_killed_worker_is_replaced(server):
     url, process = server
     workers = psutil.Process(process.pid).children(recursive=True)
