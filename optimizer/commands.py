@@ -73,11 +73,15 @@ def _weighting(args):
 
 
 def _load_robot(name: str, field: str = "--robot"):
-    from problems import ROBOTS
+    """A ready robot, or one of example-robot-data's, by name."""
+    from problems import ROBOTS, example_robot_names, load_robot
 
-    if name not in ROBOTS:
-        raise DynmanipError(f"{field}: unknown robot {name!r}; give one of {', '.join(ROBOTS)}")
-    return ROBOTS[name]()
+    if name not in ROBOTS and name not in example_robot_names():
+        raise DynmanipError(
+            f"{field}: unknown robot {name!r}; give one of {', '.join(ROBOTS)} or an "
+            "example-robot-data name"
+        )
+    return load_robot(name)
 
 
 def cmd_robots(args) -> int:
@@ -135,7 +139,7 @@ _FLAGS = ("robot", "point", "axes", "direction", "target", "q", "weighting", "no
 
 
 def _problem(args):
-    from problems import ROBOTS
+    from problems import load_robot
     from problems.optimization import PROBLEMS
 
     from .problem import Problem
@@ -153,11 +157,8 @@ def _problem(args):
             document["reference"] = args.q
         if args.target is not None:
             document["position"] = {"target": args.target}
-        if args.robot not in ROBOTS:
-            raise DynmanipError(
-                f"--robot: unknown robot {args.robot!r}; give one of {list(ROBOTS)}"
-            )
-        return Problem.from_dict(document, ROBOTS)
+        robot = _load_robot(args.robot)  # an unknown name is a --robot error
+        return Problem.from_dict(document, lambda entry: robot)
     given = [f for f in _FLAGS if getattr(args, f) is not None] + (
         ["unit-normalization"] if args.unit_normalization else []
     )
@@ -168,7 +169,7 @@ def _problem(args):
         )
     if args.problem in PROBLEMS:
         return PROBLEMS[args.problem]()
-    return Problem.load(args.problem, ROBOTS)
+    return Problem.load(args.problem, load_robot)
 
 
 def _result_json(result) -> dict:

@@ -16,11 +16,13 @@ import tomli_w
 from .documents import read_document
 from .exceptions import DimensionError, InputError, LimitError, ProblemError
 from .robot import COM, PointOfInterest, Robot, bounded, check_limits
-from .schema import ProblemBodyDoc, ProblemDoc, TorqueBoundsDoc, parse
+from .schema import ProblemBodyDoc, ProblemDoc, RobotDoc, TorqueBoundsDoc, parse
 from .validate import MAX_DIRECTIONS, rotation_matrix, unit_vector, vector
 from .weighting import AccelerationBounds, TorqueBounds, Weighting
 
 OBJECTIVES = ("length", "projection", "volume")
+#: How an application finds robots: the ``robot`` entry of a document (a name or a table) → Robot.
+RobotLoader = Callable[[str | RobotDoc], Robot]
 
 
 @dataclass(frozen=True)
@@ -49,6 +51,8 @@ class Problem:
     hold: np.ndarray | None = None
     reference: np.ndarray | None = None
     robot_name: str | None = None
+    #: The document's ``robot`` entry when it was a table (saved back as it came).
+    robot_document: RobotDoc | None = field(default=None, repr=False, compare=False)
     #: The symbolic NLP built from this problem (see ``solver``); reset by every builder call.
     nlp: object | None = field(default=None, repr=False, compare=False)
 
@@ -183,8 +187,9 @@ class Problem:
 
     # -- serialisation --------------------------------------------------------------------------
     def to_dict(self) -> dict:
-        if self.robot_name is None:
-            raise ProblemError("only problems on a ready robot (robot_name=...) can be saved")
+        document = getattr(self, "robot_document", None)
+        if self.robot_name is None and document is None:
+            raise ProblemError("only problems on a named or inline robot can be saved")
         w = self.weighting
         if isinstance(w, TorqueBounds):
             weighting = {"type": "torque_bounds", "per_actuator": w.per_actuator}
@@ -195,7 +200,9 @@ class Problem:
         else:
             raise ProblemError(f"weighting {w!r} cannot be saved")
         data: dict = {
-            "robot": self.robot_name,
+            "robot": self.robot_name
+            if self.robot_name is not None
+            else document.model_dump(exclude_none=True),
             "point": {"frame": self.point.frame, "axes": list(self.point.axes)},
             "weighting": weighting,
             "objective": {
@@ -217,11 +224,23 @@ class Problem:
         return data
 
     @classmethod
-    def from_dict(cls, data: dict, robots: Mapping[str, Callable[[], Robot]]) -> Problem:
-        """Build a problem from a document (see :class:`~optimizer.schema.ProblemDoc`); the
-        ``robot`` name is looked up in ``robots``, the registry the application hands in (names
-        to factories). Errors name the document's field."""
+    def from_dict(
+        cls, data: dict, robots: Mapping[str, Callable[[], Robot]] | RobotLoader
+    ) -> Problem:
+        """Build a problem from a document (see :class:`~optimizer.schema.ProblemDoc`). The
+        application hands in how robots are found: a registry (names to factories) or a loader
+        (a callable taking the ``robot`` entry, a name or a :class:`~optimizer.schema.RobotDoc`).
+        Errors name the document's field."""
         doc = parse(ProblemDoc, data, "problem document")
+        if callable(robots) and not isinstance(robots, Mapping):
+            with _field("robot"):
+                robot = robots(doc.robot)
+            name = doc.robot if isinstance(doc.robot, str) else None
+            problem = cls.from_document(doc, robot, robot_name=name)
+            problem.robot_document = doc.robot
+            return problem
+        if not isinstance(doc.robot, str):
+            raise ProblemError("robot: this registry resolves robot names only; give a name")
         if doc.robot not in robots:
             raise ProblemError(f"robot: unknown robot {doc.robot!r}; give one of {sorted(robots)}")
         return cls.from_document(doc, robots[doc.robot](), robot_name=doc.robot)

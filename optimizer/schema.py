@@ -26,6 +26,7 @@ from .validate import (
     MAX_STARTS,
     MAX_SWEEP_POINTS,
     MAX_TORQUE,
+    MAX_URDF_BYTES,
     MIN_NORM,
     MIN_TORQUE,
     rotation_matrix,
@@ -145,10 +146,35 @@ class ProblemBodyDoc(Document):
         return value
 
 
-class ProblemDoc(ProblemBodyDoc):
-    """A whole problem document: a ready robot by name, then the problem."""
+class ContactDoc(Document):
+    """A bilateral contact at a frame: the coordinates it holds."""
 
-    robot: Name
+    frame: Name
+    axes: Axes = "xyz"
+
+
+class RobotDoc(Document):
+    """A robot given inline: a ``name`` (ready, or example-robot-data's) or ``urdf`` text (meshes
+    are ignored; no file is read), with an optional free-flyer root (``floating``), torque limits
+    (when the URDF's efforts are missing or placeholders) and contacts."""
+
+    name: Name | None = None
+    urdf: Annotated[str, Field(max_length=MAX_URDF_BYTES)] | None = None
+    floating: bool = False
+    torque_limits: Annotated[list[Torque], Field(min_length=1, max_length=1000)] | None = None
+    contacts: Annotated[list[ContactDoc], Field(max_length=64)] = []
+
+    @model_validator(mode="after")
+    def _one_source(self) -> RobotDoc:
+        if (self.name is None) == (self.urdf is None):
+            raise ValueError("give exactly one of 'name' and 'urdf'")
+        return self
+
+
+class ProblemDoc(ProblemBodyDoc):
+    """A whole problem document: a robot (a ready robot's name, or a table), then the problem."""
+
+    robot: Name | RobotDoc
 
 
 class SolveDoc(Document):

@@ -27,6 +27,7 @@ MAX_DIRECTIONS = 32
 MAX_CONFIGURATIONS = 10_000_000
 MAX_SWEEP_POINTS = 100_000
 MAX_DOCUMENT_BYTES = 4 * 1024 * 1024
+MAX_URDF_BYTES = 1024 * 1024
 MAX_SEED = 2**32 - 1
 #: A quaternion or a (cos, sin) pair must have a norm within this of 1.
 UNIT_TOLERANCE = 1e-6

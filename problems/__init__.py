@@ -1,5 +1,6 @@
 """Ready robots and the paper's problems."""
 
+from .loader import example_robot_names, load_robot
 from .robots import (
     FIG1_CONFIGURATIONS,
     ROBOTS,
@@ -17,7 +18,9 @@ from .robots import (
 __all__ = [
     "FIG1_CONFIGURATIONS",
     "ROBOTS",
+    "example_robot_names",
     "iiwa",
+    "load_robot",
     "panda",
     "planar_quadruped",
     "planar_rrr",

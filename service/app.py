@@ -38,7 +38,7 @@ from optimizer import (
     TorqueBounds,
 )
 from optimizer.schema import ProblemDoc, TorqueBoundsDoc
-from problems import ROBOTS
+from problems import ROBOTS, example_robot_names, load_robot
 
 from .models import (
     Health,
@@ -158,17 +158,21 @@ def create_app(
     )
 
     def robot(name: str):
-        if name not in ROBOTS:
-            message = f"robot: unknown robot {name!r}; give one of {list(ROBOTS)}"
+        """A ready robot or one of example-robot-data's, by name (cached)."""
+        if name not in ROBOTS and name not in example_robot_names():
+            message = f"robot: unknown robot {name!r}; give one of {list(ROBOTS)} or an "
+            message += "example-robot-data name"
             raise HTTPException(422, unprocessable(message))
-        return robots.get(name, ROBOTS[name])
+        return robots.get(name, lambda: load_robot(name))
+
+    def loader(entry):
+        return robot(entry) if isinstance(entry, str) else load_robot(entry)
 
     def problem(doc: ProblemDoc) -> tuple[Problem, threading.Lock]:
         """A cached problem of this structure (and a lock: its solvers are not thread-safe)."""
 
         def build():
-            registry_ = {doc.robot: lambda: robot(doc.robot)}
-            return Problem.from_dict(doc.model_dump(), registry_), threading.Lock()
+            return Problem.from_dict(doc.model_dump(exclude_none=True), loader), threading.Lock()
 
         return problems.get(structure_key(doc), build)
 
@@ -236,7 +240,7 @@ def create_app(
 
     @app.get("/v1/robots", response_model=list[str], dependencies=[Depends(authorised)])
     def list_robots() -> list[str]:
-        return list(ROBOTS)
+        return list(ROBOTS) + [n for n in example_robot_names() if n not in ROBOTS]
 
     @app.get("/v1/robots/{name}", response_model=RobotOut, dependencies=[Depends(authorised)])
     def describe_robot(name: str) -> dict:

@@ -1,5 +1,7 @@
 """Robot construction: actuation, limits, contacts and the errors bad input gets."""
 
+import pathlib
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -123,3 +125,55 @@ def test_gravity_switch():
     assert np.abs(np.array(off.symbolic.h(q, v))).max() == 0
     # Gravity torque at joint 1 with the arm stretched along x: g Σ m_i x_i = 9.81 (0.5+1.5+2.5).
     assert float(on.symbolic.h(q, v)[0]) == pytest.approx(9.81 * 4.5)
+
+
+def _ur5_urdf() -> str:
+    import example_robot_data
+
+    return pathlib.Path(example_robot_data.ROBOTS["ur5"]().df_path).read_text()
+
+
+def test_robots_from_a_document_entry():
+    """A ready name, an example-robot-data name, or inline URDF text: the same model."""
+    from optimizer.schema import RobotDoc
+    from problems import load_robot
+
+    inline = load_robot(RobotDoc(urdf=_ur5_urdf()))
+    named = load_robot("ur5")
+    q = np.linspace(-0.5, 0.5, 6)
+    for robot in (inline, named):
+        assert robot.nq == 6 and robot.k == 6
+    np.testing.assert_allclose(inline.torque_limits, named.torque_limits)
+    np.testing.assert_allclose(np.array(inline.symbolic.M(q)), np.array(named.symbolic.M(q)))
+    go1 = load_robot("go1")  # example-robot-data only: a floating base, 12 actuated joints
+    assert go1.has_floating_base and go1.k == 12
+    floating = load_robot(RobotDoc(urdf=_ur5_urdf(), floating=True, torque_limits=[100.0] * 6))
+    assert floating.has_floating_base and floating.nv == 12
+    with pytest.raises(ModelError, match="name: unknown robot 'r2d2'"):
+        load_robot("r2d2")
+    with pytest.raises(ModelError, match="urdf: cannot parse"):
+        load_robot(RobotDoc(urdf="<robot name='x'><link name="))
+    from optimizer import SchemaError
+    from optimizer.schema import ProblemDoc, parse
+
+    with pytest.raises(SchemaError, match="exactly one of 'name' and 'urdf'"):
+        parse(ProblemDoc, {"robot": {"name": "ur5", "urdf": "<robot/>"}, "point": {"frame": "x"},
+                           "objective": {"directions": [[1, 0, 0]]}}, "problem")  # fmt: skip
+
+
+def test_a_problem_file_with_an_inline_urdf(tmp_path):
+    from optimizer import Problem, optimize_configuration
+    from problems import load_robot
+
+    document = {
+        "robot": {"urdf": _ur5_urdf()},
+        "point": {"frame": "tool0", "axes": "xyz"},
+        "objective": {"type": "length", "directions": [[0.0, 0.0, 1.0]]},
+        "reference": [0.0, -1.0, 1.0, -1.5, -1.5, 0.0],
+    }
+    problem = Problem.from_dict(document, load_robot)
+    result = optimize_configuration(problem, starts=4)
+    assert result.success and result.value > 0
+    path = problem.save(tmp_path / "ur5.json")
+    again = Problem.load(path, load_robot)
+    assert again.to_dict() == problem.to_dict()

@@ -351,3 +351,27 @@ def test_the_api_against_its_openapi_document(server):
             case.validate_response(response, checks=checks)
 
         check()
+
+
+def test_any_robot_by_name_or_inline_urdf(server):
+    import pathlib
+
+    import example_robot_data
+
+    url, _ = server
+    urdf = pathlib.Path(example_robot_data.ROBOTS["ur5"]().df_path).read_text()
+    document = {
+        "robot": {"urdf": urdf},
+        "point": {"frame": "tool0", "axes": "xyz"},
+        "objective": {"type": "length", "directions": [[0.0, 0.0, 1.0]]},
+        "reference": [0.0, -1.0, 1.0, -1.5, -1.5, 0.0],
+    }
+    with Client(url) as client:
+        assert "go1" in client.robots()
+        result = client.optimize_configuration(document, starts=4)
+        assert result.success and result.value > 0
+        go1 = client.metrics("go1", "base", "xyz", [0, 0, 0.3, 0, 0, 0, 1] + [0.0] * 12)
+        assert all(np.isfinite(go1["radii"]))
+        r = httpx.post(url + "/v1/optimize", json={"problem": {**document, "robot": {
+            "urdf": "<robot name='x'><link"}}}, timeout=60)  # fmt: skip
+        assert r.status_code == 422 and "urdf" in r.text

@@ -1,0 +1,55 @@
+"""Robots from a document's ``robot`` entry: a ready robot's name, an example-robot-data name, or
+an inline URDF (:class:`optimizer.schema.RobotDoc`). This is the loader the CLI and the service
+hand to :meth:`optimizer.Problem.from_dict`; it reads no file a user names (example-robot-data's
+own files only) and ignores meshes."""
+
+from __future__ import annotations
+
+import pinocchio as pin
+
+from optimizer import Contact, ModelError, Robot
+from optimizer.schema import RobotDoc
+
+from .robots import ROBOTS
+
+
+def example_robot_names() -> list[str]:
+    """The robots example-robot-data ships (loaded offline)."""
+    import example_robot_data
+
+    return sorted(example_robot_data.ROBOTS)
+
+
+def load_robot(entry: str | RobotDoc) -> Robot:
+    """The robot an entry names or describes (see the module docstring)."""
+    if isinstance(entry, str):
+        entry = RobotDoc(name=entry)
+    contacts = [Contact(c.frame, c.axes) for c in entry.contacts]
+    overrides = entry.torque_limits is not None or bool(contacts)
+    if entry.urdf is not None:
+        root = pin.JointModelFreeFlyer() if entry.floating else None
+        try:
+            model = (
+                pin.buildModelFromXML(entry.urdf, root)
+                if root is not None
+                else pin.buildModelFromXML(entry.urdf)
+            )
+        except (RuntimeError, ValueError) as error:
+            raise ModelError(f"urdf: cannot parse the URDF text: {error}") from None
+        name = model.name or "urdf"
+    elif entry.name in ROBOTS and not overrides:
+        return ROBOTS[entry.name]()
+    elif entry.name in ROBOTS:
+        ready = ROBOTS[entry.name]()
+        model, name = ready.model, entry.name
+        contacts = contacts or list(ready.contacts)
+    elif entry.name in example_robot_names():
+        import example_robot_data
+
+        model, name = example_robot_data.load(entry.name).model, entry.name
+    else:
+        raise ModelError(
+            f"name: unknown robot {entry.name!r}; give a ready robot {sorted(ROBOTS)} or one of "
+            "example-robot-data's (dynmanip robots --all), or 'urdf' text"
+        )
+    return Robot(model, torque_limits=entry.torque_limits, contacts=contacts, name=name)
