@@ -6,7 +6,6 @@ a one-line message and an exit code."""
 from __future__ import annotations
 
 import json
-import math
 import pathlib
 
 import numpy as np
@@ -17,23 +16,10 @@ EXIT_ERROR, EXIT_USAGE, EXIT_NO_SOLUTION, EXIT_INTERNAL = 1, 2, 3, 4
 PICTURES = (".png", ".svg", ".pdf")
 
 
-def _jsonable(x):
-    """Plain JSON values; a non-finite float becomes ``null`` (strict JSON has no NaN)."""
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, list | tuple):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return _jsonable(x.tolist())
-    if isinstance(x, np.floating | np.integer | np.bool_):
-        x = x.item()
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    return x
-
-
 def _print(data) -> None:
-    print(json.dumps(_jsonable(data), indent=2, allow_nan=False))
+    from .report import plain
+
+    print(json.dumps(plain(data), indent=2, allow_nan=False))
 
 
 def _output_path(path: str | None, flag: str, suffixes: tuple[str, ...]) -> pathlib.Path | None:
@@ -172,24 +158,6 @@ def _problem(args):
     return Problem.load(args.problem, load_robot)
 
 
-def _result_json(result) -> dict:
-    return {
-        "status": result.status,
-        "message": result.message,
-        "q": result.q,
-        "value": result.value,
-        "metrics": result.metrics,
-        "iterations": result.iterations,
-        "wall_time": result.wall_time,
-        "starts": result.starts,
-        "converged": result.converged,
-        "constraint_violation": result.constraint_violation,
-        "residuals": result.residuals,
-        "failed_starts": result.failures,
-        "optima": [{"q": o.q, "value": o.value} for o in result.optima],
-    }
-
-
 def _plot_result(problem, q, path) -> None:
     import matplotlib
 
@@ -239,7 +207,7 @@ def cmd_optimize(args) -> int:
     if png is not None:
         _plot_plane(problem)
     result = optimize_configuration(problem, starts=args.starts, seed=args.seed)
-    _print(_result_json(result))
+    _print(result.to_dict())
     if png is not None and result.success:
         try:
             _plot_result(problem, result.q, png)
@@ -267,7 +235,7 @@ def cmd_track(args) -> int:
         )
     targets = np.linspace(start, end, steps)
     path = track(problem, targets, warm=not args.cold, starts=args.starts, metrics=True)
-    _print([{"target": t, **_result_json(r)} for t, r in zip(targets, path, strict=True)])
+    _print([{"target": t, **r.to_dict()} for t, r in zip(targets, path, strict=True)])
     return 0 if all(r.success for r in path) else EXIT_NO_SOLUTION
 
 

@@ -7,7 +7,10 @@ is ``None`` beside ``<name>_status`` saying why: never NaN."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
+
+import numpy as np
 
 from .ellipsoid import ellipsoid, minimum_torques, state
 from .exceptions import DimensionError, DynmanipError
@@ -15,7 +18,23 @@ from .polytope import acceleration_polytope
 from .robot import PointOfInterest, Robot
 from .weighting import AccelerationBounds, Weighting, identity_weighting
 
-__all__ = ["metrics_report"]
+__all__ = ["metrics_report", "plain"]
+
+
+def plain(x):
+    """``x`` as JSON-ready data: numpy arrays and scalars become lists and numbers, keys strings,
+    and a non-finite float ``None`` (strict JSON has no NaN; the fields beside it say why)."""
+    if isinstance(x, dict):
+        return {str(k): plain(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [plain(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return plain(x.tolist())
+    if isinstance(x, np.generic):
+        x = x.item()
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
 
 
 def _defined(out: dict, key: str, compute: Callable[[], dict]) -> None:

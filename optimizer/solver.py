@@ -71,6 +71,28 @@ class Result:
     def success(self) -> bool:
         return self.status.startswith("optimal")
 
+    def to_dict(self) -> dict:
+        """The result as JSON-ready data (what the CLI prints and the service answers)."""
+        from .report import plain
+
+        return plain(
+            {
+                "status": self.status,
+                "message": self.message,
+                "q": self.q,
+                "value": self.value,
+                "metrics": self.metrics,
+                "iterations": self.iterations,
+                "wall_time": self.wall_time,
+                "starts": self.starts,
+                "converged": self.converged,
+                "constraint_violation": self.constraint_violation,
+                "residuals": self.residuals,
+                "failed_starts": self.failures,
+                "optima": [{"q": o.q, "value": o.value} for o in self.optima],
+            }
+        )
+
     @property
     def failures(self) -> dict[str, int]:
         """The starts that did not converge, counted by reason."""

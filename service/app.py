@@ -37,6 +37,7 @@ from optimizer import (
     SingularError,
     TorqueBounds,
 )
+from optimizer.report import plain
 from optimizer.schema import ProblemDoc, TorqueBoundsDoc
 from problems import ROBOTS, example_robot_names, load_robot
 
@@ -103,37 +104,6 @@ def structure_key(doc: ProblemDoc) -> str:
         data["position"]["target"] = len(data["position"]["target"])
     data["objective"]["directions"] = len(data["objective"]["directions"])
     return json.dumps(data, sort_keys=True)
-
-
-def _plain(x):
-    """numpy → JSON-ready lists and floats."""
-    if isinstance(x, dict):
-        return {k: _plain(v) for k, v in x.items()}
-    if isinstance(x, list | tuple):
-        return [_plain(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    if isinstance(x, np.generic):
-        return x.item()
-    return x
-
-
-def _result(result) -> dict:
-    return {
-        "status": result.status,
-        "message": result.message,
-        "q": result.q.tolist(),
-        "value": result.value,
-        "metrics": _plain(result.metrics),
-        "iterations": result.iterations,
-        "wall_time": result.wall_time,
-        "starts": result.starts,
-        "converged": result.converged,
-        "constraint_violation": result.constraint_violation,
-        "residuals": result.residuals,
-        "failed_starts": result.failures,
-        "optima": [{"q": o.q.tolist(), "value": o.value} for o in result.optima],
-    }
 
 
 def create_app(
@@ -271,7 +241,7 @@ def create_app(
             point = r.point(body.point.frame, body.point.axes)
             report = metrics_report(r, point, body.q, body.v, weighting, body.direction,
                                     body.polytope)  # fmt: skip
-            return _plain(report)
+            return plain(report)
 
         return await solve(run)
 
@@ -285,7 +255,7 @@ def create_app(
                 directions = None if body.directions is None else np.array(body.directions).T
                 out = optimize_configuration(p, body.starts, body.seed, body.target, directions)
             statuses.labels(status=out.status.split(":")[0]).inc()
-            return _result(out)
+            return out.to_dict()
 
         return await solve(run)
 
@@ -299,7 +269,7 @@ def create_app(
                 path = track(p, body.targets, body.directions, starts=body.starts)
             for r in path:
                 statuses.labels(status=r.status.split(":")[0]).inc()
-            return [_result(r) for r in path]
+            return [r.to_dict() for r in path]
 
         return await solve(run)
 
