@@ -19,6 +19,7 @@ from __future__ import annotations
 import hashlib
 import os
 import pathlib
+import re
 import tempfile
 import threading
 
@@ -79,8 +80,8 @@ class SymbolicModel:
     def __init__(self, model: pin.Model) -> None:
         self.model = model
         self.nq, self.nv = model.nq, model.nv
-        self._serialized = model.saveToString()
-        self.key = hashlib.sha256(self._serialized.encode()).hexdigest()[:32]
+        self.key = hashlib.sha256(model.saveToString().encode()).hexdigest()[:32]
+        self._serialized = _with_identifier_names(model).saveToString()
         self.directory = cache_root() / self.key
         self._functions: dict[str, ca.Function] = {}
         self._ensure(list(_CORE))
@@ -128,6 +129,19 @@ class SymbolicModel:
             for path in pathlib.Path(scratch).iterdir():
                 if path.stem in names:
                     os.replace(path, self.directory / path.name)
+
+
+def _with_identifier_names(model: pin.Model) -> pin.Model:
+    """A copy whose frame names are valid CasADi Function names (letters, digits, single
+    underscores): the C++ side names each frame's Function after its frame. Frames are found by
+    index, so the names only have to be legal."""
+    copy = pin.Model(model)
+    for i, frame in enumerate(copy.frames):
+        legal = re.sub(r"_+", "_", re.sub(r"\W", "_", frame.name)).strip("_") or "frame"
+        if legal != frame.name:
+            frame.name = legal if legal[0].isalpha() else f"f_{legal}"
+            copy.frames[i] = frame
+    return copy
 
 
 def symbolic_model(model: pin.Model) -> SymbolicModel:

@@ -52,6 +52,15 @@ def _weighting_flags(p: argparse.ArgumentParser) -> None:
     )
 
 
+def _urdf_flags(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--urdf", help="a URDF file instead of --robot (meshes are not loaded)")
+    p.add_argument("--floating", action="store_true", help="--urdf: a free-flyer root joint")
+    p.add_argument(
+        "--contact", action="append", metavar="FRAME:AXES", help="--urdf: a contact, repeatable"
+    )
+    _numbers(p, "--torque-limits", "--urdf: torque limits (when its efforts are missing)")
+
+
 def _numbers(p: argparse.ArgumentParser, flag: str, helptext: str, **kw) -> None:
     p.add_argument(flag, type=_finite_float, nargs="+", help=helptext, **kw)
 
@@ -61,7 +70,8 @@ def parser() -> argparse.ArgumentParser:
     sub = top.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("robots", help="list the ready robots and their frames")
-    p.add_argument("name", nargs="?", help="one robot only")
+    p.add_argument("name", nargs="?", help="one robot only (ready or example-robot-data)")
+    p.add_argument("--all", action="store_true", help="every example-robot-data robot too")
     p.set_defaults(run=cmd_robots)
 
     p = sub.add_parser("schema", help="print the JSON Schema of problem files or sweep specs")
@@ -69,7 +79,8 @@ def parser() -> argparse.ArgumentParser:
     p.set_defaults(run=cmd_schema)
 
     p = sub.add_parser("metrics", help="ellipsoid, metrics and polytope at one configuration")
-    p.add_argument("--robot", required=True)
+    p.add_argument("--robot", help="a ready or example-robot-data robot")
+    _urdf_flags(p)
     p.add_argument("--point", required=True, help="a frame name or 'com'")
     p.add_argument("--axes", help="task coordinates, e.g. xy (default xyz)")
     _numbers(p, "--q", "configuration (default: a random one)")
@@ -90,7 +101,8 @@ def parser() -> argparse.ArgumentParser:
             help="a problem file (.json/.toml) or a ready problem: example2_d1, example2_d2, "
             "panda, solo12; or build one with --robot, --point, --direction [--target]",
         )
-        p.add_argument("--robot")
+        p.add_argument("--robot", help="a ready or example-robot-data robot")
+        _urdf_flags(p)
         p.add_argument("--point", help="a frame name or 'com'")
         p.add_argument("--axes", help="task coordinates (default xyz)")
         _numbers(p, "--direction", "maximise d along it")

@@ -71,17 +71,32 @@ def _load_robot(name: str, field: str = "--robot"):
 
 
 def cmd_robots(args) -> int:
-    from problems import ROBOTS
+    """Ready robots (and with ``--all`` every example-robot-data robot): their joints, frames,
+    torque limits, and whether those limits are usable (else the error saying what to give)."""
+    from problems import ROBOTS, example_robot_names
 
-    names = [args.name] if args.name else list(ROBOTS)
+    if args.name:
+        names = [args.name]
+    else:
+        names = list(ROBOTS) + ([n for n in example_robot_names() if n not in ROBOTS] if args.all
+                                else [])  # fmt: skip
     out = []
     for name in names:
-        robot = _load_robot(name, "robots NAME")
+        entry = {"name": name, "source": "ready" if name in ROBOTS else "example-robot-data"}
+        try:
+            robot = _load_robot(name, "robots NAME")
+        except DynmanipError as error:
+            if args.name:
+                raise
+            out.append({**entry, "usable_limits": False, "error": str(error)})
+            continue
         out.append(
             {
-                "name": name,
+                **entry,
+                "usable_limits": True,
                 "nq": robot.nq,
                 "nv": robot.nv,
+                "floating_base": robot.has_floating_base,
                 "actuated": list(robot.actuated),
                 "torque_limits": robot.torque_limits,
                 "contacts": [c.frame for c in robot.contacts],
@@ -90,6 +105,32 @@ def cmd_robots(args) -> int:
         )
     _print(out)
     return 0
+
+
+def _robot_from_flags(args):
+    """``--robot NAME`` or ``--urdf PATH [--floating] [--torque-limits …] [--contact F:AXES …]``."""
+    if args.urdf is None:
+        if args.floating or args.torque_limits or args.contact:
+            raise DynmanipError("--floating, --torque-limits and --contact go with --urdf")
+        return _load_robot(args.robot), args.robot
+    if args.robot is not None:
+        raise DynmanipError("--robot and --urdf: give one of them")
+    from problems import load_robot
+
+    from .documents import read_text
+    from .schema import RobotDoc, parse
+    from .validate import MAX_URDF_BYTES
+
+    contacts = []
+    for spec in args.contact or []:
+        frame, _, axes = spec.partition(":")
+        contacts.append({"frame": frame, "axes": axes or "xyz"})
+    text = read_text(args.urdf, "--urdf", MAX_URDF_BYTES)
+    entry = {"urdf": text, "floating": args.floating, "contacts": contacts}
+    if args.torque_limits:
+        entry["torque_limits"] = args.torque_limits
+    doc = parse(RobotDoc, entry, "--urdf robot")
+    return load_robot(doc), doc
 
 
 def cmd_schema(args) -> int:
@@ -102,7 +143,7 @@ def cmd_schema(args) -> int:
 def cmd_metrics(args) -> int:
     from .report import metrics_report
 
-    robot = _load_robot(args.robot)
+    robot, _ = _robot_from_flags(args)
     point = robot.point(args.point, args.axes or "xyz")
     q = args.q if args.q is not None else robot.random_configuration(np.random.default_rng(0))
     report = metrics_report(
@@ -110,7 +151,7 @@ def cmd_metrics(args) -> int:
     )
     axes = report.pop("axes")
     out = {
-        "robot": args.robot,
+        "robot": args.robot or robot.name,
         "point": point.frame,
         "axes": point.axes,
         "weighting": args.weighting or "torque",
@@ -121,7 +162,7 @@ def cmd_metrics(args) -> int:
     return 0
 
 
-_FLAGS = ("robot", "point", "axes", "direction", "target", "q", "weighting", "norm")
+_FLAGS = ("robot", "urdf", "point", "axes", "direction", "target", "q", "weighting", "norm")
 
 
 def _problem(args):
@@ -131,10 +172,17 @@ def _problem(args):
     from .problem import Problem
 
     if args.problem is None:  # built from flags, through the same schema as problem files
-        if args.robot is None or args.point is None or args.direction is None:
-            raise DynmanipError("give a problem file or name, or --robot, --point and --direction")
+        if (
+            (args.robot is None and args.urdf is None)
+            or args.point is None
+            or (args.direction is None)
+        ):
+            raise DynmanipError(
+                "give a problem file or name, or --robot (or --urdf), --point and --direction"
+            )
+        robot, entry = _robot_from_flags(args)
         document: dict = {
-            "robot": args.robot,
+            "robot": entry if isinstance(entry, str) else entry.model_dump(exclude_none=True),
             "point": {"frame": args.point, "axes": args.axes or "xyz"},
             "weighting": _weighting_document(args),
             "objective": {"type": "length", "directions": [args.direction]},
@@ -143,11 +191,17 @@ def _problem(args):
             document["reference"] = args.q
         if args.target is not None:
             document["position"] = {"target": args.target}
-        robot = _load_robot(args.robot)  # an unknown name is a --robot error
-        return Problem.from_dict(document, lambda entry: robot)
-    given = [f for f in _FLAGS if getattr(args, f) is not None] + (
-        ["unit-normalization"] if args.unit_normalization else []
-    )
+        return Problem.from_dict(document, lambda _: robot)
+    given = [f for f in _FLAGS if getattr(args, f) is not None] + [
+        flag
+        for flag, on in (
+            ("unit-normalization", args.unit_normalization),
+            ("floating", args.floating),
+            ("contact", args.contact),
+            ("torque-limits", args.torque_limits),
+        )
+        if on
+    ]
     if given:
         raise DynmanipError(
             f"--{given[0]}: flags build a problem and cannot change the problem {args.problem!r}; "

@@ -24,6 +24,23 @@ def parse_text(text: str, suffix: str, error: type[DynmanipError], what: str) ->
     return data
 
 
+def read_text(path: str | pathlib.Path, field: str, limit: int) -> str:
+    """The UTF-8 text of the file ``path`` (at most ``limit`` bytes), or :class:`InputError`."""
+    from .exceptions import InputError
+
+    path = pathlib.Path(path)
+    if not path.is_file():
+        raise InputError(f"{field}: {str(path)!r} is not a file")
+    try:
+        if path.stat().st_size > limit:
+            raise InputError(f"{field}: {str(path)!r} is larger than {limit} bytes")
+        return path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError:
+        raise InputError(f"{field}: {str(path)!r} is not UTF-8 text") from None
+    except OSError as error:
+        raise InputError(f"{field}: cannot read {str(path)!r}: {error.strerror}") from None
+
+
 def read_document(path: str | pathlib.Path, error: type[DynmanipError], what: str) -> dict:
     """The mapping in a ``.toml`` file (any other suffix is read as JSON), or ``error`` saying
     what is missing or cannot be read: no such file, a folder, not UTF-8, over

@@ -188,7 +188,8 @@ class Robot:
 
     def _torque_limits(self, limits: Sequence[float] | None) -> np.ndarray:
         if limits is None:
-            tau = self.B.T @ np.asarray(self.model.effortLimit, dtype=float)
+            effort = np.asarray(self.model.effortLimit, dtype=float)
+            tau = effort[np.argmax(self.B, axis=0)]  # the actuated coordinates' efforts
             bad = ~((tau > 0) & bounded(tau))
             if np.any(bad):
                 raise LimitError(

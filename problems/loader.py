@@ -5,12 +5,22 @@ own files only) and ignores meshes."""
 
 from __future__ import annotations
 
+import functools
+
 import pinocchio as pin
 
 from optimizer import Contact, ModelError, Robot
 from optimizer.schema import RobotDoc
 
 from .robots import ROBOTS
+
+
+@functools.cache
+def _example_model(name: str) -> pin.Model:
+    """example-robot-data's model of ``name`` (loaded once per process: loading reads meshes)."""
+    import example_robot_data
+
+    return example_robot_data.load(name).model
 
 
 def example_robot_names() -> list[str]:
@@ -44,9 +54,10 @@ def load_robot(entry: str | RobotDoc) -> Robot:
         model, name = ready.model, entry.name
         contacts = contacts or list(ready.contacts)
     elif entry.name in example_robot_names():
-        import example_robot_data
-
-        model, name = example_robot_data.load(entry.name).model, entry.name
+        try:
+            model, name = _example_model(entry.name), entry.name
+        except ImportError as error:  # e.g. an SDF model this pinocchio build cannot read
+            raise ModelError(f"name: {entry.name!r} cannot be loaded here: {error}") from None
     else:
         raise ModelError(
             f"name: unknown robot {entry.name!r}; give a ready robot {sorted(ROBOTS)} or one of "

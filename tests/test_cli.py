@@ -213,3 +213,40 @@ def test_the_readme_problem_document_solves_example_2(tmp_path, capsys):
     code, out, _ = run(capsys, "optimize", str(path))
     assert code == 0
     assert json.loads(out)["value"] == pytest.approx(3.1755, abs=1e-3)  # Table 3, d1
+
+
+def test_any_robot_on_the_command_line(tmp_path, capsys):
+    import example_robot_data
+
+    urdf = pathlib.Path(example_robot_data.ROBOTS["ur5"]().df_path)
+    base = [
+        "--point",
+        "tool0",
+        "--q",
+        "0",
+        "-1",
+        "1",
+        "-1.5",
+        "-1.5",
+        "0",
+        "--direction",
+        "0",
+        "0",
+        "1",
+    ]
+    code, out, _ = run(capsys, "metrics", "--urdf", str(urdf), *base)
+    by_file = json.loads(out)
+    code2, out2, _ = run(capsys, "metrics", "--robot", "ur5", *base)
+    assert code == code2 == 0
+    assert by_file["length"] == pytest.approx(json.loads(out2)["length"], rel=1e-12)
+    code, _, err = run(capsys, "metrics", "--urdf", str(urdf), "--robot", "ur5", *base)
+    assert code == EXIT_ERROR and "give one of them" in err
+    code, _, err = run(capsys, "metrics", "--urdf", str(tmp_path), *base)
+    assert code == EXIT_ERROR and "--urdf" in err
+    code, _, err = run(capsys, "optimize", "example2_d1", "--floating")
+    assert code == EXIT_ERROR and "--floating" in err
+    code, out, _ = run(capsys, "robots", "--all")
+    listed = {r["name"]: r for r in json.loads(out)}
+    assert {"go1", "ur5", "planar_rrr"} <= set(listed) and listed["go1"]["floating_base"]
+    unusable = listed["double_pendulum"]
+    assert not unusable["usable_limits"] and "torque_limits" in unusable["error"]

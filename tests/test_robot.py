@@ -177,3 +177,29 @@ def test_a_problem_file_with_an_inline_urdf(tmp_path):
     path = problem.save(tmp_path / "ur5.json")
     again = Problem.load(path, load_robot)
     assert again.to_dict() == problem.to_dict()
+
+
+def test_every_example_robot_data_robot():
+    """Every robot example-robot-data ships loads by name with inferred defaults and gives finite
+    metrics at a valid configuration, or a typed error that says what to give."""
+    from optimizer import DynmanipError, LimitError, dynamic_manipulability
+    from problems import example_robot_names, load_robot
+
+    finite, refused = [], {}
+    for name in example_robot_names():
+        try:
+            robot = load_robot(name)
+            held = {c.frame for c in robot.contacts}
+            frame = next(f for f in reversed(robot.frames) if f not in held)
+            q = robot.random_configuration(np.random.default_rng(0))
+            e = dynamic_manipulability(robot, robot.point(frame, "xyz"), q)
+            assert np.all(np.isfinite(e.A)) and np.all(np.isfinite(e.center))
+            assert e.volume >= 0 and np.all(e.radii >= 0)
+            finite.append(name)
+        except LimitError as error:
+            assert "torque_limits" in str(error), (name, str(error))
+            refused[name] = str(error)
+        except DynmanipError as error:
+            refused[name] = str(error)
+    assert len(finite) >= 50, refused
+    assert {"ur5", "panda", "talos", "go1"} <= set(finite)
