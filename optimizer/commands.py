@@ -293,31 +293,43 @@ def cmd_track(args) -> int:
     return 0 if all(r.success for r in path) else EXIT_NO_SOLUTION
 
 
+def _cell(c: dict, digits: int) -> str:
+    """``name paper | dynmanip | Δ`` of a report cell; ``(!)`` where the paper contradicts it."""
+    from problems.report import NAMES
+
+    flag = " (!)" if c["contradiction"] else ""
+    return (
+        f"{NAMES.get(c['column'], c['column'])} {c['paper']:.2f} | {c['dynmanip']:.{digits}f} | "
+        f"{c['difference']:+.{digits}f}{flag}"
+    )
+
+
 def cmd_reproduce(args) -> int:
+    """Tables 1–3 as paper | dynmanip | Δ, the figures, and the report (``report.json``/``.md``)."""
     import problems.paper as paper
+    from problems.report import NAMES, cells, worst, write
 
     out = pathlib.Path(args.out)
     if out.exists() and not out.is_dir():
         raise DynmanipError(f"--out: {args.out!r} is a file; give a folder for the figures")
-    table3 = paper.table3()
-    print("Table 3 (planar RRR, tip at (0.5, 1.5), direction 60°):")
-    print(f"{'plot':8}{'d1':>8}{'d2':>8}{'|tau|':>8}{'|tau|_M^-1':>12}  qdd")
-    for key in ("top", "bottom"):
-        r = table3[key]
-        qdd = ", ".join(f"{v:.3f}" for v in r["qdd"])
-        print(f"{key:8}{r['d1']:8.4f}{r['d2']:8.4f}{r['tau']:8.4f}{r['tau_Minv']:12.4f}  ({qdd})")
-    print("\nTables 1 and 2 (the six Fig-5 configurations chosen by dynmanip):")
-    print(f"{'plot':>4}{'dir':>6}{'|tau|':>8}{'d1':>8}{'|tau|_M^-1':>12}{'d2':>8}")
-    for r in paper.tables12():
-        print(
-            f"{r['plot']:4d}{r['direction_deg']:6.0f}{r['tau']:8.2f}{r['d1']:8.2f}"
-            f"{r['tau_Minv']:12.2f}{r['d2']:8.2f}"
-        )
+    rows = cells()
+    print("Table 3 (planar RRR, tip at (0.5, 1.5), direction 60°): paper | dynmanip | Δ")
+    for row in ("top", "bottom"):
+        line = [c for c in rows if c["table"] == "3" and c["row"] == row]
+        print(f"{row:8}" + "  ".join(_cell(c, 4) for c in line))
+    print("\nTables 1 and 2 (configurations recovered from the tables): paper | dynmanip | Δ")
+    for label in dict.fromkeys(c["row"] for c in rows if c["table"] in "12"):
+        line = [c for c in rows if c["row"] == label]
+        print(f"{label:16}" + "  ".join(_cell(c, 3) for c in line))
+    w = worst(rows)
+    print(f"\n(!) the paper contradicts its own equations there (see report.md). Worst other "
+          f"cell: Table {w['table']}, {w['row']}, {NAMES.get(w['column'], w['column'])} "
+          f"{w['relative']:+.1%}")  # fmt: skip
     try:
-        paths = paper.reproduce_figures(out)
+        paths = write(out) + paper.reproduce_figures(out)
     except OSError as error:
         raise DynmanipError(f"--out: cannot write into {args.out!r}: {error.strerror}") from None
-    print("\nFigures: " + ", ".join(str(p) for p in paths))
+    print("\nWritten: " + ", ".join(str(p) for p in paths))
     return 0
 
 

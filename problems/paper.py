@@ -29,6 +29,7 @@ from optimizer.plotting import (
     draw_robot,
 )
 
+from .example1 import RECOVERED
 from .robots import FIG1_CONFIGURATIONS, planar_quadruped, planar_rrr, quadruped_configuration
 
 #: Example II: the task (tip position, direction 60°) and the optima of Table 3.
@@ -39,16 +40,9 @@ TABLE3_CONFIGURATIONS = {
     "bottom": (2.325626, -0.963109, -np.pi / 2),  # maximises d1 (bounded joint torques)
 }
 
-#: Example I (Fig 5): six RRR configurations chosen so that, as in the paper, each odd plot
-#: stretches both ellipses along its row's direction (0°, 45°, 90°) and the even plot does not.
-FIG5_CONFIGURATIONS = (
-    (0.055, 1.523, 0.005),
-    (2.895, 0.336, -0.913),
-    (0.548, -1.270, -0.076),
-    (1.722, -0.656, 0.585),
-    (2.261, 0.565, 0.283),
-    (0.589, 0.657, -0.541),
-)
+#: Example I (Fig 5, Tables 1–2): the six configurations recovered from the published tables
+#: (see :mod:`problems.example1`).
+FIG5_CONFIGURATIONS = tuple(q for q, _ in RECOVERED)
 FIG5_DIRECTIONS_DEG = (0.0, 45.0, 90.0)
 
 

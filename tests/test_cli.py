@@ -128,15 +128,17 @@ def test_reproduce(capsys, tmp_path):
     code, out, _ = run(capsys, "reproduce", "--out", str(tmp_path))
     assert code == 0
     lines = out.splitlines()
+    assert sum(1 for line in lines if line.startswith("plot ")) == 18  # Tables 1-2 rows
     top = next(line for line in lines if line.startswith("top "))
-    bottom = next(line for line in lines if line.startswith("bottom "))
-    assert [float(v) for v in top.split()[1:5]] == pytest.approx(
-        [1.7976, 1.7778, 0.4818, 0.5625], abs=1e-4
-    )
-    assert [float(v) for v in bottom.split()[1:5]] == pytest.approx(
-        [3.1755, 1.5608, 0.2727, 0.6407], abs=1e-4
-    )
-    assert sum(1 for line in lines if line[:4].strip().isdigit()) == 18  # Tables 1-2 rows
+    assert "d1 1.80 | 1.7976" in top and "‖τ‖_M⁻¹ 0.32 | 0.5625" in top and "(!)" in top
+    report = json.loads((tmp_path / "report.json").read_text())
+    assert len(report["cells"]) == 18 * 4 + 2 * 7
+    flagged = {(c["row"], c["column"]) for c in report["cells"] if c["contradiction"]}
+    assert flagged == {("top", "tau_Minv"), ("bottom", "tau_Minv"), ("top", "qdd[0]")}
+    bottom = {c["column"]: c["dynmanip"] for c in report["cells"] if c["row"] == "bottom"}
+    assert bottom["d1"] == pytest.approx(3.1755, abs=1e-4)
+    assert abs(report["worst"]["relative"]) <= 0.02
+    assert "| paper | dynmanip |" in (tmp_path / "report.md").read_text()
     for name in ("fig1", "fig2", "fig3", "fig5", "fig6"):
         assert (tmp_path / f"{name}.png").stat().st_size > 20_000
 

@@ -7,16 +7,28 @@ import pytest
 import problems.paper as paper
 
 
-def test_fig5_configurations_show_the_papers_contrast():
-    """In each row the odd plot has both lengths larger along the row's direction (§5.1), and
-    the Table 1/2 duality holds: d1 ‖τ‖ = √3 τmax, d2 ‖τ‖_M⁻¹ = 1."""
+def test_fig5_configurations_are_recovered_from_the_tables():
+    """The fit over each plot's 12 published numbers finds the stored configuration again, within
+    the tables' rounding (rms ≤ 1 %, every cell within 2 %); the identities of Tables 1–2 hold:
+    d1 ‖τ‖ = √3 τmax and d2 ‖τ‖_M⁻¹ = 1; and the paper's contrast (§5.1) holds: in each row
+    the odd plot is longer along the row's direction than the even one, for both ellipses."""
+    from problems.example1 import RECOVERED, fit
+
+    for plot, (q, rms) in enumerate(RECOVERED, start=1):
+        best, found = fit(plot, grid=6)[0]
+        np.testing.assert_allclose(best, q, atol=1e-5)
+        assert found == pytest.approx(rms, abs=1e-5) and found <= 0.01
     rows = paper.tables12()
     assert len(rows) == 18
+    from problems.report import cells, worst
+
+    table12 = [c for c in cells() if c["table"] in "12"]
+    assert max(abs(c["relative"]) for c in table12) <= 0.02
+    assert worst(cells())["table"] in "12"
     by = {(r["plot"], r["direction_deg"]): r for r in rows}
     for row, deg in enumerate(paper.FIG5_DIRECTIONS_DEG):
         odd, even = by[(2 * row + 1, deg)], by[(2 * row + 2, deg)]
-        assert odd["d1"] > 1.4 * even["d1"]
-        assert odd["d2"] > 1.4 * even["d2"]
+        assert odd["d1"] > even["d1"] and odd["d2"] > even["d2"]
         assert odd["tau"] < even["tau"] and odd["tau_Minv"] < even["tau_Minv"]
     for r in rows:
         assert r["d1"] * r["tau"] == pytest.approx(np.sqrt(3) * 0.5, rel=1e-9)
