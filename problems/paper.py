@@ -115,15 +115,48 @@ def _quadruped_panel(ax, robot, q, colored: bool, intersect: bool) -> None:
     inset.axis("off")
 
 
+ACCELERATION_AXES = ("p̈x (m/s²)", "p̈y (m/s²)")
+BLACK = "bounded torques, eq 18"
+GRAY = "bounded accelerations, Wq = M (eq 27)"
+
+
+def _legend(fig, entries) -> None:
+    """A figure legend of ``(label, color, kind)`` entries (kind ``"line"`` or ``"patch"``)."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    handles = [
+        Line2D([], [], color=color, lw=1.5, label=label)
+        if kind == "line"
+        else Patch(color=color, alpha=0.6, label=label)
+        for label, color, kind in entries
+    ]
+    fig.legend(handles=handles, loc="lower center", ncol=2, fontsize=8, frameon=False)
+
+
+def _acceleration_axes(axes) -> None:
+    for ax in np.atleast_1d(axes).ravel():
+        ax.set_xlabel(ACCELERATION_AXES[0], fontsize=8)
+        ax.set_ylabel(ACCELERATION_AXES[1], fontsize=8)
+        ax.label_outer()
+
+
 def figure_quadruped(path, colored: bool = False, intersect: bool = False) -> pathlib.Path:
     """Fig 1 (``colored=False``), Fig 2 (``colored=True``) or Fig 3 (``intersect=True``)."""
     robot = planar_quadruped()
-    fig, axes = plt.subplots(3, 2, figsize=(7, 9), sharex=True, sharey=True)
+    fig, axes = plt.subplots(3, 2, figsize=(7, 9.6), sharex=True, sharey=True)
     for ax, (hip, knee, knees) in zip(axes.ravel(), FIG1_CONFIGURATIONS, strict=True):
         _quadruped_panel(ax, robot, quadruped_configuration(hip, knee, knees), colored, intersect)
         ax.set_title(f"hip {hip:.0f}°, knee {knee:.0f}°", fontsize=9)
         ax.set_aspect("equal")
-    return _save(fig, path)
+    _acceleration_axes(axes)
+    entries = [(BLACK, "k", "line"), ("feasible under the torque limits", "0.8", "patch")]
+    if colored:
+        for c, color in zip((1, 2, 3), ("royalblue", "gold", "red"), strict=True):
+            entries.append((f"Wq = M/c², c = {c}: ellipse and feasible region", color, "line"))
+    _legend(fig, entries)
+    fig.subplots_adjust(bottom=0.12)
+    return _save(fig, path, legend=True)
 
 
 def figure5(path) -> pathlib.Path:
@@ -144,7 +177,10 @@ def figure5(path) -> pathlib.Path:
         draw_robot(inset, robot, q, marker="tip")
         inset.margins(0.15)
         inset.axis("off")
-    return _save(fig, path)
+    _acceleration_axes(axes)
+    _legend(fig, [(BLACK, "k", "line"), (GRAY, "0.55", "line"),
+                  ("desired directions 0°, 45°, 90°", "tab:blue", "line")])  # fmt: skip
+    return _save(fig, path, legend=True)
 
 
 def figure6(path) -> pathlib.Path:
@@ -162,15 +198,24 @@ def figure6(path) -> pathlib.Path:
         ax.set_ylim(-3.5, 3.5)
         ax.set_aspect("equal")
         ax.set_title(f"{key}: maximises d{1 if key == 'bottom' else 2}", fontsize=9)
-        draw_robot(axes[row, 1], robot, q, marker="tip")
-        axes[row, 1].plot(*EXAMPLE2_POSITION, "r+", ms=10)
-    return _save(fig, path)
+        ax.set_xlabel(ACCELERATION_AXES[0], fontsize=8)
+        ax.set_ylabel(ACCELERATION_AXES[1], fontsize=8)
+        arm = axes[row, 1]
+        draw_robot(arm, robot, q, marker="tip")
+        arm.plot(*EXAMPLE2_POSITION, "r+", ms=10)
+        arm.set_aspect("equal")
+        arm.set_xlabel("x (m)", fontsize=8)
+        arm.set_ylabel("y (m)", fontsize=8)
+        arm.set_title("configuration (tip held at (0.5, 1.5))", fontsize=9)
+    _legend(fig, [(BLACK, "k", "line"), (GRAY, "0.55", "line"),
+                  ("desired direction 60°", "tab:blue", "line")])  # fmt: skip
+    return _save(fig, path, legend=True)
 
 
-def _save(fig, path) -> pathlib.Path:
+def _save(fig, path, legend: bool = False) -> pathlib.Path:
     path = pathlib.Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.05, 1, 1) if legend else None)
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
