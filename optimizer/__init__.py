@@ -29,9 +29,10 @@ from .exceptions import (
 from .polytope import Polytope, acceleration_polytope, torque_and_acceleration_region
 from .problem import Objective, Problem
 from .resolver import Resolver, Tick
+from .result import LocalOptimum, Result
 from .robot import COM, Contact, PointOfInterest, Robot
 from .schema import ProblemDoc, SweepDoc, json_schema
-from .solver import LocalOptimum, Result, optimize_configuration
+from .solver import optimize_configuration
 from .tracking import track
 from .verification import VERIFY_TOLERANCE, Verification, verify
 from .weighting import (
