@@ -12,10 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import minimize
-from scipy.spatial import ConvexHull
+from scipy.spatial import ConvexHull, QhullError
 
 from .exceptions import DimensionError
-from .validate import real_array, vector
+from .validate import MAX_TORQUE, MIN_TORQUE, real_array, vector
 
 
 @dataclass(frozen=True)
@@ -50,14 +50,17 @@ def _facet_normals(G: np.ndarray) -> np.ndarray:
 
 def acceleration_polytope(Jp: np.ndarray, torque_limits: np.ndarray, center=None) -> Polytope:
     """The exact set ``{Jp τ + center : |τ_i| ≤ τ_i,max}`` for 2-D or 3-D task spaces."""
-    Jp = real_array(Jp, "Jp", (-1, -1), magnitude=None)
+    Jp = real_array(Jp, "Jp", (-1, -1), magnitude=1e12)
     m, k = Jp.shape
     if m not in (2, 3):
         raise DimensionError(f"Jp: polytopes are computed for 2-D and 3-D task spaces, not {m}-D")
     tau = vector(torque_limits, "torque_limits", k, magnitude=None)
-    if np.any(tau <= 0):
-        raise DimensionError(f"torque_limits: give positive limits, got {tau.tolist()}")
-    c = np.zeros(m) if center is None else vector(center, "center", m, magnitude=None)
+    if np.any(tau < MIN_TORQUE) or np.any(tau > MAX_TORQUE):
+        raise DimensionError(
+            f"torque_limits: give positive limits in [{MIN_TORQUE:g}, {MAX_TORQUE:g}], got "
+            f"{tau.tolist()}"
+        )
+    c = np.zeros(m) if center is None else vector(center, "center", m, magnitude=1e12)
     G = Jp * tau  # generators
     normals = _facet_normals(G)
     if normals.size == 0 or np.linalg.matrix_rank(G, tol=1e-10 * np.abs(G).max()) < m:
@@ -75,7 +78,12 @@ def acceleration_polytope(Jp: np.ndarray, torque_limits: np.ndarray, center=None
         for corner in itertools.product((-1.0, 1.0), repeat=int(in_facet.sum())):
             candidates.append(base + G[:, in_facet] @ np.array(corner))
     candidates = np.array(candidates)
-    hull = ConvexHull(candidates)
+    try:
+        hull = ConvexHull(candidates)
+    except QhullError as error:  # a degenerate or badly scaled set
+        raise DimensionError(
+            f"Jp: the polytope is degenerate at this scale ({error!s:.80})"
+        ) from None
     vertices = candidates[hull.vertices]
     return Polytope(vertices=vertices, normals=normals, offsets=offsets)
 
