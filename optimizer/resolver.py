@@ -141,6 +141,7 @@ class Resolver:
             self._tick_symbolic, cache_root() / robot.symbolic.key, "resolver"
         )
         self._converge = None
+        self._converged_H = None
         self.iterations = 0
         self.directions = nlp.directions[:, 0]
         self.reset(problem.reference)
@@ -257,9 +258,10 @@ class Resolver:
         # Converged iterations are skipped (a conditional in the generated C): an early exit.
         step_or_stay = ca.Function.conditional("resolver_step_or_stay", [stay], iteration)
         q = ca.MX.sym("q0", nq)
+        H0 = ca.MX.sym("H0", nv, nv)
         current = [
             q,
-            ca.MX(HESSIAN_SCALE * ca.DM.eye(nv)),
+            H0,
             ca.MX(ca.DM.zeros(n_eq)),
             ca.MX(ca.DM.zeros(nv)),
             ca.MX(ca.DM.zeros(nv)),
@@ -280,17 +282,18 @@ class Resolver:
         moved = ca.mmax(ca.fabs(current[3]))
         return ca.Function(
             "resolver_converge",
-            [q, u, goal, step],
-            [x, value, task, slack, moved, count],
-            ["q0", "u", "target", "step"],
-            ["q", "f", "task", "slack", "step_size", "iterations"],
+            [q, u, goal, step, H0],
+            [x, value, task, slack, moved, count, current[1]],
+            ["q0", "u", "target", "step", "H0"],
+            ["q", "f", "task", "slack", "step_size", "iterations", "H"],
         )
 
-    def converge(self, q0, target=None, direction=None, iterations: int = 200):
+    def converge(self, q0, target=None, direction=None, iterations: int = 200, warm: bool = False):
         """SQP at a fixed target from ``q0`` to convergence, at most ``iterations`` in one
         compiled call: ``(q, metric)`` once the last step and the task residual are below 1e-10
         (the metric at the configuration before that last, negligible step), or ``None``. The
-        iterations taken are in :attr:`iterations`."""
+        iterations taken are in :attr:`iterations`. ``warm=True`` starts from the curvature the
+        last converged call ended with (for a path of nearby targets)."""
         p = self.problem
         if self._converge is None:
             self._converge = CompiledFunction(
@@ -301,11 +304,15 @@ class Resolver:
         goal = (p.target if p.target is not None else np.zeros(0)) if target is None else target
         u = self.directions if direction is None else direction
         q = np.asarray(q0, dtype=float)
+        nv = len(self._step)
+        H0 = self._converged_H if warm and self._converged_H is not None else None
         try:
-            out = self._converge(q, u, goal, self._step)
+            out = self._converge(
+                q, u, goal, self._step, HESSIAN_SCALE * np.eye(nv) if H0 is None else H0
+            )
         except BridgeError:
             return None
-        q, value, task, slack, moved, count = (x.copy() for x in out)
+        q, value, task, slack, moved, count, H = (x.copy() for x in out)
         q = q.ravel()
         self.iterations = int(count.item())
         converged = max(task.item(), moved.item()) <= 1e-10 and slack.item() <= 1e-9
@@ -313,6 +320,7 @@ class Resolver:
             return None
         qv = self._select @ q  # onto the limits (met to the QP's ~1e-12)
         q = q + self._select.T @ (np.clip(qv, self._lower, self._upper) - qv)
+        self._converged_H = H
         return q, float(np.exp(-value.item()))
 
     @property

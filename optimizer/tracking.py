@@ -31,46 +31,36 @@ SQP_ITERATIONS = 60
 
 
 def _sqp_step(problem: Problem, q0: np.ndarray, target, U, metrics: bool) -> Result | None:
-    """A converged warm step by SQP from ``q0`` (the curvature carried from the last step), or
-    ``None`` when it does not converge. The result is verified like any other."""
+    """A converged warm step by SQP from ``q0`` (one compiled call, early exit once converged),
+    or ``None`` when it does not converge. The result is verified like any other."""
     from .objective import configuration_metrics
     from .verification import verify
 
     resolver = resolver_of(problem)
-    resolver.q = np.asarray(q0, dtype=float).copy()
-    tick, iterations, converged = None, 0, False
-    while iterations < SQP_ITERATIONS and not converged:
-        tick = resolver.step(target if target.size else None, direction=U[:, 0] if U.size else None)
-        iterations += 1
-        if tick.status == "failed":
-            return None
-        converged = (
-            tick.status == "sqp"
-            and tick.task_error <= SQP_TOLERANCE
-            and np.abs(resolver.step_taken).max(initial=0.0) <= SQP_TOLERANCE
-        )
-    if not converged:
+    found = resolver.converge(
+        q0, target if target.size else None, U[:, 0] if U.size else None, warm=True
+    )
+    if found is None:
         return None
-    if tick.value is None:
-        return None
-    q = resolver.q.copy()
+    q, value = found
+    iterations = resolver.iterations
     report = (
         configuration_metrics(problem, q, U[:, 0] if problem.objective.directions else None)
         if metrics
         else {}
     )
-    check = verify(problem, q, tick.value, report, target)
+    check = verify(problem, q, value, report, target)
     if not check.passed:
         return None
     return Result(
         status="optimal",
         message="",
         q=q,
-        value=tick.value,
+        value=value,
         metrics=report,
         iterations=iterations,
         wall_time=0.0,
-        optima=[LocalOptimum(q, tick.value)],
+        optima=[LocalOptimum(q, value)],
         starts=1,
         converged=1,
         constraint_violation=check.violation,
