@@ -49,13 +49,12 @@ def _weighting_document(args) -> dict:
 
 
 def _weighting(args):
-    from .schema import AccelerationBoundsDoc, TorqueBoundsDoc
-    from .weighting import AccelerationBounds, TorqueBounds
+    from .problem import weighting_of
+    from .schema import AccelerationBoundsDoc, TorqueBoundsDoc, parse
 
     doc = _weighting_document(args)
-    if doc["type"] == "torque_bounds":
-        return TorqueBounds(per_actuator=TorqueBoundsDoc(**doc).per_actuator)
-    return AccelerationBounds(norm=AccelerationBoundsDoc(**doc).norm)
+    model = TorqueBoundsDoc if doc["type"] == "torque_bounds" else AccelerationBoundsDoc
+    return weighting_of(parse(model, doc, "weighting flags"))
 
 
 def _load_robot(name: str, field: str = "--robot"):

@@ -16,7 +16,14 @@ import tomli_w
 from .documents import read_document
 from .exceptions import DimensionError, InputError, LimitError, ProblemError
 from .robot import COM, PointOfInterest, Robot, bounded, check_limits
-from .schema import ProblemBodyDoc, ProblemDoc, RobotDoc, TorqueBoundsDoc, parse
+from .schema import (
+    AccelerationBoundsDoc,
+    ProblemBodyDoc,
+    ProblemDoc,
+    RobotDoc,
+    TorqueBoundsDoc,
+    parse,
+)
 from .validate import MAX_DIRECTIONS, rotation_matrix, unit_vector, vector
 from .weighting import AccelerationBounds, TorqueBounds, Weighting
 
@@ -252,13 +259,10 @@ class Problem:
         """Build a problem on ``robot`` from a validated document body."""
         with _field("point"):
             point = robot.point(doc.point.frame, doc.point.axes)
-        w = doc.weighting
         with _field("weighting"):
-            if isinstance(w, TorqueBoundsDoc):
-                weighting: Weighting = TorqueBounds(w.limits, w.per_actuator)
+            weighting = weighting_of(doc.weighting)
+            if isinstance(weighting, TorqueBounds):
                 weighting.limits_of(robot)
-            else:
-                weighting = AccelerationBounds(norm=w.norm)
         problem = cls(robot, point, weighting, robot_name=robot_name)
         if doc.joint_limits is not None:
             problem.limit_joints(*doc.joint_limits.arrays())
@@ -296,6 +300,13 @@ class Problem:
         """Read a problem written by :meth:`save` (or by hand); ``robots`` as in
         :meth:`from_dict`."""
         return cls.from_dict(read_document(path, ProblemError, "problem file"), robots)
+
+
+def weighting_of(doc: TorqueBoundsDoc | AccelerationBoundsDoc) -> Weighting:
+    """The :class:`Weighting` a document's ``weighting`` table describes."""
+    if isinstance(doc, TorqueBoundsDoc):
+        return TorqueBounds(doc.limits, doc.per_actuator)
+    return AccelerationBounds(norm=doc.norm)
 
 
 @contextlib.contextmanager

@@ -29,16 +29,15 @@ from prometheus_client import CollectorRegistry, Counter, Histogram, generate_la
 from pydantic import ValidationError
 
 from optimizer import (
-    AccelerationBounds,
     DynmanipError,
     InputError,
     Problem,
     Resolver,
     SingularError,
-    TorqueBounds,
 )
+from optimizer.problem import weighting_of
 from optimizer.report import plain
-from optimizer.schema import ProblemDoc, TorqueBoundsDoc
+from optimizer.schema import ProblemDoc
 from problems import ROBOTS, example_robot_names, load_robot
 
 from .models import (
@@ -229,12 +228,7 @@ def create_app(
     async def metrics(body: MetricsRequest):
         from optimizer.report import metrics_report
 
-        w = body.weighting
-        weighting = (
-            TorqueBounds(w.limits, w.per_actuator)
-            if isinstance(w, TorqueBoundsDoc)
-            else AccelerationBounds(norm=w.norm)
-        )
+        weighting = weighting_of(body.weighting)
 
         def run():
             r = robot(body.robot)
