@@ -323,11 +323,6 @@ class Resolver:
         self._converged_H = H
         return q, float(np.exp(-value.item()))
 
-    @property
-    def step_taken(self) -> np.ndarray:
-        """The tangent step of the last tick."""
-        return self._s
-
     def reset(self, q=None) -> None:
         """Forget the Hessian approximation; start the next tick from ``q`` (default the last)."""
         nv = self.problem.robot.nv

@@ -333,11 +333,6 @@ class Robot:
                         "another point of interest or remove that contact"
                     )
 
-    def within_limits(self, q: np.ndarray, tolerance: float = 0.0) -> np.ndarray:
-        """Indices of the coordinates of ``q`` outside ``[lower, upper]`` by more than
-        ``tolerance``."""
-        return np.flatnonzero((q < self.lower - tolerance) | (q > self.upper + tolerance))
-
     def random_configurations(self, rng: np.random.Generator, count: int) -> np.ndarray:
         """``count × nq`` configurations drawn uniformly within the joint limits; unbounded
         coordinates (see :func:`bounded`) are drawn in [−1, 1], orientations uniformly."""

@@ -177,13 +177,6 @@ class ProblemDoc(ProblemBodyDoc):
     robot: Name | RobotDoc
 
 
-class SolveDoc(Document):
-    """Options of one optimisation: ``starts`` (the reference and random draws), ``seed``."""
-
-    starts: Annotated[int, Field(ge=1, le=MAX_STARTS)] = 16
-    seed: Seed = 0
-
-
 class SampleDoc(Document):
     """``sample`` values drawn uniformly in ``[low, high]`` (sorted), seeded by ``seed``."""
 

@@ -22,12 +22,7 @@ from .solver import (
 )
 from .validate import MAX_SEED, MAX_STARTS, MAX_TRACK_STEPS, integer, real_array
 
-__all__ = ["SQP_ITERATIONS", "SQP_TOLERANCE", "track"]
-
-#: A warm SQP step has converged when its step and the task residual are below this.
-SQP_TOLERANCE = 1e-10
-#: Iterations a warm SQP step may take before IPOPT takes over.
-SQP_ITERATIONS = 60
+__all__ = ["track"]
 
 
 def _sqp_step(problem: Problem, q0: np.ndarray, target, U, metrics: bool) -> Result | None:
@@ -89,9 +84,10 @@ def track(
     the warm steps are computed only with ``metrics=True``; every step is verified either way.
 
     ``method``: ``"sqp"`` solves warm steps with the compiled SQP of the real-time resolver,
-    iterated to convergence (:data:`SQP_TOLERANCE`), falling back to IPOPT when it does not
-    converge in :data:`SQP_ITERATIONS`; ``"ipopt"`` always uses IPOPT; ``"auto"`` (default) is
-    SQP for single-direction objectives, IPOPT otherwise."""
+    iterated to convergence (:meth:`~optimizer.resolver.Resolver.converge`: step and task
+    residual below 1e-10 within 200 iterations), falling back to IPOPT when it does not;
+    ``"ipopt"`` always uses IPOPT; ``"auto"`` (default) is SQP for single-direction objectives,
+    IPOPT otherwise."""
     if method not in ("auto", "sqp", "ipopt"):
         raise ProblemError(f"method: give 'auto', 'sqp' or 'ipopt', got {method!r}")
     starts = integer(starts, "starts", low=1, high=MAX_STARTS)
