@@ -11,17 +11,26 @@ from .ellipsoid import ellipsoid as numeric_ellipsoid
 from .ellipsoid import minimum_torques, state
 from .exceptions import ModelError, ProblemError, SingularError, WeightingError
 from .problem import Problem
+from .snapshot import snapshot
 from .weighting import AccelerationBounds, TorqueBounds, identity_weighting
 
 
 def objective_value(problem: Problem, q: np.ndarray, directions: np.ndarray | None = None) -> float:
     """The metric the problem maximises, at ``q``: d (or the smallest d), s, or the volume."""
-    s = state(problem.robot, problem.point, q)
-    e = numeric_ellipsoid(s, problem.weighting)
+    robot, kind = problem.robot, problem.objective.kind
     directions = np.array(problem.objective.directions).T if directions is None else directions
-    if problem.objective.kind == "length":
+    one = kind != "volume" and directions.shape[1] == 1
+    u = directions[:, 0] if one else None
+    fast = snapshot(robot, problem.point, *robot.check_configuration(q), problem.weighting, u)
+    if fast is not None and (one or kind == "volume"):
+        return {"length": fast.length, "projection": fast.projection, "volume": fast.volume}[kind]
+    if fast is not None:
+        e = fast.ellipsoid
+    else:
+        e = numeric_ellipsoid(state(robot, problem.point, q), problem.weighting)
+    if kind == "length":
         return min(e.length(directions[:, i]) for i in range(directions.shape[1]))
-    if problem.objective.kind == "projection":
+    if kind == "projection":
         return e.projection(directions[:, 0])
     return e.volume
 
@@ -31,13 +40,21 @@ def configuration_metrics(problem: Problem, q: np.ndarray, u=None) -> dict:
     direction), plus the volume and projection of the problem's weighting. A quantity that is
     not defined here (a rank-deficient Jq, a direction off a flat ellipsoid) is ``None``."""
     robot = problem.robot
+    if u is None and problem.objective.directions:
+        u = problem.objective.directions[0]
+    fast = snapshot(robot, problem.point, *robot.check_configuration(q), problem.weighting, u)
+    if fast is not None:
+        out = {"volume": fast.volume, "position": fast.position.tolist()}
+        if u is not None:
+            out.update(projection=fast.projection, d1=fast.d1, d2=fast.d2)
+            out["tau_norm"], out["qdd"] = fast.tau_norm, fast.qdd.tolist()
+            out["tau_norm_Minv"] = fast.tau_norm_Minv
+        return out
     s = state(robot, problem.point, q)
     e = numeric_ellipsoid(s, problem.weighting)
-    out: dict = {"volume": e.volume, "position": s.quantities.position.full().ravel().tolist()}
+    out = {"volume": e.volume, "position": s.quantities.position.full().ravel().tolist()}
     if u is None:
-        if not problem.objective.directions:
-            return out
-        u = problem.objective.directions[0]
+        return out
     out["projection"] = e.projection(u)
     out["d1"] = numeric_ellipsoid(s, TorqueBounds()).length(u)
     out["d2"] = numeric_ellipsoid(s, AccelerationBounds()).length(u)

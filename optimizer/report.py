@@ -16,6 +16,7 @@ from .ellipsoid import ellipsoid, minimum_torques, state
 from .exceptions import DimensionError, DynmanipError
 from .polytope import acceleration_polytope
 from .robot import PointOfInterest, Robot
+from .snapshot import snapshot
 from .weighting import AccelerationBounds, Weighting, identity_weighting
 
 __all__ = ["metrics_report", "plain"]
@@ -55,10 +56,30 @@ def metrics_report(
     polytope: bool = False,
 ) -> dict:
     """The report at ``(q, v)`` for ``weighting`` (default eq 18's)."""
-    s = state(robot, point, q, v)
-    e = ellipsoid(s, weighting)
-    out = {
-        "q": s.q,
+    fast = None
+    if isinstance(robot, Robot):  # else the numeric path raises the typed error
+        q, v = robot.check_configuration(q, v)
+        fast = snapshot(robot, point, q, v, weighting, direction)
+    if fast is None:
+        return _numeric_report(robot, point, q, v, weighting, direction, polytope)
+    e = fast.ellipsoid
+    out = _ellipsoid_fields(q, e)
+    if direction is not None:
+        out["length"], out["projection"] = fast.length, fast.projection
+        out["minimum_torques"] = {
+            "tau": fast.tau,
+            "norm": fast.tau_norm,
+            "qdd": fast.qdd,
+            "norm_Minv": fast.tau_norm_Minv,
+        }
+    if polytope:
+        _polytope(out, robot, point, fast.Jp, e.center)
+    return out
+
+
+def _ellipsoid_fields(q, e) -> dict:
+    return {
+        "q": q,
         "A": e.A,
         "center": e.center,
         "radii": e.radii,
@@ -66,6 +87,25 @@ def metrics_report(
         "volume": e.volume,
         "singular": e.singular,
     }
+
+
+def _polytope(out: dict, robot: Robot, point: PointOfInterest, Jp, center) -> None:
+    if len(point.axes) not in (2, 3):
+        raise DimensionError("polytope: give a point with 2 or 3 task axes (e.g. 'xy')")
+
+    def zonotope() -> dict:
+        poly = acceleration_polytope(Jp, robot.torque_limits, center)
+        return {"vertices": poly.vertices, "normals": poly.normals, "offsets": poly.offsets}
+
+    _defined(out, "polytope", zonotope)
+
+
+def _numeric_report(robot, point, q, v, weighting, direction, polytope) -> dict:
+    """The report by the numeric path (held contacts, flat ellipsoids: see
+    :mod:`optimizer.snapshot`)."""
+    s = state(robot, point, q, v)
+    e = ellipsoid(s, weighting)
+    out = _ellipsoid_fields(s.q, e)
     if direction is not None:
         u = direction
         out["length"] = e.length(u)
@@ -83,12 +123,5 @@ def metrics_report(
                 norm = None  # Jqᵀ M Jq singular (contacts), or u off a flat ellipsoid
             out["minimum_torques"]["norm_Minv"] = norm
     if polytope:
-        if len(point.axes) not in (2, 3):
-            raise DimensionError("polytope: give a point with 2 or 3 task axes (e.g. 'xy')")
-
-        def zonotope() -> dict:
-            poly = acceleration_polytope(s.mapping.Jp.full(), robot.torque_limits, e.center)
-            return {"vertices": poly.vertices, "normals": poly.normals, "offsets": poly.offsets}
-
-        _defined(out, "polytope", zonotope)
+        _polytope(out, robot, point, s.mapping.Jp.full(), e.center)
     return out
