@@ -113,6 +113,12 @@ def parser() -> argparse.ArgumentParser:
         p.set_defaults(run=run)
         if name == "optimize":
             p.add_argument("--seed", type=int, default=0)
+            p.add_argument(
+                "--screen",
+                type=int,
+                default=4,
+                help="samples screened per start, 1 to 64 (default 4; 1: raw random starts)",
+            )
             p.add_argument("--png", help="write a picture of the optimum here (.png/.svg/.pdf)")
         else:
             _numbers(p, "--start", "first target (default the problem's)")

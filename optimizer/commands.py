@@ -259,7 +259,7 @@ def cmd_optimize(args) -> int:
     problem = _problem(args)
     if png is not None:
         _plot_plane(problem)
-    result = optimize_configuration(problem, starts=args.starts, seed=args.seed)
+    result = optimize_configuration(problem, starts=args.starts, seed=args.seed, screen=args.screen)
     _print(result.to_dict())
     if png is not None and result.success:
         try:

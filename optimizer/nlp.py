@@ -123,6 +123,7 @@ class ConfigurationNLP:
             "target": target,
             "f": None if self.worst_case else f,
             "equalities": self.equalities,
+            "branch": ca.vertcat(*branch) if branch else ca.SX(0, 1),
         }
         self.n_eq = n_eq
         self.n_branch = len(branch)

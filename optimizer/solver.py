@@ -8,6 +8,7 @@ import time
 from collections.abc import Iterator
 
 import numpy as np
+import pinocchio as pin
 
 from .exceptions import DimensionError, ProblemError
 from .nlp import ConfigurationNLP
@@ -15,7 +16,8 @@ from .objective import check_objective, configuration_metrics, objective_value
 from .problem import Problem
 from .result import LocalOptimum, Result, _plain_status, _warning
 from .robot import bounded
-from .validate import MAX_SEED, MAX_STARTS, integer, real_array, vector
+from .screening import screened_starts
+from .validate import MAX_SCREEN, MAX_SEED, MAX_STARTS, integer, real_array, vector
 from .verification import residuals, verify
 
 
@@ -35,6 +37,9 @@ def _starts(problem: Problem, count: int, rng: np.random.Generator) -> Iterator[
     robot, model = problem.robot, problem.robot.model
     low, high = _sampling_box(problem)
     yield problem.reference.copy()
+    if not robot.has_floating_base and model.nq == model.nv:  # the same draws, in one call
+        yield from rng.uniform(low, high, size=(count - 1, model.nq))
+        return
     for _ in range(count - 1):
         q = problem.reference.copy()
         for joint in model.joints[1:]:
@@ -110,10 +115,10 @@ class _Runner:
 
 
 def _distinct(problem: Problem, candidates: list[LocalOptimum], tol: float = 1e-4):
-    difference = problem.robot.symbolic.difference
+    model = problem.robot.model
     kept: list[LocalOptimum] = []
     for c in sorted(candidates, key=lambda c: -c.value):
-        if all(np.linalg.norm(difference(k.q, c.q).full()) > tol for k in kept):
+        if all(np.linalg.norm(pin.difference(model, k.q, c.q)) > tol for k in kept):
             kept.append(c)
     return kept
 
@@ -197,18 +202,27 @@ def _check_objective_once(problem: Problem, nlp: ConfigurationNLP, U: np.ndarray
         checked.add(key)
 
 
-def _sqp_candidates(problem, starts, rng, target, U):
-    """Local optima by the compiled SQP from each start: ``(candidates, warnings, iterations)``."""
+def _sqp_candidates(problem, starts, rng, target, U, screen):
+    """Local optima by the compiled SQP from each start: ``(candidates, warnings, iterations,
+    solves)``. With ``screen > 1`` the starts are the best of ``screen × starts`` samples
+    (:func:`~optimizer.screening.screened_starts`)."""
     resolver = resolver_of(problem)
     candidates, warnings, iterations = [], [], 0
-    for i, q_start in enumerate(_starts(problem, starts, rng)):
+    if screen > 1:
+        drawn = _starts(problem, screen * starts, rng)
+        chosen = screened_starts(problem, resolver.nlp, drawn, starts, U[:, 0], target)
+    else:
+        chosen = list(_starts(problem, starts, rng))
+    for i, q_start in enumerate(chosen):
         found = resolver.converge(q_start, target if target.size else None, U[:, 0])
         iterations += resolver.iterations
         if found is None:
             warnings.append(_warning(i, "SQP did not converge"))
+        elif resolver.nlp.n_branch and max(residuals(problem, found[0], target).values()) > 1e-7:
+            warnings.append(_warning(i, "SQP converged on a half-turn orientation branch"))
         else:
             candidates.append(LocalOptimum(*found))
-    return candidates, warnings, iterations
+    return candidates, warnings, iterations, len(chosen)
 
 
 def optimize_configuration(
@@ -219,6 +233,7 @@ def optimize_configuration(
     directions=None,
     method: str = "auto",
     metrics: bool = True,
+    screen: int = 4,
 ) -> Result:
     """Solve ``problem`` from ``starts`` deterministic starts (the reference and ``starts − 1``
     draws seeded by ``seed``; at most :data:`~optimizer.validate.MAX_STARTS`), each first
@@ -234,9 +249,14 @@ def optimize_configuration(
     (one C call per start, about 0.2 ms on the planar RRR, 2 ms on Panda) and falls back to IPOPT
     when no start converges; ``"ipopt"`` uses IPOPT for every start (with a feasibility projection
     first); ``"auto"`` (default) is SQP for single-direction objectives. ``metrics=False`` leaves
-    the report's extra metrics out (``Result.metrics`` is then empty)."""
+    the report's extra metrics out (``Result.metrics`` is then empty).
+
+    ``screen`` (SQP only): draw ``screen × starts`` samples, project each onto the task and rank
+    them by the metric (:mod:`optimizer.screening`); the SQP starts from the reference and the
+    best distinct ones (up to ``starts`` in all). ``screen=1`` starts from the raw draws."""
     starts = integer(starts, "starts", low=1, high=MAX_STARTS)
     seed = integer(seed, "seed", low=0, high=MAX_SEED)
+    screen = integer(screen, "screen", low=1, high=MAX_SCREEN)
     if method not in ("auto", "sqp", "ipopt"):
         raise ProblemError(f"method: give 'auto', 'sqp' or 'ipopt', got {method!r}")
     nlp = _nlp_of(problem)
@@ -245,11 +265,11 @@ def optimize_configuration(
     _check_objective_once(problem, nlp, U)
     t0 = time.perf_counter()
     if method == "sqp" or (method == "auto" and nlp.symbols["f"] is not None):
-        candidates, warnings, iterations = _sqp_candidates(
-            problem, starts, np.random.default_rng(seed), target, U
+        candidates, warnings, iterations, solves = _sqp_candidates(
+            problem, starts, np.random.default_rng(seed), target, U, screen
         )
         if candidates:
-            result = _sqp_result(problem, candidates, warnings, starts, target, U, metrics, t0)
+            result = _sqp_result(problem, candidates, warnings, solves, target, U, metrics, t0)
             result.iterations = iterations
             return result
     runner = _Runner(nlp)

@@ -22,6 +22,8 @@ MIN_TORQUE, MAX_TORQUE = 1e-9, 1e9
 MIN_NORM, MAX_NORM = 1e-6, 1e6
 #: Upper limits on the work one call may ask for (each is checked before any work starts).
 MAX_STARTS = 1000
+#: Samples screened per start (``optimize_configuration(screen=...)``).
+MAX_SCREEN = 64
 MAX_TRACK_STEPS = 10_000
 MAX_DIRECTIONS = 32
 MAX_CONFIGURATIONS = 10_000_000

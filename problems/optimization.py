@@ -1,5 +1,5 @@
-"""Ready optimisation problems: Example II of the paper (§5.2, both metrics), a Panda problem and a
-floating-base problem (Solo12, CoM with the four feet held)."""
+"""Ready optimisation problems: Example II of the paper (§5.2, both metrics), a Panda problem and
+two floating-base problems (Solo12 and Talos: the CoM with the feet held)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pinocchio as pin
 from optimizer import AccelerationBounds, Problem, ProblemError, TorqueBounds
 
 from .paper import EXAMPLE2_DIRECTION, EXAMPLE2_POSITION
-from .robots import panda, planar_rrr, solo12
+from .robots import _load, panda, planar_rrr, solo12, talos
 
 #: A comfortable Panda configuration (the usual "ready" pose).
 PANDA_READY = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
@@ -62,9 +62,26 @@ def solo12_problem(direction=(1.0, 0.0, 0.0)) -> Problem:
     return problem.hold_contacts().maximize_length(direction).reach(com)
 
 
+def talos_problem(direction=(1.0, 0.0, 0.0)) -> Problem:
+    """Talos standing on both soles (example-robot-data's half-sitting pose): maximise the CoM's
+    acceleration ability along ``direction`` (the URDF's effort limits) with both soles held
+    where they stand (6-D surface contacts) and the CoM kept where it is."""
+    robot = talos()
+    standing = _load("talos").q0.copy()
+    data = robot.model.createData()
+    pin.centerOfMass(robot.model, data, standing)
+    com = data.com[0].copy()
+    problem = Problem(robot, robot.point("com", "xyz"), TorqueBounds(), robot_name="talos")
+    lower, upper = robot.lower.copy(), robot.upper.copy()
+    lower[:3], upper[:3] = standing[:3] - 1.0, standing[:3] + 1.0  # the URDF's base box is ±1 m
+    problem.limit_joints(lower, upper).start_from(standing)
+    return problem.hold_contacts().maximize_length(direction).reach(com)
+
+
 PROBLEMS = {
     "example2_d1": lambda: example2("d1"),
     "example2_d2": lambda: example2("d2"),
     "panda": panda_problem,
     "solo12": solo12_problem,
+    "talos": talos_problem,
 }

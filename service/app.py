@@ -247,7 +247,9 @@ def create_app(
             p, lock = problem(body.problem)  # in the worker thread: building takes a while
             with lock:
                 directions = None if body.directions is None else np.array(body.directions).T
-                out = optimize_configuration(p, body.starts, body.seed, body.target, directions)
+                out = optimize_configuration(
+                    p, body.starts, body.seed, body.target, directions, screen=body.screen
+                )
             statuses.labels(status=out.status.split(":")[0]).inc()
             return out.to_dict()
 

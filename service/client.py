@@ -102,8 +102,8 @@ class Client:
         return Ellipsoid(center=np.array(data["center"]), A=np.array(data["A"]))
 
     def optimize_configuration(self, problem, starts: int = 32, seed: int = 0, target=None,
-                               directions=None) -> Result:  # fmt: skip
-        body = {"problem": _document(problem), "starts": starts, "seed": seed}
+                               directions=None, screen: int = 4) -> Result:  # fmt: skip
+        body = {"problem": _document(problem), "starts": starts, "seed": seed, "screen": screen}
         if target is not None:
             body["target"] = list(map(float, target))
         if directions is not None:

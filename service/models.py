@@ -17,7 +17,7 @@ from optimizer.schema import (
     Vector,
     WeightingDoc,
 )
-from optimizer.validate import MAX_STARTS, MAX_TRACK_STEPS
+from optimizer.validate import MAX_SCREEN, MAX_STARTS, MAX_TRACK_STEPS
 
 Starts = Annotated[int, Field(ge=1, le=MAX_STARTS)]
 
@@ -41,6 +41,7 @@ class OptimizeRequest(Document):
     problem: ProblemDoc
     starts: Starts = 32
     seed: Seed = 0
+    screen: Annotated[int, Field(ge=1, le=MAX_SCREEN)] = 4
     target: Vector | None = None
     directions: Annotated[list[Vector], Field(min_length=1, max_length=32)] | None = None
 

@@ -241,7 +241,7 @@ def test_a_worker_killed_mid_request_is_replaced(server):
     url, process = server
     workers = [w for w in psutil.Process(process.pid).children() if w.is_running()]
     assert len(workers) >= 2
-    slow = {"problem": panda_problem().to_dict(), "starts": 300}
+    slow = {"problem": panda_problem().to_dict(), "starts": 1000}
     with concurrent.futures.ThreadPoolExecutor(1) as pool:
         pending = pool.submit(httpx.post, url + "/v1/optimize", json=slow, timeout=120)
         time.sleep(1.0)

@@ -1,0 +1,141 @@
+"""The one-call report (``optimizer.snapshot``) against the numeric path and numeric pinocchio,
+and the screened multi-start (``optimizer.screening``)."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from conftest import recheck
+
+import optimizer.objective as objective
+import optimizer.report as report
+from optimizer import AccelerationBounds, TorqueBounds, optimize_configuration
+from optimizer.screening import REACHED, SEPARATION, screen_of, screened_starts
+from optimizer.snapshot import snapshot
+from optimizer.solver import _nlp_of, _starts
+from problems.optimization import example2, panda_problem
+
+PROBLEMS = {
+    "rrr_d1": lambda: example2("d1"),
+    "rrr_d2": lambda: example2("d2"),
+    "panda": panda_problem,
+}
+
+
+def _numeric(monkeypatch, module):
+    monkeypatch.setattr(module, "snapshot", lambda *args, **kwargs: None)
+
+
+@pytest.mark.parametrize("name", PROBLEMS)
+def test_the_one_call_report_equals_the_numeric_path(name, monkeypatch):
+    problem = PROBLEMS[name]()
+    rng = np.random.default_rng(7)
+    low, high = np.maximum(problem.lower, -3), np.minimum(problem.upper, 3)
+    configurations = [rng.uniform(low, high) for _ in range(8)]
+    u = rng.normal(size=len(problem.point.axes))
+    fast = [objective.configuration_metrics(problem, q, u) for q in configurations]
+    fast_values = [objective.objective_value(problem, q) for q in configurations]
+    fast_reports = [
+        report.metrics_report(problem.robot, problem.point, q, None, problem.weighting, u, True)
+        for q in configurations
+    ]
+    _numeric(monkeypatch, objective)
+    _numeric(monkeypatch, report)
+    for q, a, value, r in zip(configurations, fast, fast_values, fast_reports, strict=True):
+        b = objective.configuration_metrics(problem, q, u)
+        assert a.keys() == b.keys()
+        for key in a:
+            np.testing.assert_allclose(a[key], b[key], rtol=1e-9, atol=1e-12, err_msg=key)
+        assert value == pytest.approx(objective.objective_value(problem, q), rel=1e-9)
+        slow = report.metrics_report(
+            problem.robot, problem.point, q, None, problem.weighting, u, True
+        )
+        for key in ("A", "center", "radii", "volume", "length", "projection"):
+            np.testing.assert_allclose(r[key], slow[key], rtol=1e-9, atol=1e-12, err_msg=key)
+        for key in ("tau", "norm", "qdd", "norm_Minv"):
+            np.testing.assert_allclose(
+                r["minimum_torques"][key], slow["minimum_torques"][key], rtol=1e-9, atol=1e-12
+            )
+        fast_v, slow_v = (np.round(x["polytope"]["vertices"], 9) for x in (r, slow))
+        np.testing.assert_allclose(
+            sorted(map(tuple, fast_v)), sorted(map(tuple, slow_v)), atol=1e-8
+        )
+
+
+def test_the_one_call_report_against_numeric_pinocchio():
+    """d1 of eq 18 and d2 of eq 22 on the planar RRR, from pinocchio's own M⁻¹ and Jacobian."""
+    problem = example2("d1")
+    model, data = problem.robot.model, problem.robot.model.createData()
+    tip = model.getFrameId("tip")
+    u = np.array([0.6, 0.8])
+    for q in np.random.default_rng(3).uniform(-2.5, 2.5, size=(6, 3)):
+        s = snapshot(problem.robot, problem.point, q, None, TorqueBounds(), u)
+        Minv = pin.computeMinverse(model, data, q)
+        Minv = np.triu(Minv) + np.triu(Minv, 1).T
+        J = pin.computeFrameJacobian(model, data, q, tip, pin.LOCAL_WORLD_ALIGNED)[:2]
+        limits = problem.robot.torque_limits
+        A1 = J @ Minv @ (3 * np.diag(limits**2)) @ Minv @ J.T  # eq 18: Wτ⁻¹ = k diag(τmax²)
+        A2 = J @ Minv @ J.T  # eq 22 with Wq = M: Jq (Jqᵀ M Jq)⁻¹ Jqᵀ = M⁻¹
+        assert s.d1 == pytest.approx(1 / np.sqrt(u @ np.linalg.solve(A1, u)), rel=1e-9)
+        assert s.d2 == pytest.approx(1 / np.sqrt(u @ np.linalg.solve(A2, u)), rel=1e-9)
+        np.testing.assert_allclose(s.Jp, J @ Minv, rtol=1e-9, atol=1e-12)
+
+
+def test_the_one_call_report_leaves_singular_and_contact_states_to_the_numeric_path():
+    problem = example2("d1")
+    assert snapshot(problem.robot, problem.point, np.zeros(3)) is None  # the arm straight
+    from problems.optimization import solo12_problem
+
+    solo = solo12_problem()
+    assert snapshot(solo.robot, solo.point, solo.reference) is None  # feet held
+    # and the numeric path still answers there: length 4.95 along y on the flat ellipsoid
+    metrics = objective.configuration_metrics(problem, np.zeros(3), [0.0, 1.0])
+    assert metrics["d1"] > 0 and metrics["tau_norm"] is not None
+    assert snapshot(problem.robot, problem.point, np.zeros(3), None, AccelerationBounds()) is None
+
+
+@pytest.mark.parametrize("metric", ["d1", "d2"])
+def test_screened_starts_reach_the_task_and_are_distinct(metric):
+    problem = example2(metric)
+    nlp = _nlp_of(problem)
+    u = nlp.directions[:, 0]
+    chosen = screened_starts(
+        problem, nlp, _starts(problem, 64, np.random.default_rng(1)), 8, u, problem.target
+    )
+    assert 2 <= len(chosen) <= 8
+    np.testing.assert_array_equal(chosen[0], problem.reference)
+    model, data = problem.robot.model, problem.robot.model.createData()
+    tip = model.getFrameId("tip")
+    values = []
+    for q in chosen[1:]:
+        pin.framesForwardKinematics(model, data, q)
+        assert np.abs(data.oMf[tip].translation[:2] - problem.target).max() <= REACHED
+        assert np.all(q >= problem.lower) and np.all(q <= problem.upper)
+        values.append(objective.objective_value(problem, q))
+    assert values == sorted(values, reverse=True)  # ranked by the metric
+    for i, a in enumerate(chosen):
+        for b in chosen[i + 1 :]:
+            assert np.linalg.norm(a - b) > SEPARATION
+    # the metric the screen ranks by is the problem's, at the projected configuration
+    qs, _, metrics = screen_of(problem, nlp).project(np.array(chosen[1:3]), u, problem.target)
+    for q, m in zip(qs, metrics, strict=True):
+        assert m == pytest.approx(objective.objective_value(problem, q), rel=1e-9)
+
+
+@pytest.mark.parametrize("metric", ["d1", "d2"])
+def test_screened_multistart_is_global_on_example2(metric):
+    """Four screened starts (from 64 samples) find Table 3's optimum in every seed."""
+    problem = example2(metric)
+    best = {"d1": 3.1755, "d2": 1.7778}[metric]
+    for seed in range(8):
+        result = optimize_configuration(problem, starts=4, seed=seed, screen=16)
+        assert result.status == "optimal"
+        assert result.value == pytest.approx(best, abs=1e-4)
+        assert result.starts <= 4
+        recheck(problem, result)
+
+
+def test_screen_is_checked():
+    problem = example2("d1")
+    for bad in (0, 65, 2.5, "4", None):
+        with pytest.raises(ValueError, match="screen"):
+            optimize_configuration(problem, starts=4, screen=bad)
