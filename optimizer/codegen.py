@@ -61,7 +61,9 @@ class CompiledFunction:
     ``outputs = compiled(*inputs)`` returns the same numpy arrays at every call (overwritten):
     copy what must outlive the next call."""
 
-    def __init__(self, f: ca.Function, directory: pathlib.Path, tag: str) -> None:
+    def __init__(
+        self, f: ca.Function, directory: pathlib.Path, tag: str, library: pathlib.Path | None = None
+    ) -> None:
         for i in range(f.n_in()):
             if not f.sparsity_in(i).is_dense():
                 raise BridgeError(f"{f.name()}: input {f.name_in(i)} must be dense")
@@ -72,8 +74,8 @@ class CompiledFunction:
             f.name_in(),
             f.name_out(),
         )
-        self.function = dense
-        self.library = library_path(dense, directory, tag)
+        self.function, self._directory, self._tag = dense, directory, tag
+        self.library = library_path(dense, directory, tag) if library is None else library
         if not self.library.exists():
             compile_library(dense, self.library)
         self._lib = ctypes.CDLL(str(self.library))
@@ -99,6 +101,16 @@ class CompiledFunction:
             self._res[i] = y.ctypes.data_as(_POINTER)
         self._iw_pointer = self._iw.ctypes.data_as(ctypes.POINTER(ctypes.c_longlong))
         self._w_pointer = self._w.ctypes.data_as(_POINTER)
+
+    def clone(self, index: int) -> CompiledFunction:
+        """An independent copy for another thread: the library loaded from a copy of its file (a
+        generated solver keeps static memory, shared by every user of one loaded library)."""
+        copy = self.library.with_name(f"{self.library.stem}.thread{index}.so")
+        if not copy.exists():
+            scratch = copy.with_name(f"{copy.name}.{os.getpid()}.tmp")
+            shutil.copyfile(self.library, scratch)
+            os.replace(scratch, copy)
+        return CompiledFunction(self.function, self._directory, self._tag, library=copy)
 
     def __call__(self, *inputs) -> list[np.ndarray]:
         for buffer, value, shape in zip(self._inputs, inputs, self.shapes_in, strict=True):

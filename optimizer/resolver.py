@@ -20,6 +20,7 @@ its gradient is dropped for that tick."""
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 
 import casadi as ca
@@ -295,12 +296,7 @@ class Resolver:
         iterations taken are in :attr:`iterations`. ``warm=True`` starts from the curvature the
         last converged call ended with (for a path of nearby targets)."""
         p = self.problem
-        if self._converge is None:
-            self._converge = CompiledFunction(
-                self._converge_function(iterations),
-                cache_root() / p.robot.symbolic.key,
-                "resolver_converge",
-            )
+        self._compiled_converge(iterations)
         goal = (p.target if p.target is not None else np.zeros(0)) if target is None else target
         u = self.directions if direction is None else direction
         q = np.asarray(q0, dtype=float)
@@ -322,6 +318,23 @@ class Resolver:
         q = q + self._select.T @ (np.clip(qv, self._lower, self._upper) - qv)
         self._converged_H = H
         return q, float(np.exp(-value.item()))
+
+    def _compiled_converge(self, iterations: int = 200) -> CompiledFunction:
+        if self._converge is None:
+            self._converge = CompiledFunction(
+                self._converge_function(iterations),
+                cache_root() / self.problem.robot.symbolic.key,
+                "resolver_converge",
+            )
+        return self._converge
+
+    def clone(self, index: int) -> Resolver:
+        """A copy for another thread's :meth:`converge` calls (its own loaded library and
+        buffers; the curvature of warm calls is not shared)."""
+        twin = copy.copy(self)
+        twin._converge = self._compiled_converge().clone(index)
+        twin._converged_H = None
+        return twin
 
     def reset(self, q=None) -> None:
         """Forget the Hessian approximation; start the next tick from ``q`` (default the last)."""

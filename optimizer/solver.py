@@ -4,8 +4,10 @@ before it is called optimal."""
 
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Iterator
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pinocchio as pin
@@ -202,6 +204,43 @@ def _check_objective_once(problem: Problem, nlp: ConfigurationNLP, U: np.ndarray
         checked.add(key)
 
 
+#: Threads for the multi-start's local solves (the compiled calls release the GIL), used from
+#: :data:`PARALLEL_FROM` starts on.
+THREADS = min(os.cpu_count() or 1, 8)
+PARALLEL_FROM = 8
+_POOL: list[ThreadPoolExecutor] = []
+
+
+def _converge_all(resolver, chosen: list[np.ndarray], target: np.ndarray, u: np.ndarray):
+    """``(found, iterations)`` of :meth:`Resolver.converge` from each start, in order; the starts
+    are shared out among :data:`THREADS` threads, each with its own copy of the compiled SQP."""
+    goal = target if target.size else None
+
+    def run(solver, indices):
+        out = []
+        for i in indices:
+            found = solver.converge(chosen[i], goal, u)
+            out.append((i, found, solver.iterations))
+        return out
+
+    if THREADS < 2 or len(chosen) < PARALLEL_FROM:
+        return [(found, n) for _, found, n in run(resolver, range(len(chosen)))]
+    twins = resolver.nlp.__dict__.setdefault("resolver_twins", [])
+    while len(twins) < THREADS - 1:
+        twins.append(resolver.clone(len(twins) + 1))
+    if not _POOL:
+        _POOL.append(ThreadPoolExecutor(THREADS - 1, thread_name_prefix="dynmanip-start"))
+    solvers = [resolver, *twins]
+    shares = [range(k, len(chosen), THREADS) for k in range(THREADS)]
+    pending = [
+        _POOL[0].submit(run, s, share) for s, share in zip(solvers[1:], shares[1:], strict=True)
+    ]
+    results = run(resolver, shares[0])
+    for job in pending:
+        results += job.result()
+    return [(found, n) for _, found, n in sorted(results, key=lambda r: r[0])]
+
+
 def _sqp_candidates(problem, starts, rng, target, U, screen):
     """Local optima by the compiled SQP from each start: ``(candidates, warnings, iterations,
     solves)``. With ``screen > 1`` the starts are the best of ``screen × starts`` samples
@@ -213,9 +252,8 @@ def _sqp_candidates(problem, starts, rng, target, U, screen):
         chosen = screened_starts(problem, resolver.nlp, drawn, starts, U[:, 0], target)
     else:
         chosen = list(_starts(problem, starts, rng))
-    for i, q_start in enumerate(chosen):
-        found = resolver.converge(q_start, target if target.size else None, U[:, 0])
-        iterations += resolver.iterations
+    for i, (found, taken) in enumerate(_converge_all(resolver, chosen, target, U[:, 0])):
+        iterations += taken
         if found is None:
             warnings.append(_warning(i, "SQP did not converge"))
         elif resolver.nlp.n_branch and max(residuals(problem, found[0], target).values()) > 1e-7:

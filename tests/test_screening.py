@@ -139,3 +139,22 @@ def test_screen_is_checked():
     for bad in (0, 65, 2.5, "4", None):
         with pytest.raises(ValueError, match="screen"):
             optimize_configuration(problem, starts=4, screen=bad)
+
+
+def test_parallel_starts_give_the_sequential_answer(monkeypatch):
+    """The starts shared out among threads (each with its own copy of the compiled SQP) give the
+    same optima, in the same order, as one thread."""
+    import optimizer.solver as solver
+
+    problem = panda_problem()
+    monkeypatch.setattr(solver, "THREADS", 1)
+    one = optimize_configuration(problem, starts=12, seed=3)
+    monkeypatch.setattr(solver, "THREADS", 2)
+    two = optimize_configuration(problem, starts=12, seed=3)
+    assert one.status == two.status == "optimal"
+    np.testing.assert_array_equal(one.q, two.q)
+    assert [o.value for o in one.optima] == [o.value for o in two.optima]
+    assert one.converged == two.converged and one.iterations == two.iterations
+    recheck(problem, two)
+    twins = problem.nlp.resolver_twins
+    assert len(twins) == 1 and twins[0]._converge.library != problem.nlp.resolver._converge.library
