@@ -7,6 +7,7 @@
 - Panda hand problem: hits of the best known optimum (169.764) over the seeds, and wall time, for
   the default multi-start (32 SQP starts) against 16 IPOPT starts (the previous default).
 - Converged warm tracking step, Panda (hand 0.3 m along y) and the planar RRR: SQP against IPOPT.
+- Solo12 and Talos problems (CoM, feet held): build and solve times.
 
     python benchmarks/multistart.py [--seeds 20]
 """
@@ -22,7 +23,7 @@ from scipy.optimize import minimize
 
 from optimizer import optimize_configuration, track
 from optimizer.solver import _starts
-from problems.optimization import example2, panda_problem
+from problems.optimization import example2, panda_problem, solo12_problem, talos_problem
 
 GLOBAL = {"d1": 3.1755, "d2": 1.7778}
 PANDA_BEST = 169.764
@@ -76,6 +77,7 @@ def timed(call, *args, **kwargs):
 
 RUNS = {
     "sqp16": lambda p, metric, seed: optimize_configuration(p, 16, seed).value,
+    "sqp16raw": lambda p, metric, seed: optimize_configuration(p, 16, seed, screen=1).value,
     "sqp32": lambda p, metric, seed: optimize_configuration(p, 32, seed).value,
     "ipopt16": lambda p, metric, seed: optimize_configuration(p, 16, seed, method="ipopt").value,
     "slsqp16": lambda p, metric, seed: slsqp_multistart(
@@ -90,7 +92,7 @@ def example2_rows(seeds: int) -> None:
         problem = example2(metric)
         optimize_configuration(problem, starts=2)  # build and compile once, outside the timing
         optimize_configuration(problem, starts=2, method="ipopt")
-        rows = {"sqp16": [], "sqp32": [], "ipopt16": [], "slsqp16": []}
+        rows = {"sqp16": [], "sqp16raw": [], "sqp32": [], "ipopt16": [], "slsqp16": []}
         hits = dict.fromkeys(rows, 0)
         for seed in range(seeds):
             for name, run in RUNS.items():
@@ -114,7 +116,9 @@ def panda_rows(seeds: int) -> None:
     optimize_configuration(problem, starts=2)
     optimize_configuration(problem, starts=2, method="ipopt")
     for label, kwargs in (
-        ("SQP, 32 starts (default)", {}),
+        ("SQP, 32 screened starts (default)", {}),
+        ("SQP, 16 screened starts", {"starts": 16}),
+        ("SQP, 32 raw starts (screen=1)", {"screen": 1}),
         ("IPOPT, 16 starts", {"starts": 16, "method": "ipopt"}),
     ):
         times, hits = [], 0
@@ -123,6 +127,22 @@ def panda_rows(seeds: int) -> None:
             times.append(seconds)
             hits += result.value > PANDA_BEST - 1e-3
         print(f"Panda, {label}: best known {hits}/{seeds} seeds, {np.median(times) * 1e3:.0f} ms")
+
+
+def legged_rows() -> None:
+    """Solo12 and Talos (CoM, feet held): the first call (NLP build and C compilation, cached on
+    disk afterwards) and the solves after it."""
+    for name, make in (("Solo12", solo12_problem), ("Talos", talos_problem)):
+        t0 = time.perf_counter()
+        problem = make()
+        result, first = timed(optimize_configuration, problem, starts=2)
+        print(f"{name}: problem {time.perf_counter() - t0 - first:.1f} s, first call {first:.1f} s")
+        for starts in (8, 16):
+            result, seconds = timed(optimize_configuration, problem, starts=starts, seed=1)
+            print(
+                f"  {starts} starts: {seconds:.2f} s, {result.status}, d {result.value:.4g}, "
+                f"{result.converged} of {result.starts} converged"
+            )
 
 
 def tracking_rows() -> None:
@@ -150,6 +170,7 @@ def main() -> None:
     example2_rows(args.seeds)
     panda_rows(args.seeds)
     tracking_rows()
+    legged_rows()
 
 
 if __name__ == "__main__":

@@ -1,5 +1,6 @@
-"""The ``dynmanip`` command line: ``robots``, ``metrics``, ``optimize``, ``track``, ``sweep`` and
-``reproduce``. Results go to standard output as JSON; errors to standard error.
+"""The ``dynmanip`` command line: ``robots``, ``metrics``, ``optimize``, ``track``, ``view``,
+``sweep``, ``reproduce``, ``schema`` and ``serve``. Results go to standard output as JSON; errors
+to standard error.
 
 Exit codes: 0 success, 1 a library error (bad input: the message says what to fix), 2 a usage
 error, 3 an optimisation that found no feasible optimum (the JSON still says why), 4 an internal
@@ -27,6 +28,7 @@ from .commands import (
     cmd_track,
 )
 from .exceptions import DynmanipError
+from .view import cmd_view
 
 __all__ = ["EXIT_ERROR", "EXIT_INTERNAL", "EXIT_NO_SOLUTION", "EXIT_USAGE", "main", "parser"]
 
@@ -93,13 +95,14 @@ def parser() -> argparse.ArgumentParser:
     for name, helptext, run in (
         ("optimize", "optimise a configuration", cmd_optimize),
         ("track", "optimise along a line of task targets", cmd_track),
+        ("view", "a 3-D view in the browser of a problem, a result or a path", cmd_view),
     ):
         p = sub.add_parser(name, help=helptext)
         p.add_argument(
             "problem",
             nargs="?",
             help="a problem file (.json/.toml) or a ready problem: example2_d1, example2_d2, "
-            "panda, solo12; or build one with --robot, --point, --direction [--target]",
+            "panda, solo12, talos; or build one with --robot, --point, --direction [--target]",
         )
         p.add_argument("--robot", help="a ready or example-robot-data robot")
         _urdf_flags(p)
@@ -109,8 +112,14 @@ def parser() -> argparse.ArgumentParser:
         _numbers(p, "--target", "hold the point here")
         _numbers(p, "--q", "reference (first start)")
         _weighting_flags(p)
-        p.add_argument("--starts", type=int, default=16, help="1 to 1000 (default 16)")
         p.set_defaults(run=run)
+        if name == "view":
+            p.add_argument("--result", help="JSON printed by dynmanip optimize or track")
+            p.add_argument("--host", default="127.0.0.1", help="loopback only (default 127.0.0.1)")
+            p.add_argument("--port", type=int, default=8080, help="default 8080")
+            p.add_argument("--png", help="write the picture here instead (.png/.svg/.pdf)")
+            continue
+        p.add_argument("--starts", type=int, default=16, help="1 to 1000 (default 16)")
         if name == "optimize":
             p.add_argument("--seed", type=int, default=0)
             p.add_argument(

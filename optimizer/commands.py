@@ -11,6 +11,7 @@ import pathlib
 import numpy as np
 
 from .exceptions import DynmanipError
+from .pictures import plot_result
 
 EXIT_ERROR, EXIT_USAGE, EXIT_NO_SOLUTION, EXIT_INTERNAL = 1, 2, 3, 4
 PICTURES = (".png", ".svg", ".pdf")
@@ -211,37 +212,6 @@ def _problem(args):
     return Problem.load(args.problem, load_robot)
 
 
-def _plot_result(problem, q, path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from .ellipsoid import ellipsoid, state
-    from .plotting import draw_direction, draw_ellipse, draw_robot
-
-    # The drawing plane: the two translational task axes the first direction uses most.
-    translational = [a for a in problem.point.axes if a in "xyz"] or ["x", "y"]
-    if len(translational) > 2 and problem.objective.directions:
-        u = dict(zip(problem.point.axes, problem.objective.directions[0], strict=True))
-        translational = sorted(sorted(translational, key=lambda a: -abs(u[a]))[:2])
-    axes = "".join(translational[:2])
-    fig, (left, right) = plt.subplots(1, 2, figsize=(9, 4.5))
-    e = ellipsoid(state(problem.robot, problem.point, q), problem.weighting)
-    rows = [problem.point.axes.index(a) for a in axes]
-    draw_ellipse(left, e.project(rows), color="k")
-    for u in problem.objective.directions:  # an arrow of length d (eq 33) along each direction
-        draw_direction(left, e.center[rows], np.array(u)[rows], e.length(u), color="tab:blue")
-    left.set_aspect("equal")
-    left.set_title("ellipsoid (task-acceleration space)")
-    marker = problem.point.frame if problem.point.frame != "com" else None
-    draw_robot(right, problem.robot, q, axes=axes, marker=marker)
-    right.set_title(f"optimal configuration ({axes} plane)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-
-
 def _plot_plane(problem) -> str:
     """The plane ``--png`` draws in, or an error before any solving."""
     translational = [a for a in problem.point.axes if a in "xyz"]
@@ -263,7 +233,7 @@ def cmd_optimize(args) -> int:
     _print(result.to_dict())
     if png is not None and result.success:
         try:
-            _plot_result(problem, result.q, png)
+            plot_result(problem, result.q, png)
         except OSError as error:
             raise DynmanipError(f"--png: cannot write {str(png)!r}: {error.strerror}") from None
     return 0 if result.success else EXIT_NO_SOLUTION

@@ -90,3 +90,35 @@ def draw_robot(ax, robot: Robot, q: Sequence[float], axes: str = "xy", marker=No
         ax.plot(p[0], p[1], "x", color="k", ms=7, zorder=4)
         ax.plot(p[0], p[1], "o", mfc="none", mec="k", ms=9, zorder=4)
     ax.set_aspect("equal")
+
+
+def draw_scene(ax, scene) -> None:
+    """A :class:`~optimizer.scene.Scene` on a matplotlib 3-D axis: the robot's skeleton, the
+    ellipsoid's surface, the polytope's edges and the direction arrow, with equal axes."""
+    for a, b in scene.segments:
+        ax.plot(*np.stack([a, b]).T, color="k", lw=2.5, solid_capstyle="round")
+    joints = scene.segments.reshape(-1, 3)
+    ax.scatter(*joints.T, s=14, color="white", edgecolors="k", depthshade=False, zorder=3)
+    v, f = scene.ellipsoid_vertices, scene.ellipsoid_faces
+    ax.plot_trisurf(*v.T, triangles=f, color="tab:orange", alpha=0.35, linewidth=0, shade=True)
+    if scene.polytope_vertices is not None:
+        pv, pf = scene.polytope_vertices, scene.polytope_faces
+        edges = {tuple(sorted((t[i], t[(i + 1) % 3]))) for t in pf for i in range(3)}
+        for i, j in edges:
+            ax.plot(*pv[[i, j]].T, color="tab:blue", lw=0.6, alpha=0.6)
+    if scene.arrow is not None:
+        start, end = scene.arrow
+        ax.quiver(*start, *(end - start), color="tab:red", lw=2, arrow_length_ratio=0.15)
+    ax.scatter(*scene.point, s=40, color="tab:red", marker="x", depthshade=False)
+    points = np.vstack(
+        [joints, v] + ([scene.polytope_vertices] if scene.polytope_vertices is not None else [])
+    )
+    low, high = points.min(axis=0), points.max(axis=0)
+    middle, half = (low + high) / 2, max((high - low).max() / 2, 1e-3)
+    ax.set_xlim(middle[0] - half, middle[0] + half)
+    ax.set_ylim(middle[1] - half, middle[1] + half)
+    ax.set_zlim(middle[2] - half, middle[2] + half)
+    ax.set_box_aspect((1, 1, 1))
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_zlabel("z (m)")

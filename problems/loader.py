@@ -64,3 +64,23 @@ def load_robot(entry: str | RobotDoc) -> Robot:
             "example-robot-data's (dynmanip robots --all), or 'urdf' text"
         )
     return Robot(model, torque_limits=entry.torque_limits, contacts=contacts, name=name)
+
+
+def visual_model_of(robot: Robot) -> pin.GeometryModel | None:
+    """The meshes of an example-robot-data robot, matched to ``robot``'s joints (a ready robot may
+    lock some, e.g. the Panda's fingers), or ``None`` (another robot: the view draws its skeleton).
+    Only example-robot-data's own mesh files are read."""
+    if robot.name not in example_robot_names():
+        return None
+    import example_robot_data
+
+    try:
+        wrapper = example_robot_data.load(robot.name)
+    except (ImportError, ValueError, RuntimeError):
+        return None
+    model, visual = wrapper.model, wrapper.visual_model
+    names = set(robot.model.names)
+    locked = [model.getJointId(n) for n in model.names[1:] if n not in names]
+    if locked:
+        model, visual = pin.buildReducedModel(model, visual, locked, pin.neutral(model))
+    return visual if list(model.names) == list(robot.model.names) else None

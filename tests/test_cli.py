@@ -181,13 +181,33 @@ def test_optimize_from_flags(capsys):
     assert code == EXIT_ERROR and "--direction" in err
 
 
-def test_plot_of_a_spatial_robot_projects_to_a_plane(tmp_path):
-    from optimizer.commands import _plot_result
-    from problems.optimization import PANDA_READY, panda_problem
+def test_plots_of_planar_and_spatial_points(tmp_path):
+    """A planar task is drawn in its plane (2 panels); a spatial point in 3-D (one 3-D axis)."""
+    import matplotlib
 
-    path = tmp_path / "panda.png"
-    _plot_result(panda_problem(), PANDA_READY, path)
-    assert path.read_bytes()[:4] == b"\x89PNG" and path.stat().st_size > 10_000
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from optimizer.pictures import plot_result
+    from problems.optimization import PANDA_READY, example2, panda_problem
+
+    made = []
+    original = plt.Figure.savefig
+
+    def keep(fig, *args, **kwargs):
+        made.append([ax.name for ax in fig.axes])
+        return original(fig, *args, **kwargs)
+
+    plt.Figure.savefig = keep
+    try:
+        plot_result(example2("d1"), [2.3, -0.9, -1.5], tmp_path / "rrr.png")
+        plot_result(panda_problem(), PANDA_READY, tmp_path / "panda.png")
+    finally:
+        plt.Figure.savefig = original
+    assert made == [["rectilinear", "rectilinear"], ["3d"]]
+    for name in ("rrr.png", "panda.png"):
+        path = tmp_path / name
+        assert path.read_bytes()[:4] == b"\x89PNG" and path.stat().st_size > 10_000
 
 
 SCHEMA_KEYS = [

@@ -1,0 +1,161 @@
+"""``dynmanip view`` in a real browser (headless Chromium), the scene's geometry, and the 3-D
+picture of ``--png``."""
+
+import json
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+from browser import Browser, free_port
+from matplotlib.image import imread
+
+from optimizer.scene import build_scene
+from problems.optimization import PANDA_READY, example2, panda_problem
+
+NODES = ("dynmanip-robot", "dynmanip-ellipsoid", "dynmanip-polytope", "dynmanip-direction")
+DYNMANIP = [sys.executable, "-m", "optimizer.cli"]
+
+
+def _start_view(*args):
+    """``dynmanip view ARGS`` on a free loopback port, once it says where it listens."""
+    port = free_port()
+    process = subprocess.Popen(
+        [*DYNMANIP, "view", *args, "--port", str(port)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.time() + 120
+    for line in process.stderr:
+        if "dynmanip view: http://" in line:
+            return process, f"http://127.0.0.1:{port}"
+        if time.time() > deadline:
+            break
+    process.kill()
+    raise AssertionError(f"the view did not start (exit {process.wait()})")
+
+
+def _pixels(path):
+    """The 3-D canvas part of a screenshot (right of the browser's notice, left of the panel)."""
+    image = imread(path)[:, :, :3]
+    return image[:, 320:840]
+
+
+def test_the_view_in_a_real_browser(tmp_path):
+    process, url = _start_view("panda")
+    try:
+        with Browser() as browser:
+            browser.open(url)
+            text = browser.wait_for_text(NODES)
+            for node in NODES:
+                assert node in text, f"the browser's scene tree has no {node}"
+            assert "d along the arrow" in text and "m/s²" in text and "scale: 1 m drawn" in text
+            time.sleep(3)  # let software WebGL draw the meshes
+            shot = tmp_path / "view.png"
+            browser.screenshot(shot)
+    finally:
+        process.terminate()
+        process.wait(10)
+    print(f"screenshot: {shot}")
+    pixels = _pixels(shot)
+    drawn = np.any(pixels < 0.92, axis=2).mean()  # not the white background
+    orange = (pixels[..., 0] > 0.8) & (pixels[..., 1] > 0.45) & (pixels[..., 1] < 0.8)
+    orange &= pixels[..., 2] < 0.6
+    assert drawn > 0.01, f"the scene looks blank ({drawn:.2%} of the canvas drawn)"
+    assert orange.mean() > 0.002, "no ellipsoid (orange) in the screenshot"
+
+
+def test_a_tracked_path_steps_with_the_slider(tmp_path):
+    path = tmp_path / "path.json"
+    track = subprocess.run(
+        [*DYNMANIP, "track", "example2_d1", "--end", "0.6", "1.3", "--steps", "4"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    path.write_text(track.stdout)
+    steps = json.loads(track.stdout)
+    process, url = _start_view("example2_d1", "--result", str(path))
+    try:
+        with Browser() as browser:
+            browser.open(url)
+            text = browser.wait_for_text([*NODES, "step 1 of 4"])
+            assert all(node in text for node in NODES) and "step 1 of 4" in text
+            assert browser.evaluate("document.querySelectorAll('[role=slider]').length") >= 1
+            browser.evaluate("document.querySelector('[role=slider]').focus()")
+            for kind in ("keyDown", "keyUp"):
+                browser.call(
+                    "Input.dispatchKeyEvent",
+                    type=kind,
+                    key="ArrowRight",
+                    code="ArrowRight",
+                    windowsVirtualKeyCode=39,
+                )
+            text = browser.wait_for_text(["step 2 of 4"], timeout=20)
+            assert "step 2 of 4" in text  # the server redrew the scene at the path's next step
+    finally:
+        process.terminate()
+        process.wait(10)
+    assert len(steps) == 4 and all(s["q"] is not None for s in steps)
+
+
+def test_the_scene_geometry():
+    """The drawn ellipsoid is eq 31's at the point, scaled; the arrow ends on it (length d)."""
+    problem = panda_problem()
+    u = np.array([0.0, 0.0, 1.0])
+    scene = build_scene(problem.robot, problem.point, PANDA_READY, problem.weighting, u)
+    from optimizer import dynamic_manipulability
+
+    e = dynamic_manipulability(problem.robot, problem.point, PANDA_READY)
+    local = (scene.ellipsoid_vertices - scene.point) / scene.scale - e.center
+    quadric = np.einsum("ij,jk,ik->i", local, np.linalg.inv(e.A), local)
+    np.testing.assert_allclose(quadric, 1.0, rtol=1e-9)
+    tip = (scene.arrow[1] - scene.point) / scene.scale - e.center
+    np.testing.assert_allclose(tip, e.length(u) * u, atol=1e-9 * e.length(u))
+    assert scene.length == pytest.approx(e.length(u), rel=1e-12)
+    assert np.max(np.abs(scene.ellipsoid_vertices - scene.point)) < 1.0  # a visible size
+    polytope = (scene.polytope_vertices - scene.point) / scene.scale
+    assert e.contains(polytope, tolerance=1e-9).all()  # eq 18's ellipsoid holds the polytope
+    planar = example2("d1")
+    flat = build_scene(planar.robot, planar.point, [2.3, -0.9, -1.5], planar.weighting, [1, 0])
+    assert np.all(flat.ellipsoid_vertices[:, 2] == 0) and flat.segments.shape == (3, 2, 3)
+
+
+def test_spatial_png_is_a_3d_picture(tmp_path):
+    out = tmp_path / "panda.png"
+    done = subprocess.run([*DYNMANIP, "view", "panda", "--png", str(out)], capture_output=True)
+    assert done.returncode == 0, done.stderr
+    image = imread(out)[:, :, :3]
+    orange = (image[..., 0] > 0.8) & (image[..., 1] > 0.5) & (image[..., 2] < 0.6)
+    assert orange.mean() > 0.005  # the ellipsoid's surface is drawn
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["panda", "--host", "0.0.0.0"], "--host"),
+        (["panda", "--result", "missing.json"], "--result"),
+        (["panda", "--png", "out.txt"], "--png"),
+        (["panda", "--q", *["0"] * 7, "--result", "r.json"], "--q and --result"),
+        (["panda", "--q", "0", "0"], "--q"),
+    ],
+)
+def test_bad_view_input(args, message, tmp_path):
+    done = subprocess.run(
+        [*DYNMANIP, "view", *args], capture_output=True, text=True, cwd=tmp_path, timeout=120
+    )
+    assert done.returncode == 1 and message in done.stderr, done.stderr
+
+
+def test_a_result_that_is_not_a_result(tmp_path):
+    bad = tmp_path / "bad.json"
+    for content in ('{"value": 1}', "[]", "not json", '{"q": [1, 2]}'):
+        bad.write_text(content)
+        done = subprocess.run(
+            [*DYNMANIP, "view", "panda", "--result", str(bad)], capture_output=True, text=True
+        )
+        assert done.returncode == 1 and "--result" in done.stderr, (content, done.stderr)
+    assert os.path.exists(bad)
