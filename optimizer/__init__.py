@@ -31,6 +31,7 @@ from .problem import Objective, Problem
 from .resolver import Resolver, Tick
 from .result import LocalOptimum, Result
 from .robot import COM, Contact, PointOfInterest, Robot
+from .scene import Scene, build_scene
 from .schema import ProblemDoc, SweepDoc, json_schema
 from .solver import optimize_configuration
 from .tracking import track
@@ -68,6 +69,7 @@ __all__ = [
     "Resolver",
     "Result",
     "Robot",
+    "Scene",
     "SchemaError",
     "SingularError",
     "State",
@@ -82,6 +84,7 @@ __all__ = [
     "WeightingError",
     "acceleration_polytope",
     "build_count",
+    "build_scene",
     "dynamic_manipulability",
     "ellipsoid",
     "identity_weighting",

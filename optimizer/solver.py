@@ -1,6 +1,8 @@
-"""``optimize_configuration`` and ``track``: the problem's NLP (:mod:`optimizer.nlp`) solved by
-IPOPT from several starts, each result checked independently (:mod:`optimizer.verification`)
-before it is called optimal."""
+"""``optimize_configuration``: the multi-start. Samples screened onto the task
+(:mod:`optimizer.screening`), the compiled SQP (:meth:`~optimizer.resolver.Resolver.converge`)
+from the best distinct ones, shared among the cores, IPOPT on the problem's NLP
+(:mod:`optimizer.nlp`) as the fallback; the best optimum checked independently
+(:mod:`optimizer.verification`) before it is called optimal."""
 
 from __future__ import annotations
 
