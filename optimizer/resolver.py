@@ -45,6 +45,8 @@ MIN_CURVATURE, MAX_CURVATURE = 1e-4, 1e8
 #: well-posed task), and the small curvature that keeps the QP strictly convex in the slacks.
 PENALTY = 1e3
 SLACK_CURVATURE = 0.1
+#: A converge call gives up once its step is below this while the task is still relaxed.
+STUCK_STEP = 1e-8
 
 
 @dataclass(frozen=True)
@@ -276,9 +278,13 @@ class Resolver:
             count = count + more
             current = step_or_stay(more, *current, u, goal, step, 1.0 if k == 0 else 0.0)
             moved = ca.mmax(ca.fabs(current[3]))
-            done = ca.logic_and(
+            converged = ca.logic_and(
                 ca.logic_and(moved <= 1e-10, current[6] <= 1e-10), current[7] <= 1e-9
             )
+            # Stuck: a standstill with the task still relaxed (a point where the ℓ1 penalty is
+            # stationary, the task out of reach from here): no later iteration changes that.
+            stuck = ca.logic_and(moved <= STUCK_STEP, current[7] > 1e-9)
+            done = ca.logic_or(converged, stuck)
         x, value, task, slack = current[0], current[5], current[6], current[7]
         moved = ca.mmax(ca.fabs(current[3]))
         return ca.Function(
@@ -292,8 +298,9 @@ class Resolver:
     def converge(self, q0, target=None, direction=None, iterations: int = 200, warm: bool = False):
         """SQP at a fixed target from ``q0`` to convergence, at most ``iterations`` in one
         compiled call: ``(q, metric)`` once the last step and the task residual are below 1e-10
-        (the metric at the configuration before that last, negligible step), or ``None``. The
-        iterations taken are in :attr:`iterations`. ``warm=True`` starts from the curvature the
+        (the metric at the configuration before that last, negligible step), or ``None`` (not
+        converged in ``iterations``, or stuck where the task is out of reach: the call stops
+        early then). The iterations taken are in :attr:`iterations`. ``warm=True`` starts from the curvature the
         last converged call ended with (for a path of nearby targets)."""
         p = self.problem
         self._compiled_converge(iterations)
