@@ -165,7 +165,9 @@ def cmd_metrics(args) -> int:
 _FLAGS = ("robot", "urdf", "point", "axes", "direction", "target", "q", "weighting", "norm")
 
 
-def _problem(args):
+def _problem(args, direction_required: bool = True):
+    """The problem a command works on: a file, a ready problem's name, or one built from flags
+    (without ``--direction`` when not required: the volume objective, no arrow to draw)."""
     from problems import load_robot
     from problems.optimization import PROBLEMS
 
@@ -175,7 +177,7 @@ def _problem(args):
         if (
             (args.robot is None and args.urdf is None)
             or args.point is None
-            or (args.direction is None)
+            or (args.direction is None and direction_required)
         ):
             raise DynmanipError(
                 "give a problem file or name, or --robot (or --urdf), --point and --direction"
@@ -185,7 +187,11 @@ def _problem(args):
             "robot": entry if isinstance(entry, str) else entry.model_dump(exclude_none=True),
             "point": {"frame": args.point, "axes": args.axes or "xyz"},
             "weighting": _weighting_document(args),
-            "objective": {"type": "length", "directions": [args.direction]},
+            "objective": (
+                {"type": "volume"}
+                if args.direction is None
+                else {"type": "length", "directions": [args.direction]}
+            ),
         }
         if args.q is not None:
             document["reference"] = args.q

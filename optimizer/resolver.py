@@ -300,8 +300,8 @@ class Resolver:
         compiled call: ``(q, metric)`` once the last step and the task residual are below 1e-10
         (the metric at the configuration before that last, negligible step), or ``None`` (not
         converged in ``iterations``, or stuck where the task is out of reach: the call stops
-        early then). The iterations taken are in :attr:`iterations`. ``warm=True`` starts from the curvature the
-        last converged call ended with (for a path of nearby targets)."""
+        early then). The iterations taken are in :attr:`iterations`. ``warm=True`` starts from
+        the curvature the last converged call ended with (for a path of nearby targets)."""
         p = self.problem
         self._compiled_converge(iterations)
         goal = (p.target if p.target is not None else np.zeros(0)) if target is None else target

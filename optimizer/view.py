@@ -222,7 +222,7 @@ def cmd_view(args) -> int:
         shown, args.q = args.q, None
         if args.result is not None:
             raise DynmanipError("--q and --result: give one configuration source, not both")
-    problem = _problem(args)
+    problem = _problem(args, direction_required=False)
     configurations = _configurations(problem, args.result)
     if shown is not None:
         configurations = [problem.robot.check_configuration(shown, field="--q")[0]]

@@ -124,6 +124,24 @@ def test_the_scene_geometry():
     assert np.all(flat.ellipsoid_vertices[:, 2] == 0) and flat.segments.shape == (3, 2, 3)
 
 
+def test_a_configuration_from_flags_without_a_direction(tmp_path):
+    """--robot/--point/--q: the robot at q with its ellipsoid, no arrow (no direction given)."""
+    out = tmp_path / "ur5.png"
+    q = ["0.3", "-1.2", "1.4", "-0.4", "1.2", "0.0"]
+    done = subprocess.run(
+        [*DYNMANIP, "view", "--robot", "ur5", "--point", "tool0", "--q", *q, "--png", str(out)],
+        capture_output=True,
+        text=True,
+    )
+    assert done.returncode == 0, done.stderr
+    assert out.read_bytes()[:4] == b"\x89PNG"
+    from problems import ur5
+
+    robot = ur5()
+    scene = build_scene(robot, robot.point("tool0"), [float(x) for x in q])
+    assert scene.arrow is None and scene.length is None
+
+
 def test_spatial_png_is_a_3d_picture(tmp_path):
     out = tmp_path / "panda.png"
     done = subprocess.run([*DYNMANIP, "view", "panda", "--png", str(out)], capture_output=True)
