@@ -96,6 +96,15 @@ def unprocessable(message: str) -> list[dict]:
     return [{"loc": loc, "msg": message, "type": "value_error"}]
 
 
+def document_parameters(doc: ProblemDoc) -> tuple[list[float] | None, np.ndarray | None]:
+    """The parameters a document holds beside its structure: the position target and the
+    directions (as columns). A cached problem of the same structure was built with another
+    document's, so every solve passes these explicitly."""
+    target = None if doc.position is None else list(doc.position.target)
+    directions = doc.objective.directions
+    return target, (np.array(directions, dtype=float).T if directions else None)
+
+
 def structure_key(doc: ProblemDoc) -> str:
     """A problem's structure: its document without the target and the direction values."""
     data = doc.model_dump()
@@ -245,10 +254,13 @@ def create_app(
 
         def run():
             p, lock = problem(body.problem)  # in the worker thread: building takes a while
+            target, directions = document_parameters(body.problem)
+            target = target if body.target is None else body.target
+            if body.directions is not None:
+                directions = np.array(body.directions).T
             with lock:
-                directions = None if body.directions is None else np.array(body.directions).T
                 out = optimize_configuration(
-                    p, body.starts, body.seed, body.target, directions, screen=body.screen
+                    p, body.starts, body.seed, target, directions, screen=body.screen
                 )
             statuses.labels(status=out.status.split(":")[0]).inc()
             return out.to_dict()
@@ -261,8 +273,15 @@ def create_app(
 
         def run():
             p, lock = problem(body.problem)
+            target, directions = document_parameters(body.problem)
+            targets, steps = body.targets, body.directions
+            if targets is None and target is not None and steps is not None:
+                targets = [target] * len(steps)  # the document's target, held along the path
+            if steps is None and targets is not None and directions is not None:
+                if directions.shape[1] == 1:  # the document's direction at every step
+                    steps = [directions[:, 0].tolist()] * len(targets)
             with lock:
-                path = track(p, body.targets, body.directions, starts=body.starts)
+                path = track(p, targets, steps, starts=body.starts)
             for r in path:
                 statuses.labels(status=r.status.split(":")[0]).inc()
             return [r.to_dict() for r in path]
@@ -291,10 +310,14 @@ def create_app(
                 return Resolver(p, velocity_limits=start.velocity_limits, dt=start.dt)
 
             resolver = await asyncio.to_thread(build)
+            target, directions = document_parameters(start.problem)
+            if directions is not None and directions.shape[1] == 1:
+                resolver.directions = directions[:, 0] / np.linalg.norm(directions[:, 0])
             await socket.send_json({"ready": True, "q": resolver.q.tolist()})
             while True:
                 tick = ResolveTick.model_validate(await socket.receive_json())
-                out = resolver.step(tick.target, tick.q, tick.direction)
+                goal = target if tick.target is None else tick.target
+                out = resolver.step(goal, tick.q, tick.direction)
                 answer = TickOut(
                     q=out.q.tolist(), value=out.value, task_error=out.task_error, status=out.status
                 )
@@ -318,4 +341,4 @@ def app_from_environment() -> FastAPI:
     return create_app(token=token or None, timeout=timeout, max_inflight=inflight)
 
 
-__all__ = ["app_from_environment", "create_app", "structure_key"]
+__all__ = ["app_from_environment", "create_app", "document_parameters", "structure_key"]

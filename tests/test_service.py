@@ -375,3 +375,34 @@ def test_any_robot_by_name_or_inline_urdf(server):
         r = httpx.post(url + "/v1/optimize", json={"problem": {**document, "robot": {
             "urdf": "<robot name='x'><link"}}}, timeout=60)  # fmt: skip
         assert r.status_code == 422 and "urdf" in r.text
+
+
+def test_documents_of_one_structure_keep_their_own_target_and_direction(server):
+    """Two documents that differ only in the target (or the direction) share one cached solver,
+    and each is solved for its own: the tip ends at each document's target."""
+    import pinocchio as pin
+
+    url, _ = server
+    model = example2("d1").robot.model
+    data, tip = model.createData(), model.getFrameId("tip")
+    targets = ([0.5, 1.5], [0.9, 1.1], [-0.6, 1.4])
+    for _ in range(2):  # twice round: each worker meets every document after the first
+        for target in targets:
+            document = example2("d1").reach(target).to_dict()
+            answer = httpx.post(url + "/v1/optimize", json={"problem": document, "starts": 4})
+            assert answer.status_code == 200, answer.text
+            q = np.array(answer.json()["q"])
+            pin.framesForwardKinematics(model, data, q)
+            np.testing.assert_allclose(data.oMf[tip].translation[:2], target, atol=1e-8)
+    other = example2("d1").reach([0.9, 1.1]).to_dict()
+    body = {"problem": other, "directions": [[1.0, 0.0], [0.0, 1.0]], "starts": 4}
+    path = httpx.post(url + "/v1/track", json=body, timeout=60).json()
+    for step in path:  # the document's target held while the direction turns
+        pin.framesForwardKinematics(model, data, np.array(step["q"]))
+        np.testing.assert_allclose(data.oMf[tip].translation[:2], [0.9, 1.1], atol=1e-8)
+    turned = example2("d1").maximize_length([0.0, 1.0]).to_dict()
+    best = httpx.post(url + "/v1/optimize", json={"problem": turned, "starts": 8}).json()
+    local = example2("d1").maximize_length([0.0, 1.0])
+    from optimizer import optimize_configuration
+
+    assert best["value"] == pytest.approx(optimize_configuration(local, 8).value, rel=1e-9)
