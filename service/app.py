@@ -154,25 +154,45 @@ def create_app(
 
         return problems.get(structure_key(doc), build)
 
-    def authorised(request: Request) -> None:
+    async def authorised(request: Request) -> None:  # async: no thread hop per request
         if token is None:
             return
         given = request.headers.get("authorization", "")
         if not hmac.compare_digest(given.encode(), f"Bearer {token}".encode()):
             raise HTTPException(401, "give Authorization: Bearer <token>")
 
-    @app.middleware("http")
-    async def observe(request: Request, call_next):
-        length = request.headers.get("content-length")
-        if length is not None and (not length.isdigit() or int(length) > MAX_BODY_BYTES):
-            return JSONResponse({"detail": f"the body exceeds {MAX_BODY_BYTES} bytes"}, 413)
-        t0 = time.perf_counter()
-        response = await call_next(request)
-        route = request.scope.get("route")
-        path = route.path if route is not None else "other"
-        latency.labels(path=path).observe(time.perf_counter() - t0)
-        requests.labels(path=path, code=str(response.status_code)).inc()
-        return response
+    class Observe:
+        """The body-size limit, and latency and counts per route: a plain ASGI layer (Starlette's
+        ``BaseHTTPMiddleware`` costs a task and a stream per request)."""
+
+        def __init__(self, inner) -> None:
+            self.inner = inner
+
+        async def __call__(self, scope, receive, send) -> None:
+            if scope["type"] != "http":
+                await self.inner(scope, receive, send)
+                return
+            length = dict(scope["headers"]).get(b"content-length")
+            if length is not None and (not length.isdigit() or int(length) > MAX_BODY_BYTES):
+                too_large = {"detail": f"the body exceeds {MAX_BODY_BYTES} bytes"}
+                await JSONResponse(too_large, 413)(scope, receive, send)
+                return
+            t0, status = time.perf_counter(), {"code": 500}
+
+            async def sending(message) -> None:
+                if message["type"] == "http.response.start":
+                    status["code"] = message["status"]
+                await send(message)
+
+            try:
+                await self.inner(scope, receive, sending)
+            finally:
+                route = scope.get("route")
+                path = route.path if route is not None else "other"
+                latency.labels(path=path).observe(time.perf_counter() - t0)
+                requests.labels(path=path, code=str(status["code"])).inc()
+
+    app.add_middleware(Observe)
 
     @app.exception_handler(RequestValidationError)
     async def invalid_request(request: Request, error: RequestValidationError):
