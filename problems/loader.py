@@ -68,8 +68,9 @@ def load_robot(entry: str | RobotDoc) -> Robot:
 
 def visual_model_of(robot: Robot) -> pin.GeometryModel | None:
     """The meshes of an example-robot-data robot, matched to ``robot``'s joints (a ready robot may
-    lock some, e.g. the Panda's fingers), or ``None`` (another robot: the view draws its skeleton).
-    Only example-robot-data's own mesh files are read."""
+    lock some, e.g. the Panda's fingers), or ``None`` when ``robot`` is not that model (another
+    robot, or a URDF that only shares a name: the view draws its skeleton). Only
+    example-robot-data's own mesh files are read."""
     if robot.name not in example_robot_names():
         return None
     import example_robot_data
@@ -83,4 +84,4 @@ def visual_model_of(robot: Robot) -> pin.GeometryModel | None:
     locked = [model.getJointId(n) for n in model.names[1:] if n not in names]
     if locked:
         model, visual = pin.buildReducedModel(model, visual, locked, pin.neutral(model))
-    return visual if list(model.names) == list(robot.model.names) else None
+    return visual if model == robot.model else None  # the same kinematics and inertias

@@ -177,3 +177,19 @@ def test_a_result_that_is_not_a_result(tmp_path):
         )
         assert done.returncode == 1 and "--result" in done.stderr, (content, done.stderr)
     assert os.path.exists(bad)
+
+
+def test_meshes_only_for_example_robot_data_models():
+    """The view shows example-robot-data's meshes only for that very model: a URDF that merely
+    shares its name (here Panda with one mass changed) gets the skeleton."""
+    from optimizer import Robot
+    from problems import load_robot, planar_rrr
+    from problems.loader import visual_model_of
+
+    panda = load_robot("panda")
+    visual = visual_model_of(panda)
+    assert visual is not None and visual.ngeoms > 0
+    changed = panda.model.copy()
+    changed.inertias[3].mass += 1.0
+    assert visual_model_of(Robot(changed, name="panda")) is None
+    assert visual_model_of(planar_rrr()) is None
