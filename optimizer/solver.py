@@ -310,6 +310,8 @@ def optimize_configuration(
         )
         if candidates:
             result = _sqp_result(problem, candidates, warnings, solves, target, U, metrics, t0)
+            if screen > 1:
+                result.message += f"; the starts: the best distinct of {screen * starts} samples"
             result.iterations = iterations
             return result
     runner = _Runner(nlp)
