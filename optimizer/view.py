@@ -9,6 +9,8 @@ slider steps through a path. viser is an optional extra: ``pip install 'dynmanip
 
 from __future__ import annotations
 
+import contextlib
+import sys
 from collections.abc import Sequence
 
 import numpy as np
@@ -58,7 +60,8 @@ class View:
                  port: int = 8080, title: str = "dynmanip") -> None:  # fmt: skip
         viser = _viser()
         self.robot, self.frames = robot, list(frames)
-        self.server = viser.ViserServer(host=host, port=port, verbose=False)
+        with contextlib.redirect_stdout(sys.stderr):  # viser's banner: standard output stays clean
+            self.server = viser.ViserServer(host=host, port=port, verbose=False)
         self.server.gui.configure_theme(titlebar_content=None, control_layout="fixed")
         self._handles: list = []
         self._visualizer = None
@@ -202,7 +205,6 @@ def _configurations(problem, path: str | None) -> list[np.ndarray]:
 def cmd_view(args) -> int:
     """``dynmanip view``: serve the scene until interrupted, or write it with ``--png``."""
     import ipaddress
-    import sys
 
     from .commands import PICTURES, _output_path, _problem
     from .pictures import plot_result
