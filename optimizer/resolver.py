@@ -295,31 +295,46 @@ class Resolver:
             ["q", "f", "task", "slack", "step_size", "iterations", "H"],
         )
 
-    def converge(self, q0, target=None, direction=None, iterations: int = 200, warm: bool = False):
+    def converge(
+        self,
+        q0,
+        target=None,
+        direction=None,
+        iterations: int = 200,
+        warm: bool = False,
+        rounds: int = 1,
+    ):
         """SQP at a fixed target from ``q0`` to convergence, at most ``iterations`` in one
         compiled call: ``(q, metric)`` once the last step and the task residual are below 1e-10
         (the metric at the configuration before that last, negligible step), or ``None`` (not
         converged in ``iterations``, or stuck where the task is out of reach: the call stops
         early then). The iterations taken are in :attr:`iterations`. ``warm=True`` starts from
-        the curvature the last converged call ended with (for a path of nearby targets)."""
+        the curvature the last converged call ended with (for a path of nearby targets).
+        ``rounds > 1`` goes on from where an unconverged call stopped (its configuration and
+        curvature), up to ``rounds`` calls: large robots need more iterations."""
         p = self.problem
         self._compiled_converge(iterations)
         goal = (p.target if p.target is not None else np.zeros(0)) if target is None else target
         u = self.directions if direction is None else direction
         q = np.asarray(q0, dtype=float)
         nv = len(self._step)
-        H0 = self._converged_H if warm and self._converged_H is not None else None
-        try:
-            out = self._converge(
-                q, u, goal, self._step, HESSIAN_SCALE * np.eye(nv) if H0 is None else H0
-            )
-        except BridgeError:
-            return None
-        q, value, task, slack, moved, count, H = (x.copy() for x in out)
-        q = q.ravel()
-        self.iterations = int(count.item())
-        converged = max(task.item(), moved.item()) <= 1e-10 and slack.item() <= 1e-9
-        if not (converged and np.all(np.isfinite(q)) and np.isfinite(value.item())):
+        H = self._converged_H if warm and self._converged_H is not None else None
+        H = HESSIAN_SCALE * np.eye(nv) if H is None else H
+        self.iterations = 0
+        for _ in range(rounds):
+            try:
+                out = self._converge(q, u, goal, self._step, H)
+            except BridgeError:
+                return None
+            q, value, task, slack, moved, count, H = (x.copy() for x in out)
+            q = q.ravel()
+            self.iterations += int(count.item())
+            converged = max(task.item(), moved.item()) <= 1e-10 and slack.item() <= 1e-9
+            finite = np.all(np.isfinite(q)) and np.isfinite(value.item())
+            stuck = moved.item() <= STUCK_STEP and slack.item() > 1e-9
+            if converged or stuck or not finite:
+                break
+        if not (converged and finite):
             return None
         qv = self._select @ q  # onto the limits (met to the QP's ~1e-12)
         q = q + self._select.T @ (np.clip(qv, self._lower, self._upper) - qv)

@@ -210,6 +210,9 @@ def _check_objective_once(problem: Problem, nlp: ConfigurationNLP, U: np.ndarray
 #: :data:`PARALLEL_FROM` starts on.
 THREADS = min(os.cpu_count() or 1, 8)
 PARALLEL_FROM = 8
+#: A start gets one more compiled call of SQP iterations per this many dofs (Talos, 38 dofs,
+#: needs about 1000 iterations where Panda needs 20).
+DOFS_PER_ROUND = 6
 _POOL: list[ThreadPoolExecutor] = []
 
 
@@ -217,11 +220,12 @@ def _converge_all(resolver, chosen: list[np.ndarray], target: np.ndarray, u: np.
     """``(found, iterations)`` of :meth:`Resolver.converge` from each start, in order; the starts
     are shared out among :data:`THREADS` threads, each with its own copy of the compiled SQP."""
     goal = target if target.size else None
+    rounds = 1 + resolver.problem.robot.nv // DOFS_PER_ROUND
 
     def run(solver, indices):
         out = []
         for i in indices:
-            found = solver.converge(chosen[i], goal, u)
+            found = solver.converge(chosen[i], goal, u, rounds=rounds)
             out.append((i, found, solver.iterations))
         return out
 

@@ -131,3 +131,33 @@ def test_bad_resolver_input():
         resolver.step([0.5, np.nan])
     with pytest.raises(DimensionError, match="q"):
         resolver.step(q=[0.1, 0.2])
+
+
+def test_more_rounds_let_a_slow_start_converge():
+    """A Solo12 start that needs more than one compiled call of 200 SQP iterations converges
+    when the call goes on from where it stopped, to the same optimum another start reaches
+    in one call, with the feet and the CoM held (numeric pinocchio)."""
+    from optimizer.screening import screened_starts
+    from optimizer.solver import _nlp_of, _starts, resolver_of
+    from optimizer.verification import residuals
+    from problems.optimization import solo12_problem
+
+    problem = solo12_problem()
+    resolver, nlp = resolver_of(problem), _nlp_of(problem)
+    u = nlp.directions[:, 0]
+    drawn = _starts(problem, 64, np.random.default_rng(0))
+    starts = screened_starts(problem, nlp, drawn, 16, u, problem.target)
+    one = [resolver.converge(q) for q in starts]
+    slow = [i for i, found in enumerate(one) if found is None]
+    assert slow, "every start converged in one call: no slow start to test"
+    done = 0
+    for i in slow:
+        found = resolver.converge(starts[i], rounds=4)
+        if found is None:
+            continue
+        done += 1
+        assert 200 < resolver.iterations <= 800
+        assert max(residuals(problem, found[0]).values()) <= 1e-8
+        values = [f[1] for f in one if f is not None]
+        assert min(abs(found[1] - v) / v for v in values) <= 1e-6  # an optimum others reach
+    assert done >= 1
