@@ -35,9 +35,13 @@ def plot_result(problem, q, path) -> None:
         draw_direction(left, e.center[rows], np.array(u)[rows], e.length(u), color="tab:blue")
     left.set_aspect("equal")
     left.set_title("ellipsoid (task-acceleration space)")
+    left.set_xlabel(f"p̈{axes[0]} (m/s²)")
+    left.set_ylabel(f"p̈{axes[1]} (m/s²)")
     marker = problem.point.frame if problem.point.frame != "com" else None
     draw_robot(right, problem.robot, q, axes=axes, marker=marker)
     right.set_title(f"optimal configuration ({axes} plane)")
+    right.set_xlabel(f"{axes[0]} (m)")
+    right.set_ylabel(f"{axes[1]} (m)")
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
