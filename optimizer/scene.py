@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .ellipsoid import Ellipsoid
+from .ellipsoid import ellipsoid, state
 from .exceptions import DimensionError, DynmanipError
 from .polytope import acceleration_polytope
 from .robot import AXES, COM, PointOfInterest, Robot
@@ -110,8 +110,6 @@ def build_scene(
     """The :class:`Scene` of ``point`` at ``q`` (``scale`` fixed, e.g. along a path, or chosen
     from the robot's size). :class:`DimensionError` for a point with fewer than two
     translational task axes."""
-    from .ellipsoid import ellipsoid, state
-
     q = robot.check_configuration(q)[0]
     translational = [i for i, a in enumerate(point.axes) if AXES[a] < 3]
     if len(translational) < 2:
@@ -120,9 +118,9 @@ def build_scene(
         )
     world_rows = [AXES[point.axes[i]] for i in translational]
     fast = snapshot(robot, point, q, None, weighting, direction)
-    s = state(robot, point, q)
+    s = state(robot, point, q) if fast is None else None  # the numeric path only where needed
     e = fast.ellipsoid if fast is not None else ellipsoid(s, weighting)
-    shadow = Ellipsoid(e.center[translational], e.A[np.ix_(translational, translational)])
+    shadow = e.project(translational)
     segments = skeleton(robot, q)
     data = robot.model.createData()
     pin.framesForwardKinematics(robot.model, data, q)
