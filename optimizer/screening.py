@@ -97,6 +97,12 @@ class Screen:
         return qs, residuals, metrics
 
 
+def apart(model: pin.Model, q: np.ndarray, kept, distance: float) -> bool:
+    """Whether ``q`` lies farther than ``distance`` (the norm of ``pin.difference``, a tangent
+    vector) from every configuration in ``kept``."""
+    return all(np.linalg.norm(pin.difference(model, k, q)) > distance for k in kept)
+
+
 def screen_of(problem: Problem, nlp) -> Screen:
     """The problem's :class:`Screen`, built on first use and kept with its NLP."""
     if getattr(nlp, "screen", None) is None:
@@ -126,6 +132,6 @@ def screened_starts(
     for i in order:
         if len(chosen) == count or residuals[i] > REACHED or metrics[i] <= 0:
             break
-        if all(np.linalg.norm(pin.difference(model, c, qs[i])) > SEPARATION for c in chosen):
+        if apart(model, qs[i], chosen, SEPARATION):
             chosen.append(qs[i])
     return chosen

@@ -12,7 +12,6 @@ from collections.abc import Iterator
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
-import pinocchio as pin
 
 from .exceptions import DimensionError, ProblemError
 from .nlp import ConfigurationNLP
@@ -20,7 +19,7 @@ from .objective import check_objective, configuration_metrics, objective_value
 from .problem import Problem
 from .result import LocalOptimum, Result, _plain_status, _warning
 from .robot import bounded
-from .screening import screened_starts
+from .screening import apart, screened_starts
 from .validate import MAX_SCREEN, MAX_SEED, MAX_STARTS, integer, real_array, vector
 from .verification import residuals, verify
 
@@ -122,7 +121,7 @@ def _distinct(problem: Problem, candidates: list[LocalOptimum], tol: float = 1e-
     model = problem.robot.model
     kept: list[LocalOptimum] = []
     for c in sorted(candidates, key=lambda c: -c.value):
-        if all(np.linalg.norm(pin.difference(model, k.q, c.q)) > tol for k in kept):
+        if apart(model, c.q, [k.q for k in kept], tol):
             kept.append(c)
     return kept
 
