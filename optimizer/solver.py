@@ -6,6 +6,7 @@ from the best distinct ones, shared among the cores, IPOPT on the problem's NLP
 
 from __future__ import annotations
 
+import functools
 import os
 import time
 from collections.abc import Iterator
@@ -212,7 +213,11 @@ PARALLEL_FROM = 8
 #: A start gets one more compiled call of SQP iterations per this many dofs (Talos, 38 dofs,
 #: needs about 1000 iterations where Panda needs 20).
 DOFS_PER_ROUND = 6
-_POOL: list[ThreadPoolExecutor] = []
+
+
+@functools.cache
+def _pool() -> ThreadPoolExecutor:
+    return ThreadPoolExecutor(THREADS - 1, thread_name_prefix="dynmanip-start")
 
 
 def _converge_all(resolver, chosen: list[np.ndarray], target: np.ndarray, u: np.ndarray):
@@ -220,30 +225,26 @@ def _converge_all(resolver, chosen: list[np.ndarray], target: np.ndarray, u: np.
     are shared out among :data:`THREADS` threads, each with its own copy of the compiled SQP."""
     goal = target if target.size else None
     rounds = 1 + resolver.problem.robot.nv // DOFS_PER_ROUND
+    out: list = [None] * len(chosen)
 
-    def run(solver, indices):
-        out = []
+    def run(solver, indices) -> None:
         for i in indices:
             found = solver.converge(chosen[i], goal, u, rounds=rounds)
-            out.append((i, found, solver.iterations))
-        return out
+            out[i] = (found, solver.iterations)
 
     if THREADS < 2 or len(chosen) < PARALLEL_FROM:
-        return [(found, n) for _, found, n in run(resolver, range(len(chosen)))]
+        run(resolver, range(len(chosen)))
+        return out
     twins = resolver.nlp.__dict__.setdefault("resolver_twins", [])
     while len(twins) < THREADS - 1:
         twins.append(resolver.clone(len(twins) + 1))
-    if not _POOL:
-        _POOL.append(ThreadPoolExecutor(THREADS - 1, thread_name_prefix="dynmanip-start"))
-    solvers = [resolver, *twins]
     shares = [range(k, len(chosen), THREADS) for k in range(THREADS)]
-    pending = [
-        _POOL[0].submit(run, s, share) for s, share in zip(solvers[1:], shares[1:], strict=True)
-    ]
-    results = run(resolver, shares[0])
+    helpers = zip(twins[: THREADS - 1], shares[1:], strict=True)
+    pending = [_pool().submit(run, s, share) for s, share in helpers]
+    run(resolver, shares[0])
     for job in pending:
-        results += job.result()
-    return [(found, n) for _, found, n in sorted(results, key=lambda r: r[0])]
+        job.result()
+    return out
 
 
 def _sqp_candidates(problem, starts, rng, target, U, screen):
