@@ -143,11 +143,11 @@ def snapshot(
         start += rows * cols
     A, center, position, Jp, A1, A2, w, d, s, d1, d2, tau, tau_norm, qdd, norm_acc = out
     center = center.ravel()
-    shapes = [Ellipsoid(center, 0.5 * (X + X.T)) for X in (A, A1, A2, Jp @ Jp.T)]
-    if any(e.singular for e in shapes):
+    ellipsoids = [Ellipsoid(center, 0.5 * (X + X.T)) for X in (A, A1, A2, Jp @ Jp.T)]
+    if any(e.singular for e in ellipsoids):
         return None
     return Snapshot(
-        shapes[0],
+        ellipsoids[0],
         *(float(x.item()) for x in (w, d, s, d1, d2)),
         position=position.ravel(),
         Jp=Jp,

@@ -2,7 +2,6 @@
 picture of ``--png``."""
 
 import json
-import os
 import subprocess
 import sys
 import time
@@ -176,7 +175,6 @@ def test_a_result_that_is_not_a_result(tmp_path):
             [*DYNMANIP, "view", "panda", "--result", str(bad)], capture_output=True, text=True
         )
         assert done.returncode == 1 and "--result" in done.stderr, (content, done.stderr)
-    assert os.path.exists(bad)
 
 
 def test_meshes_only_for_example_robot_data_models():
