@@ -50,5 +50,5 @@ target_compile_definitions(_bridge PRIVATE
 target_link_libraries(_bridge PRIVATE "${CASADI_LIB}" "${PINOCCHIO_LIB}" "${BOOST_SERIALIZATION_LIB}")
 set_target_properties(_bridge PROPERTIES
   BUILD_RPATH "${CASADI_DIR};${PINOCCHIO_PREFIX}/lib"
-  INSTALL_RPATH "$ORIGIN/../casadi;$ORIGIN/../cmeel.prefix/lib")
-install(TARGETS _bridge LIBRARY DESTINATION optimizer)
+  INSTALL_RPATH "$ORIGIN/../../casadi;$ORIGIN/../../cmeel.prefix/lib")
+install(TARGETS _bridge LIBRARY DESTINATION optimizer/model)

@@ -15,7 +15,7 @@ import numpy as np
 import pinocchio as pin
 
 from optimizer import TorqueBounds
-from optimizer.batch import BatchMetric
+from optimizer.dynamics.batch import BatchMetric
 from problems import panda
 
 

@@ -22,7 +22,7 @@ import pinocchio as pin
 from scipy.optimize import minimize
 
 from optimizer import optimize_configuration, track
-from optimizer.solver import _starts
+from optimizer.optimize.multistart import _starts
 from problems.optimization import example2, panda_problem, solo12_problem, talos_problem
 
 GLOBAL = {"d1": 3.1755, "d2": 1.7778}

@@ -25,13 +25,13 @@ import httpx
 import numpy as np
 
 from optimizer import optimize_configuration
-from optimizer.report import metrics_report
+from optimizer.app.service import Client
+from optimizer.dynamics.report import metrics_report
 from problems import planar_rrr
 from problems.optimization import example2, panda_problem
-from service import Client
 
 Q = [2.325626, -0.963109, -np.pi / 2]
-CLI = [sys.executable, "-m", "optimizer.cli", "optimize", "example2_d1", "--starts", "1"]
+CLI = [sys.executable, "-m", "optimizer.app.cli", "optimize", "example2_d1", "--starts", "1"]
 METRICS = {"robot": "planar_rrr", "point": {"frame": "tip", "axes": "xy"}, "q": Q,
            "direction": [0.5, 0.8660254]}  # fmt: skip
 
@@ -54,7 +54,7 @@ def start_server(workers: int) -> tuple[str, subprocess.Popen]:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
     process = subprocess.Popen(
-        [sys.executable, "-m", "optimizer.cli", "serve", "--port", str(port),
+        [sys.executable, "-m", "optimizer.app.cli", "serve", "--port", str(port),
          "--workers", str(workers)],
         start_new_session=True,
     )  # fmt: skip

@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-from optimizer.sweep import SweepSpec, run_sweep
+from optimizer.sweep.run import SweepSpec, run_sweep
 
 
 def main() -> None:

@@ -1,15 +1,28 @@
-"""dynmanip: dynamic manipulability of robots (Azad, Babič, Mistry, Autonomous Robots 2019)."""
+"""dynmanip: dynamic manipulability of robots (Azad, Babič, Mistry, Autonomous Robots 2019).
 
-from .bridge import SymbolicModel, build_count, symbolic_model
-from .ellipsoid import (
+The package is laid out by role, each layer importing only those below it (``lint-imports``
+checks this): :mod:`~optimizer.app` (CLI, view, service) above :mod:`~optimizer.sweep`,
+:mod:`~optimizer.viz` and :mod:`~optimizer.realtime`, above :mod:`~optimizer.optimize`, above
+:mod:`~optimizer.dynamics`, above :mod:`~optimizer.model`, above :mod:`~optimizer.io`. The names
+below are the public API."""
+
+from .dynamics import (
+    AccelerationBounds,
     Ellipsoid,
     MinimumTorques,
+    Polytope,
     State,
+    TorqueBounds,
+    TorqueWeighting,
+    Weighting,
+    acceleration_polytope,
     dynamic_manipulability,
     ellipsoid,
+    identity_weighting,
     manipulability_function,
     minimum_torques,
     state,
+    torque_and_acceleration_region,
 )
 from .exceptions import (
     BridgeError,
@@ -26,23 +39,21 @@ from .exceptions import (
     SweepError,
     WeightingError,
 )
-from .polytope import Polytope, acceleration_polytope, torque_and_acceleration_region
-from .problem import Objective, Problem
-from .resolver import Resolver, Tick
-from .result import LocalOptimum, Result
-from .robot import COM, Contact, PointOfInterest, Robot
-from .scene import Scene, build_scene
-from .schema import ProblemDoc, SweepDoc, json_schema
-from .solver import optimize_configuration
-from .tracking import track
-from .verification import VERIFY_TOLERANCE, Verification, verify
-from .weighting import (
-    AccelerationBounds,
-    TorqueBounds,
-    TorqueWeighting,
-    Weighting,
-    identity_weighting,
+from .io import ProblemDoc, SweepDoc, json_schema
+from .model import COM, Contact, PointOfInterest, Robot, SymbolicModel, build_count, symbolic_model
+from .optimize import (
+    VERIFY_TOLERANCE,
+    LocalOptimum,
+    Objective,
+    Problem,
+    Result,
+    Verification,
+    optimize_configuration,
+    track,
+    verify,
 )
+from .realtime import Resolver, Tick
+from .viz import Scene, build_scene
 
 __all__ = [
     "COM",

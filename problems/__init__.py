@@ -1,6 +1,10 @@
 """Ready robots and the paper's problems."""
 
-from .loader import example_robot_names, load_robot
+from optimizer.io.schema import RobotDoc
+from optimizer.model import Robot
+from optimizer.model.loader import example_robot_names
+from optimizer.model.loader import load_robot as _load_robot
+
 from .robots import (
     FIG1_CONFIGURATIONS,
     ROBOTS,
@@ -30,3 +34,9 @@ __all__ = [
     "talos",
     "ur5",
 ]
+
+
+def load_robot(entry: str | RobotDoc) -> Robot:
+    """The robot a document's ``robot`` entry names or describes, with the ready robots of
+    :data:`ROBOTS` (see :func:`optimizer.model.loader.load_robot`)."""
+    return _load_robot(entry, ROBOTS)

@@ -21,7 +21,7 @@ from optimizer import (
     state,
     torque_and_acceleration_region,
 )
-from optimizer.plotting import (
+from optimizer.viz.plotting import (
     convex_intersection,
     draw_direction,
     draw_ellipse,

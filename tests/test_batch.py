@@ -13,7 +13,7 @@ from optimizer import (
     minimum_torques,
     state,
 )
-from optimizer.batch import METRICS, BatchMetric
+from optimizer.dynamics.batch import METRICS, BatchMetric
 
 CASES = [
     ("planar_rrr", "tip", "xy", [0.5, 0.8]),

@@ -9,7 +9,7 @@ import sys
 import numpy as np
 import pytest
 
-from optimizer.cli import EXIT_ERROR, EXIT_NO_SOLUTION, main
+from optimizer.app.cli import EXIT_ERROR, EXIT_NO_SOLUTION, main
 
 
 def run(capsys, *argv):
@@ -188,7 +188,7 @@ def test_plots_of_planar_and_spatial_points(tmp_path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from optimizer.pictures import plot_result
+    from optimizer.viz.pictures import plot_result
     from problems.optimization import PANDA_READY, example2, panda_problem
 
     made = []

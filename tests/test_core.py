@@ -23,8 +23,8 @@ from optimizer import (
     state,
     torque_and_acceleration_region,
 )
-from optimizer.metrics import reduced_manipulability_matrix
-from optimizer.weighting import full_rank_factorization
+from optimizer.dynamics.metrics import reduced_manipulability_matrix
+from optimizer.dynamics.weighting import full_rank_factorization
 
 seeds = st.integers(min_value=0, max_value=2**32 - 1)
 directions = st.floats(min_value=0, max_value=2 * np.pi)

@@ -26,10 +26,10 @@ from optimizer import (
     minimum_torques,
     state,
 )
-from optimizer.batch import BatchMetric
-from optimizer.cli import main
-from optimizer.sweep import SweepSpec
-from optimizer.verification import VERIFY_TOLERANCE, residuals
+from optimizer.app.cli import main
+from optimizer.dynamics.batch import BatchMetric
+from optimizer.optimize.verification import VERIFY_TOLERANCE, residuals
+from optimizer.sweep.run import SweepSpec
 from problems.optimization import example2, solo12_problem
 
 EXAMPLES = int(FUZZ["examples"])
@@ -155,7 +155,7 @@ def _accept(kind: str, call):
 def test_problem_documents(document):
     problem = _accept("problem document", lambda: Problem.from_dict(document, ROBOTS))
     if problem is not None and problem.robot.name == "planar_rrr":
-        from optimizer.solver import objective_value
+        from optimizer.optimize.multistart import objective_value
 
         value = _accept("problem document", lambda: objective_value(problem, problem.reference))
         assert value is None or math.isfinite(value)

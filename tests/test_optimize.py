@@ -17,8 +17,8 @@ from optimizer import (
     ellipsoid,
     state,
 )
-from optimizer.solver import objective_value, optimize_configuration
-from optimizer.tracking import track
+from optimizer.optimize.multistart import objective_value, optimize_configuration
+from optimizer.optimize.tracking import track
 from problems import ROBOTS
 from problems.optimization import example2, panda_problem, solo12_problem
 
@@ -239,10 +239,10 @@ def test_orientation_constraint_on_panda():
 def test_a_failed_check_is_never_called_optimal(monkeypatch):
     """With the check's tolerance below the solver's accuracy, the same solve is rejected: the
     status names the residual that failed and no value is reported."""
-    import optimizer.verification
+    import optimizer.optimize.verification
 
     problem = example2("d1")
-    monkeypatch.setattr(optimizer.verification, "VERIFY_TOLERANCE", 1e-300)
+    monkeypatch.setattr(optimizer.optimize.verification, "VERIFY_TOLERANCE", 1e-300)
     result = optimize_configuration(problem, starts=2)
     assert result.status.startswith("rejected: ") and "residual" in result.status
     assert not result.success and result.value is None and result.metrics == {}
@@ -250,7 +250,7 @@ def test_a_failed_check_is_never_called_optimal(monkeypatch):
 
 
 def test_starts_lie_within_one_sided_limits():
-    from optimizer.solver import _starts
+    from optimizer.optimize.multistart import _starts
 
     problem = example2("d1").start_from([0.5, 0.0, 0.0])
     problem.limit_joints([-np.inf, -0.5, -np.inf], [0.6, np.inf, 0.2])

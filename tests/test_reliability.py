@@ -30,9 +30,9 @@ from optimizer import (
     state,
     track,
 )
-from optimizer.batch import BatchMetric
-from optimizer.cli import EXIT_ERROR, main
-from optimizer.verification import VERIFY_TOLERANCE, residuals
+from optimizer.app.cli import EXIT_ERROR, main
+from optimizer.dynamics.batch import BatchMetric
+from optimizer.optimize.verification import VERIFY_TOLERANCE, residuals
 from problems import ROBOTS, planar_quadruped, planar_rrr
 from problems.optimization import SOLO12_STANDING, example2
 
@@ -208,7 +208,7 @@ def test_09_misspelt_keys_are_errors(tmp_path):
     document["weighting"]["nrom"] = 2.0
     with pytest.raises(SchemaError, match=r"weighting\.nrom: unknown key"):
         Problem.from_dict(document, ROBOTS)
-    from optimizer.sweep import SweepError, SweepSpec
+    from optimizer.sweep.run import SweepError, SweepSpec
 
     with pytest.raises(SweepError, match=r"compute.weighting"):
         SweepSpec(

@@ -137,9 +137,9 @@ def test_more_rounds_let_a_slow_start_converge():
     """A Solo12 start that needs more than one compiled call of 200 SQP iterations converges
     when the call goes on from where it stopped, to the same optimum another start reaches
     in one call, with the feet and the CoM held (numeric pinocchio)."""
-    from optimizer.screening import screened_starts
-    from optimizer.solver import _nlp_of, _starts, resolver_of
-    from optimizer.verification import residuals
+    from optimizer.optimize.multistart import _nlp_of, _starts, resolver_of
+    from optimizer.optimize.screening import screened_starts
+    from optimizer.optimize.verification import residuals
     from problems.optimization import solo12_problem
 
     problem = solo12_problem()

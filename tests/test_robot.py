@@ -135,7 +135,7 @@ def _ur5_urdf() -> str:
 
 def test_robots_from_a_document_entry():
     """A ready name, an example-robot-data name, or inline URDF text: the same model."""
-    from optimizer.schema import RobotDoc
+    from optimizer.io.schema import RobotDoc
     from problems import load_robot
 
     inline = load_robot(RobotDoc(urdf=_ur5_urdf()))
@@ -154,7 +154,7 @@ def test_robots_from_a_document_entry():
     with pytest.raises(ModelError, match="urdf: cannot parse"):
         load_robot(RobotDoc(urdf="<robot name='x'><link name="))
     from optimizer import SchemaError
-    from optimizer.schema import ProblemDoc, parse
+    from optimizer.io.schema import ProblemDoc, parse
 
     with pytest.raises(SchemaError, match="exactly one of 'name' and 'urdf'"):
         parse(ProblemDoc, {"robot": {"name": "ur5", "urdf": "<robot/>"}, "point": {"frame": "x"},

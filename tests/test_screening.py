@@ -1,17 +1,17 @@
-"""The one-call report (``optimizer.snapshot``) against the numeric path and numeric pinocchio,
-and the screened multi-start (``optimizer.screening``)."""
+"""The one-call report (``optimizer.dynamics.snapshot``) against the numeric path and numeric
+pinocchio, and the screened multi-start (``optimizer.optimize.screening``)."""
 
 import numpy as np
 import pinocchio as pin
 import pytest
 from conftest import recheck
 
-import optimizer.objective as objective
-import optimizer.report as report
+import optimizer.dynamics.report as report
+import optimizer.optimize.objective as objective
 from optimizer import AccelerationBounds, TorqueBounds, optimize_configuration
-from optimizer.screening import REACHED, SEPARATION, screen_of, screened_starts
-from optimizer.snapshot import snapshot
-from optimizer.solver import _nlp_of, _starts
+from optimizer.dynamics.snapshot import snapshot
+from optimizer.optimize.multistart import _nlp_of, _starts
+from optimizer.optimize.screening import REACHED, SEPARATION, screen_of, screened_starts
 from problems.optimization import example2, panda_problem
 
 PROBLEMS = {
@@ -144,7 +144,7 @@ def test_screen_is_checked():
 def test_parallel_starts_give_the_sequential_answer(monkeypatch):
     """The starts shared out among threads (each with its own copy of the compiled SQP) give the
     same optima, in the same order, as one thread."""
-    import optimizer.solver as solver
+    import optimizer.optimize.multistart as solver
 
     problem = panda_problem()
     monkeypatch.setattr(solver, "THREADS", 1)

@@ -16,9 +16,9 @@ import pytest
 from conftest import recheck
 
 from optimizer import Ellipsoid, Result, Tick
+from optimizer.app.service import Client
+from optimizer.app.service.client import ServiceError
 from problems.optimization import example2
-from service import Client
-from service.client import ServiceError
 
 U60 = [0.5, np.sqrt(3) / 2]
 TABLE3_BOTTOM = [2.325626, -0.963109, -np.pi / 2]
@@ -32,7 +32,7 @@ def free_port() -> int:
 
 def start(*args, env=None):
     return subprocess.Popen(
-        [sys.executable, "-m", "optimizer.cli", "serve", *args],
+        [sys.executable, "-m", "optimizer.app.cli", "serve", *args],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,

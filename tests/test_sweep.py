@@ -14,7 +14,7 @@ import pandas as pd
 import pytest
 import xarray as xr
 
-from optimizer.sweep import SweepError, SweepSpec, run_sweep
+from optimizer.sweep.run import SweepError, SweepSpec, run_sweep
 
 SPEC = {
     "factory": "problems:planar_rrr_design",
@@ -66,7 +66,7 @@ def test_killed_sweep_resumes_without_recomputing(tmp_path):
     spec_file.write_text(json.dumps(spec))
     out = tmp_path / "sweep.nc"
     script = textwrap.dedent(f"""
-        from optimizer.sweep import SweepSpec, run_sweep
+        from optimizer.sweep.run import SweepSpec, run_sweep
         run_sweep(SweepSpec.load({str(spec_file)!r}), {str(out)!r}, workers=1, progress=False)
     """)
     process = subprocess.Popen([sys.executable, "-c", script], start_new_session=True)
@@ -142,7 +142,7 @@ def test_configuration_grid(tmp_path):
     assert best[1] == pytest.approx(2 * best[0], rel=1e-12)
     assert best[0] > 3.1755  # the free optimum beats the one with the tip held at (0.5, 1.5)
     with pytest.raises(SweepError, match="grid"):
-        from optimizer.sweep import _configurations
+        from optimizer.sweep.run import _configurations
         from problems import planar_quadruped
 
         _configurations(planar_quadruped(), {"grid": 3}, 0)

@@ -13,8 +13,8 @@ import numpy as np
 import psutil
 import pytest
 
-from optimizer.cli import EXIT_ERROR, main
-from optimizer.sweep import SweepError, SweepSpec, run_sweep
+from optimizer.app.cli import EXIT_ERROR, main
+from optimizer.sweep.run import SweepError, SweepSpec, run_sweep
 
 METRICS = {"kind": "metrics", "point": "tip", "axes": "xy", "direction": [1.0, 0.0]}
 
@@ -150,7 +150,7 @@ def test_malicious_factory_does_nothing(tmp_path, capsys):
 def _sweep_process(tmp_path, spec_file, out):
     script = textwrap.dedent(f"""
         import sys
-        from optimizer.cli import main
+        from optimizer.app.cli import main
         sys.exit(main(["sweep", {str(spec_file)!r}, "--out", {str(out)!r}, "--workers", "2",
                        "--quiet"]))
     """)

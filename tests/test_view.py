@@ -11,11 +11,11 @@ import pytest
 from browser import Browser, free_port
 from matplotlib.image import imread
 
-from optimizer.scene import build_scene
+from optimizer.viz.scene import build_scene
 from problems.optimization import PANDA_READY, example2, panda_problem
 
 NODES = ("dynmanip-robot", "dynmanip-ellipsoid", "dynmanip-polytope", "dynmanip-direction")
-DYNMANIP = [sys.executable, "-m", "optimizer.cli"]
+DYNMANIP = [sys.executable, "-m", "optimizer.app.cli"]
 
 
 def _start_view(*args):
@@ -181,8 +181,8 @@ def test_meshes_only_for_example_robot_data_models():
     """The view shows example-robot-data's meshes only for that very model: a URDF that merely
     shares its name (here Panda with one mass changed) gets the skeleton."""
     from optimizer import Robot
+    from optimizer.model.loader import visual_model_of
     from problems import load_robot, planar_rrr
-    from problems.loader import visual_model_of
 
     panda = load_robot("panda")
     visual = visual_model_of(panda)

@@ -1,0 +1,185 @@
+"""The ``dynmanip`` command line: ``robots``, ``metrics``, ``optimize``, ``track``, ``view``,
+``sweep``, ``reproduce``, ``schema`` and ``serve``. Results go to standard output as JSON; errors
+to standard error.
+
+Exit codes: 0 success, 1 a library error (bad input: the message says what to fix), 2 a usage
+error, 3 an optimisation that found no feasible optimum (the JSON still says why), 4 an internal
+error (a bug), 130 interrupted. Output is strict JSON: no NaN or Infinity tokens."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from collections.abc import Sequence
+
+from ..exceptions import DynmanipError
+from .commands import (
+    EXIT_ERROR,
+    EXIT_INTERNAL,
+    EXIT_NO_SOLUTION,
+    EXIT_USAGE,
+    cmd_metrics,
+    cmd_optimize,
+    cmd_reproduce,
+    cmd_robots,
+    cmd_schema,
+    cmd_serve,
+    cmd_sweep,
+    cmd_track,
+)
+from .view import cmd_view
+
+__all__ = ["EXIT_ERROR", "EXIT_INTERNAL", "EXIT_NO_SOLUTION", "EXIT_USAGE", "main", "parser"]
+
+
+def _finite_float(text: str) -> float:
+    """argparse type: a finite number (``nan``, ``inf`` are usage errors)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return value
+
+
+def _weighting_flags(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--weighting", choices=["torque", "acceleration"], help="default torque")
+    p.add_argument("--norm", type=_finite_float, help="c of Wq = M/c² (acceleration; default 1)")
+    p.add_argument(
+        "--unit-normalization",
+        action="store_true",
+        help="k = 1 torque normalisation of the older literature",
+    )
+
+
+def _urdf_flags(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--urdf", help="a URDF file instead of --robot (meshes are not loaded)")
+    p.add_argument("--floating", action="store_true", help="--urdf: a free-flyer root joint")
+    p.add_argument(
+        "--contact", action="append", metavar="FRAME:AXES", help="--urdf: a contact, repeatable"
+    )
+    _numbers(p, "--torque-limits", "--urdf: torque limits (when its efforts are missing)")
+
+
+def _numbers(p: argparse.ArgumentParser, flag: str, helptext: str, **kw) -> None:
+    p.add_argument(flag, type=_finite_float, nargs="+", help=helptext, **kw)
+
+
+def parser() -> argparse.ArgumentParser:
+    top = argparse.ArgumentParser(prog="dynmanip", description=__doc__.split("\n\n")[0])
+    sub = top.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("robots", help="list the ready robots and their frames")
+    p.add_argument("name", nargs="?", help="one robot only (ready or example-robot-data)")
+    p.add_argument("--all", action="store_true", help="every example-robot-data robot too")
+    p.set_defaults(run=cmd_robots)
+
+    p = sub.add_parser("schema", help="print the JSON Schema of problem files or sweep specs")
+    p.add_argument("name", choices=["problem", "sweep"])
+    p.set_defaults(run=cmd_schema)
+
+    p = sub.add_parser("metrics", help="ellipsoid, metrics and polytope at one configuration")
+    p.add_argument("--robot", help="a ready or example-robot-data robot")
+    _urdf_flags(p)
+    p.add_argument("--point", required=True, help="a frame name or 'com'")
+    p.add_argument("--axes", help="task coordinates, e.g. xy (default xyz)")
+    _numbers(p, "--q", "configuration (default: a random one)")
+    _numbers(p, "--v", "velocity (default zero)")
+    _numbers(p, "--direction", "desired direction u")
+    _weighting_flags(p)
+    p.add_argument("--polytope", action="store_true", help="also the exact polytope")
+    p.set_defaults(run=cmd_metrics)
+
+    for name, helptext, run in (
+        ("optimize", "optimise a configuration", cmd_optimize),
+        ("track", "optimise along a line of task targets", cmd_track),
+        ("view", "a 3-D view in the browser of a problem, a result or a path", cmd_view),
+    ):
+        p = sub.add_parser(name, help=helptext)
+        p.add_argument(
+            "problem",
+            nargs="?",
+            help="a problem file (.json/.toml) or a ready problem: example2_d1, example2_d2, "
+            "panda, solo12, talos; or build one with --robot, --point, --direction [--target]",
+        )
+        p.add_argument("--robot", help="a ready or example-robot-data robot")
+        _urdf_flags(p)
+        p.add_argument("--point", help="a frame name or 'com'")
+        p.add_argument("--axes", help="task coordinates (default xyz)")
+        _numbers(p, "--direction", "maximise d along it")
+        _numbers(p, "--target", "hold the point here")
+        _numbers(p, "--q", "reference (first start)")
+        _weighting_flags(p)
+        p.set_defaults(run=run)
+        if name == "view":
+            p.add_argument("--result", help="JSON printed by dynmanip optimize or track")
+            p.add_argument("--host", default="127.0.0.1", help="loopback only (default 127.0.0.1)")
+            p.add_argument("--port", type=int, default=8080, help="default 8080")
+            p.add_argument("--png", help="write the picture here instead (.png/.svg/.pdf)")
+            continue
+        p.add_argument("--starts", type=int, default=16, help="1 to 1000 (default 16)")
+        if name == "optimize":
+            p.add_argument("--seed", type=int, default=0)
+            p.add_argument(
+                "--screen",
+                type=int,
+                default=4,
+                help="samples screened per start, 1 to 64 (default 4; 1: raw random starts)",
+            )
+            p.add_argument("--png", help="write a picture of the optimum here (.png/.svg/.pdf)")
+        else:
+            _numbers(p, "--start", "first target (default the problem's)")
+            _numbers(p, "--end", "last target", required=True)
+            p.add_argument("--steps", type=int, default=50, help="2 to 10000 (default 50)")
+            p.add_argument("--cold", action="store_true", help="no warm start")
+
+    p = sub.add_parser("sweep", help="run a design-space sweep from a spec file")
+    p.add_argument("spec", help="sweep spec (.toml or .json)")
+    p.add_argument("--out", required=True, help="output .nc or .zarr (resumable)")
+    p.add_argument("--scheduler", help="Dask scheduler address, tcp://host:port (default: a pool)")
+    p.add_argument("--workers", type=int, default=None, help="pool processes (default: cores)")
+    p.add_argument(
+        "--allow-module",
+        action="append",
+        metavar="MODULE",
+        help="also allow factories from this module (besides problems); repeatable",
+    )
+    p.add_argument("--png", help="summary plot")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(run=cmd_sweep)
+
+    p = sub.add_parser("serve", help="the HTTP/WebSocket service (FastAPI on uvicorn)")
+    p.add_argument("--host", default="127.0.0.1", help="default loopback only")
+    p.add_argument("--port", type=int, default=8750)
+    p.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    p.add_argument("--token-file", help="a file holding the bearer token clients must send")
+    p.set_defaults(run=cmd_serve)
+
+    p = sub.add_parser("reproduce", help="the paper's Tables 1-3 as text and Figs 1-3, 5, 6")
+    p.add_argument("--out", default="figures", help="folder for the PNG files")
+    p.set_defaults(run=cmd_reproduce)
+    return top
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        return args.run(args)
+    except DynmanipError as error:
+        print(f"dynmanip: error: {error}", file=sys.stderr)
+        return EXIT_ERROR
+    except KeyboardInterrupt:
+        print("dynmanip: interrupted", file=sys.stderr)
+        return 130
+    except Exception as error:  # a bug: say so in one line, never a traceback
+        print(
+            f"dynmanip: internal error (a bug, please report it): {type(error).__name__}: {error}",
+            file=sys.stderr,
+        )
+        return EXIT_INTERNAL
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,369 @@
+"""The ``dynmanip`` commands: each takes the parsed arguments, builds library objects through the
+document schema, runs, and prints strict JSON (no NaN or Infinity tokens) to standard output.
+Bad input raises :class:`~optimizer.exceptions.DynmanipError`; :mod:`optimizer.app.cli` turns it
+into a one-line message and an exit code."""
+
+from __future__ import annotations
+
+import json
+import pathlib
+
+import numpy as np
+
+from ..exceptions import DynmanipError
+from ..viz.pictures import plot_result
+
+EXIT_ERROR, EXIT_USAGE, EXIT_NO_SOLUTION, EXIT_INTERNAL = 1, 2, 3, 4
+PICTURES = (".png", ".svg", ".pdf")
+
+
+def _print(data) -> None:
+    from ..io.plain import plain
+
+    print(json.dumps(plain(data), indent=2, allow_nan=False))
+
+
+def _output_path(path: str | None, flag: str, suffixes: tuple[str, ...]) -> pathlib.Path | None:
+    """Check an output path before any work: a known suffix, an existing folder."""
+    if path is None:
+        return None
+    out = pathlib.Path(path)
+    if out.suffix.lower() not in suffixes:
+        raise DynmanipError(f"{flag}: give a file ending in {' or '.join(suffixes)}, got {path!r}")
+    if not out.parent.is_dir():
+        raise DynmanipError(f"{flag}: the folder {str(out.parent)!r} does not exist")
+    if out.is_dir():
+        raise DynmanipError(f"{flag}: {path!r} is a folder; give a file name")
+    return out
+
+
+def _weighting_document(args) -> dict:
+    """The ``weighting`` table of a problem document, from the weighting flags."""
+    kind = args.weighting or "torque"
+    if kind == "torque":
+        if args.norm is not None:
+            raise DynmanipError("--norm applies to --weighting acceleration only")
+        return {"type": "torque_bounds", "per_actuator": not args.unit_normalization}
+    if args.unit_normalization:
+        raise DynmanipError("--unit-normalization applies to --weighting torque only")
+    return {"type": "acceleration_bounds", "norm": 1.0 if args.norm is None else args.norm}
+
+
+def _weighting(args):
+    from ..io.schema import AccelerationBoundsDoc, TorqueBoundsDoc, parse
+    from ..optimize.problem import weighting_of
+
+    doc = _weighting_document(args)
+    model = TorqueBoundsDoc if doc["type"] == "torque_bounds" else AccelerationBoundsDoc
+    return weighting_of(parse(model, doc, "weighting flags"))
+
+
+def _load_robot(name: str, field: str = "--robot"):
+    """A ready robot, or one of example-robot-data's, by name."""
+    from problems import ROBOTS, example_robot_names, load_robot
+
+    if name not in ROBOTS and name not in example_robot_names():
+        raise DynmanipError(
+            f"{field}: unknown robot {name!r}; give one of {', '.join(ROBOTS)} or an "
+            "example-robot-data name"
+        )
+    return load_robot(name)
+
+
+def cmd_robots(args) -> int:
+    """Ready robots (and with ``--all`` every example-robot-data robot): their joints, frames,
+    torque limits, and whether those limits are usable (else the error saying what to give)."""
+    from problems import ROBOTS, example_robot_names
+
+    if args.name:
+        names = [args.name]
+    else:
+        names = list(ROBOTS) + ([n for n in example_robot_names() if n not in ROBOTS] if args.all
+                                else [])  # fmt: skip
+    out = []
+    for name in names:
+        entry = {"name": name, "source": "ready" if name in ROBOTS else "example-robot-data"}
+        try:
+            robot = _load_robot(name, "robots NAME")
+        except DynmanipError as error:
+            if args.name:
+                raise
+            out.append({**entry, "usable_limits": False, "error": str(error)})
+            continue
+        out.append(
+            {
+                **entry,
+                "usable_limits": True,
+                "nq": robot.nq,
+                "nv": robot.nv,
+                "floating_base": robot.has_floating_base,
+                "actuated": list(robot.actuated),
+                "torque_limits": robot.torque_limits,
+                "contacts": [c.frame for c in robot.contacts],
+                "frames": robot.frames,
+            }
+        )
+    _print(out)
+    return 0
+
+
+def _robot_from_flags(args):
+    """``--robot NAME`` or ``--urdf PATH [--floating] [--torque-limits …] [--contact F:AXES …]``."""
+    if args.urdf is None:
+        if args.floating or args.torque_limits or args.contact:
+            raise DynmanipError("--floating, --torque-limits and --contact go with --urdf")
+        return _load_robot(args.robot), args.robot
+    if args.robot is not None:
+        raise DynmanipError("--robot and --urdf: give one of them")
+    from problems import load_robot
+
+    from ..io.documents import read_text
+    from ..io.schema import RobotDoc, parse
+    from ..validate import MAX_URDF_BYTES
+
+    contacts = []
+    for spec in args.contact or []:
+        frame, _, axes = spec.partition(":")
+        contacts.append({"frame": frame, "axes": axes or "xyz"})
+    text = read_text(args.urdf, "--urdf", MAX_URDF_BYTES)
+    entry = {"urdf": text, "floating": args.floating, "contacts": contacts}
+    if args.torque_limits:
+        entry["torque_limits"] = args.torque_limits
+    doc = parse(RobotDoc, entry, "--urdf robot")
+    return load_robot(doc), doc
+
+
+def cmd_schema(args) -> int:
+    from ..io.schema import json_schema
+
+    _print(json_schema(args.name))
+    return 0
+
+
+def cmd_metrics(args) -> int:
+    from ..dynamics.report import metrics_report
+
+    robot, _ = _robot_from_flags(args)
+    point = robot.point(args.point, args.axes or "xyz")
+    q = args.q if args.q is not None else robot.random_configuration(np.random.default_rng(0))
+    report = metrics_report(
+        robot, point, q, args.v, _weighting(args), args.direction, args.polytope
+    )
+    axes = report.pop("axes")
+    out = {
+        "robot": args.robot or robot.name,
+        "point": point.frame,
+        "axes": point.axes,
+        "weighting": args.weighting or "torque",
+        **report,
+        "axes_of_ellipsoid": axes,
+    }
+    _print(out)
+    return 0
+
+
+_FLAGS = ("robot", "urdf", "point", "axes", "direction", "target", "q", "weighting", "norm")
+
+
+def _problem(args, direction_required: bool = True):
+    """The problem a command works on: a file, a ready problem's name, or one built from flags
+    (without ``--direction`` when not required: the volume objective, no arrow to draw)."""
+    from problems import load_robot
+    from problems.optimization import PROBLEMS
+
+    from ..optimize.problem import Problem
+
+    if args.problem is None:  # built from flags, through the same schema as problem files
+        if (
+            (args.robot is None and args.urdf is None)
+            or args.point is None
+            or (args.direction is None and direction_required)
+        ):
+            raise DynmanipError(
+                "give a problem file or name, or --robot (or --urdf), --point and --direction"
+            )
+        robot, entry = _robot_from_flags(args)
+        document: dict = {
+            "robot": entry if isinstance(entry, str) else entry.model_dump(exclude_none=True),
+            "point": {"frame": args.point, "axes": args.axes or "xyz"},
+            "weighting": _weighting_document(args),
+            "objective": (
+                {"type": "volume"}
+                if args.direction is None
+                else {"type": "length", "directions": [args.direction]}
+            ),
+        }
+        if args.q is not None:
+            document["reference"] = args.q
+        if args.target is not None:
+            document["position"] = {"target": args.target}
+        return Problem.from_dict(document, lambda _: robot)
+    given = [f for f in _FLAGS if getattr(args, f) is not None] + [
+        flag
+        for flag, on in (
+            ("unit-normalization", args.unit_normalization),
+            ("floating", args.floating),
+            ("contact", args.contact),
+            ("torque-limits", args.torque_limits),
+        )
+        if on
+    ]
+    if given:
+        raise DynmanipError(
+            f"--{given[0]}: flags build a problem and cannot change the problem {args.problem!r}; "
+            "drop the flags, or drop PROBLEM and give --robot, --point and --direction"
+        )
+    if args.problem in PROBLEMS:
+        return PROBLEMS[args.problem]()
+    return Problem.load(args.problem, load_robot)
+
+
+def _plot_plane(problem) -> str:
+    """The plane ``--png`` draws in, or an error before any solving."""
+    translational = [a for a in problem.point.axes if a in "xyz"]
+    if len(translational) < 2:
+        raise DynmanipError(
+            "--png: the picture needs a point with two translational task axes (e.g. --axes xy)"
+        )
+    return "".join(translational)
+
+
+def cmd_optimize(args) -> int:
+    from ..optimize.multistart import optimize_configuration
+
+    png = _output_path(args.png, "--png", PICTURES)
+    problem = _problem(args)
+    if png is not None:
+        _plot_plane(problem)
+    result = optimize_configuration(problem, starts=args.starts, seed=args.seed, screen=args.screen)
+    _print(result.to_dict())
+    if png is not None and result.success:
+        try:
+            plot_result(problem, result.q, png)
+        except OSError as error:
+            raise DynmanipError(f"--png: cannot write {str(png)!r}: {error.strerror}") from None
+    return 0 if result.success else EXIT_NO_SOLUTION
+
+
+def cmd_track(args) -> int:
+    from ..optimize.tracking import track
+    from ..validate import MAX_TRACK_STEPS, integer
+
+    problem = _problem(args)
+    if problem.target is None:
+        raise DynmanipError(
+            "track: the problem holds no position: give --target (or a file with one)"
+        )
+    steps = integer(args.steps, "--steps", low=2, high=MAX_TRACK_STEPS)
+    start = np.asarray(args.start if args.start is not None else problem.target, dtype=float)
+    end = np.asarray(args.end, dtype=float)
+    if start.shape != end.shape or end.shape != problem.target.shape:
+        raise DynmanipError(
+            f"--start and --end: give {problem.target.size} values each (axes "
+            f"{''.join(problem.target_axes)}), got {start.size} and {end.size}"
+        )
+    targets = np.linspace(start, end, steps)
+    path = track(problem, targets, warm=not args.cold, starts=args.starts, metrics=True)
+    _print([{"target": t, **r.to_dict()} for t, r in zip(targets, path, strict=True)])
+    return 0 if all(r.success for r in path) else EXIT_NO_SOLUTION
+
+
+def _cell(c: dict, digits: int) -> str:
+    """``name paper | dynmanip | Δ`` of a report cell; ``(!)`` where the paper contradicts it."""
+    from problems.report import NAMES
+
+    flag = " (!)" if c["contradiction"] else ""
+    return (
+        f"{NAMES.get(c['column'], c['column'])} {c['paper']:.2f} | {c['dynmanip']:.{digits}f} | "
+        f"{c['difference']:+.{digits}f}{flag}"
+    )
+
+
+def cmd_reproduce(args) -> int:
+    """Tables 1–3 as paper | dynmanip | Δ, the figures, and the report (``report.json``/``.md``)."""
+    import problems.paper as paper
+    from problems.report import NAMES, cells, worst, write
+
+    out = pathlib.Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise DynmanipError(f"--out: {args.out!r} is a file; give a folder for the figures")
+    rows = cells()
+    print("Table 3 (planar RRR, tip at (0.5, 1.5), direction 60°): paper | dynmanip | Δ")
+    for row in ("top", "bottom"):
+        line = [c for c in rows if c["table"] == "3" and c["row"] == row]
+        print(f"{row:8}" + "  ".join(_cell(c, 4) for c in line))
+    print("\nTables 1 and 2 (configurations recovered from the tables): paper | dynmanip | Δ")
+    for label in dict.fromkeys(c["row"] for c in rows if c["table"] in "12"):
+        line = [c for c in rows if c["row"] == label]
+        print(f"{label:16}" + "  ".join(_cell(c, 3) for c in line))
+    w = worst(rows)
+    print(f"\n(!) the paper contradicts its own equations there (see report.md). Worst other "
+          f"cell: Table {w['table']}, {w['row']}, {NAMES.get(w['column'], w['column'])} "
+          f"{w['relative']:+.1%}")  # fmt: skip
+    try:
+        paths = write(out) + paper.reproduce_figures(out)
+    except OSError as error:
+        raise DynmanipError(f"--out: cannot write into {args.out!r}: {error.strerror}") from None
+    print("\nWritten: " + ", ".join(str(p) for p in paths))
+    return 0
+
+
+def cmd_sweep(args) -> int:
+    from ..sweep.run import SweepSpec, run_sweep
+    from ..validate import integer
+
+    png = _output_path(args.png, "--png", PICTURES)
+    out = _output_path(args.out, "--out", (".nc", ".zarr"))
+    workers = None if args.workers is None else integer(args.workers, "--workers", low=1, high=256)
+    spec = SweepSpec.load(args.spec, allow=args.allow_module or ())
+    dataset = run_sweep(
+        spec, out, scheduler=args.scheduler, workers=workers, progress=not args.quiet
+    )
+    summary = {
+        "output": str(out),
+        "points": int(np.prod(list(dataset.sizes.values()))),
+        "failed": int((dataset["error"] != "").sum()),
+        "variables": [v for v in dataset.data_vars if v != "error"],
+    }
+    if png is not None:
+        from ..sweep.run import plot_sweep
+
+        plot_sweep(dataset, png)
+        summary["png"] = str(png)
+    _print(summary)
+    return 0
+
+
+LOOPBACK = ("127.0.0.1", "localhost", "::1")
+
+
+def cmd_serve(args) -> int:
+    """Run the service (uvicorn, ``--workers`` processes); a non-loopback bind needs a token."""
+    import os
+
+    from ..validate import integer
+
+    workers = integer(args.workers, "--workers", low=1, high=64)
+    port = integer(args.port, "--port", low=1, high=65535)
+    if args.token_file is not None:
+        path = pathlib.Path(args.token_file)
+        if not path.is_file() or not path.read_text().strip():
+            raise DynmanipError(f"--token-file: {args.token_file!r} is not a file holding a token")
+        os.environ["DYNMANIP_TOKEN_FILE"] = str(path.resolve())
+    elif args.host not in LOOPBACK:
+        raise DynmanipError(
+            f"--host {args.host}: binding beyond loopback needs --token-file (a bearer token)"
+        )
+    else:
+        os.environ.pop("DYNMANIP_TOKEN_FILE", None)
+    import uvicorn
+
+    uvicorn.run(
+        "optimizer.app.service.app:app_from_environment",
+        factory=True,
+        host=args.host,
+        port=port,
+        workers=workers,
+        log_level="warning",
+    )
+    return 0

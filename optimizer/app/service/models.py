@@ -1,0 +1,137 @@
+"""Request and response models of the service: the requests reuse the document schema of
+:mod:`optimizer.schema` (strict: unknown keys, wrong types, NaN are 422 errors naming the field)."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from pydantic import BaseModel, Field
+
+from optimizer.io.schema import (
+    Document,
+    Name,
+    PointDoc,
+    ProblemDoc,
+    Seed,
+    TorqueBoundsDoc,
+    Vector,
+    WeightingDoc,
+)
+from optimizer.validate import MAX_SCREEN, MAX_STARTS, MAX_TRACK_STEPS
+
+Starts = Annotated[int, Field(ge=1, le=MAX_STARTS)]
+
+
+class MetricsRequest(Document):
+    """The ellipsoid and metrics of a ready robot's point at a configuration."""
+
+    robot: Name
+    point: PointDoc
+    q: Vector
+    v: Vector | None = None
+    weighting: WeightingDoc = TorqueBoundsDoc(type="torque_bounds")
+    direction: Vector | None = None
+    polytope: bool = False
+
+
+class OptimizeRequest(Document):
+    """A problem document and the multi-start's options; ``target`` and ``directions`` override
+    the document's (they are parameters: requests that differ only in them share one solver)."""
+
+    problem: ProblemDoc
+    starts: Starts = 32
+    seed: Seed = 0
+    screen: Annotated[int, Field(ge=1, le=MAX_SCREEN)] = 4
+    target: Vector | None = None
+    directions: Annotated[list[Vector], Field(min_length=1, max_length=32)] | None = None
+
+
+class TrackRequest(Document):
+    """Converged tracking along rows of ``targets`` and/or ``directions``."""
+
+    problem: ProblemDoc
+    targets: Annotated[list[Vector], Field(min_length=1, max_length=MAX_TRACK_STEPS)] | None = None
+    directions: Annotated[list[Vector], Field(min_length=1, max_length=MAX_TRACK_STEPS)] | None = (
+        None
+    )
+    starts: Starts = 16
+
+
+class ResolveStart(Document):
+    """The first WebSocket message of a resolver session."""
+
+    problem: ProblemDoc
+    velocity_limits: Vector | None = None
+    dt: Annotated[float, Field(gt=0, le=10, allow_inf_nan=False)] | None = None
+
+
+class ResolveTick(Document):
+    """Each later message: the current target, and optionally the measured configuration."""
+
+    target: Vector | None = None
+    q: Vector | None = None
+    direction: Vector | None = None
+
+
+class Optimum(BaseModel):
+    q: list[float]
+    value: float
+
+
+class ResultOut(BaseModel):
+    """The fields of :class:`optimizer.Result`."""
+
+    status: str
+    message: str
+    q: list[float]
+    value: float | None
+    metrics: dict
+    iterations: int
+    wall_time: float
+    starts: int
+    converged: int
+    constraint_violation: float
+    residuals: dict[str, float]
+    failed_starts: dict[str, int]
+    optima: list[Optimum]
+
+
+class RobotOut(BaseModel):
+    name: str
+    nq: int
+    nv: int
+    actuated: list[str]
+    torque_limits: list[float]
+    contacts: list[str]
+    frames: list[str]
+
+
+class MetricsOut(BaseModel):
+    """The ellipsoid (eq 31: centre and A), its radii, axes, volume, and along ``direction`` its
+    length d (eq 33), projection s (eq 35) and the minimum torques (eqs 15–16; ``None`` with a
+    reason where not defined), and the exact polytope when asked for."""
+
+    A: list[list[float]]
+    center: list[float]
+    radii: list[float]
+    axes: list[list[float]]
+    volume: float
+    singular: bool
+    length: float | None = None
+    projection: float | None = None
+    minimum_torques: dict | None = None
+    minimum_torques_status: str | None = None
+    polytope: dict | None = None
+    polytope_status: str | None = None
+
+
+class TickOut(BaseModel):
+    q: list[float]
+    value: float | None
+    task_error: float | None
+    status: str
+
+
+class Health(BaseModel):
+    status: str
+    version: str

@@ -1,0 +1,42 @@
+"""The dynamics of the paper, each equation written once on CasADi types: the rigid-body
+quantities (eq 1–2), the torque-to-acceleration mapping (eqs 3–13), the weightings and metrics
+(eqs 14–35), the ellipsoid and the minimum torques in numbers, the exact polytope, the report in
+one call, and the compiled batch metric."""
+
+from .ellipsoid import (
+    Ellipsoid,
+    MinimumTorques,
+    State,
+    dynamic_manipulability,
+    ellipsoid,
+    manipulability_function,
+    minimum_torques,
+    state,
+)
+from .polytope import Polytope, acceleration_polytope, torque_and_acceleration_region
+from .weighting import (
+    AccelerationBounds,
+    TorqueBounds,
+    TorqueWeighting,
+    Weighting,
+    identity_weighting,
+)
+
+__all__ = [
+    "AccelerationBounds",
+    "Ellipsoid",
+    "MinimumTorques",
+    "Polytope",
+    "State",
+    "TorqueBounds",
+    "TorqueWeighting",
+    "Weighting",
+    "acceleration_polytope",
+    "dynamic_manipulability",
+    "ellipsoid",
+    "identity_weighting",
+    "manipulability_function",
+    "minimum_torques",
+    "state",
+    "torque_and_acceleration_region",
+]

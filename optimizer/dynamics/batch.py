@@ -1,0 +1,195 @@
+"""Fast batch evaluation of a metric over many configurations: the symbolic metric is generated as
+C by CasADi, compiled with the machine's C compiler into a shared library with a batch loop, cached
+on disk per model and metric, and called once per batch through ctypes on numpy buffers (no
+per-configuration Python work)."""
+
+from __future__ import annotations
+
+import ctypes
+import functools
+import os
+from concurrent.futures import ThreadPoolExecutor
+
+import casadi as ca
+import numpy as np
+
+from ..exceptions import BridgeError, DimensionError
+from ..model.bridge import cache_root
+from ..model.codegen import compile_library, library_path
+from ..model.robot import PointOfInterest, Robot
+from ..validate import UNIT_TOLERANCE, real_array
+from . import metrics
+from .mapping import torque_mapping
+from .quantities import evaluate
+from .weighting import AccelerationBounds, TorqueBounds, Weighting, identity_weighting
+
+METRICS = ("length", "projection", "volume", "torque_norm")
+
+_LOOP = r"""
+/* dynmanip: evaluate the generated function over n configurations. */
+int dynmanip_batch(const casadi_real* q, long long q_stride, const casadi_real* u,
+                   long long u_stride, casadi_real* out, long long n) {
+  casadi_int sz_arg, sz_res, sz_iw, sz_w;
+  const casadi_real* arg[64];
+  casadi_real* res[64];
+  casadi_int iw[1024];
+  casadi_real w[WORK_SIZE];
+  long long i;
+  metric_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
+  if (sz_arg > 64 || sz_res > 64 || sz_iw > 1024 || sz_w > WORK_SIZE) return 1;
+  for (i = 0; i < n; ++i) {
+    arg[0] = q + i * q_stride;
+    arg[1] = u + i * u_stride;
+    res[0] = out + i;
+    if (metric(arg, res, iw, w, 0)) return 2;
+  }
+  return 0;
+}
+"""
+
+
+@functools.cache
+def _pool() -> ThreadPoolExecutor:
+    return ThreadPoolExecutor(os.cpu_count() or 1, thread_name_prefix="dynmanip-batch")
+
+
+def metric_function(
+    robot: Robot, point: PointOfInterest, metric: str, weighting: Weighting | None = None
+) -> ca.Function:
+    """``(q, u) -> value`` of ``metric`` (d, s, volume, or ``‖τ‖`` of the ``Wτ = I`` minimum
+    torques), at zero velocity, from the same formulation as the numeric core."""
+    if metric not in METRICS:
+        raise DimensionError(f"unknown metric {metric!r}; choose one of {METRICS}")
+    weighting = TorqueBounds() if weighting is None else weighting
+    q = ca.SX.sym("q", robot.nq)
+    u = ca.SX.sym("u", len(point.axes))
+    x = evaluate(robot, point, q, ca.DM.zeros(robot.nv))
+    m = torque_mapping(x)
+    reduction = None
+    if isinstance(weighting, AccelerationBounds):
+        q0 = robot.random_configuration(np.random.default_rng(0))
+        reduction = weighting.reduction_at(robot, point, q0)
+    if metric == "torque_norm":
+        Wi = identity_weighting(robot).torque_weight_inverse(robot, x, m)
+        tau = metrics.minimum_torques(m.Jp, Wi, u / ca.norm_2(u))
+        value = ca.norm_2(tau)
+    else:
+        A = weighting.manipulability_matrix(robot, x, m, reduction)
+        value = {
+            "length": lambda: metrics.length(A, u),
+            "projection": lambda: metrics.projection(A, u),
+            "volume": lambda: metrics.volume(A),
+        }[metric]()
+    return ca.Function("metric", [q, u], [value], ["q", "u"], [metric])
+
+
+class BatchMetric:
+    """A compiled ``metric(q, u)`` for many configurations at once.
+
+    >>> d = BatchMetric(robot, robot.point("panda_hand"), "length")
+    >>> values = d(Q, u)   # Q: N×nq, u: m or N×m
+
+    Batches of 4096 rows or more are split across ``threads`` threads (default: every core)."""
+
+    def __init__(
+        self,
+        robot: Robot,
+        point: PointOfInterest,
+        metric: str = "length",
+        weighting: Weighting | None = None,
+        threads: int | None = None,
+    ) -> None:
+        robot.point(point.frame, point.axes)
+        self.robot, self.point, self.metric = robot, point, metric
+        self.weighting = TorqueBounds() if weighting is None else weighting
+        self.threads = max(1, threads if threads is not None else (os.cpu_count() or 1))
+        self.function = metric_function(robot, point, metric, weighting)
+        self.library = library_path(
+            self.function, cache_root() / robot.symbolic.key, f"batch_{metric}"
+        )
+        if not self.library.exists():
+            work = max(1, int(self.function.sz_w()))
+            compile_library(self.function, self.library, _LOOP.replace("WORK_SIZE", str(work)))
+        self._lib = ctypes.CDLL(str(self.library))
+        self._batch = self._lib.dynmanip_batch
+        pointer = ctypes.POINTER(ctypes.c_double)
+        self._batch.argtypes = [
+            pointer,
+            ctypes.c_longlong,
+            pointer,
+            ctypes.c_longlong,
+            pointer,
+            ctypes.c_longlong,
+        ]
+        self._batch.restype = ctypes.c_int
+
+    def __call__(self, Q: np.ndarray, u: np.ndarray | None = None) -> np.ndarray:
+        """The metric at each row of ``Q`` (N×nq, finite) along ``u`` (m, or N×m; non-zero).
+
+        Rows where the compiled formula is not finite (an exactly singular configuration) are
+        evaluated by the numeric core instead, with its definitions (a flat ellipsoid's length is
+        its extent along its span, 0 off it; its volume is 0)."""
+        m = len(self.point.axes)
+        Q = np.ascontiguousarray(real_array(Q, "configurations", (-1, self.robot.nq), copy=False))
+        self._check_units(Q)
+        if u is None:
+            U, stride = np.ones(m), 0
+        else:
+            U = real_array(u, "direction", [(m,), (len(Q), m)])
+            stride = 0 if U.ndim == 1 else m
+            U = np.ascontiguousarray(U)
+            if self.metric != "volume" and not np.all(np.linalg.norm(U.reshape(-1, m), axis=1) > 0):
+                raise DimensionError("direction: give directions with a non-zero entry")
+        out = np.empty(len(Q))
+        chunks = np.array_split(np.arange(len(Q)), self.threads if len(Q) >= 4096 else 1)
+        jobs = [(c[0], len(c)) for c in chunks if len(c)]
+        if len(jobs) == 1:
+            statuses = [self._run(Q, U, stride, out, *jobs[0])]
+        else:  # ctypes releases the GIL: the chunks run on all cores at once
+            statuses = list(_pool().map(lambda job: self._run(Q, U, stride, out, *job), jobs))
+        if any(statuses):
+            raise BridgeError(f"the compiled batch metric failed (status {max(statuses)})")
+        for i in np.flatnonzero(~np.isfinite(out)):
+            out[i] = self._core(Q[i], U if stride == 0 else U[i])
+        return out
+
+    def _run(self, Q, U, stride: int, out, start: int, count: int) -> int:
+        """The compiled loop over rows ``start … start + count − 1``."""
+        pointer = ctypes.POINTER(ctypes.c_double)
+        return self._batch(
+            Q[start:].ctypes.data_as(pointer),
+            self.robot.nq,
+            (U[start:] if stride else U).ctypes.data_as(pointer),
+            stride,
+            out[start:].ctypes.data_as(pointer),
+            count,
+        )
+
+    def _check_units(self, Q: np.ndarray) -> None:
+        """Quaternions and (cos, sin) pairs in every row have unit norm."""
+        for joint in self.robot.model.joints[1:]:
+            a, kind = joint.idx_q, joint.shortname()
+            if kind == "JointModelFreeFlyer":
+                block = Q[:, a + 3 : a + 7]
+            elif joint.nq == joint.nv + 1:
+                block = Q[:, a + joint.nq - 2 : a + joint.nq]
+            else:
+                continue
+            bad = np.flatnonzero(np.abs(np.linalg.norm(block, axis=1) - 1.0) > UNIT_TOLERANCE)
+            if bad.size:
+                raise DimensionError(
+                    f"configurations: rows {bad[:10].tolist()} have a quaternion or (cos, sin) "
+                    f"pair of joint {joint.id} that is not of unit norm: normalise them"
+                )
+
+    def _core(self, q: np.ndarray, u: np.ndarray) -> float:
+        """The metric at one configuration from the numeric core (see :meth:`__call__`)."""
+        from .ellipsoid import ellipsoid, minimum_torques, state
+
+        s = state(self.robot, self.point, q)
+        if self.metric == "torque_norm":
+            return minimum_torques(s, u, identity_weighting(self.robot)).norm
+        e = ellipsoid(s, self.weighting)
+        return {"length": e.length, "projection": e.projection}.get(
+            self.metric, lambda _: e.volume
+        )(u)

@@ -1,0 +1,138 @@
+"""Exact feasible sets of the point's acceleration (Figs 1–3).
+
+Under box torque limits ``|τ_i| ≤ τ_i,max`` the feasible accelerations ``p̈ = Jp τ + p̈vg``
+(eq 11) form a zonotope: the Minkowski sum of the segments ``[−1, 1] τ_i,max Jp[:, i]``. Its
+facets are known in closed form (normals orthogonal to m−1 generators), so it is exact for any
+number of actuators, contacts included (they are in ``Jp``)."""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import minimize
+from scipy.spatial import ConvexHull, QhullError
+
+from ..exceptions import DimensionError
+from ..validate import MAX_TORQUE, MIN_TORQUE, real_array, vector
+
+
+@dataclass(frozen=True)
+class Polytope:
+    """``{x : normals @ x ≤ offsets}`` with its ``vertices`` (counter-clockwise in 2-D)."""
+
+    vertices: np.ndarray
+    normals: np.ndarray
+    offsets: np.ndarray
+
+    def contains(self, points: np.ndarray, tolerance: float = 1e-9) -> np.ndarray:
+        points = np.atleast_2d(points)
+        scale = max(1.0, np.abs(self.offsets).max())
+        return np.all(points @ self.normals.T <= self.offsets + tolerance * scale, axis=1)
+
+
+def _facet_normals(G: np.ndarray) -> np.ndarray:
+    """Unit normals orthogonal to every (m−1)-subset of independent generators (columns)."""
+    m, k = G.shape
+    normals = []
+    for subset in itertools.combinations(range(k), m - 1):
+        if m == 2:
+            g = G[:, subset[0]]
+            n = np.array([-g[1], g[0]])
+        else:
+            n = np.cross(G[:, subset[0]], G[:, subset[1]])
+        norm = np.linalg.norm(n)
+        if norm > 1e-12 * max(1.0, np.abs(G).max() ** (m - 1)):
+            normals.append(n / norm)
+    return np.array(normals)
+
+
+def acceleration_polytope(Jp: np.ndarray, torque_limits: np.ndarray, center=None) -> Polytope:
+    """The exact set ``{Jp τ + center : |τ_i| ≤ τ_i,max}`` for 2-D or 3-D task spaces."""
+    Jp = real_array(Jp, "Jp", (-1, -1), magnitude=1e12)
+    m, k = Jp.shape
+    if m not in (2, 3):
+        raise DimensionError(f"Jp: polytopes are computed for 2-D and 3-D task spaces, not {m}-D")
+    tau = vector(torque_limits, "torque_limits", k, magnitude=None)
+    if np.any(tau < MIN_TORQUE) or np.any(tau > MAX_TORQUE):
+        raise DimensionError(
+            f"torque_limits: give positive limits in [{MIN_TORQUE:g}, {MAX_TORQUE:g}], got "
+            f"{tau.tolist()}"
+        )
+    c = np.zeros(m) if center is None else vector(center, "center", m, magnitude=1e12)
+    G = Jp * tau  # generators
+    normals = _facet_normals(G)
+    if normals.size == 0 or np.linalg.matrix_rank(G, tol=1e-10 * np.abs(G).max()) < m:
+        raise DimensionError("the torque map Jp does not span the task space: the set is flat")
+    support = np.abs(normals @ G).sum(axis=1)
+    normals = np.vstack([normals, -normals])
+    offsets = np.concatenate([support, support]) + normals @ c
+    # Each facet is c + Σ sign(nᵀg) g over the generators off the facet, plus the box of the
+    # generators lying in it; its corners, over all facets, are the zonotope's vertices.
+    candidates = []
+    for n in normals:
+        projections = n @ G
+        in_facet = np.abs(projections) <= 1e-9 * np.abs(projections).max()
+        base = c + G[:, ~in_facet] @ np.sign(projections[~in_facet])
+        for corner in itertools.product((-1.0, 1.0), repeat=int(in_facet.sum())):
+            candidates.append(base + G[:, in_facet] @ np.array(corner))
+    candidates = np.array(candidates)
+    try:
+        hull = ConvexHull(candidates)
+    except QhullError as error:  # a degenerate or badly scaled set
+        raise DimensionError(
+            f"Jp: the polytope is degenerate at this scale ({error!s:.80})"
+        ) from None
+    vertices = candidates[hull.vertices]
+    return Polytope(vertices=vertices, normals=normals, offsets=offsets)
+
+
+def torque_and_acceleration_region(
+    Jp: np.ndarray,
+    torque_limits: np.ndarray,
+    Jq: np.ndarray,
+    Wq: np.ndarray,
+    norm: float = 1.0,
+    offset: np.ndarray | None = None,
+    center=None,
+    directions: int = 180,
+) -> np.ndarray:
+    """Boundary points of the 2-D set ``{Jp τ + center : |τ_i| ≤ τ_i,max,
+    (Jq τ + b)ᵀ Wq (Jq τ + b) ≤ c²}`` (the coloured regions of Figs 2–3; ``b`` is the
+    ``−M⁻¹ Jcᵀ fvg`` term of eq 29, zero without gravity and velocity).
+
+    The set is convex; each boundary point maximises ``nᵀ Jp τ`` for one of ``directions`` unit
+    vectors ``n`` (a small convex program). Returned counter-clockwise, ``directions × 2``."""
+    Jp = np.asarray(Jp, dtype=float)
+    if Jp.shape[0] != 2:
+        raise DimensionError("the torque-and-acceleration region is drawn for 2-D task spaces")
+    tau_max = np.asarray(torque_limits, dtype=float)
+    Jq, Wq = np.asarray(Jq, dtype=float), np.asarray(Wq, dtype=float)
+    b = np.zeros(Jq.shape[0]) if offset is None else np.asarray(offset, dtype=float)
+    c = np.zeros(2) if center is None else np.asarray(center, dtype=float)
+    H = Jq.T @ Wq @ Jq
+    g = Jq.T @ Wq @ b
+    r = float(norm) ** 2 - b @ Wq @ b
+    if r <= 0:
+        raise DimensionError("no torque satisfies the acceleration bound: the region is empty")
+    constraint = {
+        "type": "ineq",
+        "fun": lambda t: r - t @ H @ t - 2 * g @ t,
+        "jac": lambda t: -2 * H @ t - 2 * g,
+    }
+    points = []
+    start = np.zeros(Jp.shape[1])
+    for angle in np.linspace(0.0, 2 * np.pi, directions, endpoint=False):
+        w = Jp.T @ np.array([np.cos(angle), np.sin(angle)])
+        result = minimize(
+            lambda t, w=w: -w @ t,
+            start,
+            jac=lambda t, w=w: -w,
+            method="SLSQP",
+            bounds=list(zip(-tau_max, tau_max, strict=True)),
+            constraints=[constraint],
+            options={"ftol": 1e-12, "maxiter": 200},
+        )
+        points.append(Jp @ result.x + c)
+    return np.array(points)

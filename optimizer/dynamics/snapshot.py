@@ -1,0 +1,158 @@
+"""The report's quantities at one configuration in one CasADi call: the fast path of
+:func:`~optimizer.objective.configuration_metrics` and :func:`~optimizer.report.metrics_report`.
+
+The numeric path (:func:`~optimizer.ellipsoid.state` and friends) evaluates each equation on
+``casadi.DM`` numbers, one Python call per matrix product (1.5–2.5 ms for a report). Here the same
+equations (eqs 1–17, 22, 31, 15–16) are written once on symbols, as one Function of ``(q, v, u)``
+per robot, point and weighting (built on first use, kept with the robot), and evaluated in a
+single call (30–50 µs). It covers the regular case only: a robot without held contacts, whose
+ellipsoids are not flat and whose numbers are finite. Elsewhere :func:`snapshot` returns ``None``
+and the numeric path, with its singular-state handling and its typed errors, takes over."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields, is_dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..model.robot import PointOfInterest, Robot
+from . import metrics
+from .ellipsoid import Ellipsoid, unit_direction
+from .mapping import torque_mapping
+from .quantities import evaluate
+from .weighting import AccelerationBounds, TorqueBounds, Weighting, identity_weighting
+
+#: Report Functions kept per robot (least recently built dropped first).
+CACHE_SIZE = 16
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """The report's numbers at one state: the ellipsoid of the requested weighting with its
+    volume (§4), length d (eq 33) and projection s (eq 35) along ``u``; d along ``u`` for eqs 18
+    (``d1``) and 22 (``d2``); the point's position and ``Jp``; the minimum torques along ``u`` for
+    ``Wτ = I`` (τ, its norm, q̈, eq 15) and their ``M⁻¹`` norm (Table 2's ‖τ‖_M⁻¹)."""
+
+    ellipsoid: Ellipsoid
+    volume: float
+    length: float
+    projection: float
+    d1: float
+    d2: float
+    position: np.ndarray
+    Jp: np.ndarray
+    tau: np.ndarray
+    tau_norm: float
+    qdd: np.ndarray
+    tau_norm_Minv: float  # noqa: N815 - the paper's name
+
+
+def _weighting_key(weighting: Weighting) -> tuple | None:
+    if not is_dataclass(weighting):  # a weighting of the user's own: no key, no fast path
+        return None
+    values = []
+    for field in fields(weighting):
+        value = getattr(weighting, field.name)
+        values.append(None if value is None else np.asarray(value, dtype=float).tobytes())
+    return (type(weighting).__name__, *values)
+
+
+def report_function(robot: Robot, point: PointOfInterest, weighting: Weighting) -> ca.Function:
+    """``(q, v, u) -> (A, center, position, Jp, A1, A2, w, d, s, d1, d2, τ, ‖τ‖, q̈, ‖τ‖_M⁻¹)``
+    on symbols, for a robot without held contacts (``u`` a unit direction)."""
+    q, v = ca.SX.sym("q", robot.nq), ca.SX.sym("v", robot.nv)
+    u = ca.SX.sym("u", len(point.axes))
+    x = evaluate(robot, point, q, v)
+    m = torque_mapping(x)
+    A = weighting.manipulability_matrix(robot, x, m)
+    A1 = TorqueBounds().manipulability_matrix(robot, x, m)
+    acceleration = AccelerationBounds()
+    A2 = acceleration.manipulability_matrix(robot, x, m)
+    identity = identity_weighting(robot).torque_weight_inverse(robot, x, m)
+    tau = metrics.minimum_torques(m.Jp, identity, u)
+    Wacc_inv = acceleration.torque_weight_inverse(robot, x, m)
+    tau_acc = metrics.minimum_torques(m.Jp, Wacc_inv, u)
+    norm_acc = ca.sqrt(ca.dot(tau_acc, ca.solve(Wacc_inv, tau_acc)))
+    scalars = [
+        metrics.volume(A),
+        metrics.length(A, u),
+        metrics.projection(A, u),
+        metrics.length(A1, u),
+        metrics.length(A2, u),
+    ]
+    torques = [tau, ca.norm_2(tau), ca.mtimes(m.Jq, tau), norm_acc]
+    outputs = [A, m.pdd_vg, x.position, m.Jp, A1, A2, *scalars, *torques]
+    return ca.Function("report", [q, v, u], outputs)
+
+
+def _flat(report: ca.Function) -> tuple[ca.Function, list[tuple[int, int]]]:
+    """``report`` with its inputs and outputs stacked into one vector each (one conversion per
+    call instead of one per matrix), and the outputs' shapes."""
+    z = ca.SX.sym("z", sum(report.numel_in(i) for i in range(report.n_in())))
+    parts, start = [], 0
+    for i in range(report.n_in()):
+        parts.append(z[start : start + report.numel_in(i)])
+        start += report.numel_in(i)
+    outputs = report(*parts)
+    shapes = [report.size_out(i) for i in range(report.n_out())]
+    return ca.Function("report_flat", [z], [ca.vertcat(*(ca.vec(y) for y in outputs))]), shapes
+
+
+def _function(robot: Robot, point: PointOfInterest, weighting: Weighting):
+    cache = robot.__dict__.setdefault("_report_functions", {})
+    key = (point.frame, tuple(point.axes), _weighting_key(weighting))
+    if key[-1] is None:
+        return None
+    if key not in cache:
+        robot.point(point.frame, point.axes)  # the frame exists in this robot
+        if len(cache) >= CACHE_SIZE:
+            cache.pop(next(iter(cache)))
+        cache[key] = _flat(report_function(robot, point, weighting))
+    return cache[key]
+
+
+def snapshot(
+    robot: Robot,
+    point: PointOfInterest,
+    q: np.ndarray,
+    v: np.ndarray | None = None,
+    weighting: Weighting | None = None,
+    u=None,
+) -> Snapshot | None:
+    """The :class:`Snapshot` at ``(q, v)`` (``q``, ``v`` already checked by
+    :meth:`Robot.check_configuration`) along ``u`` (default the first task axis), or ``None``
+    outside the regular case (held contacts, a flat ellipsoid, a number not finite)."""
+    weighting = TorqueBounds() if weighting is None else weighting
+    kinds = (isinstance(robot, Robot), isinstance(point, PointOfInterest))
+    if not (all(kinds) and isinstance(weighting, Weighting)) or robot.contacts:
+        return None  # the numeric path raises the typed errors
+    function = _function(robot, point, weighting)
+    if function is None:
+        return None
+    m = len(point.axes)
+    u = np.eye(m)[0] if u is None else unit_direction(u, m)
+    v = np.zeros(robot.nv) if v is None else v
+    flat, shapes = function
+    values = flat.call([np.concatenate([q, v, u])])[0].full().ravel()
+    if not np.all(np.isfinite(values)):
+        return None
+    out, start = [], 0
+    for rows, cols in shapes:
+        out.append(values[start : start + rows * cols].reshape((rows, cols), order="F"))
+        start += rows * cols
+    A, center, position, Jp, A1, A2, w, d, s, d1, d2, tau, tau_norm, qdd, norm_acc = out
+    center = center.ravel()
+    ellipsoids = [Ellipsoid(center, 0.5 * (X + X.T)) for X in (A, A1, A2, Jp @ Jp.T)]
+    if any(e.singular for e in ellipsoids):
+        return None
+    return Snapshot(
+        ellipsoids[0],
+        *(float(x.item()) for x in (w, d, s, d1, d2)),
+        position=position.ravel(),
+        Jp=Jp,
+        tau=tau.ravel(),
+        tau_norm=float(tau_norm.item()),
+        qdd=qdd.ravel(),
+        tau_norm_Minv=float(norm_acc.item()),
+    )

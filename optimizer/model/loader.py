@@ -1,0 +1,93 @@
+"""Robots from a document's ``robot`` entry: a ready robot's name (from a registry the
+application hands in), an example-robot-data name, or an inline URDF
+(:class:`~optimizer.io.schema.RobotDoc`). The application binds its registry and hands the loader
+to :meth:`optimizer.Problem.from_dict`; it reads no file a user names (example-robot-data's own
+files only) and ignores meshes."""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Callable, Mapping
+
+import pinocchio as pin
+
+from ..exceptions import ModelError
+from ..io.schema import RobotDoc
+from .robot import Contact, Robot
+
+#: A registry of ready robots: names to factories.
+Registry = Mapping[str, Callable[[], Robot]]
+
+
+@functools.cache
+def _example_model(name: str) -> pin.Model:
+    """example-robot-data's model of ``name`` (loaded once per process: loading reads meshes)."""
+    import example_robot_data
+
+    return example_robot_data.load(name).model
+
+
+def example_robot_names() -> list[str]:
+    """The robots example-robot-data ships (loaded offline)."""
+    import example_robot_data
+
+    return sorted(example_robot_data.ROBOTS)
+
+
+def load_robot(entry: str | RobotDoc, ready: Registry | None = None) -> Robot:
+    """The robot an entry names or describes (see the module docstring); ``ready`` is the
+    application's registry of ready robots (names to factories)."""
+    registry = {} if ready is None else ready
+    if isinstance(entry, str):
+        entry = RobotDoc(name=entry)
+    contacts = [Contact(c.frame, c.axes) for c in entry.contacts]
+    overrides = entry.torque_limits is not None or bool(contacts)
+    if entry.urdf is not None:
+        root = pin.JointModelFreeFlyer() if entry.floating else None
+        try:
+            model = (
+                pin.buildModelFromXML(entry.urdf, root)
+                if root is not None
+                else pin.buildModelFromXML(entry.urdf)
+            )
+        except (RuntimeError, ValueError) as error:
+            raise ModelError(f"urdf: cannot parse the URDF text: {error}") from None
+        name = model.name or "urdf"
+    elif entry.name in registry and not overrides:
+        return registry[entry.name]()
+    elif entry.name in registry:
+        ready_robot = registry[entry.name]()
+        model, name = ready_robot.model, entry.name
+        contacts = contacts or list(ready_robot.contacts)
+    elif entry.name in example_robot_names():
+        try:
+            model, name = _example_model(entry.name), entry.name
+        except ImportError as error:  # e.g. an SDF model this pinocchio build cannot read
+            raise ModelError(f"name: {entry.name!r} cannot be loaded here: {error}") from None
+    else:
+        raise ModelError(
+            f"name: unknown robot {entry.name!r}; give a ready robot {sorted(registry)} or one of "
+            "example-robot-data's (dynmanip robots --all), or 'urdf' text"
+        )
+    return Robot(model, torque_limits=entry.torque_limits, contacts=contacts, name=name)
+
+
+def visual_model_of(robot: Robot) -> pin.GeometryModel | None:
+    """The meshes of an example-robot-data robot, matched to ``robot``'s joints (a ready robot may
+    lock some, e.g. the Panda's fingers), or ``None`` when ``robot`` is not that model (another
+    robot, or a URDF that only shares a name: the view draws its skeleton). Only
+    example-robot-data's own mesh files are read."""
+    if robot.name not in example_robot_names():
+        return None
+    import example_robot_data
+
+    try:
+        wrapper = example_robot_data.load(robot.name)
+    except (ImportError, ValueError, RuntimeError):
+        return None
+    model, visual = wrapper.model, wrapper.visual_model
+    names = set(robot.model.names)
+    locked = [model.getJointId(n) for n in model.names[1:] if n not in names]
+    if locked:
+        model, visual = pin.buildReducedModel(model, visual, locked, pin.neutral(model))
+    return visual if model == robot.model else None  # the same kinematics and inertias

@@ -1,0 +1,415 @@
+"""The robot model of eq 1: a pinocchio model with its actuation (selection matrix B), torque and
+joint limits, gravity and contacts (eq 2), plus the points of interest the analysis looks at."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+import pinocchio as pin
+
+from ..exceptions import DimensionError, FrameError, LimitError, ModelError
+from ..validate import (
+    MAX_CONFIGURATIONS,
+    MAX_TORQUE,
+    MIN_TORQUE,
+    integer,
+    real_array,
+    unit_norm,
+    vector,
+)
+from .bridge import SymbolicModel, symbolic_model
+
+#: Rows of a 6-D frame quantity (linear first, as the bridge returns them).
+AXES = {"x": 0, "y": 1, "z": 2, "rx": 3, "ry": 4, "rz": 5}
+COM = "com"
+#: Limits at or beyond this magnitude mean "unbounded" (pinocchio stores ±max-float for them).
+UNBOUNDED = 1e10
+_FLOATING = {"JointModelFreeFlyer", "JointModelPlanar"}
+
+
+def bounded(limits: np.ndarray) -> np.ndarray:
+    """Which entries of ``limits`` are real bounds (below :data:`UNBOUNDED` in magnitude)."""
+    return np.abs(np.asarray(limits, dtype=float)) < UNBOUNDED
+
+
+def _axes(axes: str | Sequence[str], allowed: Sequence[str]) -> tuple[str, ...]:
+    """Parse ``"xy"`` or ``("x", "rz")`` into a tuple of axis names, checked against ``allowed``."""
+    if not isinstance(axes, str) and not (
+        isinstance(axes, Sequence) and all(isinstance(a, str) for a in axes)
+    ):
+        raise DimensionError(f"axes: give a string such as 'xy' or a list of names, got {axes!r}")
+    if isinstance(axes, str):
+        parsed: list[str] = []
+        i = 0
+        while i < len(axes):
+            step = 2 if axes[i] == "r" else 1
+            parsed.append(axes[i : i + step])
+            i += step
+    else:
+        parsed = list(axes)
+    if not parsed or any(a not in allowed for a in parsed) or len(set(parsed)) != len(parsed):
+        raise DimensionError(
+            f"axes: give distinct names among {list(allowed)} (e.g. 'xy', 'xyz'), got {axes!r}"
+        )
+    return tuple(parsed)
+
+
+@dataclass(frozen=True)
+class PointOfInterest:
+    """A frame of the robot (or its centre of mass, ``"com"``) and the task coordinates that
+    matter, e.g. ``axes="xy"`` for a planar robot or ``"xyz"`` for a point in space."""
+
+    frame: str
+    axes: tuple[str, ...] = ("x", "y", "z")
+
+    def __init__(self, frame: str, axes: str | Sequence[str] = "xyz") -> None:
+        allowed = ("x", "y", "z") if frame == COM else tuple(AXES)
+        object.__setattr__(self, "frame", frame)
+        object.__setattr__(self, "axes", _axes(axes, allowed))
+
+    @property
+    def rows(self) -> list[int]:
+        """Rows of the bridge's 6-D (or, for the CoM, 3-D) quantities this point keeps."""
+        return [AXES[a] for a in self.axes]
+
+
+@dataclass(frozen=True)
+class Contact:
+    """A bilateral contact (eq 2) at a frame: which of its 6 coordinates are held.
+
+    ``Contact.point(f)`` holds the 3 translations, ``Contact.planar(f, "xy")`` the two in-plane
+    translations of a planar robot, ``Contact.surface(f)`` all six coordinates."""
+
+    frame: str
+    axes: tuple[str, ...]
+
+    def __init__(self, frame: str, axes: str | Sequence[str]) -> None:
+        object.__setattr__(self, "frame", frame)
+        object.__setattr__(self, "axes", _axes(axes, tuple(AXES)))
+
+    @classmethod
+    def point(cls, frame: str) -> Contact:
+        return cls(frame, "xyz")
+
+    @classmethod
+    def planar(cls, frame: str, plane: str = "xy") -> Contact:
+        return cls(frame, plane)
+
+    @classmethod
+    def surface(cls, frame: str) -> Contact:
+        return cls(frame, ("x", "y", "z", "rx", "ry", "rz"))
+
+    @property
+    def rows(self) -> list[int]:
+        return [AXES[a] for a in self.axes]
+
+
+class Robot:
+    """A pinocchio model plus everything eq 1 needs.
+
+    Args:
+        model: the pinocchio model (copied; gravity is set on the copy).
+        actuated: names of the actuated joints; default every joint but a floating root
+            (free-flyer or planar). They define the n×k selection matrix ``B``.
+        torque_limits: k positive limits (or one for all); default the model's (URDF ``effort``)
+            limits, which must then be usable: positive and below pinocchio's "unbounded".
+        position_limits: ``(lower, upper)`` over the nq coordinates; default the model's.
+        gravity: ``True`` (the model's gravity), ``False`` (none) or a 3-vector.
+        contacts: bilateral contacts that give ``Jc`` and ``J̇c q̇`` (eq 2).
+        name: a label.
+
+    Raises :class:`ModelError` (or a subclass) naming what to fix: a body with a negative mass or
+    an inertia that is not positive semi-definite, a joint-space inertia matrix that is singular
+    (a massless chain end), contacts listed twice, unusable torque limits.
+    """
+
+    def __init__(
+        self,
+        model: pin.Model,
+        *,
+        actuated: Sequence[str] | None = None,
+        torque_limits: Sequence[float] | None = None,
+        position_limits: tuple[Sequence[float], Sequence[float]] | None = None,
+        gravity: bool | Sequence[float] = True,
+        contacts: Sequence[Contact] = (),
+        name: str = "",
+    ) -> None:
+        if not isinstance(model, pin.Model):
+            raise ModelError(f"model: give a pinocchio.Model, got {type(model).__name__}")
+        self.model = pin.Model(model)
+        self.name = name if isinstance(name, str) and name else model.name
+        self._set_gravity(gravity)
+        _check_inertias(self.model)
+        self.actuated = self._actuated_joints(actuated)
+        self.B = self._selection_matrix()
+        self.k = self.B.shape[1]
+        self.torque_limits = self._torque_limits(torque_limits)
+        self.lower, self.upper = self._position_limits(position_limits)
+        self.contacts = self._contacts(contacts)
+
+    # -- construction helpers -------------------------------------------------------------------
+    def _set_gravity(self, gravity: bool | Sequence[float]) -> None:
+        if gravity is True:
+            return
+        g = np.zeros(3) if gravity is False else vector(gravity, "gravity", 3, magnitude=1e3)
+        self.model.gravity = pin.Motion(g, np.zeros(3))
+
+    def _actuated_joints(self, actuated: Sequence[str] | None) -> tuple[str, ...]:
+        names = list(self.model.names)[1:]
+        if actuated is None:
+            return tuple(
+                n
+                for n in names
+                if self.model.joints[self.model.getJointId(n)].shortname() not in _FLOATING
+            )
+        if isinstance(actuated, str) or not all(isinstance(n, str) for n in actuated):
+            raise ModelError(f"actuated: give a list of joint names, got {actuated!r}")
+        unknown = [n for n in actuated if n not in names]
+        if unknown:
+            raise ModelError(f"actuated: unknown joints {unknown}; the model's joints: {names}")
+        if len(set(actuated)) != len(actuated):
+            raise ModelError(f"actuated: joints listed twice: {list(actuated)}")
+        return tuple(actuated)
+
+    def _selection_matrix(self) -> np.ndarray:
+        columns = []
+        for name in self.actuated:
+            joint = self.model.joints[self.model.getJointId(name)]
+            for i in range(joint.nv):
+                column = np.zeros(self.model.nv)
+                column[joint.idx_v + i] = 1.0
+                columns.append(column)
+        if not columns:
+            raise ModelError("actuated: the robot has no actuated joint; name some")
+        return np.column_stack(columns)
+
+    def _torque_limits(self, limits: Sequence[float] | None) -> np.ndarray:
+        if limits is None:
+            effort = np.asarray(self.model.effortLimit, dtype=float)
+            tau = effort[np.argmax(self.B, axis=0)]  # the actuated coordinates' efforts
+            bad = ~((tau > 0) & bounded(tau))
+            if np.any(bad):
+                raise LimitError(
+                    f"torque_limits: the model {self.name!r} gives no usable effort limit for "
+                    f"actuated coordinates {np.flatnonzero(bad).tolist()} (got "
+                    f"{tau[bad].tolist()}): give torque_limits= (k = {self.k} positive values)"
+                )
+        else:
+            tau = real_array(limits, "torque_limits", magnitude=None, error=LimitError).ravel()
+            if tau.size == 1:
+                tau = np.full(self.k, float(tau[0]))
+            if tau.shape != (self.k,):
+                raise DimensionError(
+                    f"torque_limits: give {self.k} values (one per actuated coordinate) or one "
+                    f"for all, got {tau.size}"
+                )
+        if np.any(tau < MIN_TORQUE) or np.any(tau > MAX_TORQUE):
+            raise LimitError(
+                f"torque_limits: give positive values in [{MIN_TORQUE:g}, {MAX_TORQUE:g}], "
+                f"got {tau}"
+            )
+        return tau
+
+    def _position_limits(self, limits) -> tuple[np.ndarray, np.ndarray]:
+        nq = self.model.nq
+        if limits is None:
+            lower = np.array(self.model.lowerPositionLimit, dtype=float)
+            upper = np.array(self.model.upperPositionLimit, dtype=float)
+        else:
+            if isinstance(limits, str) or not isinstance(limits, Sequence) or len(limits) != 2:
+                raise DimensionError(
+                    f"position_limits: give a pair (lower, upper) of {nq} values each, got "
+                    f"{type(limits).__name__}"
+                )
+            lower, upper = (
+                vector(x, f"position_limits[{i}]", nq, finite=False, magnitude=None)
+                for i, x in enumerate(limits)
+            )
+        return check_limits(lower, upper, "position_limits")
+
+    def _contacts(self, contacts: Sequence[Contact]) -> tuple[Contact, ...]:
+        if isinstance(contacts, Contact) or not all(isinstance(c, Contact) for c in contacts):
+            raise ModelError("contacts: give a list of Contact (Contact.point(frame), ...)")
+        seen: dict[int, set[str]] = {}
+        for contact in contacts:
+            self._check_frame(contact.frame)
+            # Two frames on one body at one place hold the same coordinates twice.
+            frame = self.model.frames[self.model.getFrameId(contact.frame)]
+            key = (frame.parentJoint, tuple(np.round(frame.placement.translation, 12)))
+            held = seen.setdefault(hash(key), set())
+            twice = held & set(contact.axes)
+            if twice:
+                raise ModelError(
+                    f"contacts: the contact at {contact.frame!r} holds {sorted(twice)} a second "
+                    "time (another contact holds them at the same place): remove one"
+                )
+            held.update(contact.axes)
+        return tuple(contacts)
+
+    def _check_frame(self, name: str) -> None:
+        if not isinstance(name, str):
+            raise FrameError(f"frame: give a frame name (a string), got {name!r}")
+        if name != COM and not self.model.existFrame(name):
+            known = ", ".join(f.name for f in self.model.frames)
+            raise FrameError(f"unknown frame {name!r}; the model's frames are: {known}")
+
+    # -- accessors ------------------------------------------------------------------------------
+    @property
+    def nq(self) -> int:
+        return self.model.nq
+
+    @property
+    def nv(self) -> int:
+        return self.model.nv
+
+    @property
+    def frames(self) -> list[str]:
+        return [f.name for f in self.model.frames]
+
+    @property
+    def has_floating_base(self) -> bool:
+        return self.model.nv > 0 and self.model.joints[1].shortname() in _FLOATING
+
+    @cached_property
+    def symbolic(self) -> SymbolicModel:
+        """The CasADi Functions of this robot's model (built once, cached in memory and disk)."""
+        return symbolic_model(self.model)
+
+    def point(self, frame: str, axes: str | Sequence[str] = "xyz") -> PointOfInterest:
+        """A checked :class:`PointOfInterest` of this robot."""
+        self._check_frame(frame)
+        return PointOfInterest(frame, axes)
+
+    def check_configuration(
+        self, q: Sequence[float], v: Sequence[float] | None = None, field: str = "q"
+    ):
+        """``q`` (nq) and ``v`` (nv, default zero) as float arrays: sizes, finite values within
+        :data:`~optimizer.validate.MAX_MAGNITUDE`, unit quaternions and (cos, sin) pairs."""
+        q = vector(q, field, self.nq)
+        v = np.zeros(self.nv) if v is None else vector(v, "v", self.nv)
+        for joint in self.model.joints[1:]:
+            a, kind = joint.idx_q, joint.shortname()
+            if kind == "JointModelFreeFlyer":
+                unit_norm(q[a + 3 : a + 7], field, f"quaternion of joint {joint.id}")
+            elif kind == "JointModelPlanar" or (joint.nq == 2 and joint.nv == 1):
+                unit_norm(q[a + joint.nq - 2 : a + joint.nq], field, "(cos, sin) pair")
+        return q, v
+
+    def check_contacts(self, q: np.ndarray, point: PointOfInterest | None = None) -> None:
+        """With numeric pinocchio at ``q``: the held coordinates of the contacts are independent
+        (``Jc`` has full row rank) and no contact holds the point of interest; else
+        :class:`ModelError` naming the contact."""
+        if not self.contacts:
+            return
+        model, data = self.model, self.model.createData()
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        rows: list[np.ndarray] = []
+        for contact in self.contacts:
+            fid = model.getFrameId(contact.frame)
+            J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)[contact.rows]
+            stacked = np.vstack([*rows, J])
+            if np.linalg.matrix_rank(stacked, tol=1e-9 * max(1.0, np.abs(stacked).max())) < len(
+                stacked
+            ):
+                raise ModelError(
+                    f"contacts: the contact at {contact.frame!r} (axes {''.join(contact.axes)}) "
+                    "is rank deficient here: its held coordinates cannot move independently of "
+                    "each other or of the contacts before it (hold fewer axes, e.g. "
+                    "Contact.planar for a planar robot, or remove a duplicate)"
+                )
+            rows.append(J)
+            if point is not None and point.frame != COM:
+                held = {a for a in contact.axes if a in point.axes}
+                here = data.oMf[model.getFrameId(point.frame)].translation
+                there = data.oMf[fid].translation
+                if held and (point.frame == contact.frame or np.allclose(here, there, atol=1e-9)):
+                    raise ModelError(
+                        f"point: {point.frame!r} is held by the contact at {contact.frame!r} "
+                        f"(axes {sorted(held)}), so it cannot accelerate along them: choose "
+                        "another point of interest or remove that contact"
+                    )
+
+    def random_configurations(self, rng: np.random.Generator, count: int) -> np.ndarray:
+        """``count × nq`` configurations drawn uniformly within the joint limits; unbounded
+        coordinates (see :func:`bounded`) are drawn in [−1, 1], orientations uniformly."""
+        count = integer(count, "count", low=0, high=MAX_CONFIGURATIONS)
+        lower = np.where(bounded(self.lower), self.lower, -1.0)
+        upper = np.where(bounded(self.upper), self.upper, 1.0)
+        Q = np.tile(pin.neutral(self.model), (count, 1))
+        for joint in self.model.joints[1:]:
+            a, kind = joint.idx_q, joint.shortname()
+            if kind in _FLOATING:
+                t = 3 if kind == "JointModelFreeFlyer" else 2
+                Q[:, a : a + t] = rng.uniform(lower[a : a + t], upper[a : a + t], (count, t))
+                if t == 3:
+                    quat = rng.normal(size=(count, 4))
+                    Q[:, a + 3 : a + 7] = quat / np.linalg.norm(quat, axis=1, keepdims=True)
+                else:
+                    theta = rng.uniform(-np.pi, np.pi, count)
+                    Q[:, a + 2], Q[:, a + 3] = np.cos(theta), np.sin(theta)
+            elif joint.nq == joint.nv:
+                b = a + joint.nq
+                Q[:, a:b] = rng.uniform(lower[a:b], upper[a:b], (count, joint.nq))
+            else:  # unbounded revolute joints (cos, sin)
+                theta = rng.uniform(-np.pi, np.pi, count)
+                Q[:, a], Q[:, a + 1] = np.cos(theta), np.sin(theta)
+        return Q
+
+    def random_configuration(self, rng: np.random.Generator) -> np.ndarray:
+        """One configuration as :meth:`random_configurations` draws them."""
+        return self.random_configurations(rng, 1)[0]
+
+    def __repr__(self) -> str:
+        return (
+            f"Robot({self.name!r}, nq={self.nq}, nv={self.nv}, k={self.k}, "
+            f"contacts={[c.frame for c in self.contacts]})"
+        )
+
+
+def check_limits(lower: np.ndarray, upper: np.ndarray, field: str):
+    """``(lower, upper)`` with no NaN and ``lower ≤ upper``; ±inf (or ±max-float) is unbounded."""
+    bad = np.flatnonzero(np.isnan(lower) | np.isnan(upper) | (lower > upper))
+    if bad.size:
+        raise LimitError(
+            f"{field}: lower limit above upper limit (or NaN) at coordinates {bad.tolist()}: give "
+            "lower ≤ upper (use ±inf for an unbounded side)"
+        )
+    return lower, upper
+
+
+def _check_inertias(model: pin.Model) -> None:
+    """Every body has a finite, non-negative mass and a positive semi-definite rotational
+    inertia, and the joint-space inertia matrix is positive definite at the neutral
+    configuration (a massless link at a chain's end leaves it singular)."""
+    for jid, inertia in enumerate(model.inertias):
+        if jid == 0:
+            continue
+        I3 = np.asarray(inertia.inertia)
+        name = model.names[jid]
+        if not (np.isfinite(inertia.mass) and np.all(np.isfinite(I3))) or inertia.mass < 0:
+            raise ModelError(f"the body on joint {name!r} has mass {inertia.mass}: give m ≥ 0")
+        if np.linalg.eigvalsh(0.5 * (I3 + I3.T)).min() < -1e-9 * max(1.0, np.abs(I3).max()):
+            raise ModelError(
+                f"the body on joint {name!r} has a rotational inertia that is not positive "
+                "semi-definite"
+            )
+    if model.nv == 0:
+        raise ModelError("the model has no joints")
+    M = pin.crba(model, model.createData(), pin.neutral(model))
+    M = 0.5 * (M + M.T)
+    if not np.all(np.isfinite(M)):
+        raise ModelError(
+            "the joint-space inertia matrix M overflows: masses or lengths out of scale"
+        )
+    eig, vectors = np.linalg.eigh(M)
+    if not eig[0] > 1e-12 * max(eig[-1], 1e-300):
+        index = int(np.argmax(np.abs(vectors[:, 0])))
+        joint = next(j for j in model.joints[1:] if j.idx_v <= index < j.idx_v + j.nv)
+        raise ModelError(
+            f"the joint-space inertia matrix M is singular: joint {model.names[joint.id]!r} moves "
+            "no mass or inertia (a massless link at a chain's end?): give its links a mass"
+        )

@@ -1,0 +1,101 @@
+"""The numeric side of a problem's objective: its metric at a configuration, the report's
+metrics, and the check that the objective is not singular everywhere."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+
+import numpy as np
+
+from ..dynamics.ellipsoid import ellipsoid as numeric_ellipsoid
+from ..dynamics.ellipsoid import minimum_torques, state
+from ..dynamics.snapshot import snapshot
+from ..dynamics.weighting import AccelerationBounds, TorqueBounds, identity_weighting
+from ..exceptions import ModelError, ProblemError, SingularError, WeightingError
+from .problem import Problem
+
+
+def objective_value(problem: Problem, q: np.ndarray, directions: np.ndarray | None = None) -> float:
+    """The metric the problem maximises, at ``q``: d (or the smallest d), s, or the volume."""
+    robot, kind = problem.robot, problem.objective.kind
+    directions = np.array(problem.objective.directions).T if directions is None else directions
+    one = kind != "volume" and directions.shape[1] == 1
+    u = directions[:, 0] if one else None
+    fast = snapshot(robot, problem.point, *robot.check_configuration(q), problem.weighting, u)
+    if fast is not None and (one or kind == "volume"):
+        return {"length": fast.length, "projection": fast.projection, "volume": fast.volume}[kind]
+    if fast is not None:
+        e = fast.ellipsoid
+    else:
+        e = numeric_ellipsoid(state(robot, problem.point, q), problem.weighting)
+    if kind == "length":
+        return min(e.length(directions[:, i]) for i in range(directions.shape[1]))
+    if kind == "projection":
+        return e.projection(directions[:, 0])
+    return e.volume
+
+
+def configuration_metrics(problem: Problem, q: np.ndarray, u=None) -> dict:
+    """d1, d2, ‖τ‖, ‖τ‖_M⁻¹ and q̈ of the minimum torques along ``u`` (default the first
+    direction), plus the volume and projection of the problem's weighting. A quantity that is
+    not defined here (a rank-deficient Jq, a direction off a flat ellipsoid) is ``None``."""
+    robot = problem.robot
+    if u is None and problem.objective.directions:
+        u = problem.objective.directions[0]
+    fast = snapshot(robot, problem.point, *robot.check_configuration(q), problem.weighting, u)
+    if fast is not None:
+        out = {"volume": fast.volume, "position": fast.position.tolist()}
+        if u is not None:
+            out.update(projection=fast.projection, d1=fast.d1, d2=fast.d2)
+            out["tau_norm"], out["qdd"] = fast.tau_norm, fast.qdd.tolist()
+            out["tau_norm_Minv"] = fast.tau_norm_Minv
+        return out
+    s = state(robot, problem.point, q)
+    e = numeric_ellipsoid(s, problem.weighting)
+    out = {"volume": e.volume, "position": s.quantities.position.full().ravel().tolist()}
+    if u is None:
+        return out
+    out["projection"] = e.projection(u)
+    out["d1"] = numeric_ellipsoid(s, TorqueBounds()).length(u)
+    out["d2"] = numeric_ellipsoid(s, AccelerationBounds()).length(u)
+    try:
+        plain = minimum_torques(s, u, identity_weighting(robot))
+        out["tau_norm"], out["qdd"] = plain.norm, plain.joint_accelerations.tolist()
+    except SingularError:
+        out["tau_norm"], out["qdd"] = None, None
+    try:
+        out["tau_norm_Minv"] = minimum_torques(s, u, AccelerationBounds()).norm
+    except (WeightingError, SingularError):
+        out["tau_norm_Minv"] = None  # Jqᵀ M Jq is singular: rank-deficient Jq (contacts)
+    return out
+
+
+def check_objective(
+    problem: Problem, U: np.ndarray, starts: Callable[[], Iterator[np.ndarray]]
+) -> None:
+    """:class:`ProblemError` when the objective is singular at every configuration ``starts()``
+    yields: the ellipsoid is flat (d of eq 33 and the volume need ``A⁻¹``), or for the
+    projection has no extent along the direction; e.g. ``xyz`` task axes on a planar robot. A
+    contact that holds the point of interest raises :class:`~optimizer.exceptions.ModelError`."""
+    for i, q in enumerate(starts()):
+        try:
+            e = numeric_ellipsoid(state(problem.robot, problem.point, q), problem.weighting)
+        except WeightingError:
+            continue
+        except ModelError:
+            if i == 0:
+                raise
+            continue
+        if problem.objective.kind == "projection":
+            if e.projection(U[:, 0]) > 0:
+                return
+        elif not e.singular:  # d (eq 33) and the volume need A⁻¹ in the NLP
+            return
+    projection = problem.objective.kind == "projection"
+    along = f" along {np.round(U[:, 0], 6).tolist()}" if projection else ""
+    raise ProblemError(
+        f"objective: the ellipsoid of {problem.point.frame!r} on axes "
+        f"{''.join(problem.point.axes)} is flat{along} at every configuration tried, so the "
+        "objective is singular (the point cannot accelerate that way): use task axes the point "
+        "moves in (e.g. 'xy' for a planar robot) or another direction"
+    )

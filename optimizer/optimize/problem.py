@@ -1,0 +1,326 @@
+"""The configuration-optimisation problem of eq 36 and beyond, built step by step and checked as it
+is built: a robot, a point of interest, a weighting, an objective and constraints."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import pathlib
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+import tomli_w
+
+from ..dynamics.weighting import AccelerationBounds, TorqueBounds, Weighting
+from ..exceptions import DimensionError, InputError, LimitError, ProblemError
+from ..io.documents import read_document
+from ..io.schema import (
+    AccelerationBoundsDoc,
+    ProblemBodyDoc,
+    ProblemDoc,
+    RobotDoc,
+    TorqueBoundsDoc,
+    parse,
+)
+from ..model.robot import COM, PointOfInterest, Robot, bounded, check_limits
+from ..validate import MAX_DIRECTIONS, rotation_matrix, unit_vector, vector
+
+OBJECTIVES = ("length", "projection", "volume")
+#: How an application finds robots: the ``robot`` entry of a document (a name or a table) → Robot.
+RobotLoader = Callable[[str | RobotDoc], Robot]
+
+
+@dataclass(frozen=True)
+class Objective:
+    """What to maximise: ``length`` d (eq 33) along the direction — the worst case, in epigraph
+    form, when several directions are given — ``projection`` s (eq 35), or ``volume`` √det A."""
+
+    kind: str = "length"
+    directions: tuple[tuple[float, ...], ...] = ()
+
+
+@dataclass
+class Problem:
+    """A robot, a point of interest and a weighting (default :class:`TorqueBounds`), then an
+    objective and constraints added with the builder methods, each checked when called."""
+
+    robot: Robot
+    point: PointOfInterest
+    weighting: Weighting = field(default_factory=TorqueBounds)
+    objective: Objective = field(default_factory=Objective)
+    lower: np.ndarray | None = None
+    upper: np.ndarray | None = None
+    target: np.ndarray | None = None
+    target_axes: tuple[str, ...] = ()
+    orientation: np.ndarray | None = None
+    hold: np.ndarray | None = None
+    reference: np.ndarray | None = None
+    robot_name: str | None = None
+    #: The document's ``robot`` entry when it was a table (saved back as it came).
+    robot_document: RobotDoc | None = field(default=None, repr=False, compare=False)
+    #: The symbolic NLP built from this problem (see ``solver``); reset by every builder call.
+    nlp: object | None = field(default=None, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.robot, Robot):
+            raise ProblemError(f"robot: give a Robot, got {type(self.robot).__name__}")
+        if not isinstance(self.point, PointOfInterest):
+            raise ProblemError(
+                f"point: give a PointOfInterest, e.g. robot.point('tip', 'xy'), got {self.point!r}"
+            )
+        if not isinstance(self.weighting, Weighting):
+            raise ProblemError(
+                "weighting: give TorqueBounds(), AccelerationBounds() or TorqueWeighting(W), got "
+                f"{self.weighting!r}"
+            )
+        self.robot.point(self.point.frame, self.point.axes)
+        self.lower = self.robot.lower.copy() if self.lower is None else self.lower
+        self.upper = self.robot.upper.copy() if self.upper is None else self.upper
+        self._default_reference = self.reference is None
+        if self._default_reference:
+            self.reference = self._inside_limits(pin.neutral(self.robot.model))
+        else:
+            self.start_from(self.reference)
+
+    def _inside_limits(self, q: np.ndarray) -> np.ndarray:
+        """``q`` with its Euclidean coordinates clipped into the joint limits."""
+        q = q.copy()
+        for joint in self.robot.model.joints[1:]:
+            if joint.nq == joint.nv:
+                iq = slice(joint.idx_q, joint.idx_q + joint.nq)
+                q[iq] = np.clip(q[iq], self.lower[iq], self.upper[iq])
+        return q
+
+    def _changed(self) -> Problem:
+        self.nlp = None
+        return self
+
+    @property
+    def task_dimension(self) -> int:
+        return len(self.point.axes)
+
+    # -- objectives -----------------------------------------------------------------------------
+    def maximize_length(self, *directions: Sequence[float]) -> Problem:
+        """Maximise d along a direction (eq 33), or the smallest d over several (max-min)."""
+        if not 1 <= len(directions) <= MAX_DIRECTIONS:
+            raise ProblemError(
+                f"directions: give 1 to {MAX_DIRECTIONS} directions, got {len(directions)}"
+            )
+        units = tuple(
+            tuple(unit_vector(u, f"directions[{i}]", self.task_dimension))
+            for i, u in enumerate(directions)
+        )
+        self.objective = Objective("length", units)
+        return self._changed()
+
+    def maximize_projection(self, direction: Sequence[float]) -> Problem:
+        """Maximise s along ``direction`` (eq 35)."""
+        u = unit_vector(direction, "direction", self.task_dimension)
+        self.objective = Objective("projection", (tuple(u),))
+        return self._changed()
+
+    def maximize_volume(self) -> Problem:
+        """Maximise √det A (§4)."""
+        self.objective = Objective("volume", ())
+        return self._changed()
+
+    # -- constraints ----------------------------------------------------------------------------
+    def limit_joints(self, lower: Sequence[float], upper: Sequence[float]) -> Problem:
+        """Override the robot's joint position limits (nq values each; ±inf leaves a side
+        unbounded). A one-sided limit is kept as a bound."""
+        nq = self.robot.nq
+        lower = vector(lower, "joint_limits.lower", nq, finite=False, magnitude=None)
+        upper = vector(upper, "joint_limits.upper", nq, finite=False, magnitude=None)
+        self.lower, self.upper = check_limits(lower, upper, "joint_limits")
+        if self._default_reference:
+            self.reference = self._inside_limits(self.reference)
+        else:
+            self.start_from(self.reference)
+        return self._changed()
+
+    def reach(self, position: Sequence[float], axes: str | Sequence[str] | None = None) -> Problem:
+        """Hold the point at ``position`` on its translational task axes (or the given ones)."""
+        if axes is None:
+            names = tuple(a for a in self.point.axes if a in "xyz")
+        elif isinstance(axes, str) and all(a in "xyz" for a in axes):
+            names = tuple(axes)
+        elif not isinstance(axes, str) and all(isinstance(a, str) for a in axes):
+            names = tuple(axes)
+        else:
+            names = ()
+        if (
+            not names
+            or any(a not in ("x", "y", "z") for a in names)
+            or len(set(names)) != len(names)
+        ):
+            raise DimensionError(
+                f"position.axes: give distinct axes among x, y, z (e.g. 'xy'), got {axes!r}"
+            )
+        self.target = vector(position, "position.target", len(names))
+        self.target_axes = names
+        return self._changed()
+
+    def orient(self, rotation: np.ndarray) -> Problem:
+        """Hold the point's frame at the rotation matrix ``rotation`` as well."""
+        if self.point.frame == COM:
+            raise ProblemError("orientation: the centre of mass has no orientation")
+        self.orientation = rotation_matrix(rotation, "orientation")
+        return self._changed()
+
+    def hold_contacts(self, q: Sequence[float] | None = None) -> Problem:
+        """Keep every contact of the robot where it is at ``q`` (default the reference)."""
+        if not self.robot.contacts:
+            raise ProblemError(f"hold_contacts: robot {self.robot.name!r} has no contacts to hold")
+        q = self.reference if q is None else q
+        self.hold, _ = self.robot.check_configuration(q, field="hold_contacts")
+        return self._changed()
+
+    def start_from(self, q: Sequence[float]) -> Problem:
+        """The reference configuration: first start, and the tangent-space origin. It must lie
+        within the joint limits."""
+        q, _ = self.robot.check_configuration(q, field="reference")
+        outside = np.flatnonzero((q < self.lower) | (q > self.upper))
+        if outside.size:
+            raise LimitError(
+                f"reference: coordinates {outside.tolist()} ({q[outside].tolist()}) lie outside "
+                f"the joint limits [{self.lower[outside].tolist()}, {self.upper[outside].tolist()}]"
+                ": give a start inside them"
+            )
+        self.reference = q
+        self._default_reference = False
+        return self._changed()
+
+    # -- serialisation --------------------------------------------------------------------------
+    def to_dict(self) -> dict:
+        document = getattr(self, "robot_document", None)
+        if self.robot_name is None and document is None:
+            raise ProblemError("only problems on a named or inline robot can be saved")
+        w = self.weighting
+        if isinstance(w, TorqueBounds):
+            weighting = {"type": "torque_bounds", "per_actuator": w.per_actuator}
+            if w.limits is not None:
+                weighting["limits"] = list(w.limits)
+        elif isinstance(w, AccelerationBounds) and w.Wq is None:
+            weighting = {"type": "acceleration_bounds", "norm": w.norm}
+        else:
+            raise ProblemError(f"weighting {w!r} cannot be saved")
+        data: dict = {
+            "robot": self.robot_name
+            if self.robot_name is not None
+            else document.model_dump(exclude_none=True),
+            "point": {"frame": self.point.frame, "axes": list(self.point.axes)},
+            "weighting": weighting,
+            "objective": {
+                "type": self.objective.kind,
+                "directions": [list(u) for u in self.objective.directions],
+            },
+            "joint_limits": {"lower": _finite(self.lower), "upper": _finite(self.upper)},
+            "reference": list(map(float, self.reference)),
+        }
+        if self.target is not None:
+            data["position"] = {
+                "target": list(map(float, self.target)),
+                "axes": list(self.target_axes),
+            }
+        if self.orientation is not None:
+            data["orientation"] = self.orientation.tolist()
+        if self.hold is not None:
+            data["hold_contacts"] = list(map(float, self.hold))
+        return data
+
+    @classmethod
+    def from_dict(
+        cls, data: dict, robots: Mapping[str, Callable[[], Robot]] | RobotLoader
+    ) -> Problem:
+        """Build a problem from a document (see :class:`~optimizer.schema.ProblemDoc`). The
+        application hands in how robots are found: a registry (names to factories) or a loader
+        (a callable taking the ``robot`` entry, a name or a :class:`~optimizer.schema.RobotDoc`).
+        Errors name the document's field."""
+        doc = parse(ProblemDoc, data, "problem document")
+        if callable(robots) and not isinstance(robots, Mapping):
+            with _field("robot"):
+                robot = robots(doc.robot)
+            name = doc.robot if isinstance(doc.robot, str) else None
+            problem = cls.from_document(doc, robot, robot_name=name)
+            problem.robot_document = doc.robot
+            return problem
+        if not isinstance(doc.robot, str):
+            raise ProblemError("robot: this registry resolves robot names only; give a name")
+        if doc.robot not in robots:
+            raise ProblemError(f"robot: unknown robot {doc.robot!r}; give one of {sorted(robots)}")
+        return cls.from_document(doc, robots[doc.robot](), robot_name=doc.robot)
+
+    @classmethod
+    def from_document(
+        cls, doc: ProblemBodyDoc, robot: Robot, robot_name: str | None = None
+    ) -> Problem:
+        """Build a problem on ``robot`` from a validated document body."""
+        with _field("point"):
+            point = robot.point(doc.point.frame, doc.point.axes)
+        with _field("weighting"):
+            weighting = weighting_of(doc.weighting)
+            if isinstance(weighting, TorqueBounds):
+                weighting.limits_of(robot)
+        problem = cls(robot, point, weighting, robot_name=robot_name)
+        if doc.joint_limits is not None:
+            problem.limit_joints(*doc.joint_limits.arrays())
+        if doc.reference is not None:
+            problem.start_from(doc.reference)
+        objective = doc.objective
+        with _field("objective"):
+            if objective.type == "length":
+                problem.maximize_length(*objective.directions)
+            elif objective.type == "projection":
+                problem.maximize_projection(objective.directions[0])
+            else:
+                problem.maximize_volume()
+        if doc.position is not None:
+            problem.reach(doc.position.target, doc.position.axes)
+        if doc.orientation is not None:
+            problem.orient(np.array(doc.orientation))
+        if doc.hold_contacts is not None:
+            problem.hold_contacts(doc.hold_contacts)
+        return problem
+
+    def save(self, path: str | pathlib.Path) -> pathlib.Path:
+        """Write the problem as ``.json`` or ``.toml``."""
+        path = pathlib.Path(path)
+        if path.suffix == ".json":
+            path.write_text(json.dumps(self.to_dict(), indent=2))
+        elif path.suffix == ".toml":
+            path.write_text(tomli_w.dumps(self.to_dict()))
+        else:
+            raise ProblemError(f"problem files are .json or .toml, not {path.suffix!r}")
+        return path
+
+    @classmethod
+    def load(cls, path: str | pathlib.Path, robots: Mapping[str, Callable[[], Robot]]) -> Problem:
+        """Read a problem written by :meth:`save` (or by hand); ``robots`` as in
+        :meth:`from_dict`."""
+        return cls.from_dict(read_document(path, ProblemError, "problem file"), robots)
+
+
+def weighting_of(doc: TorqueBoundsDoc | AccelerationBoundsDoc) -> Weighting:
+    """The :class:`Weighting` a document's ``weighting`` table describes."""
+    if isinstance(doc, TorqueBoundsDoc):
+        return TorqueBounds(doc.limits, doc.per_actuator)
+    return AccelerationBounds(norm=doc.norm)
+
+
+@contextlib.contextmanager
+def _field(name: str):
+    """Prefix the message of an input error raised inside with the document field ``name``."""
+    try:
+        yield
+    except InputError as error:
+        message = str(error)
+        if not message.startswith(name):
+            raise type(error)(f"{name}: {message}") from None
+        raise
+
+
+def _finite(x: np.ndarray) -> list[float | str]:
+    """JSON/TOML have no infinity: unbounded limits are written as "inf"/"-inf"."""
+    return [float(v) if bounded(v) else ("inf" if v > 0 else "-inf") for v in x]

@@ -1,0 +1,137 @@
+"""Global screening for the multi-start: many sampled configurations, each projected cheaply onto
+the task and ranked by the objective, so the local solver starts only from the best distinct ones.
+
+One compiled C call screens a batch of samples. For each sample ``q`` it takes
+:data:`PROJECTION_STEPS` damped Gauss–Newton steps onto the task equalities ``g(q) = 0`` (task
+position, orientation, held contacts)
+
+    δ = −Jᵀ (J Jᵀ + μ I)⁻¹ g(q),    q ← clip(q ⊕ δ)    (clipped onto the joint limits)
+
+and returns the projected configuration, its largest residual (an orientation error on the
+half-turn branch counts as unmet) and the objective ``f`` there
+(``−log`` of d, s or the volume). Samples that reach the task within :data:`REACHED` are ranked
+by the metric; the best ones at least :data:`SEPARATION` apart (tangent distance) become starts.
+The local solver (:meth:`~optimizer.resolver.Resolver.converge`) then meets the task exactly."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import casadi as ca
+import numpy as np
+import pinocchio as pin
+
+from ..model.bridge import cache_root
+from ..model.codegen import CompiledFunction
+from ..model.robot import bounded
+from .problem import Problem
+
+#: Gauss–Newton steps per sample, and their damping μ.
+PROJECTION_STEPS = 6
+DAMPING = 1e-6
+#: Samples screened per compiled call.
+BATCH = 64
+#: A projected sample counts as on the task when its largest residual is below this.
+REACHED = 1e-4
+#: Smallest tangent distance between two screened starts.
+SEPARATION = 0.1
+
+
+def _projection_function(problem: Problem, nlp, lower: np.ndarray, upper: np.ndarray):
+    """``(q, u, target) -> (q_projected, residual, f)`` for one sample, as a CasADi Function."""
+    robot, sym = problem.robot, nlp.symbols
+    local = ca.Function(
+        "screen_local",
+        [sym["q_ref"], sym["U"], sym["target"], sym["x"]],
+        [sym["f"], sym["equalities"], ca.jacobian(sym["equalities"], sym["x"]), sym["branch"]],
+    )
+    q = ca.MX.sym("q", robot.nq)
+    u = ca.MX.sym("u", sym["U"].shape[0])
+    goal = ca.MX.sym("target", sym["target"].shape[0])
+    zero = ca.DM.zeros(robot.nv)
+    clip_lo, clip_hi = ca.DM(np.maximum(lower, -1e20)), ca.DM(np.minimum(upper, 1e20))
+    current = q
+    for _ in range(PROJECTION_STEPS):
+        _, g, J, _ = local(current, u, goal, zero)
+        if nlp.n_eq:
+            gram = ca.mtimes(J, J.T) + DAMPING * ca.DM.eye(nlp.n_eq)
+            delta = -ca.mtimes(J.T, ca.solve(gram, g))
+            current = robot.symbolic.integrate(current, delta)
+        current = ca.fmin(ca.fmax(current, clip_lo), clip_hi)
+    f, g, _, branch = local(current, u, goal, zero)
+    # off the half-turn branches of an orientation error (see optimizer.nlp)
+    residual = ca.mmax(ca.vertcat(ca.fabs(g), ca.fmax(branch, 0), 0))
+    return ca.Function("screen", [q, u, goal], [current, residual, f])
+
+
+class Screen:
+    """The compiled screening of one problem's samples (built on first use, cached on disk)."""
+
+    def __init__(self, problem: Problem, nlp) -> None:
+        self.problem = problem
+        lower = np.where(bounded(problem.lower), problem.lower, -np.inf)
+        upper = np.where(bounded(problem.upper), problem.upper, np.inf)
+        one = _projection_function(problem, nlp, lower, upper)
+        q = ca.MX.sym("q", problem.robot.nq, BATCH)
+        u, goal = ca.MX.sym("u", one.size1_in(1)), ca.MX.sym("target", one.size1_in(2))
+        projected, residual, f = one.map(BATCH)(
+            q, ca.repmat(u, 1, BATCH), ca.repmat(goal, 1, BATCH)
+        )
+        batch = ca.Function("screen_batch", [q, u, goal], [projected, residual, f])
+        self._batch = CompiledFunction(batch, cache_root() / problem.robot.symbolic.key, "screen")
+
+    def project(self, samples: np.ndarray, u: np.ndarray, target: np.ndarray):
+        """``(q, residual, metric)`` for ``samples`` (``n × nq``): projected configurations, their
+        largest task residuals and the metric there (``exp(−f)``, 0 where not defined)."""
+        n, nq = samples.shape
+        qs, residuals, metrics = np.empty((n, nq)), np.empty(n), np.empty(n)
+        for start in range(0, n, BATCH):
+            chunk = samples[start : start + BATCH]
+            padded = np.vstack([chunk, np.repeat(chunk[-1:], BATCH - len(chunk), axis=0)])
+            q, r, f = self._batch(padded.T, u, target)
+            k = len(chunk)
+            qs[start : start + k], residuals[start : start + k] = q.T[:k], r.ravel()[:k]
+            with np.errstate(over="ignore", invalid="ignore"):
+                metric = np.exp(-f.ravel()[:k])
+            metrics[start : start + k] = np.where(np.isfinite(metric), metric, 0.0)
+        return qs, residuals, metrics
+
+
+def apart(model: pin.Model, q: np.ndarray, kept, distance: float) -> bool:
+    """Whether ``q`` lies farther than ``distance`` (the norm of ``pin.difference``, a tangent
+    vector) from every configuration in ``kept``."""
+    return all(np.linalg.norm(pin.difference(model, k, q)) > distance for k in kept)
+
+
+def screen_of(problem: Problem, nlp) -> Screen:
+    """The problem's :class:`Screen`, built on first use and kept with its NLP."""
+    if getattr(nlp, "screen", None) is None:
+        nlp.screen = Screen(problem, nlp)
+    return nlp.screen
+
+
+def screened_starts(
+    problem: Problem,
+    nlp,
+    samples: Iterator[np.ndarray],
+    count: int,
+    u: np.ndarray,
+    target: np.ndarray,
+) -> list[np.ndarray]:
+    """At most ``count`` starts: the first sample (the reference) as it is, then the projected
+    samples that reach the task, best metric first, each at least :data:`SEPARATION` from those
+    already chosen. Fewer than ``count`` when fewer samples reach the task distinctly."""
+    drawn = np.array(list(samples))
+    reference, rest = drawn[0], drawn[1:]
+    if not len(rest):
+        return [reference]
+    qs, residuals, metrics = screen_of(problem, nlp).project(rest, u, target)
+    order = np.argsort(-np.where(residuals <= REACHED, metrics, -np.inf), kind="stable")
+    model = problem.robot.model
+    chosen = [reference]
+    for i in order:
+        if len(chosen) == count or residuals[i] > REACHED or metrics[i] <= 0:
+            break
+        if apart(model, qs[i], chosen, SEPARATION):
+            chosen.append(qs[i])
+    return chosen

@@ -1,0 +1,118 @@
+"""The independent check of a result: every constraint of the problem recomputed at ``q`` with
+numeric pinocchio (not the CasADi expressions the solver used), every reported number finite.
+
+A result is called optimal only when the solver converged *and* this check passed."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from ..model.robot import COM
+from .problem import Problem
+
+#: The largest residual an optimal result may have: metres for positions and contacts, radians
+#: for orientations and joint limits (the solver's own tolerance is 1e-10).
+VERIFY_TOLERANCE = 1e-7
+
+
+@dataclass(frozen=True)
+class Verification:
+    """``residuals`` by constraint (position, orientation, contacts, joint_limits,
+    configuration), their maximum ``violation``, and what failed (empty when all passed)."""
+
+    residuals: dict[str, float]
+    failures: tuple[str, ...]
+
+    @property
+    def violation(self) -> float:
+        return max(self.residuals.values(), default=0.0)
+
+    @property
+    def passed(self) -> bool:
+        return not self.failures
+
+
+def _angle(R: np.ndarray) -> float:
+    return float(np.linalg.norm(pin.log3(R)))
+
+
+def residuals(problem: Problem, q: np.ndarray, target: np.ndarray | None = None) -> dict:
+    """The problem's constraint residuals at ``q``, from numeric pinocchio."""
+    robot, model = problem.robot, problem.robot.model
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, q)
+    out: dict[str, float] = {}
+    target = problem.target if target is None else target
+    if problem.target is not None:
+        if problem.point.frame == COM:
+            position = pin.centerOfMass(model, data, q)
+        else:
+            position = data.oMf[model.getFrameId(problem.point.frame)].translation
+        rows = ["xyz".index(a) for a in problem.target_axes]
+        out["position"] = float(np.abs(position[rows] - np.asarray(target)).max())
+    if problem.orientation is not None:
+        R = data.oMf[model.getFrameId(problem.point.frame)].rotation
+        out["orientation"] = _angle(problem.orientation.T @ R)
+    if problem.hold is not None:
+        held = model.createData()
+        pin.framesForwardKinematics(model, held, problem.hold)
+        worst = 0.0
+        for contact in robot.contacts:
+            fid = model.getFrameId(contact.frame)
+            now, then = data.oMf[fid], held.oMf[fid]
+            rows = [r for r in contact.rows if r < 3]
+            if rows:
+                worst = max(worst, np.abs(now.translation[rows] - then.translation[rows]).max())
+            rot = [r - 3 for r in contact.rows if r >= 3]
+            if rot:
+                worst = max(worst, np.abs(pin.log3(then.rotation.T @ now.rotation)[rot]).max())
+        out["contacts"] = float(worst)
+    below = np.where(np.isfinite(problem.lower), problem.lower - q, 0.0)
+    above = np.where(np.isfinite(problem.upper), q - problem.upper, 0.0)
+    out["joint_limits"] = float(max(below.max(initial=0.0), above.max(initial=0.0), 0.0))
+    unit = 0.0
+    for joint in model.joints[1:]:
+        a = joint.idx_q
+        if joint.shortname() == "JointModelFreeFlyer":
+            unit = max(unit, abs(np.linalg.norm(q[a + 3 : a + 7]) - 1.0))
+        elif joint.nq == joint.nv + 1:  # planar base or unbounded revolute: (cos, sin)
+            unit = max(unit, abs(np.linalg.norm(q[a + joint.nq - 2 : a + joint.nq]) - 1.0))
+    out["configuration"] = float(unit)
+    return out
+
+
+def _finite(x) -> bool:
+    if x is None or isinstance(x, bool | str):
+        return True
+    if isinstance(x, dict):
+        return all(_finite(v) for v in x.values())
+    if isinstance(x, list | tuple):
+        return all(_finite(v) for v in x)
+    return bool(np.all(np.isfinite(np.asarray(x, dtype=float))))
+
+
+def verify(
+    problem: Problem,
+    q: np.ndarray,
+    value: float | None,
+    metrics: dict | None = None,
+    target: np.ndarray | None = None,
+    recomputed: float | None = None,
+) -> Verification:
+    """Check a result: finite numbers, every residual within :data:`VERIFY_TOLERANCE`, and the
+    reported ``value`` equal (to 1e-9 relative) to ``recomputed``, the metric evaluated anew."""
+    failures = []
+    if not _finite(q):
+        return Verification({}, ("q is not finite",))
+    found = residuals(problem, q, target)
+    for name, r in found.items():
+        if not np.isfinite(r) or r > VERIFY_TOLERANCE:
+            failures.append(f"{name} residual {r:.3g} > {VERIFY_TOLERANCE:g}")
+    if value is None or not _finite(value) or not _finite(metrics):
+        failures.append("a reported number is not finite")
+    elif recomputed is not None and not abs(value - recomputed) <= 1e-9 * max(1.0, abs(value)):
+        failures.append(f"the value {value:.12g} differs from its recomputation {recomputed:.12g}")
+    return Verification(found, tuple(failures))

@@ -1,0 +1,6 @@
+"""Design-space sweeps: the spec, per-point compute, storage of each point as it arrives, and the
+executors (a process pool or Dask)."""
+
+from .run import SweepSpec, run_sweep
+
+__all__ = ["SweepSpec", "run_sweep"]

@@ -1,0 +1,6 @@
+"""Pictures: the geometry of a scene (robot skeleton, ellipsoid, polytope, direction) and its
+drawing with matplotlib."""
+
+from .scene import Scene, build_scene
+
+__all__ = ["Scene", "build_scene"]
