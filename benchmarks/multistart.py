@@ -22,7 +22,7 @@ import pinocchio as pin
 from scipy.optimize import minimize
 
 from optimizer import optimize_configuration, track
-from optimizer.optimize.multistart import _starts
+from optimizer.optimize.sampling import starts as draw_starts
 from problems.optimization import example2, panda_problem, solo12_problem, talos_problem
 
 GLOBAL = {"d1": 3.1755, "d2": 1.7778}
@@ -81,7 +81,7 @@ RUNS = {
     "sqp32": lambda p, metric, seed: optimize_configuration(p, 32, seed).value,
     "ipopt16": lambda p, metric, seed: optimize_configuration(p, 16, seed, method="ipopt").value,
     "slsqp16": lambda p, metric, seed: slsqp_multistart(
-        p, metric, list(_starts(p, 16, np.random.default_rng(seed)))
+        p, metric, list(draw_starts(p, 16, np.random.default_rng(seed)))
     ),
 }
 

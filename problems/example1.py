@@ -48,9 +48,6 @@ RECOVERED: tuple[tuple[tuple[float, float, float], float], ...] = (
     ((2.028338, 0.568749, 0.426997), 0.00703),
     ((1.659391, -0.066712, 0.947448), 0.00353),
 )
-#: How unique each fit is: the other local minima (q1 taken modulo π) whose residual is within
-#: 1.5× the best. Plots 2, 4, 5 and 6 have none; plots 1 and 3 have one each.
-ALTERNATIVES = {1: ((0.0, -1.336, -0.177), 0.0065), 3: ((1.570, 0.473, 0.278), 0.0074)}
 
 
 def published(plot: int) -> np.ndarray:

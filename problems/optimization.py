@@ -58,7 +58,7 @@ def solo12_problem(direction=(1.0, 0.0, 0.0)) -> Problem:
     problem = Problem(
         robot, robot.point("com", "xyz"), TorqueBounds(limits=(2.7,) * 12), robot_name="solo12"
     )
-    problem.start_from(SOLO12_STANDING).limit_joints(lower, upper)
+    problem = problem.start_from(SOLO12_STANDING).limit_joints(lower, upper)
     return problem.hold_contacts().maximize_length(direction).reach(com)
 
 
@@ -74,7 +74,7 @@ def talos_problem(direction=(1.0, 0.0, 0.0)) -> Problem:
     problem = Problem(robot, robot.point("com", "xyz"), TorqueBounds(), robot_name="talos")
     lower, upper = robot.lower.copy(), robot.upper.copy()
     lower[:3], upper[:3] = standing[:3] - 1.0, standing[:3] + 1.0  # the URDF's base box is ±1 m
-    problem.limit_joints(lower, upper).start_from(standing)
+    problem = problem.limit_joints(lower, upper).start_from(standing)
     return problem.hold_contacts().maximize_length(direction).reach(com)
 
 

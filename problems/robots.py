@@ -10,8 +10,6 @@ import pinocchio as pin
 
 from optimizer import Contact, ModelError, Robot
 
-_Z = np.array([0.0, 0.0, 1.0])
-
 
 def _rod(mass: float, length: float) -> pin.Inertia:
     """A thin rod along x from the joint: CoM at its middle, inertia m·l²/12 about y and z."""

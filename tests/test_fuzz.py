@@ -155,7 +155,7 @@ def _accept(kind: str, call):
 def test_problem_documents(document):
     problem = _accept("problem document", lambda: Problem.from_dict(document, ROBOTS))
     if problem is not None and problem.robot.name == "planar_rrr":
-        from optimizer.optimize.multistart import objective_value
+        from optimizer.optimize.objective import objective_value
 
         value = _accept("problem document", lambda: objective_value(problem, problem.reference))
         assert value is None or math.isfinite(value)
@@ -257,7 +257,7 @@ def test_problem_builder(target, direction, lower, upper, reference):
 
     def build():
         problem = Problem(robot, robot.point("tip", "xy"))
-        problem.maximize_length(direction).reach(target).limit_joints(lower, upper)
+        problem = problem.maximize_length(direction).reach(target).limit_joints(lower, upper)
         return problem.start_from(reference)
 
     problem = _accept("problem builder", build)

@@ -17,7 +17,8 @@ from optimizer import (
     ellipsoid,
     state,
 )
-from optimizer.optimize.multistart import objective_value, optimize_configuration
+from optimizer.optimize.multistart import optimize_configuration
+from optimizer.optimize.objective import objective_value
 from optimizer.optimize.tracking import track
 from problems import ROBOTS
 from problems.optimization import example2, panda_problem, solo12_problem
@@ -74,7 +75,7 @@ def test_other_objectives_improve_and_hold_the_task():
         return ellipsoid(state(problem.robot, problem.point, q), TorqueBounds())
 
     start = objective_value(problem.maximize_volume(), problem.reference)
-    volume = optimize_configuration(problem)
+    volume = optimize_configuration(problem.maximize_volume())
     assert volume.success and volume.value > start
     assert volume.value == pytest.approx(ellipse(volume.q).volume, rel=1e-12)
     np.testing.assert_allclose(tip_position(problem, volume.q), [0.5, 1.5], atol=1e-8)
@@ -223,7 +224,7 @@ def test_orientation_constraint_on_panda():
     pin.framesForwardKinematics(model, data, problem.reference)
     hand = model.getFrameId("panda_hand")
     rotation = data.oMf[hand].rotation.copy()
-    problem.orient(rotation)
+    problem = problem.orient(rotation)
     start = objective_value(problem, problem.reference)
     result = optimize_configuration(problem, starts=4)
     assert result.success, result.message
@@ -244,17 +245,17 @@ def test_a_failed_check_is_never_called_optimal(monkeypatch):
     problem = example2("d1")
     monkeypatch.setattr(optimizer.optimize.verification, "VERIFY_TOLERANCE", 1e-300)
     result = optimize_configuration(problem, starts=2)
-    assert result.status.startswith("rejected: ") and "residual" in result.status
+    assert result.status == "rejected" and any("residual" in r for r in result.rejections)
     assert not result.success and result.value is None and result.metrics == {}
     assert result.constraint_violation == max(result.residuals.values()) > 0
 
 
 def test_starts_lie_within_one_sided_limits():
-    from optimizer.optimize.multistart import _starts
+    from optimizer.optimize.sampling import starts as draw_starts
 
     problem = example2("d1").start_from([0.5, 0.0, 0.0])
-    problem.limit_joints([-np.inf, -0.5, -np.inf], [0.6, np.inf, 0.2])
-    starts = np.array(list(_starts(problem, 200, np.random.default_rng(0))))
+    problem = problem.limit_joints([-np.inf, -0.5, -np.inf], [0.6, np.inf, 0.2])
+    starts = np.array(list(draw_starts(problem, 200, np.random.default_rng(0))))
     assert np.all(starts[:, 0] <= 0.6) and np.all(starts[:, 1] >= -0.5)
     assert np.all(starts[:, 2] <= 0.2)
     assert starts[:, 0].min() < -3.0 and starts[:, 1].max() > 3.0  # the open sides are explored

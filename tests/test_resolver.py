@@ -31,7 +31,7 @@ def test_fixed_target_converges_to_the_nlp_optimum(make, start):
     problem = make()
     if start == "second":
         second = optimize_configuration(problem).optima[1]
-        problem.start_from(np.clip(second.q + 0.05, problem.lower, problem.upper))
+        problem = problem.start_from(np.clip(second.q + 0.05, problem.lower, problem.upper))
     resolver = Resolver(problem)
     ticks = [resolver.step() for _ in range(200)]
     last = ticks[-1]
@@ -75,7 +75,7 @@ def test_a_path_onto_a_joint_limit():
     its lower limit: the resolver holds it there exactly, the other joints keep the task, and it
     tracks back to the start."""
     problem = example2("d1").start_from([2.3, -0.9, -1.5])
-    problem.limit_joints([1.8, -np.pi / 2, -np.pi / 2], [np.pi, np.pi / 2, np.pi / 2])
+    problem = problem.limit_joints([1.8, -np.pi / 2, -np.pi / 2], [np.pi, np.pi / 2, np.pi / 2])
     resolver = Resolver(problem)
     for _ in range(100):
         resolver.step()
@@ -137,27 +137,28 @@ def test_more_rounds_let_a_slow_start_converge():
     """A Solo12 start that needs more than one compiled call of 200 SQP iterations converges
     when the call goes on from where it stopped, to the same optimum another start reaches
     in one call, with the feet and the CoM held (numeric pinocchio)."""
-    from optimizer.optimize.multistart import _nlp_of, _starts, resolver_of
+    from optimizer.optimize.cache import compiled_problem
+    from optimizer.optimize.sampling import starts as draw_starts
     from optimizer.optimize.screening import screened_starts
     from optimizer.optimize.verification import residuals
     from problems.optimization import solo12_problem
 
     problem = solo12_problem()
-    resolver, nlp = resolver_of(problem), _nlp_of(problem)
-    u = nlp.directions[:, 0]
-    drawn = _starts(problem, 64, np.random.default_rng(0))
-    starts = screened_starts(problem, nlp, drawn, 16, u, problem.target)
-    one = [resolver.converge(q) for q in starts]
-    slow = [i for i, found in enumerate(one) if found is None]
+    compiled, parameters = compiled_problem(problem), problem.parameters()
+    engine = compiled.sqp
+    drawn = draw_starts(problem, 64, np.random.default_rng(0))
+    starts = screened_starts(compiled.screen, problem.robot.model, drawn, 16, parameters)
+    one = [engine.converge(q, parameters) for q in starts]
+    slow = [i for i, found in enumerate(one) if not found.converged]
     assert slow, "every start converged in one call: no slow start to test"
     done = 0
     for i in slow:
-        found = resolver.converge(starts[i], rounds=4)
-        if found is None:
+        found = engine.converge(starts[i], parameters, rounds=4)
+        if not found.converged:
             continue
         done += 1
-        assert 200 < resolver.iterations <= 800
-        assert max(residuals(problem, found[0]).values()) <= 1e-8
-        values = [f[1] for f in one if f is not None]
-        assert min(abs(found[1] - v) / v for v in values) <= 1e-6  # an optimum others reach
+        assert 200 < found.iterations <= 800
+        assert max(residuals(problem, found.q).values()) <= 1e-8
+        values = [f.value for f in one if f.converged]
+        assert min(abs(found.value - v) / v for v in values) <= 1e-6  # an optimum others reach
     assert done >= 1

@@ -10,8 +10,9 @@ import optimizer.dynamics.report as report
 import optimizer.optimize.objective as objective
 from optimizer import AccelerationBounds, TorqueBounds, optimize_configuration
 from optimizer.dynamics.snapshot import snapshot
-from optimizer.optimize.multistart import _nlp_of, _starts
-from optimizer.optimize.screening import REACHED, SEPARATION, screen_of, screened_starts
+from optimizer.optimize.cache import compiled_problem
+from optimizer.optimize.sampling import starts as draw_starts
+from optimizer.optimize.screening import REACHED, SEPARATION, screened_starts
 from problems.optimization import example2, panda_problem
 
 PROBLEMS = {
@@ -96,11 +97,10 @@ def test_the_one_call_report_leaves_singular_and_contact_states_to_the_numeric_p
 @pytest.mark.parametrize("metric", ["d1", "d2"])
 def test_screened_starts_reach_the_task_and_are_distinct(metric):
     problem = example2(metric)
-    nlp = _nlp_of(problem)
-    u = nlp.directions[:, 0]
-    chosen = screened_starts(
-        problem, nlp, _starts(problem, 64, np.random.default_rng(1)), 8, u, problem.target
-    )
+    compiled, parameters = compiled_problem(problem), problem.parameters()
+    u = parameters.direction
+    drawn = draw_starts(problem, 64, np.random.default_rng(1))
+    chosen = screened_starts(compiled.screen, problem.robot.model, drawn, 8, parameters)
     assert 2 <= len(chosen) <= 8
     np.testing.assert_array_equal(chosen[0], problem.reference)
     model, data = problem.robot.model, problem.robot.model.createData()
@@ -116,7 +116,7 @@ def test_screened_starts_reach_the_task_and_are_distinct(metric):
         for b in chosen[i + 1 :]:
             assert np.linalg.norm(a - b) > SEPARATION
     # the metric the screen ranks by is the problem's, at the projected configuration
-    qs, _, metrics = screen_of(problem, nlp).project(np.array(chosen[1:3]), u, problem.target)
+    qs, _, metrics = compiled.screen.project(np.array(chosen[1:3]), u, problem.target)
     for q, m in zip(qs, metrics, strict=True):
         assert m == pytest.approx(objective.objective_value(problem, q), rel=1e-9)
 
@@ -142,8 +142,8 @@ def test_screen_is_checked():
 
 
 def test_parallel_starts_give_the_sequential_answer(monkeypatch):
-    """The starts shared out among threads (each with its own copy of the compiled SQP) give the
-    same optima, in the same order, as one thread."""
+    """The starts shared out among threads (each call on its own loaded copy of the compiled SQP)
+    give the same optima, in the same order, as one thread."""
     import optimizer.optimize.multistart as solver
 
     problem = panda_problem()
@@ -156,5 +156,4 @@ def test_parallel_starts_give_the_sequential_answer(monkeypatch):
     assert [o.value for o in one.optima] == [o.value for o in two.optima]
     assert one.converged == two.converged and one.iterations == two.iterations
     recheck(problem, two)
-    twins = problem.nlp.resolver_twins
-    assert len(twins) == 1 and twins[0]._converge.library != problem.nlp.resolver._converge.library
+    assert compiled_problem(problem).sqp._converge.copies_loaded == 2  # one per thread

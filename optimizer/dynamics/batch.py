@@ -16,7 +16,8 @@ import numpy as np
 from ..exceptions import BridgeError, DimensionError
 from ..model.bridge import cache_root
 from ..model.codegen import compile_library, library_path
-from ..model.robot import PointOfInterest, Robot
+from ..model.points import PointOfInterest
+from ..model.robot import Robot
 from ..validate import UNIT_TOLERANCE, real_array
 from . import metrics
 from .mapping import torque_mapping

@@ -9,7 +9,8 @@ import casadi as ca
 import numpy as np
 
 from ..exceptions import DimensionError, SingularError
-from ..model.robot import PointOfInterest, Robot
+from ..model.points import PointOfInterest
+from ..model.robot import Robot
 from ..validate import check_finite, unit_vector
 from . import metrics
 from .mapping import Mapping, torque_mapping

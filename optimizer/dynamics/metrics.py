@@ -30,11 +30,6 @@ def volume(A: Matrix) -> Matrix:
     return ca.sqrt(ca.det(A))
 
 
-def inverse_length_squared(A: Matrix, u: Matrix) -> Matrix:
-    """``uᵀ A⁻¹ u / |u|²``, i.e. ``1/d²`` (eq 33): the smooth quantity an optimiser minimises."""
-    return ca.dot(u, ca.solve(A, u)) / ca.dot(u, u)
-
-
 def length(A: Matrix, u: Matrix) -> Matrix:
     """Eq 33: ``d = |u| (uᵀ A⁻¹ u)^(−1/2)``, the ellipsoid's length along ``u``."""
     return ca.norm_2(u) / ca.sqrt(ca.dot(u, ca.solve(A, u)))
@@ -43,6 +38,21 @@ def length(A: Matrix, u: Matrix) -> Matrix:
 def projection(A: Matrix, u: Matrix) -> Matrix:
     """Eq 35: ``s = (uᵀ A u)^(1/2) / |u|``, the ellipsoid's orthogonal projection on ``u``."""
     return ca.sqrt(ca.dot(u, ca.mtimes(A, u))) / ca.norm_2(u)
+
+
+def log_length(A: Matrix, u: Matrix) -> Matrix:
+    """Eq 33 in the form an optimiser takes: ``log d = −½ log(uᵀ A⁻¹ u)`` for a unit ``u``."""
+    return -0.5 * ca.log(ca.dot(u, ca.solve(A, u)))
+
+
+def log_projection(A: Matrix, u: Matrix) -> Matrix:
+    """Eq 35 in the form an optimiser takes: ``log s = ½ log(uᵀ A u)`` for a unit ``u``."""
+    return 0.5 * ca.log(ca.dot(u, ca.mtimes(A, u)))
+
+
+def log_volume(A: Matrix) -> Matrix:
+    """The volume in the form an optimiser takes: ``log w = ½ log det A`` (§4)."""
+    return 0.5 * ca.log(ca.det(A))
 
 
 def generalized_inverse(Jp: Matrix, Wtau_inv: Matrix) -> Matrix:

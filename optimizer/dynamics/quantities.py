@@ -10,7 +10,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..model.robot import COM, PointOfInterest, Robot
+from ..model.points import COM, PointOfInterest
+from ..model.robot import Robot
 
 Matrix = ca.SX | ca.MX | ca.DM
 

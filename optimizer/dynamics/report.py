@@ -10,7 +10,8 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 
 from ..exceptions import DimensionError, DynmanipError
-from ..model.robot import PointOfInterest, Robot
+from ..model.points import PointOfInterest
+from ..model.robot import Robot
 from .ellipsoid import ellipsoid, minimum_torques, state
 from .polytope import acceleration_polytope
 from .snapshot import snapshot

@@ -11,20 +11,30 @@ and the numeric path, with its singular-state handling and its typed errors, tak
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields, is_dataclass
+from dataclasses import dataclass, is_dataclass
 
 import casadi as ca
 import numpy as np
 
-from ..model.robot import PointOfInterest, Robot
+from ..caching import LRU, cache_size
+from ..model.points import PointOfInterest
+from ..model.robot import Robot
 from . import metrics
 from .ellipsoid import Ellipsoid, unit_direction
 from .mapping import torque_mapping
 from .quantities import evaluate
-from .weighting import AccelerationBounds, TorqueBounds, Weighting, identity_weighting
+from .weighting import (
+    AccelerationBounds,
+    TorqueBounds,
+    Weighting,
+    identity_weighting,
+    weighting_key,
+)
 
-#: Report Functions kept per robot (least recently built dropped first).
-CACHE_SIZE = 16
+#: One-call report Functions kept (by robot, point and weighting; least recently used dropped):
+#: ``$DYNMANIP_REPORT_CACHE``.
+CACHE_SIZE = 32
+_functions: LRU = LRU(cache_size("DYNMANIP_REPORT_CACHE", CACHE_SIZE))
 
 
 @dataclass(frozen=True)
@@ -46,16 +56,6 @@ class Snapshot:
     tau_norm: float
     qdd: np.ndarray
     tau_norm_Minv: float  # noqa: N815 - the paper's name
-
-
-def _weighting_key(weighting: Weighting) -> tuple | None:
-    if not is_dataclass(weighting):  # a weighting of the user's own: no key, no fast path
-        return None
-    values = []
-    for field in fields(weighting):
-        value = getattr(weighting, field.name)
-        values.append(None if value is None else np.asarray(value, dtype=float).tobytes())
-    return (type(weighting).__name__, *values)
 
 
 def report_function(robot: Robot, point: PointOfInterest, weighting: Weighting) -> ca.Function:
@@ -100,16 +100,11 @@ def _flat(report: ca.Function) -> tuple[ca.Function, list[tuple[int, int]]]:
 
 
 def _function(robot: Robot, point: PointOfInterest, weighting: Weighting):
-    cache = robot.__dict__.setdefault("_report_functions", {})
-    key = (point.frame, tuple(point.axes), _weighting_key(weighting))
-    if key[-1] is None:
+    if not is_dataclass(weighting):  # a weighting of the user's own: no fast path
         return None
-    if key not in cache:
-        robot.point(point.frame, point.axes)  # the frame exists in this robot
-        if len(cache) >= CACHE_SIZE:
-            cache.pop(next(iter(cache)))
-        cache[key] = _flat(report_function(robot, point, weighting))
-    return cache[key]
+    robot.point(point.frame, point.axes)  # the frame exists in this robot
+    key = (robot.key, point.frame, tuple(point.axes), weighting_key(weighting))
+    return _functions.get(key, lambda: _flat(report_function(robot, point, weighting)))
 
 
 def snapshot(

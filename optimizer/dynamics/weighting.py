@@ -6,13 +6,14 @@ minimum-torque solution (eqs 15–16)."""
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, is_dataclass
 
 import casadi as ca
 import numpy as np
 
 from ..exceptions import DimensionError, WeightingError
-from ..model.robot import PointOfInterest, Robot
+from ..model.points import PointOfInterest
+from ..model.robot import Robot
 from ..validate import MAX_NORM, MAX_TORQUE, MIN_NORM, MIN_TORQUE, real_array, scalar
 from .mapping import Mapping, torque_mapping
 from .metrics import manipulability_matrix, reduced_manipulability_matrix
@@ -174,6 +175,18 @@ class AccelerationBounds(Weighting):
         else:
             Jqc = m.Jq if reduction is None else ca.mtimes(m.Jq, ca.DM(reduction))
         return reduced_manipulability_matrix(x.J, Jqc, self.joint_weight(robot, x))
+
+
+def weighting_key(weighting: Weighting) -> tuple:
+    """What identifies ``weighting`` for a compiled function: its type and field values, or, for
+    a weighting of the user's own that is not a dataclass, the object itself (by identity)."""
+    if not is_dataclass(weighting):
+        return ("object", weighting)
+    values = []
+    for item in fields(weighting):
+        value = getattr(weighting, item.name)
+        values.append(None if value is None else np.asarray(value, dtype=float).tobytes())
+    return (type(weighting).__name__, *values)
 
 
 def full_rank_factorization(Jq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

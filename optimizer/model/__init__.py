@@ -3,7 +3,8 @@ points of interest, the Pinocchio↔CasADi bridge that gives its rigid-body quan
 CasADi Functions compiled to C, and robots loaded from URDF text or example-robot-data."""
 
 from .bridge import SymbolicModel, build_count, symbolic_model
-from .robot import COM, Contact, PointOfInterest, Robot
+from .points import COM, Contact, PointOfInterest
+from .robot import Robot
 
 __all__ = [
     "COM",

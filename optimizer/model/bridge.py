@@ -26,6 +26,7 @@ import threading
 import casadi as ca
 import pinocchio as pin
 
+from ..caching import LRU, cache_size
 from ..exceptions import BridgeError, FrameError
 
 try:
@@ -51,8 +52,10 @@ if _bridge.pinocchio_version != pin.__version__:  # pragma: no cover - guarded b
 BRIDGE_FORMAT = 1
 _CORE = ("M", "Minv", "h", "com", "integrate", "difference")
 
+#: Symbolic models kept in memory (least recently used dropped): ``$DYNMANIP_MODEL_CACHE``.
+MODEL_CACHE = 16
 _lock = threading.Lock()
-_memory: dict[str, SymbolicModel] = {}
+_memory: LRU[SymbolicModel] = LRU(cache_size("DYNMANIP_MODEL_CACHE", MODEL_CACHE))
 _builds = 0
 
 
@@ -77,10 +80,10 @@ def model_key(model: pin.Model) -> str:
 class SymbolicModel:
     """The CasADi Functions of one pinocchio model; frame functions are built on first use."""
 
-    def __init__(self, model: pin.Model) -> None:
+    def __init__(self, model: pin.Model, key: str | None = None) -> None:
         self.model = model
         self.nq, self.nv = model.nq, model.nv
-        self.key = hashlib.sha256(model.saveToString().encode()).hexdigest()[:32]
+        self.key = model_key(model) if key is None else key
         self._serialized = _with_identifier_names(model).saveToString()
         self.directory = cache_root() / self.key
         self._functions: dict[str, ca.Function] = {}
@@ -144,9 +147,8 @@ def _with_identifier_names(model: pin.Model) -> pin.Model:
     return copy
 
 
-def symbolic_model(model: pin.Model) -> SymbolicModel:
-    """The (cached) :class:`SymbolicModel` of ``model``."""
-    key = model_key(model)
-    if key not in _memory:
-        _memory[key] = SymbolicModel(model)
-    return _memory[key]
+def symbolic_model(model: pin.Model, key: str | None = None) -> SymbolicModel:
+    """The (cached) :class:`SymbolicModel` of ``model`` (``key``: its :func:`model_key`, when the
+    caller has it)."""
+    key = model_key(model) if key is None else key
+    return _memory.get(key, lambda: SymbolicModel(pin.Model(model), key))

@@ -3,8 +3,8 @@ symbolic function at C speed.
 
 CasADi generates the C code; the machine's C compiler builds it into a shared library cached on
 disk (keyed by the Function's serialisation and the casadi version, published atomically). A
-:class:`CompiledFunction` holds its work buffers and dense numpy output arrays, so a call makes no
-allocation and no per-argument conversion: it costs a few microseconds plus the arithmetic."""
+:class:`CompiledFunction` is safe from any number of threads: each call checks out a loaded copy
+of the library with its own work buffers, so it costs a few microseconds plus the arithmetic."""
 
 from __future__ import annotations
 
@@ -15,10 +15,13 @@ import pathlib
 import shutil
 import subprocess
 import tempfile
+import threading
+import weakref
 
 import casadi as ca
 import numpy as np
 
+from ..caching import cache_size
 from ..exceptions import BridgeError
 
 _POINTER = ctypes.POINTER(ctypes.c_double)
@@ -55,41 +58,28 @@ def compile_library(f: ca.Function, library: pathlib.Path, extra: str = "") -> N
         os.replace(built, library)  # atomic: concurrent processes never see half a library
 
 
-class CompiledFunction:
-    """``f`` (dense inputs and outputs) compiled to C, called on numpy arrays.
+#: Loaded copies of one compiled library at most (the callers beyond it wait for a free one):
+#: ``$DYNMANIP_COMPILED_COPIES``, default 8.
+MAX_COPIES = 8
 
-    ``outputs = compiled(*inputs)`` returns the same numpy arrays at every call (overwritten):
-    copy what must outlive the next call."""
 
-    def __init__(
-        self, f: ca.Function, directory: pathlib.Path, tag: str, library: pathlib.Path | None = None
-    ) -> None:
-        for i in range(f.n_in()):
-            if not f.sparsity_in(i).is_dense():
-                raise BridgeError(f"{f.name()}: input {f.name_in(i)} must be dense")
-        dense = ca.Function(
-            f.name(),
-            f.mx_in(),
-            [ca.densify(y) for y in f.call(f.mx_in())],
-            f.name_in(),
-            f.name_out(),
-        )
-        self.function, self._directory, self._tag = dense, directory, tag
-        self.library = library_path(dense, directory, tag) if library is None else library
-        if not self.library.exists():
-            compile_library(dense, self.library)
-        self._lib = ctypes.CDLL(str(self.library))
-        self._call = getattr(self._lib, dense.name())
+class _Instance:
+    """One loaded copy of a compiled library with its own work buffers: one caller at a time."""
+
+    def __init__(self, function: ca.Function, library: pathlib.Path) -> None:
+        name = function.name()
+        self._lib = ctypes.CDLL(str(library))
+        self._call = getattr(self._lib, name)
         self._call.restype = ctypes.c_int
         self._memory = 0
-        if hasattr(self._lib, f"{dense.name()}_checkout"):  # solvers with memory (e.g. daqp)
-            getattr(self._lib, f"{dense.name()}_incref")()
-            self._memory = getattr(self._lib, f"{dense.name()}_checkout")()
-        self.shapes_in = [dense.size_in(i) for i in range(dense.n_in())]
-        self.outputs = [np.zeros(dense.size_out(i), order="F") for i in range(dense.n_out())]
+        if hasattr(self._lib, f"{name}_checkout"):  # solvers with memory (e.g. daqp)
+            getattr(self._lib, f"{name}_incref")()
+            self._memory = getattr(self._lib, f"{name}_checkout")()
+        self.shapes_in = [function.size_in(i) for i in range(function.n_in())]
+        self.outputs = [np.zeros(function.size_out(i), order="F") for i in range(function.n_out())]
         self._inputs = [np.zeros(s, order="F") for s in self.shapes_in]
         sizes = [ctypes.c_longlong() for _ in range(4)]  # the library's own work sizes
-        getattr(self._lib, f"{dense.name()}_work")(*(ctypes.byref(x) for x in sizes))
+        getattr(self._lib, f"{name}_work")(*(ctypes.byref(x) for x in sizes))
         sz_arg, sz_res, sz_iw, sz_w = (max(1, x.value) for x in sizes)
         self._arg = (_POINTER * sz_arg)()
         self._res = (_POINTER * sz_res)()
@@ -102,19 +92,114 @@ class CompiledFunction:
         self._iw_pointer = self._iw.ctypes.data_as(ctypes.POINTER(ctypes.c_longlong))
         self._w_pointer = self._w.ctypes.data_as(_POINTER)
 
-    def clone(self, index: int) -> CompiledFunction:
-        """An independent copy for another thread: the library loaded from a copy of its file (a
-        generated solver keeps static memory, shared by every user of one loaded library)."""
-        copy = self.library.with_name(f"{self.library.stem}.thread{index}.so")
-        if not copy.exists():
-            scratch = copy.with_name(f"{copy.name}.{os.getpid()}.tmp")
-            shutil.copyfile(self.library, scratch)
-            os.replace(scratch, copy)
-        return CompiledFunction(self.function, self._directory, self._tag, library=copy)
-
-    def __call__(self, *inputs) -> list[np.ndarray]:
+    def __call__(self, inputs) -> int:
         for buffer, value, shape in zip(self._inputs, inputs, self.shapes_in, strict=True):
             buffer[...] = np.reshape(value, shape, order="F")
-        if self._call(self._arg, self._res, self._iw_pointer, self._w_pointer, self._memory):
-            raise BridgeError(f"the compiled {self.function.name()} failed")
-        return self.outputs
+        return self._call(self._arg, self._res, self._iw_pointer, self._w_pointer, self._memory)
+
+
+class _Library:
+    """Every loaded copy of one compiled library file, shared by all its users in the process.
+
+    A generated solver keeps static memory, shared by every user of one loaded library, so a
+    caller checks out a copy of its own for the length of a call: the file itself for the first,
+    a copy of the file (loaded as another library) for each further concurrent caller, up to
+    :data:`MAX_COPIES`; beyond that callers wait."""
+
+    def __init__(self, function: ca.Function, library: pathlib.Path, copies: int) -> None:
+        self.function, self.library, self.copies = function, library, copies
+        self._free: list[_Instance] = []
+        self._loaded = 0
+        self._ready = threading.Condition()
+
+    def checkout(self) -> _Instance:
+        with self._ready:
+            while not self._free and self._loaded >= self.copies:
+                self._ready.wait()
+            if self._free:
+                return self._free.pop()
+            index = self._loaded
+            self._loaded += 1
+        try:
+            return _Instance(self.function, self._copy(index))
+        except BaseException:
+            with self._ready:
+                self._loaded -= 1
+                self._ready.notify()
+            raise
+
+    def release(self, instance: _Instance) -> None:
+        with self._ready:
+            self._free.append(instance)
+            self._ready.notify()
+
+    def _copy(self, index: int) -> pathlib.Path:
+        """The file the ``index``-th copy loads (a library loads once per path)."""
+        if index == 0:
+            return self.library
+        copy = self.library.with_name(f"{self.library.stem}.copy{index}.so")
+        if not copy.exists():
+            scratch = copy.with_name(f"{copy.name}.{os.getpid()}.{threading.get_ident()}.tmp")
+            shutil.copyfile(self.library, scratch)
+            os.replace(scratch, copy)
+        return copy
+
+    @property
+    def loaded(self) -> int:
+        """How many copies are loaded."""
+        with self._ready:
+            return self._loaded
+
+
+_libraries: weakref.WeakValueDictionary[pathlib.Path, _Library] = weakref.WeakValueDictionary()
+_libraries_lock = threading.Lock()
+
+
+def _library(function: ca.Function, library: pathlib.Path) -> _Library:
+    """The process's one :class:`_Library` of the file ``library``."""
+    with _libraries_lock:
+        found = _libraries.get(library)
+        if found is None:
+            copies = cache_size("DYNMANIP_COMPILED_COPIES", MAX_COPIES)
+            found = _libraries[library] = _Library(function, library, copies)
+        return found
+
+
+class CompiledFunction:
+    """``f`` (dense inputs and outputs) compiled to C, called on numpy arrays.
+
+    ``outputs = compiled(*inputs)`` returns new arrays at every call. Safe from any number of
+    threads: each call runs on a loaded copy of the library that no other call is using (see
+    :class:`_Library`); the compiled call releases the GIL."""
+
+    def __init__(self, f: ca.Function, directory: pathlib.Path, tag: str) -> None:
+        for i in range(f.n_in()):
+            if not f.sparsity_in(i).is_dense():
+                raise BridgeError(f"{f.name()}: input {f.name_in(i)} must be dense")
+        dense = ca.Function(
+            f.name(),
+            f.mx_in(),
+            [ca.densify(y) for y in f.call(f.mx_in())],
+            f.name_in(),
+            f.name_out(),
+        )
+        self.function = dense
+        self.library = library_path(dense, directory, tag)
+        if not self.library.exists():
+            compile_library(dense, self.library)
+        self._library = _library(dense, self.library)
+
+    @property
+    def copies_loaded(self) -> int:
+        """How many copies of the library this process has loaded (one per concurrent caller)."""
+        return self._library.loaded
+
+    def __call__(self, *inputs) -> list[np.ndarray]:
+        library = self._library
+        instance = library.checkout()
+        try:
+            if instance(inputs):
+                raise BridgeError(f"the compiled {self.function.name()} failed")
+            return [y.copy() for y in instance.outputs]
+        finally:
+            library.release(instance)

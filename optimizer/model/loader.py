@@ -13,7 +13,8 @@ import pinocchio as pin
 
 from ..exceptions import ModelError
 from ..io.schema import RobotDoc
-from .robot import Contact, Robot
+from .points import Contact
+from .robot import Robot
 
 #: A registry of ready robots: names to factories.
 Registry = Mapping[str, Callable[[], Robot]]

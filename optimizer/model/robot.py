@@ -3,9 +3,8 @@ joint limits, gravity and contacts (eq 2), plus the points of interest the analy
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Sequence
-from dataclasses import dataclass
-from functools import cached_property
 
 import numpy as np
 import pinocchio as pin
@@ -20,11 +19,9 @@ from ..validate import (
     unit_norm,
     vector,
 )
-from .bridge import SymbolicModel, symbolic_model
+from .bridge import SymbolicModel, model_key, symbolic_model
+from .points import COM, Contact, PointOfInterest
 
-#: Rows of a 6-D frame quantity (linear first, as the bridge returns them).
-AXES = {"x": 0, "y": 1, "z": 2, "rx": 3, "ry": 4, "rz": 5}
-COM = "com"
 #: Limits at or beyond this magnitude mean "unbounded" (pinocchio stores ±max-float for them).
 UNBOUNDED = 1e10
 _FLOATING = {"JointModelFreeFlyer", "JointModelPlanar"}
@@ -33,78 +30,6 @@ _FLOATING = {"JointModelFreeFlyer", "JointModelPlanar"}
 def bounded(limits: np.ndarray) -> np.ndarray:
     """Which entries of ``limits`` are real bounds (below :data:`UNBOUNDED` in magnitude)."""
     return np.abs(np.asarray(limits, dtype=float)) < UNBOUNDED
-
-
-def _axes(axes: str | Sequence[str], allowed: Sequence[str]) -> tuple[str, ...]:
-    """Parse ``"xy"`` or ``("x", "rz")`` into a tuple of axis names, checked against ``allowed``."""
-    if not isinstance(axes, str) and not (
-        isinstance(axes, Sequence) and all(isinstance(a, str) for a in axes)
-    ):
-        raise DimensionError(f"axes: give a string such as 'xy' or a list of names, got {axes!r}")
-    if isinstance(axes, str):
-        parsed: list[str] = []
-        i = 0
-        while i < len(axes):
-            step = 2 if axes[i] == "r" else 1
-            parsed.append(axes[i : i + step])
-            i += step
-    else:
-        parsed = list(axes)
-    if not parsed or any(a not in allowed for a in parsed) or len(set(parsed)) != len(parsed):
-        raise DimensionError(
-            f"axes: give distinct names among {list(allowed)} (e.g. 'xy', 'xyz'), got {axes!r}"
-        )
-    return tuple(parsed)
-
-
-@dataclass(frozen=True)
-class PointOfInterest:
-    """A frame of the robot (or its centre of mass, ``"com"``) and the task coordinates that
-    matter, e.g. ``axes="xy"`` for a planar robot or ``"xyz"`` for a point in space."""
-
-    frame: str
-    axes: tuple[str, ...] = ("x", "y", "z")
-
-    def __init__(self, frame: str, axes: str | Sequence[str] = "xyz") -> None:
-        allowed = ("x", "y", "z") if frame == COM else tuple(AXES)
-        object.__setattr__(self, "frame", frame)
-        object.__setattr__(self, "axes", _axes(axes, allowed))
-
-    @property
-    def rows(self) -> list[int]:
-        """Rows of the bridge's 6-D (or, for the CoM, 3-D) quantities this point keeps."""
-        return [AXES[a] for a in self.axes]
-
-
-@dataclass(frozen=True)
-class Contact:
-    """A bilateral contact (eq 2) at a frame: which of its 6 coordinates are held.
-
-    ``Contact.point(f)`` holds the 3 translations, ``Contact.planar(f, "xy")`` the two in-plane
-    translations of a planar robot, ``Contact.surface(f)`` all six coordinates."""
-
-    frame: str
-    axes: tuple[str, ...]
-
-    def __init__(self, frame: str, axes: str | Sequence[str]) -> None:
-        object.__setattr__(self, "frame", frame)
-        object.__setattr__(self, "axes", _axes(axes, tuple(AXES)))
-
-    @classmethod
-    def point(cls, frame: str) -> Contact:
-        return cls(frame, "xyz")
-
-    @classmethod
-    def planar(cls, frame: str, plane: str = "xy") -> Contact:
-        return cls(frame, plane)
-
-    @classmethod
-    def surface(cls, frame: str) -> Contact:
-        return cls(frame, ("x", "y", "z", "rx", "ry", "rz"))
-
-    @property
-    def rows(self) -> list[int]:
-        return [AXES[a] for a in self.axes]
 
 
 class Robot:
@@ -149,6 +74,28 @@ class Robot:
         self.torque_limits = self._torque_limits(torque_limits)
         self.lower, self.upper = self._position_limits(position_limits)
         self.contacts = self._contacts(contacts)
+        #: The content hash of the model (see :func:`~optimizer.model.bridge.model_key`).
+        self.model_key = model_key(self.model)
+        for array in (self.B, self.torque_limits, self.lower, self.upper):
+            array.flags.writeable = False
+        self._frozen = True
+
+    def __setattr__(self, name: str, value) -> None:
+        if getattr(self, "_frozen", False):
+            raise AttributeError(f"a Robot is a value: {name!r} cannot be set; build another")
+        super().__setattr__(name, value)
+
+    @property
+    def key(self) -> str:
+        """What identifies this robot for a compiled solver: its model, actuation, torque and
+        position limits and contacts."""
+        parts = [
+            self.model_key,
+            repr(self.actuated),
+            repr([(c.frame, c.axes) for c in self.contacts]),
+        ]
+        parts += [a.tobytes().hex() for a in (self.torque_limits, self.lower, self.upper)]
+        return hashlib.sha256("|".join(parts).encode()).hexdigest()[:32]
 
     # -- construction helpers -------------------------------------------------------------------
     def _set_gravity(self, gravity: bool | Sequence[float]) -> None:
@@ -273,10 +220,11 @@ class Robot:
     def has_floating_base(self) -> bool:
         return self.model.nv > 0 and self.model.joints[1].shortname() in _FLOATING
 
-    @cached_property
+    @property
     def symbolic(self) -> SymbolicModel:
-        """The CasADi Functions of this robot's model (built once, cached in memory and disk)."""
-        return symbolic_model(self.model)
+        """The CasADi Functions of this robot's model (built once, cached by the bridge in memory
+        and on disk)."""
+        return symbolic_model(self.model, self.model_key)
 
     def point(self, frame: str, axes: str | Sequence[str] = "xyz") -> PointOfInterest:
         """A checked :class:`PointOfInterest` of this robot."""
@@ -333,12 +281,22 @@ class Robot:
                         "another point of interest or remove that contact"
                     )
 
-    def random_configurations(self, rng: np.random.Generator, count: int) -> np.ndarray:
-        """``count × nq`` configurations drawn uniformly within the joint limits; unbounded
-        coordinates (see :func:`bounded`) are drawn in [−1, 1], orientations uniformly."""
+    def random_configurations(
+        self,
+        rng: np.random.Generator,
+        count: int,
+        low: np.ndarray | None = None,
+        high: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """``count × nq`` configurations, the project's one sampler: Euclidean coordinates
+        uniform in ``[low, high]`` (default the joint limits, an unbounded coordinate (see
+        :func:`bounded`) in [−1, 1]), orientations and (cos, sin) pairs uniform. A robot whose
+        every joint is Euclidean is drawn in one call (``rng.uniform(low, high, (count, nq))``)."""
         count = integer(count, "count", low=0, high=MAX_CONFIGURATIONS)
-        lower = np.where(bounded(self.lower), self.lower, -1.0)
-        upper = np.where(bounded(self.upper), self.upper, 1.0)
+        lower = np.where(bounded(self.lower), self.lower, -1.0) if low is None else low
+        upper = np.where(bounded(self.upper), self.upper, 1.0) if high is None else high
+        if self.nq == self.nv and not self.has_floating_base:
+            return rng.uniform(lower, upper, size=(count, self.nq))
         Q = np.tile(pin.neutral(self.model), (count, 1))
         for joint in self.model.joints[1:]:
             a, kind = joint.idx_q, joint.shortname()

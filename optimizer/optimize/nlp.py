@@ -1,35 +1,27 @@
-"""The symbolic NLP of a :class:`~optimizer.problem.Problem`: decision variable, objective and
-constraints as CasADi expressions of the bridge's A(q), with IPOPT solvers built once.
+"""The symbolic NLP of a :class:`~optimizer.optimize.problem.Problem`: decision variable, objective
+and constraints as CasADi expressions of the bridge's A(q).
 
 The decision variable is a tangent vector ``x`` at a reference configuration, ``q = q_ref ⊕ x``
-(pinocchio's ``integrate``): free-flyer quaternions stay normalised, nothing is clamped. Maximising
-``d`` is minimising ``½ log(uᵀ A⁻¹ u)`` (eq 33), ``s`` is ``−½ log(uᵀ A u)`` (eq 35), the volume
-``−½ log det A``; the worst case over several directions takes the epigraph form
-``min t  s.t.  ½ log(u_iᵀ A⁻¹ u_i) ≤ t``. Logarithms make the objective scale-free. Where the
-objective is not defined (A loses rank), IPOPT's evaluations return NaN and it backtracks; those
-evaluations print nothing (``show_eval_warnings`` off)."""
+(pinocchio's ``integrate``): free-flyer quaternions stay normalised, nothing is clamped.
+Maximising ``d`` (eq 33) is minimising ``−log d``, and likewise ``−log s`` (eq 35) and
+``−log √det A`` (the metrics of :mod:`optimizer.dynamics.metrics`, written once); the worst case
+over several directions takes the epigraph form ``min t  s.t.  −log d_i ≤ t``. Logarithms make
+the objective scale-free. Where the objective is not defined (A loses rank), its evaluations are
+NaN (:mod:`optimizer.optimize.ipopt` and :mod:`optimizer.optimize.sqp` say how each solver
+copes)."""
 
 from __future__ import annotations
 
 import casadi as ca
 import numpy as np
 
+from ..dynamics import metrics
 from ..dynamics.mapping import torque_mapping
 from ..dynamics.quantities import evaluate
 from ..dynamics.weighting import AccelerationBounds
-from ..model.robot import bounded
+from ..model.limits import tangent_limits
+from .parameters import Parameters
 from .problem import Problem
-
-_IPOPT = {
-    "print_level": 0,
-    "sb": "yes",
-    "tol": 1e-10,
-    "constr_viol_tol": 1e-10,
-    "max_iter": 300,
-    "honor_original_bounds": "yes",
-    "bound_relax_factor": 0.0,
-}
-_OPTIONS = {"ipopt": _IPOPT, "print_time": 0, "show_eval_warnings": False}
 
 
 def _vee_skew(R: ca.SX) -> ca.SX:
@@ -45,8 +37,10 @@ def _not_half_turn(R: ca.SX) -> ca.SX:
 
 
 class ConfigurationNLP:
-    """The symbolic NLP of a :class:`Problem`; solvers are built once and reused across starts,
-    targets and directions (those are NLP parameters)."""
+    """The symbolic NLP of a :class:`Problem`'s structure: expressions only, built once per
+    structure (:mod:`optimizer.optimize.cache`) and shared by every problem of that structure, so
+    it reads nothing of the problem's :class:`~optimizer.optimize.parameters.Parameters` (the
+    target and the directions are NLP parameters)."""
 
     def __init__(self, problem: Problem) -> None:
         self.problem = p = problem
@@ -104,16 +98,16 @@ class ConfigurationNLP:
         inequalities = []
         kind = p.objective.kind
         if kind == "length":
-            logs = [0.5 * ca.log(ca.dot(U[:, i], ca.solve(A, U[:, i]))) for i in range(n_dir)]
+            logs = [-metrics.log_length(A, U[:, i]) for i in range(n_dir)]
             if self.worst_case:
                 f = t
                 inequalities = [lg - t for lg in logs]
             else:
                 f = logs[0]
         elif kind == "projection":
-            f = -0.5 * ca.log(ca.dot(U[:, 0], ca.mtimes(A, U[:, 0])))
+            f = -metrics.log_projection(A, U[:, 0])
         else:
-            f = -0.5 * ca.log(ca.det(A))
+            f = -metrics.log_volume(A)
         #: The pieces the real-time resolver linearises: tangent x at q_ref, parameters, the
         #: objective (``None`` for the epigraph form) and the task equalities.
         self.symbols = {
@@ -128,57 +122,26 @@ class ConfigurationNLP:
         self.n_eq = n_eq
         self.n_branch = len(branch)
         self.n_ineq = len(branch) + len(inequalities)
-        variables = ca.vertcat(x, t)
-        params = ca.vertcat(q_ref, ca.vec(U), target)
-        constraints = ca.vertcat(task_constraints, *inequalities)
-        nlp = {"x": variables, "p": params, "f": f, "g": constraints}
-        self.solver = ca.nlpsol("configuration", "ipopt", nlp, _OPTIONS)
-        warm = dict(
-            _IPOPT,
-            warm_start_init_point="yes",
-            warm_start_bound_push=1e-9,
-            warm_start_mult_bound_push=1e-9,
-            mu_init=1e-7,
-        )
-        self.warm_solver = ca.nlpsol("tracking", "ipopt", nlp, {**_OPTIONS, "ipopt": warm})
-        # Feasibility projection of a start: the closest tangent vector meeting the equalities.
-        x_start = ca.SX.sym("x_start", nv)
-        feasibility = {
-            "x": x,
-            "p": ca.vertcat(q_ref, target, x_start),
-            "f": 0.5 * ca.sumsqr(x - x_start),
-            "g": task_constraints,
-        }
-        self.projector = ca.nlpsol("projection", "ipopt", feasibility, _OPTIONS) if n_eq else None
+        #: The NLP of IPOPT: variables ``(x, t)``, parameters ``(q_ref, vec U, target)``.
+        self.variables = ca.vertcat(x, t)
+        self.parameter_symbols = ca.vertcat(q_ref, ca.vec(U), target)
+        self.objective = f
+        self.constraints = ca.vertcat(task_constraints, *inequalities)
+        self.task_constraints = task_constraints
         self.nv = nv
         self.n_t = t.shape[0]
-        self.directions = (
-            np.array(p.objective.directions).T
-            if p.objective.directions
-            else np.zeros((p.task_dimension, 1))
-        )
+        self.limits = tangent_limits(robot.model, p.lower, p.upper)
 
     def bounds(self, q_ref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Tangent-space bounds from joint limits of the Euclidean joints (q = q_ref + x there)."""
-        p, model = self.problem, self.problem.robot.model
-        lbx, ubx = np.full(self.nv, -np.inf), np.full(self.nv, np.inf)
-        for joint in model.joints[1:]:
-            if joint.nq != joint.nv:
-                continue
-            iq, iv = (
-                slice(joint.idx_q, joint.idx_q + joint.nq),
-                slice(joint.idx_v, joint.idx_v + joint.nv),
-            )
-            lower, upper = p.lower[iq], p.upper[iq]  # each side on its own: one-sided limits
-            lbx[iv] = np.where(bounded(lower), lower - q_ref[iq], -np.inf)
-            ubx[iv] = np.where(bounded(upper), upper - q_ref[iq], np.inf)
-        return (
-            np.concatenate([lbx, np.full(self.n_t, -np.inf)]),
-            np.concatenate([ubx, np.full(self.n_t, np.inf)]),
-        )
+        """Bounds on the variables ``(x, t)`` at ``q_ref``: the joint limits in the tangent space
+        (:class:`~optimizer.model.limits.TangentLimits`), ``t`` free."""
+        lbx, ubx = self.limits.at(q_ref)
+        free = np.full(self.n_t, np.inf)
+        return np.concatenate([lbx, -free]), np.concatenate([ubx, free])
 
-    def parameters(self, q_ref, directions, target) -> np.ndarray:
-        return np.concatenate([q_ref, np.asarray(directions).ravel(order="F"), target])
+    def parameters(self, q_ref: np.ndarray, parameters: Parameters) -> np.ndarray:
+        """The NLP's parameter vector for a solve at ``q_ref``."""
+        return np.concatenate([q_ref, parameters.columns.ravel(order="F"), parameters.target])
 
     def violation(self, g: np.ndarray) -> float:
         """Largest violation of ``g`` (equalities first, then inequalities ``≤ 0``)."""

@@ -4,16 +4,17 @@ is built: a robot, a point of interest, a weighting, an objective and constraint
 from __future__ import annotations
 
 import contextlib
+import functools
 import json
 import pathlib
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pinocchio as pin
 import tomli_w
 
-from ..dynamics.weighting import AccelerationBounds, TorqueBounds, Weighting
+from ..dynamics.weighting import AccelerationBounds, TorqueBounds, Weighting, weighting_key
 from ..exceptions import DimensionError, InputError, LimitError, ProblemError
 from ..io.documents import read_document
 from ..io.schema import (
@@ -24,10 +25,12 @@ from ..io.schema import (
     TorqueBoundsDoc,
     parse,
 )
-from ..model.robot import COM, PointOfInterest, Robot, bounded, check_limits
+from ..model.limits import inside_limits
+from ..model.points import COM, PointOfInterest
+from ..model.robot import Robot, bounded, check_limits
 from ..validate import MAX_DIRECTIONS, rotation_matrix, unit_vector, vector
+from .parameters import Parameters, parameters_of
 
-OBJECTIVES = ("length", "projection", "volume")
 #: How an application finds robots: the ``robot`` entry of a document (a name or a table) → Robot.
 RobotLoader = Callable[[str | RobotDoc], Robot]
 
@@ -41,10 +44,23 @@ class Objective:
     directions: tuple[tuple[float, ...], ...] = ()
 
 
-@dataclass
+def _frozen(x) -> np.ndarray | None:
+    """A read-only float copy of ``x`` (``None`` stays ``None``)."""
+    if x is None:
+        return None
+    x = np.array(x, dtype=float)
+    x.flags.writeable = False
+    return x
+
+
+@dataclass(frozen=True, eq=False)
 class Problem:
     """A robot, a point of interest and a weighting (default :class:`TorqueBounds`), then an
-    objective and constraints added with the builder methods, each checked when called."""
+    objective and constraints added with the builder methods, each checked when called.
+
+    A problem is a value: it cannot be changed, and every builder returns a new problem
+    (``problem = problem.reach(target)``). What a compiled solver depends on is
+    :meth:`structure_key`; the target and the directions are its :meth:`parameters`."""
 
     robot: Robot
     point: PointOfInterest
@@ -59,9 +75,10 @@ class Problem:
     reference: np.ndarray | None = None
     robot_name: str | None = None
     #: The document's ``robot`` entry when it was a table (saved back as it came).
-    robot_document: RobotDoc | None = field(default=None, repr=False, compare=False)
-    #: The symbolic NLP built from this problem (see ``solver``); reset by every builder call.
-    nlp: object | None = field(default=None, repr=False, compare=False)
+    robot_document: RobotDoc | None = field(default=None, repr=False)
+    #: Whether the reference was given (else it is the neutral configuration, kept inside the
+    #: joint limits as they change).
+    reference_given: bool = field(default=False, repr=False)
 
     def __post_init__(self) -> None:
         if not isinstance(self.robot, Robot):
@@ -76,30 +93,58 @@ class Problem:
                 f"{self.weighting!r}"
             )
         self.robot.point(self.point.frame, self.point.axes)
-        self.lower = self.robot.lower.copy() if self.lower is None else self.lower
-        self.upper = self.robot.upper.copy() if self.upper is None else self.upper
-        self._default_reference = self.reference is None
-        if self._default_reference:
-            self.reference = self._inside_limits(pin.neutral(self.robot.model))
+        put = functools.partial(object.__setattr__, self)
+        put("lower", _frozen(self.robot.lower if self.lower is None else self.lower))
+        put("upper", _frozen(self.robot.upper if self.upper is None else self.upper))
+        for name in ("target", "orientation", "hold"):
+            put(name, _frozen(getattr(self, name)))
+        if self.reference is None or not self.reference_given:
+            start = pin.neutral(self.robot.model) if self.reference is None else self.reference
+            put(
+                "reference", _frozen(inside_limits(self.robot.model, start, self.lower, self.upper))
+            )
         else:
-            self.start_from(self.reference)
-
-    def _inside_limits(self, q: np.ndarray) -> np.ndarray:
-        """``q`` with its Euclidean coordinates clipped into the joint limits."""
-        q = q.copy()
-        for joint in self.robot.model.joints[1:]:
-            if joint.nq == joint.nv:
-                iq = slice(joint.idx_q, joint.idx_q + joint.nq)
-                q[iq] = np.clip(q[iq], self.lower[iq], self.upper[iq])
-        return q
-
-    def _changed(self) -> Problem:
-        self.nlp = None
-        return self
+            q, _ = self.robot.check_configuration(self.reference, field="reference")
+            outside = np.flatnonzero((q < self.lower) | (q > self.upper))
+            if outside.size:
+                raise LimitError(
+                    f"reference: coordinates {outside.tolist()} ({q[outside].tolist()}) lie "
+                    f"outside the joint limits [{self.lower[outside].tolist()}, "
+                    f"{self.upper[outside].tolist()}]: give a start inside them"
+                )
+            put("reference", _frozen(q))
 
     @property
     def task_dimension(self) -> int:
         return len(self.point.axes)
+
+    def structure_key(self) -> tuple:
+        """What a compiled solver of this problem depends on: everything but the
+        :meth:`parameters` (the target's values and the directions' values). Problems with equal
+        keys share one compiled problem (:mod:`optimizer.optimize.cache`)."""
+
+        def raw(x):
+            return None if x is None else x.tobytes()
+
+        return (
+            self.robot.key,
+            self.point.frame,
+            self.point.axes,
+            weighting_key(self.weighting),
+            self.objective.kind,
+            len(self.objective.directions),
+            self.target_axes,
+            raw(self.orientation),
+            raw(self.hold),
+            raw(self.lower),
+            raw(self.upper),
+            raw(self.reference),
+        )
+
+    def parameters(self, target=None, directions=None) -> Parameters:
+        """The parameters to solve for: the problem's own target and directions, or the given
+        ones, checked against the problem (:class:`~optimizer.optimize.parameters.Parameters`)."""
+        return parameters_of(self, target, directions)
 
     # -- objectives -----------------------------------------------------------------------------
     def maximize_length(self, *directions: Sequence[float]) -> Problem:
@@ -112,19 +157,16 @@ class Problem:
             tuple(unit_vector(u, f"directions[{i}]", self.task_dimension))
             for i, u in enumerate(directions)
         )
-        self.objective = Objective("length", units)
-        return self._changed()
+        return replace(self, objective=Objective("length", units))
 
     def maximize_projection(self, direction: Sequence[float]) -> Problem:
         """Maximise s along ``direction`` (eq 35)."""
         u = unit_vector(direction, "direction", self.task_dimension)
-        self.objective = Objective("projection", (tuple(u),))
-        return self._changed()
+        return replace(self, objective=Objective("projection", (tuple(u),)))
 
     def maximize_volume(self) -> Problem:
         """Maximise √det A (§4)."""
-        self.objective = Objective("volume", ())
-        return self._changed()
+        return replace(self, objective=Objective("volume", ()))
 
     # -- constraints ----------------------------------------------------------------------------
     def limit_joints(self, lower: Sequence[float], upper: Sequence[float]) -> Problem:
@@ -133,12 +175,8 @@ class Problem:
         nq = self.robot.nq
         lower = vector(lower, "joint_limits.lower", nq, finite=False, magnitude=None)
         upper = vector(upper, "joint_limits.upper", nq, finite=False, magnitude=None)
-        self.lower, self.upper = check_limits(lower, upper, "joint_limits")
-        if self._default_reference:
-            self.reference = self._inside_limits(self.reference)
-        else:
-            self.start_from(self.reference)
-        return self._changed()
+        lower, upper = check_limits(lower, upper, "joint_limits")
+        return replace(self, lower=lower, upper=upper)
 
     def reach(self, position: Sequence[float], axes: str | Sequence[str] | None = None) -> Problem:
         """Hold the point at ``position`` on its translational task axes (or the given ones)."""
@@ -158,43 +196,31 @@ class Problem:
             raise DimensionError(
                 f"position.axes: give distinct axes among x, y, z (e.g. 'xy'), got {axes!r}"
             )
-        self.target = vector(position, "position.target", len(names))
-        self.target_axes = names
-        return self._changed()
+        target = vector(position, "position.target", len(names))
+        return replace(self, target=target, target_axes=names)
 
     def orient(self, rotation: np.ndarray) -> Problem:
         """Hold the point's frame at the rotation matrix ``rotation`` as well."""
         if self.point.frame == COM:
             raise ProblemError("orientation: the centre of mass has no orientation")
-        self.orientation = rotation_matrix(rotation, "orientation")
-        return self._changed()
+        return replace(self, orientation=rotation_matrix(rotation, "orientation"))
 
     def hold_contacts(self, q: Sequence[float] | None = None) -> Problem:
         """Keep every contact of the robot where it is at ``q`` (default the reference)."""
         if not self.robot.contacts:
             raise ProblemError(f"hold_contacts: robot {self.robot.name!r} has no contacts to hold")
         q = self.reference if q is None else q
-        self.hold, _ = self.robot.check_configuration(q, field="hold_contacts")
-        return self._changed()
+        hold, _ = self.robot.check_configuration(q, field="hold_contacts")
+        return replace(self, hold=hold)
 
     def start_from(self, q: Sequence[float]) -> Problem:
         """The reference configuration: first start, and the tangent-space origin. It must lie
         within the joint limits."""
-        q, _ = self.robot.check_configuration(q, field="reference")
-        outside = np.flatnonzero((q < self.lower) | (q > self.upper))
-        if outside.size:
-            raise LimitError(
-                f"reference: coordinates {outside.tolist()} ({q[outside].tolist()}) lie outside "
-                f"the joint limits [{self.lower[outside].tolist()}, {self.upper[outside].tolist()}]"
-                ": give a start inside them"
-            )
-        self.reference = q
-        self._default_reference = False
-        return self._changed()
+        return replace(self, reference=q, reference_given=True)
 
     # -- serialisation --------------------------------------------------------------------------
     def to_dict(self) -> dict:
-        document = getattr(self, "robot_document", None)
+        document = self.robot_document
         if self.robot_name is None and document is None:
             raise ProblemError("only problems on a named or inline robot can be saved")
         w = self.weighting
@@ -244,8 +270,7 @@ class Problem:
                 robot = robots(doc.robot)
             name = doc.robot if isinstance(doc.robot, str) else None
             problem = cls.from_document(doc, robot, robot_name=name)
-            problem.robot_document = doc.robot
-            return problem
+            return replace(problem, robot_document=doc.robot)
         if not isinstance(doc.robot, str):
             raise ProblemError("robot: this registry resolves robot names only; give a name")
         if doc.robot not in robots:
@@ -265,23 +290,23 @@ class Problem:
                 weighting.limits_of(robot)
         problem = cls(robot, point, weighting, robot_name=robot_name)
         if doc.joint_limits is not None:
-            problem.limit_joints(*doc.joint_limits.arrays())
+            problem = problem.limit_joints(*doc.joint_limits.arrays())
         if doc.reference is not None:
-            problem.start_from(doc.reference)
+            problem = problem.start_from(doc.reference)
         objective = doc.objective
         with _field("objective"):
             if objective.type == "length":
-                problem.maximize_length(*objective.directions)
+                problem = problem.maximize_length(*objective.directions)
             elif objective.type == "projection":
-                problem.maximize_projection(objective.directions[0])
+                problem = problem.maximize_projection(objective.directions[0])
             else:
-                problem.maximize_volume()
+                problem = problem.maximize_volume()
         if doc.position is not None:
-            problem.reach(doc.position.target, doc.position.axes)
+            problem = problem.reach(doc.position.target, doc.position.axes)
         if doc.orientation is not None:
-            problem.orient(np.array(doc.orientation))
+            problem = problem.orient(np.array(doc.orientation))
         if doc.hold_contacts is not None:
-            problem.hold_contacts(doc.hold_contacts)
+            problem = problem.hold_contacts(doc.hold_contacts)
         return problem
 
     def save(self, path: str | pathlib.Path) -> pathlib.Path:

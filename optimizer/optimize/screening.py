@@ -11,7 +11,7 @@ and returns the projected configuration, its largest residual (an orientation er
 half-turn branch counts as unmet) and the objective ``f`` there
 (``−log`` of d, s or the volume). Samples that reach the task within :data:`REACHED` are ranked
 by the metric; the best ones at least :data:`SEPARATION` apart (tangent distance) become starts.
-The local solver (:meth:`~optimizer.resolver.Resolver.converge`) then meets the task exactly."""
+The local solver (:mod:`optimizer.optimize.local`) then meets the task exactly."""
 
 from __future__ import annotations
 
@@ -23,8 +23,8 @@ import pinocchio as pin
 
 from ..model.bridge import cache_root
 from ..model.codegen import CompiledFunction
-from ..model.robot import bounded
-from .problem import Problem
+from .nlp import ConfigurationNLP
+from .parameters import Parameters
 
 #: Gauss–Newton steps per sample, and their damping μ.
 PROJECTION_STEPS = 6
@@ -37,9 +37,10 @@ REACHED = 1e-4
 SEPARATION = 0.1
 
 
-def _projection_function(problem: Problem, nlp, lower: np.ndarray, upper: np.ndarray):
+def _projection_function(nlp: ConfigurationNLP):
     """``(q, u, target) -> (q_projected, residual, f)`` for one sample, as a CasADi Function."""
-    robot, sym = problem.robot, nlp.symbols
+    robot, sym = nlp.problem.robot, nlp.symbols
+    lower, upper = nlp.limits.q_lower, nlp.limits.q_upper
     local = ca.Function(
         "screen_local",
         [sym["q_ref"], sym["U"], sym["target"], sym["x"]],
@@ -65,20 +66,19 @@ def _projection_function(problem: Problem, nlp, lower: np.ndarray, upper: np.nda
 
 
 class Screen:
-    """The compiled screening of one problem's samples (built on first use, cached on disk)."""
+    """The compiled screening of one NLP's samples (compiled on first use, cached on disk;
+    thread-safe)."""
 
-    def __init__(self, problem: Problem, nlp) -> None:
-        self.problem = problem
-        lower = np.where(bounded(problem.lower), problem.lower, -np.inf)
-        upper = np.where(bounded(problem.upper), problem.upper, np.inf)
-        one = _projection_function(problem, nlp, lower, upper)
-        q = ca.MX.sym("q", problem.robot.nq, BATCH)
+    def __init__(self, nlp: ConfigurationNLP) -> None:
+        robot = nlp.problem.robot
+        one = _projection_function(nlp)
+        q = ca.MX.sym("q", robot.nq, BATCH)
         u, goal = ca.MX.sym("u", one.size1_in(1)), ca.MX.sym("target", one.size1_in(2))
         projected, residual, f = one.map(BATCH)(
             q, ca.repmat(u, 1, BATCH), ca.repmat(goal, 1, BATCH)
         )
         batch = ca.Function("screen_batch", [q, u, goal], [projected, residual, f])
-        self._batch = CompiledFunction(batch, cache_root() / problem.robot.symbolic.key, "screen")
+        self._batch = CompiledFunction(batch, cache_root() / robot.symbolic.key, "screen")
 
     def project(self, samples: np.ndarray, u: np.ndarray, target: np.ndarray):
         """``(q, residual, metric)`` for ``samples`` (``n × nq``): projected configurations, their
@@ -103,20 +103,12 @@ def apart(model: pin.Model, q: np.ndarray, kept, distance: float) -> bool:
     return all(np.linalg.norm(pin.difference(model, k, q)) > distance for k in kept)
 
 
-def screen_of(problem: Problem, nlp) -> Screen:
-    """The problem's :class:`Screen`, built on first use and kept with its NLP."""
-    if getattr(nlp, "screen", None) is None:
-        nlp.screen = Screen(problem, nlp)
-    return nlp.screen
-
-
 def screened_starts(
-    problem: Problem,
-    nlp,
+    screen: Screen,
+    model: pin.Model,
     samples: Iterator[np.ndarray],
     count: int,
-    u: np.ndarray,
-    target: np.ndarray,
+    parameters: Parameters,
 ) -> list[np.ndarray]:
     """At most ``count`` starts: the first sample (the reference) as it is, then the projected
     samples that reach the task, best metric first, each at least :data:`SEPARATION` from those
@@ -125,9 +117,8 @@ def screened_starts(
     reference, rest = drawn[0], drawn[1:]
     if not len(rest):
         return [reference]
-    qs, residuals, metrics = screen_of(problem, nlp).project(rest, u, target)
+    qs, residuals, metrics = screen.project(rest, parameters.direction, parameters.target)
     order = np.argsort(-np.where(residuals <= REACHED, metrics, -np.inf), kind="stable")
-    model = problem.robot.model
     chosen = [reference]
     for i in order:
         if len(chosen) == count or residuals[i] > REACHED or metrics[i] <= 0:

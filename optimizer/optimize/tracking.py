@@ -1,5 +1,5 @@
-"""Converged tracking (redundancy resolution along a path): ``track`` re-solves the problem's NLP
-at each target or direction, warm-started from the previous optimum so it stays on its branch."""
+"""Converged tracking (redundancy resolution along a path): ``track`` re-solves the problem at
+each target or direction, warm-started from the previous optimum so it stays on its branch."""
 
 from __future__ import annotations
 
@@ -9,58 +9,122 @@ import numpy as np
 
 from ..exceptions import DimensionError, ProblemError
 from ..validate import MAX_SEED, MAX_STARTS, MAX_TRACK_STEPS, integer, real_array
-from .multistart import (
-    LocalOptimum,
-    Result,
-    _checked,
-    _directions,
-    _nlp_of,
-    _Runner,
-    _target,
-    optimize_configuration,
-    resolver_of,
-)
+from .cache import CompiledProblem, compiled_problem
+from .ipopt import FEASIBLE
+from .multistart import optimize_configuration
+from .objective import configuration_metrics, objective_value
+from .parameters import Parameters
 from .problem import Problem
+from .result import LocalOptimum, Result, Status, plain_status
+from .verification import verify
 
 __all__ = ["track"]
 
+#: IPOPT's plain statuses that say the task could not be met.
+_INFEASIBLE = ("infeasible", "infeasible (restoration failed)")
 
-def _sqp_step(problem: Problem, q0: np.ndarray, target, U, metrics: bool) -> Result | None:
-    """A converged warm step by SQP from ``q0`` (one compiled call, early exit once converged),
-    or ``None`` when it does not converge. The result is verified like any other."""
-    from .objective import configuration_metrics
-    from .verification import verify
 
-    resolver = resolver_of(problem)
-    found = resolver.converge(
-        q0, target if target.size else None, U[:, 0] if U.size else None, warm=True
-    )
-    if found is None:
+def _report(problem: Problem, q: np.ndarray, parameters: Parameters, metrics: bool) -> dict:
+    return configuration_metrics(problem, q, parameters.first) if metrics else {}
+
+
+def _sqp_step(
+    problem: Problem, compiled: CompiledProblem, previous: Result, parameters, metrics: bool
+) -> Result | None:
+    """A converged warm step by SQP from the previous optimum and its curvature (one compiled
+    call, early exit once converged), or ``None`` when it does not converge or the independent
+    check fails."""
+    found = compiled.sqp.converge(previous.q, parameters, curvature=previous._curvature)
+    if not found.converged:
         return None
-    q, value = found
-    iterations = resolver.iterations
-    report = (
-        configuration_metrics(problem, q, U[:, 0] if problem.objective.directions else None)
-        if metrics
-        else {}
-    )
-    check = verify(problem, q, value, report, target)
+    report = _report(problem, found.q, parameters, metrics)
+    check = verify(problem, found.q, found.value, report, parameters.target)
     if not check.passed:
         return None
-    return Result(
-        status="optimal",
-        message="",
-        q=q,
-        value=value,
-        metrics=report,
-        iterations=iterations,
-        wall_time=0.0,
-        optima=[LocalOptimum(q, value)],
+    return Result.checked(
+        found.q,
+        found.value,
+        report,
+        check,
+        Status.OPTIMAL,
+        iterations=found.iterations,
+        optima=[LocalOptimum(found.q, found.value)],
         starts=1,
         converged=1,
-        constraint_violation=check.violation,
-        residuals=check.residuals,
+        parameters=parameters,
+        _curvature=found.curvature,
     )
+
+
+def _ipopt_step(
+    problem: Problem, compiled: CompiledProblem, previous: Result, parameters, warm, metrics
+) -> Result:
+    """A step by IPOPT from the previous optimum (with its duals when it has them), or with
+    ``warm=False`` cold from the previous optimum's projection onto the new task."""
+    ipopt = compiled.ipopt
+    with compiled.ipopt_lock:
+        q_ref = previous.q if warm else ipopt.project(previous.q, parameters.target).q
+    dual = previous._dual if warm else None
+    epigraph = 0.0
+    if dual is None and compiled.nlp.n_t:  # t = max −log d_i = −log(min d) at the start
+        epigraph = -np.log(max(objective_value(problem, q_ref, parameters.columns), 1e-300))
+    with compiled.ipopt_lock:
+        solved = ipopt.solve(q_ref, parameters, epigraph, dual)
+    iterations = int(solved.stats.get("iter_count", 0))
+    said = plain_status(solved.stats)
+    if not solved.converged:
+        infeasible = said in _INFEASIBLE or solved.violation > FEASIBLE
+        return Result.failed(
+            Status.INFEASIBLE if infeasible else Status.NOT_CONVERGED,
+            f"IPOPT: {said} (residual {solved.violation:.3g})",
+            solved.q,
+            verify(problem, solved.q, None, target=parameters.target),
+            iterations=iterations,
+            starts=1,
+            parameters=parameters,
+        )
+    value = objective_value(problem, solved.q, parameters.columns)
+    report = _report(problem, solved.q, parameters, metrics)
+    check = verify(problem, solved.q, value, report, parameters.target, recomputed=solved.metric)
+    result = Result.checked(
+        solved.q,
+        value,
+        report,
+        check,
+        Status(said),
+        iterations=iterations,
+        starts=1,
+        parameters=parameters,
+        _dual=solved.dual,
+    )
+    if result.success:
+        result.optima, result.converged = [LocalOptimum(solved.q, value)], 1
+    return result
+
+
+def _rows(problem: Problem, compiled: CompiledProblem, targets, directions) -> dict:
+    """The path's rows of targets and/or directions, checked."""
+    rows = {}
+    for name, seq, width in (
+        ("targets", targets, len(problem.target_axes)),
+        ("directions", directions, problem.task_dimension),
+    ):
+        if seq is None:
+            continue
+        if name == "targets" and problem.target is None:
+            raise ProblemError("targets: the problem holds no position; add one with reach(...)")
+        if name == "directions" and len(problem.objective.directions) != 1:
+            raise ProblemError("directions: tracking directions needs a single-direction objective")
+        rows[name] = np.atleast_2d(real_array(seq, name, [(-1, width), (width,)]))
+    if not rows:
+        raise ProblemError("track needs targets and/or directions")
+    steps = {len(r) for r in rows.values()}
+    if len(steps) != 1:
+        raise DimensionError(f"targets and directions need the same number of rows, got {steps}")
+    count = steps.pop()
+    if not 1 <= count <= MAX_TRACK_STEPS:
+        raise DimensionError(f"targets: give 1 to {MAX_TRACK_STEPS} steps, got {count}")
+    return rows
 
 
 def track(
@@ -76,91 +140,53 @@ def track(
 ) -> list[Result]:
     """Redundancy resolution along a path: re-solve for each task target (rows of ``targets``)
     and/or direction (rows of ``directions``), each step started from the previous optimum
-    (primal and dual warm start, so IPOPT stays on the branch it is on). The first step, and
+    (primal and dual warm start, so the solver stays on the branch it is on). The first step, and
     any step after a failed one, is a multi-start solve. ``warm=False`` solves each step cold
     from the previous configuration. ``allow_switch=True`` also runs a multi-start at every step
     and jumps to another branch when it is better (the path may then be discontinuous). At most
     :data:`~optimizer.validate.MAX_TRACK_STEPS` steps. The report's metrics (d1, d2, ‖τ‖, ...) of
-    the warm steps are computed only with ``metrics=True``; every step is verified either way.
+    the warm steps are computed only with ``metrics=True``; every step is verified either way,
+    and each records the parameters it was solved for.
 
-    ``method``: ``"sqp"`` solves warm steps with the compiled SQP of the real-time resolver,
-    iterated to convergence (:meth:`~optimizer.resolver.Resolver.converge`: step and task
-    residual below 1e-10 within 200 iterations), falling back to IPOPT when it does not;
-    ``"ipopt"`` always uses IPOPT; ``"auto"`` (default) is SQP for single-direction objectives,
-    IPOPT otherwise."""
+    ``method``: ``"sqp"`` solves warm steps with the compiled SQP, iterated to convergence
+    (step and task residual below 1e-10 within 200 iterations), falling back to IPOPT when it
+    does not; ``"ipopt"`` always uses IPOPT; ``"auto"`` (default) is SQP for single-direction
+    objectives, IPOPT otherwise."""
     if method not in ("auto", "sqp", "ipopt"):
         raise ProblemError(f"method: give 'auto', 'sqp' or 'ipopt', got {method!r}")
     starts = integer(starts, "starts", low=1, high=MAX_STARTS)
     seed = integer(seed, "seed", low=0, high=MAX_SEED)
-    nlp = _nlp_of(problem)
-    runner = _Runner(nlp)
-    rows = {}
-    for name, seq, width in (
-        ("targets", targets, len(problem.target_axes)),
-        ("directions", directions, problem.task_dimension),
-    ):
-        if seq is None:
-            continue
-        if name == "targets" and problem.target is None:
-            raise ProblemError("targets: the problem holds no position; add one with reach(...)")
-        if name == "directions" and nlp.directions.shape[1] != 1:
-            raise ProblemError("directions: tracking directions needs a single-direction objective")
-        array = real_array(seq, name, [(-1, width), (width,)])
-        rows[name] = np.atleast_2d(array)
-    if not rows:
-        raise ProblemError("track needs targets and/or directions")
-    steps = {len(r) for r in rows.values()}
-    if len(steps) != 1:
-        raise DimensionError(f"targets and directions need the same number of rows, got {steps}")
-    steps = steps.pop()
-    if not 1 <= steps <= MAX_TRACK_STEPS:
-        raise DimensionError(f"targets: give 1 to {MAX_TRACK_STEPS} steps, got {steps}")
+    compiled = compiled_problem(problem)
+    rows = _rows(problem, compiled, targets, directions)
     if method == "auto":
-        method = "sqp" if nlp.symbols["f"] is not None else "ipopt"
+        method = "sqp" if compiled.nlp.symbols["f"] is not None else "ipopt"
     path: list[Result] = []
-    for i in range(steps):
-        target = _target(problem, rows["targets"][i] if "targets" in rows else None)
-        U = (
-            nlp.directions
-            if "directions" not in rows
-            else _directions(problem, nlp, rows["directions"][i])
+    for i in range(len(next(iter(rows.values())))):
+        parameters = problem.parameters(
+            rows["targets"][i] if "targets" in rows else None,
+            rows["directions"][i] if "directions" in rows else None,
         )
         if i == 0 or not path[-1].success:  # a failed step is no branch to stay on: restart
-            result = optimize_configuration(problem, starts, seed, target, U)
+            result = optimize_configuration(problem, starts, seed, parameters=parameters)
             result.message = f"step {i}: {result.message}"
             path.append(result)
             continue
         t0 = time.perf_counter()
         previous = path[-1]
         if warm and method == "sqp" and not allow_switch:
-            lean = _sqp_step(problem, previous.q, target, U, metrics)
+            lean = _sqp_step(problem, compiled, previous, parameters, metrics)
             if lean is not None:
                 lean.message, lean.wall_time = f"step {i} (SQP)", time.perf_counter() - t0
                 path.append(lean)
                 continue
-        q_ref = runner.project(previous.q, target)[0] if not warm else previous.q
-        q, stats, violation, dual, metric = runner.solve(
-            q_ref, U, target, previous if warm else None
-        )
-        fields = _checked(problem, q, stats, violation, metric, target, U, metrics)
-        ok = fields["status"].startswith("optimal")
+        result = _ipopt_step(problem, compiled, previous, parameters, warm, metrics)
         if allow_switch:
-            cold = optimize_configuration(problem, starts, seed, target, U)
-            if cold.success and (not ok or cold.value > fields["value"] * (1 + 1e-9)):
+            cold = optimize_configuration(problem, starts, seed, parameters=parameters)
+            if cold.success and (not result.success or cold.value > result.value * (1 + 1e-9)):
                 cold.message = f"step {i}: switched to a better branch ({cold.message})"
                 path.append(cold)
                 continue
-        path.append(
-            Result(
-                message=f"step {i}",
-                q=q,
-                iterations=int(stats.get("iter_count", 0)),
-                wall_time=time.perf_counter() - t0,
-                optima=[LocalOptimum(q, fields["value"])] if ok else [],
-                starts=1,
-                converged=int(ok),
-                _dual=dual,
-                **fields,
-            )
-        )
+        result.message = f"step {i}" + (f": {result.message}" if result.message else "")
+        result.wall_time = time.perf_counter() - t0
+        path.append(result)
     return path

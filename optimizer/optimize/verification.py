@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ..model.robot import COM
+from ..model.points import COM
 from .problem import Problem
 
 #: The largest residual an optimal result may have: metres for positions and contacts, radians

@@ -255,7 +255,7 @@ def _compute(spec: SweepSpec, point: dict) -> dict:
     problem = Problem.from_document(compute.problem, robot)
     result = optimize_configuration(problem, starts=compute.starts, seed=compute.seed)
     value = result.value if result.success else float("nan")  # infeasible: no value, not 0
-    return {"value": value, "success": float(result.success), "status": result.status}
+    return {"value": value, "success": float(result.success), "status": str(result.status)}
 
 
 def compute_point(spec_data: dict, point: dict) -> dict:

@@ -9,7 +9,8 @@ import numpy as np
 import pinocchio as pin
 
 from ..dynamics.ellipsoid import Ellipsoid
-from ..model.robot import AXES, Robot
+from ..model.points import AXES
+from ..model.robot import Robot
 
 
 def convex_intersection(subject: np.ndarray, clip: np.ndarray) -> np.ndarray:

@@ -20,7 +20,8 @@ from ..dynamics.polytope import acceleration_polytope
 from ..dynamics.snapshot import snapshot
 from ..dynamics.weighting import Weighting
 from ..exceptions import DimensionError, DynmanipError
-from ..model.robot import AXES, COM, PointOfInterest, Robot
+from ..model.points import AXES, COM, PointOfInterest
+from ..model.robot import Robot
 
 #: The ellipsoid's largest radius as drawn, as a fraction of the robot's size.
 DRAWN_RADIUS = 0.35

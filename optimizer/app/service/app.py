@@ -2,11 +2,12 @@
 interactive docs at ``/docs``; Prometheus metrics at ``/metrics``; ``/v1/health``.
 
 Each worker process keeps its own least-recently-used caches (:data:`ROBOT_CACHE` robots,
-:data:`PROBLEM_CACHE` problems with their compiled solvers, keyed by the problem's structure:
-targets and directions are parameters). No request depends on state another request left, so
-replicas scale behind any HTTP load balancer. Each request has a wall-time limit (504 and
-``status: "timeout"`` past it); more than :data:`MAX_INFLIGHT` solves at once answer 503 with
-``Retry-After``. With a token configured, every route but ``/v1/health`` needs
+:data:`PROBLEM_CACHE` documents read as problems) beside the library's compiled-problem cache
+(:mod:`optimizer.optimize.cache`: problems of one structure share their compiled solvers, and each
+request is solved for its own document's target and directions). No request depends on state
+another request left, so replicas scale behind any HTTP load balancer. Each request has a
+wall-time limit (504 and ``status: "timeout"`` past it); more than :data:`MAX_INFLIGHT` solves at
+once answer 503 with ``Retry-After``. With a token configured, every route but ``/v1/health`` needs
 ``Authorization: Bearer <token>`` (401 otherwise). No CORS."""
 
 from __future__ import annotations
@@ -37,6 +38,7 @@ from optimizer import (
 )
 from optimizer.io.plain import plain
 from optimizer.io.schema import ProblemDoc
+from optimizer.optimize.cache import problem_cache
 from optimizer.optimize.problem import weighting_of
 from problems import ROBOTS, example_robot_names, load_robot
 
@@ -96,22 +98,19 @@ def unprocessable(message: str) -> list[dict]:
     return [{"loc": loc, "msg": message, "type": "value_error"}]
 
 
-def document_parameters(doc: ProblemDoc) -> tuple[list[float] | None, np.ndarray | None]:
-    """The parameters a document holds beside its structure: the position target and the
-    directions (as columns). A cached problem of the same structure was built with another
-    document's, so every solve passes these explicitly."""
-    target = None if doc.position is None else list(doc.position.target)
-    directions = doc.objective.directions
-    return target, (np.array(directions, dtype=float).T if directions else None)
+class _CompiledCaches:
+    """Prometheus counters of the library's compiled-problem cache (hits and misses)."""
 
+    def collect(self):
+        from prometheus_client.core import CounterMetricFamily
 
-def structure_key(doc: ProblemDoc) -> str:
-    """A problem's structure: its document without the target and the direction values."""
-    data = doc.model_dump()
-    if data.get("position"):
-        data["position"]["target"] = len(data["position"]["target"])
-    data["objective"]["directions"] = len(data["objective"]["directions"])
-    return json.dumps(data, sort_keys=True)
+        cache = problem_cache()
+        family = CounterMetricFamily(
+            "dynmanip_compiled_cache", "Compiled-problem cache lookups", labels=["cache", "outcome"]
+        )
+        family.add_metric(["problems", "hit"], cache.hits)
+        family.add_metric(["problems", "miss"], cache.misses)
+        yield family
 
 
 def create_app(
@@ -125,8 +124,9 @@ def create_app(
     latency = Histogram("dynmanip_latency_seconds", "Latency", ["path"], registry=registry)
     caches = Counter("dynmanip_cache", "Cache lookups", ["cache", "outcome"], registry=registry)
     statuses = Counter("dynmanip_solver_status", "Solver statuses", ["status"], registry=registry)
+    registry.register(_CompiledCaches())
     robots = LRU(ROBOT_CACHE, caches, "robots")
-    problems = LRU(PROBLEM_CACHE, caches, "problems")
+    documents = LRU(PROBLEM_CACHE, caches, "documents")
     inflight = {"solves": 0}  # solves running in this worker (touched on the event loop only)
     app = FastAPI(
         title="dynmanip",
@@ -146,13 +146,12 @@ def create_app(
     def loader(entry):
         return robot(entry) if isinstance(entry, str) else load_robot(entry)
 
-    def problem(doc: ProblemDoc) -> tuple[Problem, threading.Lock]:
-        """A cached problem of this structure (and a lock: its solvers are not thread-safe)."""
-
-        def build():
-            return Problem.from_dict(doc.model_dump(exclude_none=True), loader), threading.Lock()
-
-        return problems.get(structure_key(doc), build)
+    def problem(doc: ProblemDoc) -> Problem:
+        """The document's problem (a value: documents read before are kept). Its compiled
+        solvers come from the library's cache, shared by every problem of its structure."""
+        data = doc.model_dump(exclude_none=True)
+        key = json.dumps(data, sort_keys=True)
+        return documents.get(key, lambda: Problem.from_dict(data, loader))
 
     async def authorised(request: Request) -> None:  # async: no thread hop per request
         if token is None:
@@ -273,15 +272,11 @@ def create_app(
         from optimizer import optimize_configuration
 
         def run():
-            p, lock = problem(body.problem)  # in the worker thread: building takes a while
-            target, directions = document_parameters(body.problem)
-            target = target if body.target is None else body.target
-            if body.directions is not None:
-                directions = np.array(body.directions).T
-            with lock:
-                out = optimize_configuration(
-                    p, body.starts, body.seed, target, directions, screen=body.screen
-                )
+            p = problem(body.problem)  # in the worker thread: building takes a while
+            directions = None if body.directions is None else np.array(body.directions).T
+            out = optimize_configuration(
+                p, body.starts, body.seed, body.target, directions, screen=body.screen
+            )
             statuses.labels(status=out.status.split(":")[0]).inc()
             return out.to_dict()
 
@@ -292,16 +287,8 @@ def create_app(
         from optimizer import track
 
         def run():
-            p, lock = problem(body.problem)
-            target, directions = document_parameters(body.problem)
-            targets, steps = body.targets, body.directions
-            if targets is None and target is not None and steps is not None:
-                targets = [target] * len(steps)  # the document's target, held along the path
-            if steps is None and targets is not None and directions is not None:
-                if directions.shape[1] == 1:  # the document's direction at every step
-                    steps = [directions[:, 0].tolist()] * len(targets)
-            with lock:
-                path = track(p, targets, steps, starts=body.starts)
+            # Each step takes the document's own target or direction where the request has none.
+            path = track(problem(body.problem), body.targets, body.directions, starts=body.starts)
             for r in path:
                 statuses.labels(status=r.status.split(":")[0]).inc()
             return [r.to_dict() for r in path]
@@ -326,18 +313,14 @@ def create_app(
             start = ResolveStart.model_validate(await socket.receive_json())
 
             def build():
-                p, _ = problem(start.problem)
+                p = problem(start.problem)
                 return Resolver(p, velocity_limits=start.velocity_limits, dt=start.dt)
 
-            resolver = await asyncio.to_thread(build)
-            target, directions = document_parameters(start.problem)
-            if directions is not None and directions.shape[1] == 1:
-                resolver.directions = directions[:, 0] / np.linalg.norm(directions[:, 0])
+            resolver = await asyncio.to_thread(build)  # its own document's target and direction
             await socket.send_json({"ready": True, "q": resolver.q.tolist()})
             while True:
                 tick = ResolveTick.model_validate(await socket.receive_json())
-                goal = target if tick.target is None else tick.target
-                out = resolver.step(goal, tick.q, tick.direction)
+                out = resolver.step(tick.target, tick.q, tick.direction)
                 answer = TickOut(
                     q=out.q.tolist(), value=out.value, task_error=out.task_error, status=out.status
                 )
@@ -361,4 +344,4 @@ def app_from_environment() -> FastAPI:
     return create_app(token=token or None, timeout=timeout, max_inflight=inflight)
 
 
-__all__ = ["app_from_environment", "create_app", "document_parameters", "structure_key"]
+__all__ = ["app_from_environment", "create_app"]

@@ -15,6 +15,8 @@ import httpx
 import numpy as np
 
 from optimizer import DynmanipError, Ellipsoid, LocalOptimum, Problem, Result, Tick
+from optimizer.optimize.parameters import Parameters
+from optimizer.optimize.result import StartFailure, Status
 
 
 class ServiceError(DynmanipError):
@@ -30,8 +32,14 @@ def _document(problem) -> dict:
 
 
 def _result(data: dict) -> Result:
+    given = data.get("parameters")
+    parameters = None
+    if given is not None:
+        rows = given["directions"]
+        directions = np.array(rows, dtype=float).T if rows else np.zeros((0, 0))
+        parameters = Parameters(np.array(given["target"], dtype=float), directions)
     return Result(
-        status=data["status"],
+        status=Status(data["status"]),
         message=data["message"],
         q=np.array(data["q"]),
         value=data["value"],
@@ -43,7 +51,11 @@ def _result(data: dict) -> Result:
         converged=data["converged"],
         constraint_violation=data["constraint_violation"],
         residuals=data["residuals"],
-        warnings=[f"{reason}" for reason, n in data["failed_starts"].items() for _ in range(n)],
+        warnings=[
+            StartFailure(-1, why) for why, n in data["failed_starts"].items() for _ in range(n)
+        ],
+        parameters=parameters,
+        rejections=tuple(data.get("rejections", ())),
     )
 
 

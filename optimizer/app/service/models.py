@@ -78,6 +78,13 @@ class Optimum(BaseModel):
     value: float
 
 
+class ParametersOut(BaseModel):
+    """The parameters a result was solved for: the target and the directions (rows)."""
+
+    target: list[float]
+    directions: list[list[float]]
+
+
 class ResultOut(BaseModel):
     """The fields of :class:`optimizer.Result`."""
 
@@ -94,6 +101,8 @@ class ResultOut(BaseModel):
     residuals: dict[str, float]
     failed_starts: dict[str, int]
     optima: list[Optimum]
+    rejections: list[str]
+    parameters: ParametersOut | None
 
 
 class RobotOut(BaseModel):

@@ -1,0 +1,115 @@
+"""The compiled-problem cache: what the solvers build for one problem structure, owned by the
+library and shared by every problem of that structure.
+
+A :class:`CompiledProblem` holds the symbolic NLP and, built on first use, the compiled SQP
+engine, the compiled screening, the real-time tick and the IPOPT solvers. Problems with equal
+:meth:`~optimizer.optimize.problem.Problem.structure_key` share one entry; what differs between
+them (the target and the directions) is passed to every solve as
+:class:`~optimizer.optimize.parameters.Parameters`, never read from the entry. The cache keeps the
+:data:`PROBLEM_CACHE` entries used last (``$DYNMANIP_PROBLEM_CACHE``).
+
+Safe for concurrent callers: each part is built once under the entry's lock; compiled C
+functions check out a loaded copy of their library per call
+(:class:`~optimizer.model.codegen.CompiledFunction`), and IPOPT calls on one entry are
+serialised by :attr:`CompiledProblem.ipopt_lock`."""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable
+from typing import TypeVar
+
+import numpy as np
+
+from ..caching import LRU, cache_size
+from ..exceptions import ProblemError
+from .ipopt import IpoptSolvers
+from .local import SQPEngine
+from .nlp import ConfigurationNLP
+from .problem import Problem
+
+__all__ = ["PROBLEM_CACHE", "CompiledProblem", "compiled_problem", "problem_cache"]
+
+#: Compiled problems kept per process (least recently used dropped).
+PROBLEM_CACHE = 32
+T = TypeVar("T")
+
+
+class CompiledProblem:
+    """The compiled work of one problem structure. ``problem`` is the first problem of that
+    structure: only its structure is read (robot, point, weighting, constraint kinds, limits)."""
+
+    def __init__(self, problem: Problem) -> None:
+        self.problem = problem
+        self.key = problem.structure_key()
+        self.nlp = ConfigurationNLP(problem)
+        #: Serialises IPOPT calls on this entry.
+        self.ipopt_lock = threading.Lock()
+        self._lock = threading.Lock()
+        self._parts: dict[str, object] = {}
+        self._checked: set[bytes] = set()
+
+    def _part(self, name: str, build: Callable[[], T]) -> T:
+        with self._lock:
+            if name not in self._parts:
+                self._parts[name] = build()
+            return self._parts[name]  # type: ignore[return-value]
+
+    @property
+    def sqp(self) -> SQPEngine:
+        """The compiled SQP engine (compiled to C on first use, cached on disk)."""
+        return self._part("sqp", lambda: SQPEngine(self.nlp))
+
+    @property
+    def screen(self):
+        """The compiled screening of samples (:class:`~optimizer.optimize.screening.Screen`)."""
+        from .screening import Screen
+
+        return self._part("screen", lambda: Screen(self.nlp))
+
+    @property
+    def ipopt(self) -> IpoptSolvers:
+        """IPOPT's solvers of this NLP (call them under :attr:`ipopt_lock`)."""
+        return self._part("ipopt", lambda: IpoptSolvers(self.nlp))
+
+    @property
+    def tick(self):
+        """The real-time tick compiled to C (shared: compiled functions are thread-safe)."""
+        from ..model.bridge import cache_root
+        from ..model.codegen import CompiledFunction
+        from .sqp import tick_function
+
+        def build():
+            directory = cache_root() / self.problem.robot.symbolic.key
+            return CompiledFunction(tick_function(self.nlp, self.nlp.limits), directory, "resolver")
+
+        return self._part("tick", build)
+
+    def check_objective(self, U: np.ndarray) -> None:
+        """:func:`~optimizer.optimize.objective.check_objective` for the directions ``U``, once
+        per direction set."""
+        from .objective import check_objective
+        from .sampling import starts
+
+        key = U.tobytes()
+        with self._lock:
+            if key in self._checked:
+                return
+        check_objective(self.problem, U, lambda: starts(self.problem, 8, np.random.default_rng(0)))
+        with self._lock:
+            self._checked.add(key)
+
+
+_cache: LRU[CompiledProblem] = LRU(cache_size("DYNMANIP_PROBLEM_CACHE", PROBLEM_CACHE))
+
+
+def compiled_problem(problem: Problem) -> CompiledProblem:
+    """The :class:`CompiledProblem` of ``problem``'s structure (built on first use)."""
+    if not isinstance(problem, Problem):
+        raise ProblemError(f"problem: give a Problem, got {type(problem).__name__}")
+    return _cache.get(problem.structure_key(), lambda: CompiledProblem(problem))
+
+
+def problem_cache() -> LRU[CompiledProblem]:
+    """The process's compiled-problem cache (its size and counters)."""
+    return _cache

@@ -1,0 +1,151 @@
+"""IPOPT on the configuration NLP: the cold and the warm-started solver, and the feasibility
+projection of a start onto the task. Built once per problem structure (they live in the
+compiled-problem cache, :mod:`optimizer.optimize.cache`).
+
+Where the objective is not defined (A loses rank), IPOPT's evaluations return NaN and it
+backtracks; those evaluations print nothing (``show_eval_warnings`` off)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from .nlp import ConfigurationNLP
+from .parameters import Parameters
+
+__all__ = ["IPOPT_OPTIONS", "IpoptSolvers", "Projection", "Solved"]
+
+#: IPOPT's options: tight tolerances, the joint limits never relaxed.
+IPOPT_OPTIONS = {
+    "print_level": 0,
+    "sb": "yes",
+    "tol": 1e-10,
+    "constr_viol_tol": 1e-10,
+    "max_iter": 300,
+    "honor_original_bounds": "yes",
+    "bound_relax_factor": 0.0,
+}
+_OPTIONS = {"ipopt": IPOPT_OPTIONS, "print_time": 0, "show_eval_warnings": False}
+#: A projection meets the task when its largest residual is below this.
+FEASIBLE = 1e-8
+
+
+@dataclass(frozen=True)
+class Projection:
+    """A start moved onto the task: ``q``, whether it meets the task, and its residual."""
+
+    q: np.ndarray
+    feasible: bool
+    violation: float
+
+
+@dataclass(frozen=True)
+class Solved:
+    """One IPOPT solve: ``q``, IPOPT's ``stats``, the largest constraint ``violation``, the
+    ``dual`` values for a warm start ``(lam_x, lam_g, t)``, and ``metric`` = ``exp(−f)``, the
+    solver's own final value of the metric."""
+
+    q: np.ndarray
+    stats: dict
+    violation: float
+    dual: tuple
+    metric: float
+
+    @property
+    def converged(self) -> bool:
+        return bool(self.stats.get("success", False)) and self.violation <= FEASIBLE
+
+
+class IpoptSolvers:
+    """The IPOPT solvers of one NLP (CasADi's ``nlpsol``; calls are serialised by the
+    compiled-problem cache)."""
+
+    def __init__(self, nlp: ConfigurationNLP) -> None:
+        self.nlp = nlp
+        problem = {
+            "x": nlp.variables,
+            "p": nlp.parameter_symbols,
+            "f": nlp.objective,
+            "g": nlp.constraints,
+        }
+        self.cold = ca.nlpsol("configuration", "ipopt", problem, _OPTIONS)
+        warm = dict(
+            IPOPT_OPTIONS,
+            warm_start_init_point="yes",
+            warm_start_bound_push=1e-9,
+            warm_start_mult_bound_push=1e-9,
+            mu_init=1e-7,
+        )
+        self.warm = ca.nlpsol("tracking", "ipopt", problem, {**_OPTIONS, "ipopt": warm})
+        # The closest tangent vector to x_start that meets the task constraints.
+        x, sym = nlp.symbols["x"], nlp.symbols
+        x_start = ca.SX.sym("x_start", nlp.nv)
+        feasibility = {
+            "x": x,
+            "p": ca.vertcat(sym["q_ref"], sym["target"], x_start),
+            "f": 0.5 * ca.sumsqr(x - x_start),
+            "g": nlp.task_constraints,
+        }
+        self.projector = (
+            ca.nlpsol("projection", "ipopt", feasibility, _OPTIONS) if nlp.n_eq else None
+        )
+
+    def project(self, q_start: np.ndarray, target: np.ndarray) -> Projection:
+        """``q_start`` moved onto the task constraints (unchanged without any)."""
+        nlp = self.nlp
+        if self.projector is None:
+            return Projection(q_start, True, 0.0)
+        lbx, ubx = nlp.bounds(q_start)
+        lbg, ubg = nlp.constraint_bounds()
+        rows = nlp.n_eq + nlp.n_branch
+        sol = self.projector(
+            x0=np.zeros(nlp.nv),
+            p=np.concatenate([q_start, target, np.zeros(nlp.nv)]),
+            lbx=lbx[: nlp.nv],
+            ubx=ubx[: nlp.nv],
+            lbg=lbg[:rows],
+            ubg=ubg[:rows],
+        )
+        x = sol["x"].full().ravel()
+        violation = nlp.violation(sol["g"].full().ravel())
+        q = nlp.configuration(q_start, x).full().ravel()
+        return Projection(q, violation <= FEASIBLE, violation)
+
+    def solve(
+        self,
+        q_ref: np.ndarray,
+        parameters: Parameters,
+        epigraph: float = 0.0,
+        warm: tuple | None = None,
+    ) -> Solved:
+        """IPOPT from ``q_ref`` (the tangent origin). ``epigraph``: the start of the max-min's
+        variable ``t``; ``warm``: the ``dual`` of a previous :class:`Solved` to start from."""
+        nlp = self.nlp
+        lbx, ubx = nlp.bounds(q_ref)
+        lbg, ubg = nlp.constraint_bounds()
+        x0 = np.zeros(nlp.nv + nlp.n_t)
+        args = {
+            "x0": x0,
+            "p": nlp.parameters(q_ref, parameters),
+            "lbx": lbx,
+            "ubx": ubx,
+            "lbg": lbg,
+            "ubg": ubg,
+        }
+        solver = self.cold
+        if warm is not None:
+            args["lam_x0"], args["lam_g0"], epigraph = warm
+            solver = self.warm
+        if nlp.n_t:
+            x0[-1] = epigraph
+        sol = solver(**args)
+        stats = solver.stats()
+        x = sol["x"].full().ravel()
+        q = nlp.configuration(q_ref, x[: nlp.nv]).full().ravel()
+        violation = nlp.violation(sol["g"].full().ravel())
+        dual = (sol["lam_x"].full().ravel(), sol["lam_g"].full().ravel(), x[-1] if nlp.n_t else 0.0)
+        with np.errstate(over="ignore"):
+            metric = float(np.exp(-float(sol["f"])))
+        return Solved(q, stats, violation, dual, metric)

@@ -1,0 +1,208 @@
+"""The compiled SQP of the configuration NLP: one elastic QP step, its damped BFGS, and whole
+local solves in one C call. The real-time resolver (:mod:`optimizer.realtime`) takes one step per
+control tick; the multi-start and the tracker (:mod:`optimizer.optimize.local`) iterate it to
+convergence.
+
+Each step linearises the problem at the current configuration ``q`` and solves one convex QP in
+the tangent space (DAQP through CasADi, generated as C together with the rigid-body quantities):
+
+    min_δ  ½ δᵀ H δ + ∇f(q)ᵀ δ
+    s.t.   J_g(q) δ = −g(q)                         (task position, orientation, held contacts)
+           max(q_lo − q, −Δ) ≤ δ ≤ max(min(q_hi − q, Δ), max(q_lo − q, −Δ))
+
+``Δ`` is the per-coordinate step bound (a trust region, or velocity × period), and ``f`` the
+objective (``−log d``, ``−log s`` or ``−log √det A``), so a step tracks the task and ascends the
+metric in its null space. ``H`` is a damped BFGS approximation of the Lagrangian's Hessian. The
+task rows are elastic (an exact ℓ1 penalty on slacks): where the linearised task cannot be met
+within the bounds, the step moves as close as they allow instead of failing. Where the metric is
+not defined (an exact singularity) its gradient is dropped for that step."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from ..model.limits import TangentLimits
+from .nlp import ConfigurationNLP
+
+#: Largest step of a tick in any tangent coordinate (rad or m) when no velocity limit binds.
+TRUST_REGION = 0.2
+#: The initial Hessian approximation is ``HESSIAN_SCALE · I``.
+HESSIAN_SCALE = 10.0
+#: The Hessian approximation's eigenvalues are kept in [MIN_CURVATURE, MAX_CURVATURE]; an update
+#: that leaves them restarts it at HESSIAN_SCALE · I.
+MIN_CURVATURE, MAX_CURVATURE = 1e-4, 1e8
+#: ℓ1 penalty on the task rows the linearised step cannot meet (above any multiplier of a
+#: well-posed task), and the small curvature that keeps the QP strictly convex in the slacks.
+PENALTY = 1e3
+SLACK_CURVATURE = 0.1
+#: A converge call gives up once its step is below this while the task is still relaxed.
+STUCK_STEP = 1e-8
+
+
+def damped_bfgs(H: np.ndarray, s: np.ndarray, y: np.ndarray) -> np.ndarray | None:
+    """Powell's damped BFGS update of ``H`` with step ``s`` and gradient change ``y``, or ``None``
+    when the result is not safely positive definite (an eigenvalue below ``MIN_CURVATURE``, a
+    trace above ``MAX_CURVATURE``, or not finite). Steps below 1e-6 carry no curvature
+    information above the rounding of ``y``: ``H`` is returned as it is."""
+    if s @ s <= 1e-12:
+        return H
+    Hs = H @ s
+    sHs, sy = s @ Hs, s @ y
+    theta = 1.0 if sy >= 0.2 * sHs else 0.8 * sHs / (sHs - sy)
+    r = theta * y + (1.0 - theta) * Hs
+    updated = H + (np.outer(r, r) / (s @ r) - np.outer(Hs, Hs) / sHs)
+    trace = np.trace(updated)
+    if not (np.isfinite(trace) and trace <= MAX_CURVATURE):
+        return None
+    try:  # positive definite with margin: a Cholesky factorisation exists
+        np.linalg.cholesky(updated - MIN_CURVATURE * np.eye(len(s)))
+    except np.linalg.LinAlgError:
+        return None
+    return updated
+
+
+def _bfgs_graph(H, s, y):
+    """:func:`damped_bfgs` on CasADi expressions (no eigenvalue check: a non-finite update or one
+    whose trace exceeds ``MAX_CURVATURE`` restarts at ``HESSIAN_SCALE · I``)."""
+    Hs = ca.mtimes(H, s)
+    sHs, sy = ca.dot(s, Hs), ca.dot(s, y)
+    theta = ca.if_else(sy >= 0.2 * sHs, 1.0, 0.8 * sHs / (sHs - sy), True)
+    r = theta * y + (1 - theta) * Hs
+    updated = H + ca.mtimes(r, r.T) / ca.dot(s, r) - ca.mtimes(Hs, Hs.T) / sHs
+    trace = ca.trace(updated)
+    sane = ca.logic_and(trace <= MAX_CURVATURE, ca.fabs(trace) < 1e300)
+    sane = ca.logic_and(sane, ca.logic_and(sHs > 0, ca.dot(s, r) > 0))
+    restart = HESSIAN_SCALE * ca.DM.eye(H.shape[0])
+    kept = ca.if_else(sane, updated, restart, True)
+    return ca.if_else(ca.dot(s, s) > 1e-12, kept, H, True)
+
+
+def tick_function(nlp: ConfigurationNLP, limits: TangentLimits) -> ca.Function:
+    """One SQP iteration (a control tick) as one CasADi Function: the elastic QP of the module
+    docstring at ``q``, solved by DAQP, and ``q ⊕ δ`` with the multipliers and the Lagrangian
+    gradients the BFGS update needs."""
+    sym, robot = nlp.symbols, nlp.problem.robot
+    x, q_ref, U, target = sym["x"], sym["q_ref"], sym["U"], sym["target"]
+    f, g = sym["f"], sym["equalities"]
+    local = ca.Function(
+        "local",
+        [q_ref, U, target, x],
+        [f, ca.gradient(f, x), g, ca.jacobian(g, x)],
+    )
+    nv, nq, n_eq = robot.nv, robot.nq, nlp.n_eq
+    q = ca.MX.sym("q", nq)
+    u = ca.MX.sym("u", U.shape[0])
+    goal = ca.MX.sym("target", target.shape[0])
+    H = ca.MX.sym("H", nv, nv)
+    lam_prev = ca.MX.sym("lam_prev", n_eq)
+    step = ca.MX.sym("step", nv)  # per-coordinate step bound (velocity × dt, trust region)
+    value, grad, residual, Jg = local(q, u, goal, ca.DM.zeros(nv))
+    # At a singularity the metric (or its gradient) is NaN or infinite: drop the gradient.
+    finite = ca.if_else(ca.fabs(grad) < 1e300, 0, 1)  # comparisons are false for NaN and inf
+    broken = ca.sum1(finite) + ca.if_else(ca.fabs(value) < 1e300, 0, 1)
+    grad = ca.if_else(broken == 0, grad, ca.DM.zeros(nv), True)
+    qv = ca.mtimes(ca.DM(limits.select), q)
+    lb = ca.fmax(ca.DM(np.maximum(limits.lower, -1e20)) - qv, -step)
+    ub = ca.fmax(ca.fmin(ca.DM(np.minimum(limits.upper, 1e20)) - qv, step), lb)
+    # Elastic task rows: Jg δ + σ⁺ − σ⁻ = −g with an exact ℓ1 penalty on σ, so the QP is
+    # always feasible and σ = 0 whenever the linearised task can be met within the bounds.
+    eye = ca.DM.eye(n_eq)
+    Hz = ca.diagcat(H + MIN_CURVATURE * ca.DM.eye(nv), SLACK_CURVATURE * ca.DM.eye(2 * n_eq))
+    gz = ca.vertcat(grad, PENALTY * ca.DM.ones(2 * n_eq))
+    Az = ca.horzcat(Jg, eye, -eye)
+    zero, inf = ca.DM.zeros(2 * n_eq), ca.DM.inf(2 * n_eq)
+    sparsity = {"h": ca.Sparsity.dense(nv + 2 * n_eq, nv + 2 * n_eq), "a": Az.sparsity()}
+    tolerances = {"primal_tol": 1e-12, "dual_tol": 1e-12, "zero_tol": 1e-14}
+    qp = ca.conic("tick_qp", "daqp", sparsity, {"error_on_fail": False, "daqp": tolerances})
+    sol = qp(
+        h=Hz,
+        g=gz,
+        a=Az,
+        lba=-residual,
+        uba=-residual,
+        lbx=ca.vertcat(lb, zero),
+        ubx=ca.vertcat(ub, inf),
+    )
+    delta, lam = sol["x"][:nv], sol["lam_a"]
+    slack = ca.mmax(sol["x"][nv:]) if n_eq else ca.MX(0)
+    task = ca.mmax(ca.fabs(residual)) if n_eq else ca.MX(0)
+    return ca.Function(
+        "resolver_tick",
+        [q, u, goal, H, lam_prev, step],
+        [
+            robot.symbolic.integrate(q, delta),
+            delta,
+            lam,
+            grad + ca.mtimes(Jg.T, lam_prev),
+            grad + ca.mtimes(Jg.T, lam),
+            value,
+            task,
+            slack,
+        ],
+        ["q", "u", "target", "H", "lam_prev", "step"],
+        ["q_next", "delta", "lam", "gradL_prev_lam", "gradL", "f", "task", "slack"],
+    )
+
+
+def converge_function(nlp: ConfigurationNLP, tick: ca.Function, iterations: int) -> ca.Function:
+    """``iterations`` SQP iterations at a fixed target in one Function (one C call): the tick
+    with the damped BFGS update in the graph (an update that is not finite, or whose trace
+    exceeds ``MAX_CURVATURE``, restarts at ``HESSIAN_SCALE · I``)."""
+    robot = nlp.problem.robot
+    nv, nq, n_eq = robot.nv, robot.nq, nlp.n_eq
+    # One iteration as its own Function: the generated C calls it, it is not inlined.
+    xs = ca.MX.sym("q", nq)
+    Hs = ca.MX.sym("H", nv, nv)
+    lams, ss, Bs = ca.MX.sym("lam", n_eq), ca.MX.sym("s", nv), ca.MX.sym("B", nv)
+    u = ca.MX.sym("u", nlp.symbols["U"].shape[0])
+    goal = ca.MX.sym("target", nlp.symbols["target"].shape[0])
+    step = ca.MX.sym("step", nv)
+    first = ca.MX.sym("first")  # 1 at the first iteration: no curvature pair yet
+    x_next, delta, lam_new, A, B_new, value, task, slack = tick(xs, u, goal, Hs, lams, step)
+    H_next = ca.if_else(first > 0, Hs, _bfgs_graph(Hs, ss, A - Bs), True)
+    carried = [ca.MX.sym(n) for n in ("f", "task", "slack")]
+    state = [xs, Hs, lams, ss, Bs, *carried]
+    params = [u, goal, step, first]
+    iteration = ca.Function(
+        "resolver_iteration",
+        state + params,
+        [x_next, H_next, lam_new, delta, B_new, value, task, slack],
+    )
+    stay = ca.Function("resolver_stay", state + params, state)
+    # Converged iterations are skipped (a conditional in the generated C): an early exit.
+    step_or_stay = ca.Function.conditional("resolver_step_or_stay", [stay], iteration)
+    q = ca.MX.sym("q0", nq)
+    H0 = ca.MX.sym("H0", nv, nv)
+    current = [
+        q,
+        H0,
+        ca.MX(ca.DM.zeros(n_eq)),
+        ca.MX(ca.DM.zeros(nv)),
+        ca.MX(ca.DM.zeros(nv)),
+        ca.MX(np.inf),
+        ca.MX(np.inf),
+        ca.MX(np.inf),
+    ]
+    done, count = ca.MX(0), ca.MX(0)
+    for k in range(iterations):
+        more = ca.if_else(done > 0, 0, 1, True)
+        count = count + more
+        current = step_or_stay(more, *current, u, goal, step, 1.0 if k == 0 else 0.0)
+        moved = ca.mmax(ca.fabs(current[3]))
+        converged = ca.logic_and(
+            ca.logic_and(moved <= 1e-10, current[6] <= 1e-10), current[7] <= 1e-9
+        )
+        # Stuck: a standstill with the task still relaxed (a point where the ℓ1 penalty is
+        # stationary, the task out of reach from here): no later iteration changes that.
+        stuck = ca.logic_and(moved <= STUCK_STEP, current[7] > 1e-9)
+        done = ca.logic_or(converged, stuck)
+    x, value, task, slack = current[0], current[5], current[6], current[7]
+    moved = ca.mmax(ca.fabs(current[3]))
+    return ca.Function(
+        "resolver_converge",
+        [q, u, goal, step, H0],
+        [x, value, task, slack, moved, count, current[1]],
+        ["q0", "u", "target", "step", "H0"],
+        ["q", "f", "task", "slack", "step_size", "iterations", "H"],
+    )

@@ -1,0 +1,185 @@
+"""The compiled-problem cache the library owns: problems are values, parameters are passed, results
+say what they were solved for, the cache is bounded, and concurrent callers are safe."""
+
+import dataclasses
+import threading
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from optimizer import Resolver, optimize_configuration, track
+from optimizer.caching import LRU
+from optimizer.dynamics.ellipsoid import ellipsoid, state
+from optimizer.optimize.cache import compiled_problem, problem_cache
+from problems.optimization import example2
+
+
+def tip(problem, q):
+    model, data = problem.robot.model, problem.robot.model.createData()
+    pin.framesForwardKinematics(model, data, q)
+    return data.oMf[model.getFrameId("tip")].translation[:2]
+
+
+def d_along(problem, q, u):
+    """d (eq 33) recomputed by the numeric core for the direction ``u``."""
+    return ellipsoid(state(problem.robot, problem.point, q), problem.weighting).length(u)
+
+
+def test_a_problem_is_a_value():
+    problem = example2("d1")
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        problem.target = np.array([0.6, 1.4])
+    with pytest.raises(ValueError, match="read-only"):
+        problem.target[0] = 0.6
+    with pytest.raises(ValueError, match="read-only"):
+        problem.lower[0] = -10.0
+    with pytest.raises(AttributeError, match="value"):
+        problem.robot.torque_limits = np.ones(3)
+    moved = problem.reach([0.6, 1.4])
+    assert moved is not problem and list(problem.target) == [0.5, 1.5]
+    assert moved.structure_key() == problem.structure_key()
+    assert problem.limit_joints([0, -1, -1], [3, 1, 1]).structure_key() != problem.structure_key()
+
+
+def test_problems_of_one_structure_share_one_compiled_problem():
+    first, second = example2("d1"), example2("d1").reach([0.6, 1.4])
+    assert compiled_problem(first) is compiled_problem(second)
+    assert compiled_problem(example2("d2")) is not compiled_problem(first)
+
+
+def test_a_result_says_what_it_was_solved_for():
+    problem = example2("d1").maximize_length([1.0, 0.0])
+    result = optimize_configuration(problem, starts=4, target=[0.6, 1.4], directions=[0, 2])
+    np.testing.assert_array_equal(result.parameters.target, [0.6, 1.4])
+    np.testing.assert_array_equal(result.parameters.directions, [[0.0], [1.0]])  # normalised
+    data = result.to_dict()["parameters"]
+    assert data == {"target": [0.6, 1.4], "directions": [[0.0, 1.0]]}
+    np.testing.assert_allclose(tip(problem, result.q), [0.6, 1.4], atol=1e-8)
+    assert result.value == pytest.approx(d_along(problem, result.q, [0.0, 1.0]), rel=1e-9)
+    path = track(problem, [[0.6, 1.4], [0.62, 1.38]])
+    np.testing.assert_array_equal(path[1].parameters.target, [0.62, 1.38])
+
+
+def test_interleaved_problems_of_one_structure_from_four_threads():
+    """Two problems of one structure with different targets and directions, solved interleaved
+    from 4 threads (100 solves): each result meets its own target (numeric pinocchio), and its
+    value is d recomputed for its own direction."""
+    a = example2("d1")
+    b = example2("d1").reach([0.8, 1.2]).maximize_length([1.0, 0.0])
+    assert a.structure_key() == b.structure_key()
+    expected = {}
+    for p in (a, b):
+        expected[id(p)] = optimize_configuration(p, starts=4).value
+    failures: list[str] = []
+
+    def solve(k: int) -> None:
+        for i in range(25):
+            p = (a, b)[(i + k) % 2]
+            r = optimize_configuration(p, starts=4)
+            u = np.array(p.objective.directions[0])
+            if not r.success:
+                failures.append(f"{k}/{i}: {r.status}")
+            elif np.abs(tip(p, r.q) - p.target).max() > 1e-8:
+                failures.append(f"{k}/{i}: the tip misses its target")
+            elif abs(r.value - d_along(p, r.q, u)) > 1e-9 * r.value:
+                failures.append(f"{k}/{i}: the value is not d along its own direction")
+            elif r.value != pytest.approx(expected[id(p)], rel=1e-9):
+                failures.append(f"{k}/{i}: {r.value} differs from the serial {expected[id(p)]}")
+
+    threads = [threading.Thread(target=solve, args=(k,)) for k in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert not failures, failures[:5]
+
+
+def test_four_structures_of_one_robot_from_four_threads_equal_the_serial_answers():
+    """Four structures of one robot (four references) share one compiled library file: 4 threads
+    × 250 solves each, interleaved, give exactly the serial answers and no crash (the shared
+    library's generated solver keeps static memory: before, this crashed with SIGSEGV)."""
+    references = ([1.6, 0.0, 0.0], [1.2, 0.3, -0.4], [2.0, -0.5, 0.2], [0.9, 0.6, 0.6])
+    problems = [example2("d1").start_from(r) for r in references]
+    assert len({p.structure_key() for p in problems}) == 4
+    serial = [optimize_configuration(p, starts=8, screen=2) for p in problems]
+    failures: list[str] = []
+
+    def solve(k: int) -> None:
+        for i in range(250):
+            j = (i + k) % 4
+            r = optimize_configuration(problems[j], starts=8, screen=2)
+            if r.value != serial[j].value or not np.array_equal(r.q, serial[j].q):
+                failures.append(f"thread {k}, solve {i}: {r.value} != {serial[j].value}")
+
+    threads = [threading.Thread(target=solve, args=(k,)) for k in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert not failures, failures[:5]
+
+
+def test_resolvers_of_one_structure_from_four_threads():
+    """Four resolvers (four control loops) of one structure, ticking at once, each reach their
+    own target: the compiled tick is shared and thread-safe."""
+    targets = ([0.5, 1.5], [0.7, 1.3], [0.3, 1.6], [0.9, 1.0])
+    errors: dict[int, float] = {}
+
+    def loop(k: int) -> None:
+        problem = example2("d1").reach(targets[k])
+        resolver = Resolver(problem)
+        for _ in range(150):
+            tick = resolver.step()
+        errors[k] = float(np.abs(tip(problem, tick.q) - targets[k]).max())
+
+    threads = [threading.Thread(target=loop, args=(k,)) for k in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len(errors) == 4 and max(errors.values()) < 1e-8, errors
+
+
+def test_the_cache_stays_within_its_bound(monkeypatch):
+    """100 distinct structures solved: the cache never holds more than its bound, and the
+    problems solved last are the ones kept."""
+    import optimizer.optimize.cache as cache
+
+    monkeypatch.setattr(cache, "_cache", LRU(8))
+    base = example2("d1")
+    sizes = []
+    for i in range(100):
+        problem = base.start_from([1.0 + 0.01 * i, 0.0, 0.0])
+        result = optimize_configuration(problem, starts=1, screen=1)
+        assert result.success
+        sizes.append(len(problem_cache()))
+    assert max(sizes) == 8 and sizes[-1] == 8
+    assert problem_cache().misses == 100
+    last = base.start_from([1.99, 0.0, 0.0])
+    before = problem_cache().hits
+    compiled_problem(last)
+    assert problem_cache().hits == before + 1
+
+
+def test_lru_builds_each_value_once_for_concurrent_callers():
+    cache: LRU[int] = LRU(4)
+    built = []
+    gate = threading.Event()
+
+    def build():
+        gate.wait(5)
+        built.append(1)
+        return 42
+
+    out = []
+    threads = [threading.Thread(target=lambda: out.append(cache.get("k", build))) for _ in range(4)]
+    for t in threads:
+        t.start()
+    gate.set()
+    for t in threads:
+        t.join()
+    assert out == [42] * 4 and len(built) == 1
+    with pytest.raises(ZeroDivisionError):
+        cache.get("bad", lambda: 1 / 0)
+    assert cache.get("bad", lambda: 7) == 7  # a failed build leaves nothing behind
