@@ -22,8 +22,12 @@ PROBLEMS = {
 }
 
 
-def _numeric(monkeypatch, module):
-    monkeypatch.setattr(module, "snapshot", lambda *args, **kwargs: None)
+def _numeric(monkeypatch):
+    """Every caller takes its numbers from ``snapshot.numbers``: without the one-call path, the
+    numeric path answers."""
+    import optimizer.dynamics.snapshot as one_call
+
+    monkeypatch.setattr(one_call, "snapshot", lambda *args, **kwargs: None)
 
 
 @pytest.mark.parametrize("name", PROBLEMS)
@@ -39,8 +43,7 @@ def test_the_one_call_report_equals_the_numeric_path(name, monkeypatch):
         report.metrics_report(problem.robot, problem.point, q, None, problem.weighting, u, True)
         for q in configurations
     ]
-    _numeric(monkeypatch, objective)
-    _numeric(monkeypatch, report)
+    _numeric(monkeypatch)
     for q, a, value, r in zip(configurations, fast, fast_values, fast_reports, strict=True):
         b = objective.configuration_metrics(problem, q, u)
         assert a.keys() == b.keys()

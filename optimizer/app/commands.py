@@ -58,51 +58,25 @@ def _weighting(args):
     return weighting_of(parse(model, doc, "weighting flags"))
 
 
-def _load_robot(name: str, field: str = "--robot"):
-    """A ready robot, or one of example-robot-data's, by name."""
-    from problems import ROBOTS, example_robot_names, load_robot
-
-    if name not in ROBOTS and name not in example_robot_names():
-        raise DynmanipError(
-            f"{field}: unknown robot {name!r}; give one of {', '.join(ROBOTS)} or an "
-            "example-robot-data name"
-        )
-    return load_robot(name)
-
-
 def cmd_robots(args) -> int:
     """Ready robots (and with ``--all`` every example-robot-data robot): their joints, frames,
     torque limits, and whether those limits are usable (else the error saying what to give)."""
-    from problems import ROBOTS, example_robot_names
+    from problems import ROBOTS
 
-    if args.name:
-        names = [args.name]
-    else:
-        names = list(ROBOTS) + ([n for n in example_robot_names() if n not in ROBOTS] if args.all
-                                else [])  # fmt: skip
+    from .robots import describe, find_robot, robot_names
+
+    names = [args.name] if args.name else robot_names(args.all)
     out = []
     for name in names:
         entry = {"name": name, "source": "ready" if name in ROBOTS else "example-robot-data"}
         try:
-            robot = _load_robot(name, "robots NAME")
+            robot = find_robot(name, "robots NAME")
         except DynmanipError as error:
             if args.name:
                 raise
             out.append({**entry, "usable_limits": False, "error": str(error)})
             continue
-        out.append(
-            {
-                **entry,
-                "usable_limits": True,
-                "nq": robot.nq,
-                "nv": robot.nv,
-                "floating_base": robot.has_floating_base,
-                "actuated": list(robot.actuated),
-                "torque_limits": robot.torque_limits,
-                "contacts": [c.frame for c in robot.contacts],
-                "frames": robot.frames,
-            }
-        )
+        out.append({**entry, "usable_limits": True, **describe(name, robot)})
     _print(out)
     return 0
 
@@ -112,7 +86,9 @@ def _robot_from_flags(args):
     if args.urdf is None:
         if args.floating or args.torque_limits or args.contact:
             raise DynmanipError("--floating, --torque-limits and --contact go with --urdf")
-        return _load_robot(args.robot), args.robot
+        from .robots import find_robot
+
+        return find_robot(args.robot, "--robot"), args.robot
     if args.robot is not None:
         raise DynmanipError("--robot and --urdf: give one of them")
     from problems import load_robot
@@ -334,14 +310,12 @@ def cmd_sweep(args) -> int:
     return 0
 
 
-LOOPBACK = ("127.0.0.1", "localhost", "::1")
-
-
 def cmd_serve(args) -> int:
     """Run the service (uvicorn, ``--workers`` processes); a non-loopback bind needs a token."""
     import os
 
     from ..validate import integer
+    from .robots import is_loopback
 
     workers = integer(args.workers, "--workers", low=1, high=64)
     port = integer(args.port, "--port", low=1, high=65535)
@@ -350,7 +324,7 @@ def cmd_serve(args) -> int:
         if not path.is_file() or not path.read_text().strip():
             raise DynmanipError(f"--token-file: {args.token_file!r} is not a file holding a token")
         os.environ["DYNMANIP_TOKEN_FILE"] = str(path.resolve())
-    elif args.host not in LOOPBACK:
+    elif not is_loopback(args.host):
         raise DynmanipError(
             f"--host {args.host}: binding beyond loopback needs --token-file (a bearer token)"
         )

@@ -204,17 +204,12 @@ def _configurations(problem, path: str | None) -> list[np.ndarray]:
 
 def cmd_view(args) -> int:
     """``dynmanip view``: serve the scene until interrupted, or write it with ``--png``."""
-    import ipaddress
-
     from ..viz.pictures import plot_result
     from .commands import PICTURES, _output_path, _problem
+    from .robots import is_loopback
 
     png = _output_path(args.png, "--png", PICTURES)
-    try:
-        loopback = ipaddress.ip_address(args.host).is_loopback
-    except ValueError:
-        loopback = args.host == "localhost"
-    if not loopback:
+    if not is_loopback(args.host):
         raise DynmanipError(
             f"--host: the view has no authentication, so it listens on loopback only (got "
             f"{args.host!r}); reach it from elsewhere through an SSH tunnel (ssh -L)"

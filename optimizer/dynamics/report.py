@@ -12,10 +12,9 @@ from collections.abc import Callable, Sequence
 from ..exceptions import DimensionError, DynmanipError
 from ..model.points import PointOfInterest
 from ..model.robot import Robot
-from .ellipsoid import ellipsoid, minimum_torques, state
 from .polytope import acceleration_polytope
-from .snapshot import snapshot
-from .weighting import AccelerationBounds, Weighting, identity_weighting
+from .snapshot import numbers
+from .weighting import Weighting
 
 __all__ = ["metrics_report"]
 
@@ -38,24 +37,23 @@ def metrics_report(
     polytope: bool = False,
 ) -> dict:
     """The report at ``(q, v)`` for ``weighting`` (default eq 18's)."""
-    fast = None
-    if isinstance(robot, Robot):  # else the numeric path raises the typed error
-        q, v = robot.check_configuration(q, v)
-        fast = snapshot(robot, point, q, v, weighting, direction)
-    if fast is None:
-        return _numeric_report(robot, point, q, v, weighting, direction, polytope)
-    e = fast.ellipsoid
-    out = _ellipsoid_fields(q, e)
+    n = numbers(robot, point, q, v, weighting, direction, full=direction is not None)
+    e = n.ellipsoid
+    out = _ellipsoid_fields(robot.check_configuration(q, v)[0], e)
     if direction is not None:
-        out["length"], out["projection"] = fast.length, fast.projection
-        out["minimum_torques"] = {
-            "tau": fast.tau,
-            "norm": fast.tau_norm,
-            "qdd": fast.qdd,
-            "norm_Minv": fast.tau_norm_Minv,
-        }
+        out["length"], out["projection"] = n.length, n.projection
+        if n.tau is None:
+            out["minimum_torques"] = None
+            out["minimum_torques_status"] = n.undefined["tau"]
+        else:
+            out["minimum_torques"] = {
+                "tau": n.tau,
+                "norm": n.tau_norm,
+                "qdd": n.qdd,
+                "norm_Minv": n.tau_norm_Minv,
+            }
     if polytope:
-        _polytope(out, robot, point, fast.Jp, e.center)
+        _polytope(out, robot, point, n.Jp, e.center)
     return out
 
 
@@ -80,30 +78,3 @@ def _polytope(out: dict, robot: Robot, point: PointOfInterest, Jp, center) -> No
         return {"vertices": poly.vertices, "normals": poly.normals, "offsets": poly.offsets}
 
     _defined(out, "polytope", zonotope)
-
-
-def _numeric_report(robot, point, q, v, weighting, direction, polytope) -> dict:
-    """The report by the numeric path (held contacts, flat ellipsoids: see
-    :mod:`optimizer.snapshot`)."""
-    s = state(robot, point, q, v)
-    e = ellipsoid(s, weighting)
-    out = _ellipsoid_fields(s.q, e)
-    if direction is not None:
-        u = direction
-        out["length"] = e.length(u)
-        out["projection"] = e.projection(u)
-
-        def torques() -> dict:
-            plain = minimum_torques(s, u, identity_weighting(robot))
-            return {"tau": plain.torques, "norm": plain.norm, "qdd": plain.joint_accelerations}
-
-        _defined(out, "minimum_torques", torques)
-        if out["minimum_torques"] is not None:
-            try:
-                norm = minimum_torques(s, u, AccelerationBounds()).norm
-            except DynmanipError:
-                norm = None  # Jqᵀ M Jq singular (contacts), or u off a flat ellipsoid
-            out["minimum_torques"]["norm_Minv"] = norm
-    if polytope:
-        _polytope(out, robot, point, s.mapping.Jp.full(), e.center)
-    return out

@@ -1,26 +1,28 @@
-"""The report's quantities at one configuration in one CasADi call: the fast path of
-:func:`~optimizer.objective.configuration_metrics` and :func:`~optimizer.report.metrics_report`.
+"""The report's quantities at one configuration: :func:`numbers`, in one CasADi call where it
+applies (:func:`snapshot`), else by the numeric path. Every caller (the objective's value, the
+report, the scene) takes them from :func:`numbers`.
 
 The numeric path (:func:`~optimizer.ellipsoid.state` and friends) evaluates each equation on
 ``casadi.DM`` numbers, one Python call per matrix product (1.5–2.5 ms for a report). Here the same
 equations (eqs 1–17, 22, 31, 15–16) are written once on symbols, as one Function of ``(q, v, u)``
-per robot, point and weighting (built on first use, kept with the robot), and evaluated in a
+per robot, point and weighting (built on first use, kept in a bounded cache), and evaluated in a
 single call (30–50 µs). It covers the regular case only: a robot without held contacts, whose
 ellipsoids are not flat and whose numbers are finite. Elsewhere :func:`snapshot` returns ``None``
 and the numeric path, with its singular-state handling and its typed errors, takes over."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, is_dataclass
+from dataclasses import dataclass, field, is_dataclass
 
 import casadi as ca
 import numpy as np
 
 from ..caching import LRU, cache_size
+from ..exceptions import DynmanipError
 from ..model.points import PointOfInterest
 from ..model.robot import Robot
 from . import metrics
-from .ellipsoid import Ellipsoid, unit_direction
+from .ellipsoid import Ellipsoid, ellipsoid, minimum_torques, state, unit_direction
 from .mapping import torque_mapping
 from .quantities import evaluate
 from .weighting import (
@@ -48,14 +50,16 @@ class Snapshot:
     volume: float
     length: float
     projection: float
-    d1: float
-    d2: float
+    d1: float | None
+    d2: float | None
     position: np.ndarray
     Jp: np.ndarray
-    tau: np.ndarray
-    tau_norm: float
-    qdd: np.ndarray
-    tau_norm_Minv: float  # noqa: N815 - the paper's name
+    tau: np.ndarray | None
+    tau_norm: float | None
+    qdd: np.ndarray | None
+    tau_norm_Minv: float | None  # noqa: N815 - the paper's name
+    #: Why a quantity is ``None`` (by field name): it is not defined at this state.
+    undefined: dict = field(default_factory=dict)
 
 
 def report_function(robot: Robot, point: PointOfInterest, weighting: Weighting) -> ca.Function:
@@ -150,4 +154,61 @@ def snapshot(
         tau_norm=float(tau_norm.item()),
         qdd=qdd.ravel(),
         tau_norm_Minv=float(norm_acc.item()),
+    )
+
+
+def numbers(
+    robot: Robot,
+    point: PointOfInterest,
+    q: np.ndarray,
+    v: np.ndarray | None = None,
+    weighting: Weighting | None = None,
+    u=None,
+    full: bool = True,
+) -> Snapshot:
+    """The report's numbers at ``(q, v)``: the one-call :func:`snapshot` where it applies, else
+    the numeric path (:func:`~optimizer.dynamics.ellipsoid.state`), which handles held contacts
+    and singular states and raises the typed errors of a state that has no ellipsoid. There, a
+    quantity that is not defined (minimum torques off a flat ellipsoid's span, ``M⁻¹`` norms of a
+    rank-deficient ``Jq``) is ``None`` with its reason in :attr:`Snapshot.undefined`;
+    ``full=False`` computes only the ellipsoid and its metrics along ``u``."""
+    weighting = TorqueBounds() if weighting is None else weighting
+    if isinstance(robot, Robot):  # else the numeric path raises the typed error
+        q, v = robot.check_configuration(q, v)
+        fast = snapshot(robot, point, q, v, weighting, u)
+        if fast is not None:
+            return fast
+    s = state(robot, point, q, v)
+    e = ellipsoid(s, weighting)
+    m = len(point.axes)
+    u = np.eye(m)[0] if u is None else unit_direction(u, m)
+    undefined: dict[str, str] = {}
+
+    def defined(name: str, compute):
+        if not full:
+            undefined[name] = "not computed"
+            return None
+        try:
+            return compute()
+        except DynmanipError as error:
+            undefined[name] = f"not defined: {error}"
+            return None
+
+    plain = defined("tau", lambda: minimum_torques(s, u, identity_weighting(robot)))
+    return Snapshot(
+        e,
+        e.volume,
+        e.length(u),
+        e.projection(u),
+        d1=defined("d1", lambda: ellipsoid(s, TorqueBounds()).length(u)),
+        d2=defined("d2", lambda: ellipsoid(s, AccelerationBounds()).length(u)),
+        position=s.quantities.position.full().ravel(),
+        Jp=s.mapping.Jp.full(),
+        tau=None if plain is None else plain.torques,
+        tau_norm=None if plain is None else plain.norm,
+        qdd=None if plain is None else plain.joint_accelerations,
+        tau_norm_Minv=defined(
+            "tau_norm_Minv", lambda: minimum_torques(s, u, AccelerationBounds()).norm
+        ),
+        undefined=undefined,
     )

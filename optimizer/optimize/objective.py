@@ -8,65 +8,39 @@ from collections.abc import Callable, Iterator
 import numpy as np
 
 from ..dynamics.ellipsoid import ellipsoid as numeric_ellipsoid
-from ..dynamics.ellipsoid import minimum_torques, state
-from ..dynamics.snapshot import snapshot
-from ..dynamics.weighting import AccelerationBounds, TorqueBounds, identity_weighting
-from ..exceptions import ModelError, ProblemError, SingularError, WeightingError
+from ..dynamics.ellipsoid import state
+from ..dynamics.snapshot import numbers
+from ..exceptions import ModelError, ProblemError, WeightingError
 from .problem import Problem
 
 
 def objective_value(problem: Problem, q: np.ndarray, directions: np.ndarray | None = None) -> float:
     """The metric the problem maximises, at ``q``: d (or the smallest d), s, or the volume."""
-    robot, kind = problem.robot, problem.objective.kind
+    kind = problem.objective.kind
     directions = np.array(problem.objective.directions).T if directions is None else directions
     one = kind != "volume" and directions.shape[1] == 1
     u = directions[:, 0] if one else None
-    fast = snapshot(robot, problem.point, *robot.check_configuration(q), problem.weighting, u)
-    if fast is not None and (one or kind == "volume"):
-        return {"length": fast.length, "projection": fast.projection, "volume": fast.volume}[kind]
-    if fast is not None:
-        e = fast.ellipsoid
-    else:
-        e = numeric_ellipsoid(state(robot, problem.point, q), problem.weighting)
+    n = numbers(problem.robot, problem.point, q, None, problem.weighting, u, full=False)
+    if one or kind == "volume":
+        return {"length": n.length, "projection": n.projection, "volume": n.volume}[kind]
+    e = n.ellipsoid
     if kind == "length":
         return min(e.length(directions[:, i]) for i in range(directions.shape[1]))
-    if kind == "projection":
-        return e.projection(directions[:, 0])
-    return e.volume
+    return e.projection(directions[:, 0])
 
 
 def configuration_metrics(problem: Problem, q: np.ndarray, u=None) -> dict:
     """d1, d2, ‖τ‖, ‖τ‖_M⁻¹ and q̈ of the minimum torques along ``u`` (default the first
     direction), plus the volume and projection of the problem's weighting. A quantity that is
     not defined here (a rank-deficient Jq, a direction off a flat ellipsoid) is ``None``."""
-    robot = problem.robot
     if u is None and problem.objective.directions:
         u = problem.objective.directions[0]
-    fast = snapshot(robot, problem.point, *robot.check_configuration(q), problem.weighting, u)
-    if fast is not None:
-        out = {"volume": fast.volume, "position": fast.position.tolist()}
-        if u is not None:
-            out.update(projection=fast.projection, d1=fast.d1, d2=fast.d2)
-            out["tau_norm"], out["qdd"] = fast.tau_norm, fast.qdd.tolist()
-            out["tau_norm_Minv"] = fast.tau_norm_Minv
-        return out
-    s = state(robot, problem.point, q)
-    e = numeric_ellipsoid(s, problem.weighting)
-    out = {"volume": e.volume, "position": s.quantities.position.full().ravel().tolist()}
-    if u is None:
-        return out
-    out["projection"] = e.projection(u)
-    out["d1"] = numeric_ellipsoid(s, TorqueBounds()).length(u)
-    out["d2"] = numeric_ellipsoid(s, AccelerationBounds()).length(u)
-    try:
-        plain = minimum_torques(s, u, identity_weighting(robot))
-        out["tau_norm"], out["qdd"] = plain.norm, plain.joint_accelerations.tolist()
-    except SingularError:
-        out["tau_norm"], out["qdd"] = None, None
-    try:
-        out["tau_norm_Minv"] = minimum_torques(s, u, AccelerationBounds()).norm
-    except (WeightingError, SingularError):
-        out["tau_norm_Minv"] = None  # Jqᵀ M Jq is singular: rank-deficient Jq (contacts)
+    n = numbers(problem.robot, problem.point, q, None, problem.weighting, u, full=u is not None)
+    out = {"volume": n.volume, "position": n.position.tolist()}
+    if u is not None:
+        out.update(projection=n.projection, d1=n.d1, d2=n.d2, tau_norm=n.tau_norm)
+        out["qdd"] = None if n.qdd is None else n.qdd.tolist()
+        out["tau_norm_Minv"] = n.tau_norm_Minv
     return out
 
 

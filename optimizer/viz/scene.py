@@ -15,9 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ..dynamics.ellipsoid import ellipsoid, state
 from ..dynamics.polytope import acceleration_polytope
-from ..dynamics.snapshot import snapshot
+from ..dynamics.snapshot import numbers
 from ..dynamics.weighting import Weighting
 from ..exceptions import DimensionError, DynmanipError
 from ..model.points import AXES, COM, PointOfInterest
@@ -118,9 +117,8 @@ def build_scene(
             "point: a picture needs two or three translational task axes (e.g. 'xyz' or 'xz')"
         )
     world_rows = [AXES[point.axes[i]] for i in translational]
-    fast = snapshot(robot, point, q, None, weighting, direction)
-    s = state(robot, point, q) if fast is None else None  # the numeric path only where needed
-    e = fast.ellipsoid if fast is not None else ellipsoid(s, weighting)
+    n = numbers(robot, point, q, None, weighting, direction, full=False)
+    e = n.ellipsoid
     shadow = e.project(translational)
     segments = skeleton(robot, q)
     data = robot.model.createData()
@@ -141,15 +139,14 @@ def build_scene(
     arrow, length = None, None
     if direction is not None:
         u = np.asarray(direction, dtype=float)
-        length = fast.length if fast is not None else e.length(u)
+        length = n.length
         tip = e.center + length * u / np.linalg.norm(u)
         ends = np.stack([e.center[translational], tip[translational]])
         arrow = origin + scale * _embed(world_rows, ends)
     poly_vertices = poly_faces = None
     if len(point.axes) in (2, 3) and len(translational) == len(point.axes):
         try:
-            Jp = fast.Jp if fast is not None else s.mapping.Jp.full()
-            poly = acceleration_polytope(Jp, robot.torque_limits, e.center)
+            poly = acceleration_polytope(n.Jp, robot.torque_limits, e.center)
             drawn = origin + scale * _embed(world_rows, poly.vertices)
             if len(translational) == 2:
                 n = len(drawn)

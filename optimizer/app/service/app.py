@@ -32,6 +32,7 @@ from pydantic import ValidationError
 from optimizer import (
     DynmanipError,
     InputError,
+    ModelError,
     Problem,
     Resolver,
     SingularError,
@@ -40,8 +41,9 @@ from optimizer.io.plain import plain
 from optimizer.io.schema import ProblemDoc
 from optimizer.optimize.cache import problem_cache
 from optimizer.optimize.problem import weighting_of
-from problems import ROBOTS, example_robot_names, load_robot
+from problems import load_robot
 
+from ..robots import describe, find_robot, robot_names
 from .models import (
     Health,
     MetricsOut,
@@ -137,11 +139,10 @@ def create_app(
 
     def robot(name: str):
         """A ready robot or one of example-robot-data's, by name (cached)."""
-        if name not in ROBOTS and name not in example_robot_names():
-            message = f"robot: unknown robot {name!r}; give one of {list(ROBOTS)} or an "
-            message += "example-robot-data name"
-            raise HTTPException(422, unprocessable(message))
-        return robots.get(name, lambda: load_robot(name))
+        try:
+            return robots.get(name, lambda: find_robot(name))
+        except ModelError as error:
+            raise HTTPException(422, unprocessable(str(error))) from None
 
     def loader(entry):
         return robot(entry) if isinstance(entry, str) else load_robot(entry)
@@ -237,20 +238,11 @@ def create_app(
 
     @app.get("/v1/robots", response_model=list[str], dependencies=[Depends(authorised)])
     def list_robots() -> list[str]:
-        return list(ROBOTS) + [n for n in example_robot_names() if n not in ROBOTS]
+        return robot_names(every=True)
 
     @app.get("/v1/robots/{name}", response_model=RobotOut, dependencies=[Depends(authorised)])
     def describe_robot(name: str) -> dict:
-        r = robot(name)
-        return {
-            "name": name,
-            "nq": r.nq,
-            "nv": r.nv,
-            "actuated": list(r.actuated),
-            "torque_limits": r.torque_limits.tolist(),
-            "contacts": [c.frame for c in r.contacts],
-            "frames": r.frames,
-        }
+        return describe(name, robot(name))
 
     @app.post("/v1/metrics", response_model=MetricsOut, dependencies=[Depends(authorised)])
     async def metrics(body: MetricsRequest):

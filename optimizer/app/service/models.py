@@ -109,6 +109,7 @@ class RobotOut(BaseModel):
     name: str
     nq: int
     nv: int
+    floating_base: bool
     actuated: list[str]
     torque_limits: list[float]
     contacts: list[str]
