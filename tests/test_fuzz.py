@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import FUZZ, ready_robot
+from helpers import FUZZ, ready_robot
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -31,6 +31,9 @@ from optimizer.dynamics.batch import BatchMetric
 from optimizer.optimize.verification import VERIFY_TOLERANCE, residuals
 from optimizer.sweep.run import SweepSpec
 from problems.optimization import example2, solo12_problem
+
+#: The big fuzz runs: the slow lane.
+pytestmark = pytest.mark.slow
 
 EXAMPLES = int(FUZZ["examples"])
 fuzz = settings(

@@ -1,12 +1,8 @@
-"""Example II of the paper (§5.2, Table 3) at its two optimal configurations, direction 60°.
-
-The paper's own Table 3 is not self-consistent: its ‖τ‖_M⁻¹ column (0.63 bottom, 0.32 top)
-contradicts d2 = 1/‖τ‖_M⁻¹ (the maths gives 0.6407 and 0.5625), and the first component of its
-q̈_top lost its sign. These tests assert what the maths gives."""
+"""Example II of the paper: Table 3, and its optimum found by the multi-start."""
 
 import numpy as np
 import pytest
-from conftest import ready_robot
+from helpers import EXPECTED, ready_robot, recheck, tip_position
 
 from optimizer import (
     AccelerationBounds,
@@ -16,8 +12,12 @@ from optimizer import (
     minimum_torques,
     state,
 )
+from optimizer.optimize.multistart import optimize_configuration
+from problems.optimization import example2
 
 U = [np.cos(np.pi / 3), np.sin(np.pi / 3)]
+
+
 CASES = {
     # q: (d1, d2, ‖τ‖, ‖τ‖_M⁻¹, M⁻¹τ)
     "bottom": (
@@ -55,3 +55,25 @@ def test_table3(case):
     assert gauss.norm == pytest.approx(tau_norm_minv, abs=0.005)
     M_inv = s.quantities.Minv.full()
     assert gauss.norm == pytest.approx(np.sqrt(gauss.torques @ M_inv @ gauss.torques), rel=1e-12)
+
+
+@pytest.mark.parametrize("metric", EXPECTED)
+def test_example2_table3(metric):
+    value, q, second = EXPECTED[metric]
+    problem = example2(metric)
+    result = optimize_configuration(problem)
+    assert result.success, result.message
+    recheck(problem, result)
+    assert result.value == pytest.approx(value, abs=1e-3)
+    np.testing.assert_allclose(result.q, q, atol=2e-3)
+    np.testing.assert_allclose(tip_position(problem, result.q), [0.5, 1.5], atol=1e-8)
+    assert np.all(result.q >= problem.lower - 1e-8) and np.all(result.q <= problem.upper + 1e-8)
+    if metric == "d1":  # q3 sits on its lower limit
+        assert result.q[2] == pytest.approx(-np.pi / 2, abs=1e-8)
+    values = [o.value for o in result.optima]
+    assert values[0] == pytest.approx(value, abs=1e-3)
+    assert any(abs(v - second) < 2e-3 for v in values[1:]), values
+    metrics = result.metrics
+    assert metrics["d1"] * metrics["tau_norm"] == pytest.approx(np.sqrt(3) / 2, rel=1e-8)
+    assert metrics["d2"] * metrics["tau_norm_Minv"] == pytest.approx(1.0, rel=1e-8)
+    assert result.iterations > 0 and result.wall_time > 0

@@ -1,7 +1,6 @@
-"""The compiled-problem cache the library owns: problems are values, parameters are passed, results
-say what they were solved for, the cache is bounded, and concurrent callers are safe."""
+"""The compiled-problem cache the library owns: parameters passed, results that say what they were
+solved for, a bounded cache, and concurrent callers (optimizer.optimize.cache)."""
 
-import dataclasses
 import threading
 
 import numpy as np
@@ -24,22 +23,6 @@ def tip(problem, q):
 def d_along(problem, q, u):
     """d (eq 33) recomputed by the numeric core for the direction ``u``."""
     return ellipsoid(state(problem.robot, problem.point, q), problem.weighting).length(u)
-
-
-def test_a_problem_is_a_value():
-    problem = example2("d1")
-    with pytest.raises(dataclasses.FrozenInstanceError):
-        problem.target = np.array([0.6, 1.4])
-    with pytest.raises(ValueError, match="read-only"):
-        problem.target[0] = 0.6
-    with pytest.raises(ValueError, match="read-only"):
-        problem.lower[0] = -10.0
-    with pytest.raises(AttributeError, match="value"):
-        problem.robot.torque_limits = np.ones(3)
-    moved = problem.reach([0.6, 1.4])
-    assert moved is not problem and list(problem.target) == [0.5, 1.5]
-    assert moved.structure_key() == problem.structure_key()
-    assert problem.limit_joints([0, -1, -1], [3, 1, 1]).structure_key() != problem.structure_key()
 
 
 def test_problems_of_one_structure_share_one_compiled_problem():

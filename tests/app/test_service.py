@@ -1,89 +1,21 @@
-"""The service (issue 10), end to end: real uvicorn servers in subprocesses on free loopback ports,
-round trips through the Python client and with plain HTTP, bad input, auth, a killed worker."""
+"""The service end to end: real uvicorn servers on free loopback ports, round trips through the
+Python client and plain HTTP, bad input, auth, solvers shared by structure, its OpenAPI document."""
 
-import json
 import os
-import signal
-import socket
-import subprocess
-import sys
-import time
 
 import httpx
 import numpy as np
-import psutil
 import pytest
-from conftest import recheck
+from helpers import recheck
+from service_helpers import TABLE3_BOTTOM, U60, free_port, start
 
 from optimizer import Ellipsoid, Result, Tick
 from optimizer.app.service import Client
 from optimizer.app.service.client import ServiceError
 from problems.optimization import example2
 
-U60 = [0.5, np.sqrt(3) / 2]
-TABLE3_BOTTOM = [2.325626, -0.963109, -np.pi / 2]
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def start(*args, env=None):
-    return subprocess.Popen(
-        [sys.executable, "-m", "optimizer.app.cli", "serve", *args],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        start_new_session=True,
-        env={**os.environ, **(env or {})},
-    )
-
-
-def wait_healthy(url: str, process, timeout: float = 120.0) -> None:
-    deadline = time.time() + timeout
-    while time.time() < deadline:
-        if process.poll() is not None:
-            raise RuntimeError(f"the server exited: {process.communicate()[1][-2000:]}")
-        try:
-            if httpx.get(url + "/v1/health", timeout=2).status_code == 200:
-                return
-        except httpx.HTTPError:
-            time.sleep(0.2)
-    raise RuntimeError("the server did not become healthy")
-
-
-def stop(process) -> None:
-    os.killpg(process.pid, signal.SIGTERM)
-    try:
-        process.communicate(timeout=20)
-    except subprocess.TimeoutExpired:
-        os.killpg(process.pid, signal.SIGKILL)
-        process.communicate()
-
-
-@pytest.fixture(scope="module")
-def server():
-    port = free_port()
-    process = start("--port", str(port), "--workers", "2")
-    url = f"http://127.0.0.1:{port}"
-    wait_healthy(url, process)
-    yield url, process
-    stop(process)
-
-
-@pytest.fixture(scope="module")
-def guarded(tmp_path_factory):
-    """One worker, a bearer token."""
-    token_file = tmp_path_factory.mktemp("token") / "token"
-    token_file.write_text("s3cret-token\n")
-    port = free_port()
-    process = start("--port", str(port), "--token-file", str(token_file))
-    url = f"http://127.0.0.1:{port}"
-    wait_healthy(url, process)
-    yield url, "s3cret-token"
-    stop(process)
+#: Service subprocesses: the slow lane.
+pytestmark = pytest.mark.slow
 
 
 def test_client_round_trips(server):
@@ -199,120 +131,6 @@ def test_solvers_are_shared_by_structure(guarded):
     assert first.success and second.success
     problem = example2("d1")
     recheck(problem, second, [0.6, 1.4])
-
-
-@pytest.fixture(scope="module")
-def tight():
-    """One worker, a 0.3 s time limit, one solve at a time."""
-    port = free_port()
-    env = {"DYNMANIP_REQUEST_TIMEOUT": "0.3", "DYNMANIP_MAX_INFLIGHT": "1"}
-    process = start("--port", str(port), env=env)
-    url = f"http://127.0.0.1:{port}"
-    wait_healthy(url, process)
-    yield url
-    stop(process)
-
-
-def test_time_limit_and_a_full_queue(tight):
-    import concurrent.futures
-
-    from problems.optimization import panda_problem
-
-    slow = {"problem": panda_problem().to_dict(), "starts": 400}
-    with concurrent.futures.ThreadPoolExecutor(2) as pool:
-        first = pool.submit(httpx.post, tight + "/v1/optimize", json=slow, timeout=60)
-        time.sleep(0.1)
-        second = pool.submit(httpx.post, tight + "/v1/optimize", json=slow, timeout=60)
-        answers = sorted([first.result(), second.result()], key=lambda r: r.status_code)
-    busy, late = answers[0], answers[1]
-    assert busy.status_code == 503 and busy.headers["retry-after"] == "1"
-    assert late.status_code == 504 and late.json()["status"] == "timeout"
-    time.sleep(1.0)
-    fast = httpx.get(tight + "/v1/robots/planar_rrr", timeout=10)
-    assert fast.status_code == 200
-
-
-def test_a_worker_killed_mid_request_is_replaced(server):
-    """One worker dies while it solves: that request fails plainly, the others go on."""
-    import concurrent.futures
-
-    from problems.optimization import panda_problem
-
-    url, process = server
-    workers = [w for w in psutil.Process(process.pid).children() if w.is_running()]
-    assert len(workers) >= 2
-    slow = {"problem": panda_problem().to_dict(), "starts": 1000}
-    with concurrent.futures.ThreadPoolExecutor(1) as pool:
-        pending = pool.submit(httpx.post, url + "/v1/optimize", json=slow, timeout=120)
-        time.sleep(1.0)
-        before = {w.pid: w.cpu_times().user for w in workers}
-        time.sleep(0.5)
-        busy = max(workers, key=lambda w: w.cpu_times().user - before[w.pid])
-        busy.kill()
-        try:
-            answer = pending.result()
-            assert answer.status_code >= 500  # the solving worker is gone
-        except httpx.HTTPError:
-            pass  # the connection was dropped: the client sees a transport error
-    answered, deadline = 0, time.time() + 60
-    document = example2("d2").to_dict()
-    while time.time() < deadline and answered < 4:
-        try:
-            r = httpx.post(url + "/v1/optimize", json={"problem": document, "starts": 8},
-                           timeout=60)  # fmt: skip
-        except httpx.HTTPError:
-            time.sleep(0.5)
-            continue
-        assert r.status_code == 200 and r.json()["value"] == pytest.approx(1.7778, abs=1e-3)
-        answered += 1
-    assert answered == 4
-    assert wait_for_workers(process, len(workers))
-
-
-def wait_for_workers(process, count: int, timeout: float = 30.0) -> bool:
-    deadline = time.time() + timeout
-    while time.time() < deadline:
-        alive = [w for w in psutil.Process(process.pid).children() if w.is_running()]
-        if len([w for w in alive if w.status() != "zombie"]) >= count:
-            return True
-        time.sleep(0.3)
-    return False
-
-
-def test_a_killed_worker_is_replaced(server):
-    url, process = server
-    workers = psutil.Process(process.pid).children(recursive=True)
-    workers = [w for w in workers if "python" in w.name().lower()]
-    assert len(workers) >= 2
-    document = example2("d2").to_dict()
-    for w in workers[:1]:
-        w.kill()
-    deadline = time.time() + 60
-    answered = 0
-    while time.time() < deadline and answered < 4:
-        try:
-            r = httpx.post(url + "/v1/optimize", json={"problem": document, "starts": 8},
-                           timeout=60)  # fmt: skip
-            if r.status_code == 200:
-                answered += 1
-                assert r.json()["value"] == pytest.approx(1.7778, abs=1e-3)
-        except httpx.HTTPError:
-            time.sleep(0.5)
-    assert answered == 4
-    time.sleep(2)
-    alive = [w for w in psutil.Process(process.pid).children(recursive=True) if w.is_running()]
-    assert len(alive) >= 2  # the dead worker was replaced
-
-
-def test_track_and_resolver_bad_messages(server):
-    url, _ = server
-    with Client(url) as client:
-        with pytest.raises(ServiceError, match="422"):
-            client.track(example2("d1"), targets=[[0.5, 1.5, 0.0]])
-        with pytest.raises(ServiceError):
-            with client.resolver(example2("d1").maximize_length([1, 0], [0, 1])):
-                pass
-    assert json.loads(httpx.get(url + "/v1/health").text)["status"] == "ok"
 
 
 # -- schemathesis against the live OpenAPI document (bounded, CI-sized) --------------------------

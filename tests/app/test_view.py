@@ -1,5 +1,5 @@
-"""``dynmanip view`` in a real browser (headless Chromium), the scene's geometry, and the 3-D
-picture of ``--png``."""
+"""dynmanip view: the scene's geometry, and the page in headless Chromium (optimizer.app.view,
+optimizer.viz.scene)."""
 
 import json
 import subprocess
@@ -15,6 +15,8 @@ from optimizer.viz.scene import build_scene
 from problems.optimization import PANDA_READY, example2, panda_problem
 
 NODES = ("dynmanip-robot", "dynmanip-ellipsoid", "dynmanip-polytope", "dynmanip-direction")
+
+
 DYNMANIP = [sys.executable, "-m", "optimizer.app.cli"]
 
 
@@ -43,6 +45,7 @@ def _pixels(path):
     return image[:, 320:840]
 
 
+@pytest.mark.slow
 def test_the_view_in_a_real_browser(tmp_path):
     process, url = _start_view("panda")
     try:
@@ -67,6 +70,7 @@ def test_the_view_in_a_real_browser(tmp_path):
     assert orange.mean() > 0.002, "no ellipsoid (orange) in the screenshot"
 
 
+@pytest.mark.slow
 def test_a_tracked_path_steps_with_the_slider(tmp_path):
     path = tmp_path / "path.json"
     track = subprocess.run(
@@ -123,6 +127,7 @@ def test_the_scene_geometry():
     assert np.all(flat.ellipsoid_vertices[:, 2] == 0) and flat.segments.shape == (3, 2, 3)
 
 
+@pytest.mark.slow
 def test_a_configuration_from_flags_without_a_direction(tmp_path):
     """--robot/--point/--q: the robot at q with its ellipsoid, no arrow (no direction given)."""
     out = tmp_path / "ur5.png"
@@ -150,6 +155,7 @@ def test_spatial_png_is_a_3d_picture(tmp_path):
     assert orange.mean() > 0.005  # the ellipsoid's surface is drawn
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("args", "message"),
     [
@@ -167,6 +173,7 @@ def test_bad_view_input(args, message, tmp_path):
     assert done.returncode == 1 and message in done.stderr, done.stderr
 
 
+@pytest.mark.slow
 def test_a_result_that_is_not_a_result(tmp_path):
     bad = tmp_path / "bad.json"
     for content in ('{"value": 1}', "[]", "not json", '{"q": [1, 2]}'):

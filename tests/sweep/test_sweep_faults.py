@@ -1,5 +1,4 @@
-"""Sweeps under faults (issue 8): invalid points, Ctrl-C, a dying parent, a dying Dask worker, a bad
-or empty cluster, a malicious factory, spec errors caught before anything runs."""
+"""Sweeps under faults: Ctrl-C, SIGTERM and SIGKILL, dead workers, bad clusters, resumption."""
 
 import json
 import os
@@ -15,6 +14,9 @@ import pytest
 
 from optimizer.app.cli import EXIT_ERROR, main
 from optimizer.sweep.run import SweepError, SweepSpec, run_sweep
+
+#: Sweep subprocesses, signals and Dask clusters: the slow lane.
+pytestmark = pytest.mark.slow
 
 METRICS = {"kind": "metrics", "point": "tip", "axes": "xy", "direction": [1.0, 0.0]}
 
@@ -41,6 +43,36 @@ def wait_for(condition, timeout=120.0):
             return True
         time.sleep(0.05)
     return False
+
+
+def _sweep_process(tmp_path, spec_file, out):
+    script = textwrap.dedent(f"""
+        import sys
+        from optimizer.app.cli import main
+        sys.exit(main(["sweep", {str(spec_file)!r}, "--out", {str(out)!r}, "--workers", "2",
+                       "--quiet"]))
+    """)
+    return subprocess.Popen(
+        [sys.executable, "-c", script],
+        start_new_session=True,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+def _running_sweep(tmp_path, out, points: int):
+    """A CLI pool sweep in a subprocess once it has stored ``points`` points, and its workers."""
+    parts = out.with_name(out.name + ".parts")
+    process = _sweep_process(tmp_path, slow_spec(tmp_path), out)
+    assert wait_for(lambda: len(stored(parts)) >= points)
+    children = psutil.Process(process.pid).children(recursive=True)
+    assert children
+    return process, children, parts
+
+
+def _gone(children) -> bool:
+    return not any(c.is_running() and c.status() != "zombie" for c in children)
 
 
 def test_invalid_points_are_recorded_and_the_rest_stored(tmp_path):
@@ -145,36 +177,6 @@ def test_malicious_factory_does_nothing(tmp_path, capsys):
         assert main([*argv, "--allow-module", "my_robots"]) == 0
     finally:
         sys.path.remove(str(tmp_path))
-
-
-def _sweep_process(tmp_path, spec_file, out):
-    script = textwrap.dedent(f"""
-        import sys
-        from optimizer.app.cli import main
-        sys.exit(main(["sweep", {str(spec_file)!r}, "--out", {str(out)!r}, "--workers", "2",
-                       "--quiet"]))
-    """)
-    return subprocess.Popen(
-        [sys.executable, "-c", script],
-        start_new_session=True,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-
-
-def _running_sweep(tmp_path, out, points: int):
-    """A CLI pool sweep in a subprocess once it has stored ``points`` points, and its workers."""
-    parts = out.with_name(out.name + ".parts")
-    process = _sweep_process(tmp_path, slow_spec(tmp_path), out)
-    assert wait_for(lambda: len(stored(parts)) >= points)
-    children = psutil.Process(process.pid).children(recursive=True)
-    assert children
-    return process, children, parts
-
-
-def _gone(children) -> bool:
-    return not any(c.is_running() and c.status() != "zombie" for c in children)
 
 
 def test_sigint_ends_a_pool_sweep_and_keeps_its_points(tmp_path):

@@ -1,4 +1,5 @@
-"""The dynmanip command line, end to end."""
+"""The dynmanip command line: every command's output and exit codes, strict JSON, and flags that
+must be refused rather than ignored (optimizer.app.cli, optimizer.app.commands)."""
 
 import json
 import pathlib
@@ -8,14 +9,22 @@ import sys
 
 import numpy as np
 import pytest
+from helpers import rrr_problem, run, strict_json
 
+from optimizer import (
+    DimensionError,
+    LimitError,
+)
 from optimizer.app.cli import EXIT_ERROR, EXIT_NO_SOLUTION, main
+from problems.optimization import example2
+
+RRR_TIP = ["metrics", "--robot", "planar_rrr", "--point", "tip", "--axes", "xy"]
 
 
-def run(capsys, *argv):
-    code = main(list(argv))
-    out = capsys.readouterr()
-    return code, out.out, out.err
+SCHEMA_KEYS = [
+    ("problem", {"robot", "point", "objective"}),
+    ("sweep", {"factory", "parameters", "compute"}),
+]
 
 
 def test_robots(capsys):
@@ -24,9 +33,6 @@ def test_robots(capsys):
     (robot,) = json.loads(out)
     assert robot["name"] == "planar_rrr" and "tip" in robot["frames"]
     assert robot["torque_limits"] == [0.5, 0.5, 0.5]
-
-
-RRR_TIP = ["metrics", "--robot", "planar_rrr", "--point", "tip", "--axes", "xy"]
 
 
 def test_metrics(capsys):
@@ -210,12 +216,6 @@ def test_plots_of_planar_and_spatial_points(tmp_path):
         assert path.read_bytes()[:4] == b"\x89PNG" and path.stat().st_size > 10_000
 
 
-SCHEMA_KEYS = [
-    ("problem", {"robot", "point", "objective"}),
-    ("sweep", {"factory", "parameters", "compute"}),
-]
-
-
 @pytest.mark.parametrize("name, keys", SCHEMA_KEYS)
 def test_schema_command_prints_the_json_schema(capsys, name, keys):
     code, out, _ = run(capsys, "schema", name)
@@ -228,7 +228,7 @@ def test_schema_command_prints_the_json_schema(capsys, name, keys):
 
 
 def test_the_readme_problem_document_solves_example_2(tmp_path, capsys):
-    readme = (pathlib.Path(__file__).parents[1] / "README.md").read_text()
+    readme = (pathlib.Path(__file__).parents[2] / "README.md").read_text()
     block = readme.split("```toml\n", 1)[1].split("```", 1)[0]
     path = tmp_path / "readme.toml"
     path.write_text(block)
@@ -237,6 +237,7 @@ def test_the_readme_problem_document_solves_example_2(tmp_path, capsys):
     assert json.loads(out)["value"] == pytest.approx(3.1755, abs=1e-3)  # Table 3, d1
 
 
+@pytest.mark.slow
 def test_any_robot_on_the_command_line(tmp_path, capsys):
     import example_robot_data
 
@@ -272,3 +273,69 @@ def test_any_robot_on_the_command_line(tmp_path, capsys):
     assert {"go1", "ur5", "planar_rrr"} <= set(listed) and listed["go1"]["floating_base"]
     unusable = listed["double_pendulum"]
     assert not unusable["usable_limits"] and "torque_limits" in unusable["error"]
+
+
+# 19 -----------------------------------------------------------------------------------------
+def test_19_picture_paths_are_checked_before_solving(tmp_path, capsys):
+    for png, words in (
+        (tmp_path / "out.txt", ".png"),
+        (tmp_path / "missing" / "out.png", "does not exist"),
+    ):
+        code, out, err = run(capsys, "optimize", "example2_d1", "--png", png)
+        assert code == EXIT_ERROR and words in err and out == ""
+    code, out, err = run(
+        capsys, "optimize", "--robot", "planar_rrr", "--point", "tip", "--axes", "rz",
+        "--direction", 1, "--png", tmp_path / "o.png",
+    )  # fmt: skip
+    assert code == EXIT_ERROR and "--png" in err and out == ""
+
+
+# 20 -----------------------------------------------------------------------------------------
+def test_20_track_flags(capsys):
+    code, _, err = run(capsys, "track", "example2_d1", "--end", 0.6, 1.5, "--steps", -1)
+    assert code == EXIT_ERROR and "--steps" in err
+    code, _, err = run(capsys, "track", "example2_d1", "--end", 0.6, 1.5, "--steps", 1)
+    assert code == EXIT_ERROR and "--steps" in err
+    with pytest.raises(SystemExit) as usage:
+        main(["track", "example2_d1", "--end", "nan", "1.5"])
+    assert usage.value.code == 2
+    code, out, _ = run(capsys, "track", "example2_d1", "--end", 0.6, 1.5, "--steps", 2)
+    path = strict_json(out)
+    assert code == 0 and path[-1]["target"] == [0.6, 1.5]
+    np.testing.assert_allclose(path[-1]["metrics"]["position"], [0.6, 1.5], atol=1e-8)
+
+
+# 22 -----------------------------------------------------------------------------------------
+def test_22_bad_cli_outputs_and_workers(tmp_path, capsys):
+    spec = tmp_path / "s.toml"
+    spec.write_text(
+        'factory = "problems:planar_rrr_design"\n[parameters]\nl1 = [1.0]\n'
+        '[compute]\nkind = "metrics"\npoint = "tip"\naxes = "xy"\ndirection = [1.0, 0.0]\n'
+    )
+    for extra, words in (
+        (("--workers", 0), "--workers"),
+        (("--scheduler", "bogus"), "scheduler"),
+    ):
+        code, _, err = run(capsys, "sweep", spec, "--out", tmp_path / "o.nc", "--quiet", *extra)
+        assert code == EXIT_ERROR and words in err, err
+    code, _, err = run(capsys, "sweep", spec, "--out", "/proc/x.nc", "--quiet")
+    assert code == EXIT_ERROR and "out" in err
+    afile = tmp_path / "afile"
+    afile.write_text("")
+    code, _, err = run(capsys, "reproduce", "--out", afile)
+    assert code == EXIT_ERROR and "is a file" in err
+
+
+# 25 -----------------------------------------------------------------------------------------
+def test_25_nothing_is_silently_ignored(capsys):
+    code, _, err = run(capsys, "optimize", "example2_d1", "--robot", "panda")
+    assert code == EXIT_ERROR and "--robot" in err
+    code, _, err = run(
+        capsys, "metrics", "--robot", "planar_rrr", "--point", "tip", "--axes", "xy",
+        "--q", 0.3, 0.4, 0.5, "--norm", 2,
+    )  # fmt: skip
+    assert code == EXIT_ERROR and "--norm" in err
+    with pytest.raises(DimensionError, match=r"position.axes"):
+        rrr_problem().reach([0.5, 1.5], axes="xx")
+    with pytest.raises(LimitError, match=r"reference: .*outside the joint limits"):
+        example2("d1").start_from([-0.5, 0.0, 0.0])

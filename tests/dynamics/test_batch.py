@@ -1,8 +1,9 @@
-"""Compiled batch metrics equal the core's single evaluations to 1e-12."""
+"""The compiled batch metric against the numeric core, and the rows it refuses
+(optimizer.dynamics.batch)."""
 
 import numpy as np
 import pytest
-from conftest import ready_robot
+from helpers import ready_robot
 
 from optimizer import (
     AccelerationBounds,
@@ -69,3 +70,20 @@ def test_batch_per_configuration_directions_and_errors():
         d(Q, [0.0, 0.0])
     with pytest.raises(DimensionError, match="unknown metric"):
         BatchMetric(robot, point, "speed")
+
+
+# 8 ------------------------------------------------------------------------------------------
+def test_08_batch_refuses_bad_rows():
+    robot = ready_robot("planar_rrr")
+    d = BatchMetric(robot, robot.point("tip", "xy"), "length")
+    Q = np.full((3, 3), 0.3)
+    for bad in (np.nan, np.inf):
+        Q[1, 1] = bad
+        with pytest.raises(DimensionError, match=r"configurations: .*\[4\]"):
+            d(Q, [1, 0])
+    with pytest.raises(DimensionError, match="direction"):
+        d(np.zeros((1, 3)) + 0.3, [np.inf, 0])
+    with pytest.raises(DimensionError, match="configurations"):
+        d(np.zeros((2, 3, 3)), [1, 0])
+    with pytest.raises(DimensionError, match="real numbers"):
+        d(np.zeros((2, 3)) + 1j, [1, 0])

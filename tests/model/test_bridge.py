@@ -1,5 +1,5 @@
-"""The symbolic functions of the bridge equal numeric pinocchio, and their derivatives equal finite
-differences."""
+"""The Pinocchio-on-casadi::SX bridge against numeric pinocchio to 1e-9, and its caches
+(optimizer.model.bridge)."""
 
 import os
 import pathlib
@@ -11,7 +11,7 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import ready_robot
+from helpers import ready_robot
 
 ROBOTS = ["planar_rrr", "planar_quadruped", "panda", "talos"]
 

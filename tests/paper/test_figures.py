@@ -1,5 +1,4 @@
-"""The paper's examples as ready problems: Example I's contrast (Fig 5, Tables 1–2), Table 3, and
-the figures written as PNG files."""
+"""The paper's figures and the reproduction report, and the recovered Fig-5 configurations."""
 
 import numpy as np
 import pytest

@@ -1,11 +1,10 @@
-"""The real-time resolver (issue 9): at a fixed target it converges to the converged NLP's local
-optimum; it stays within joint and velocity limits, through a joint driven onto its limit and
-through a near-singular configuration. Constraints are rechecked with numeric pinocchio."""
+"""The real-time resolver: convergence to the NLP's optimum at a fixed target, paths, joint limits,
+singular states and bad ticks (optimizer.realtime.resolver)."""
 
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import recheck
+from helpers import recheck
 
 from optimizer import ProblemError, Resolver, optimize_configuration
 from problems.optimization import example2, panda_problem

@@ -1,5 +1,5 @@
-"""Design-space sweeps: local pool and Dask give the same Dataset; an interrupted sweep resumes
-without recomputing finished points."""
+"""Design-space sweeps: the spec, per-point compute, pool and Dask alike, and the factories allowed
+(optimizer.sweep)."""
 
 import json
 import os
@@ -13,7 +13,9 @@ import numpy as np
 import pandas as pd
 import pytest
 import xarray as xr
+from helpers import run
 
+from optimizer.app.cli import EXIT_ERROR
 from optimizer.sweep.run import SweepError, SweepSpec, run_sweep
 
 SPEC = {
@@ -29,6 +31,7 @@ SPEC = {
 }
 
 
+@pytest.mark.slow
 def test_local_pool_and_dask_give_the_same_dataset(tmp_path):
     from distributed import Client, LocalCluster
 
@@ -146,3 +149,18 @@ def test_configuration_grid(tmp_path):
         from problems import planar_quadruped
 
         _configurations(planar_quadruped(), {"grid": 3}, 0)
+
+
+# 14 -----------------------------------------------------------------------------------------
+def test_14_sweep_factories_come_from_an_allow_list(tmp_path, capsys):
+    marker = tmp_path / "ran"
+    for factory in ("subprocess:getoutput", "runpy:run_path", "os:system", "problems:_load"):
+        spec = tmp_path / "evil.json"
+        spec.write_text(json.dumps({
+            "factory": factory,
+            "parameters": {"cmd": [f"touch {marker}"]},
+            "compute": {"kind": "metrics", "point": "tip", "direction": [1, 0]},
+        }))  # fmt: skip
+        code, _, err = run(capsys, "sweep", spec, "--out", tmp_path / "o.nc", "--quiet")
+        assert code == EXIT_ERROR and "not allowed" in err
+        assert not marker.exists()
