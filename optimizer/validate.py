@@ -62,6 +62,8 @@ def real_array(
     want = " or ".join(_shape_words(s) for s in shapes)
     if value is None or isinstance(value, str | bytes | dict):
         raise error(f"{field}: give {want}, got {_describe(value)}")
+    if not isinstance(value, np.ndarray) and _holds_bool(value):  # numpy casts [True, 0.5]
+        raise error(f"{field}: give {want} (real numbers, not booleans), got {_describe(value)}")
     try:
         array = np.asarray(value)
     except (ValueError, TypeError) as exc:  # ragged nesting
@@ -93,6 +95,15 @@ def _fits(actual: tuple[int, ...], wanted: tuple[int, ...]) -> bool:
     return len(actual) == len(wanted) and all(
         w == -1 or a == w for a, w in zip(actual, wanted, strict=True)
     )
+
+
+def _holds_bool(value) -> bool:
+    """Whether ``value`` is, or nests, a boolean (sequences only; arrays say it by dtype)."""
+    if isinstance(value, bool | np.bool_):
+        return True
+    if isinstance(value, list | tuple):
+        return any(_holds_bool(v) for v in value)
+    return False
 
 
 def _is_real(v) -> bool:

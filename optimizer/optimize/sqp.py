@@ -8,7 +8,7 @@ the tangent space (DAQP through CasADi, generated as C together with the rigid-b
 
     min_δ  ½ δᵀ H δ + ∇f(q)ᵀ δ
     s.t.   J_g(q) δ = −g(q)                         (task position, orientation, held contacts)
-           max(q_lo − q, −Δ) ≤ δ ≤ max(min(q_hi − q, Δ), max(q_lo − q, −Δ))
+           lb ≤ δ ≤ ub   (:func:`step_bounds`: |δ| ≤ Δ, and toward the joint limits at Δ)
 
 ``Δ`` is the per-coordinate step bound (a trust region, or velocity × period), and ``f`` the
 objective (``−log d``, ``−log s`` or ``−log √det A``), so a step tracks the task and ascends the
@@ -78,6 +78,16 @@ def _bfgs_graph(H, s, y):
     return ca.if_else(ca.dot(s, s) > 1e-12, kept, H, True)
 
 
+def step_bounds(lower, upper, step, fmin=np.minimum, fmax=np.maximum):
+    """Bounds on a step ``δ`` from the joint limits' ``lower − q``, ``upper − q`` and the step
+    bound ``Δ`` (trust region, velocity × period): ``|δ| ≤ Δ`` always, and inside the limits where
+    ``q`` is; from a ``q`` outside its limits the step goes back toward them at ``Δ``:
+
+        lb = min(max(lower − q, −Δ), Δ),    ub = max(min(upper − q, Δ), lb)."""
+    lb = fmin(fmax(lower, -step), step)
+    return lb, fmax(fmin(upper, step), lb)
+
+
 def tick_function(nlp: ConfigurationNLP, limits: TangentLimits) -> ca.Function:
     """One SQP iteration (a control tick) as one CasADi Function: the elastic QP of the module
     docstring at ``q``, solved by DAQP, and ``q ⊕ δ`` with the multipliers and the Lagrangian
@@ -103,8 +113,13 @@ def tick_function(nlp: ConfigurationNLP, limits: TangentLimits) -> ca.Function:
     broken = ca.sum1(finite) + ca.if_else(ca.fabs(value) < 1e300, 0, 1)
     grad = ca.if_else(broken == 0, grad, ca.DM.zeros(nv), True)
     qv = ca.mtimes(ca.DM(limits.select), q)
-    lb = ca.fmax(ca.DM(np.maximum(limits.lower, -1e20)) - qv, -step)
-    ub = ca.fmax(ca.fmin(ca.DM(np.minimum(limits.upper, 1e20)) - qv, step), lb)
+    lb, ub = step_bounds(
+        ca.DM(np.maximum(limits.lower, -1e20)) - qv,
+        ca.DM(np.minimum(limits.upper, 1e20)) - qv,
+        step,
+        ca.fmin,
+        ca.fmax,
+    )
     # Elastic task rows: Jg δ + σ⁺ − σ⁻ = −g with an exact ℓ1 penalty on σ, so the QP is
     # always feasible and σ = 0 whenever the linearised task can be met within the bounds.
     eye = ca.DM.eye(n_eq)

@@ -17,11 +17,12 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ..exceptions import BridgeError, ProblemError
+from ..exceptions import BridgeError, DynmanipError, ProblemError
 from ..optimize.cache import compiled_problem
+from ..optimize.objective import objective_value
 from ..optimize.problem import Problem
-from ..optimize.sqp import HESSIAN_SCALE, TRUST_REGION, damped_bfgs
-from ..validate import scalar, vector
+from ..optimize.sqp import HESSIAN_SCALE, TRUST_REGION, damped_bfgs, step_bounds
+from ..validate import scalar, unit_vector, vector
 
 __all__ = ["Resolver", "Tick"]
 
@@ -100,9 +101,23 @@ class Resolver:
         self._grad = None
         self._lam = np.zeros(self._n_eq)
 
+    def _numeric_value(self, q: np.ndarray, u: np.ndarray) -> float | None:
+        """The metric at ``q`` by the numeric core, where the compiled tick has none (a flat
+        ellipsoid: d is its extent along its span, 0 off it)."""
+        columns = u[:, None] if self.problem.objective.directions else None
+        try:
+            value = objective_value(self.problem, q, columns)
+        except DynmanipError:
+            return None
+        return float(value) if np.isfinite(value) else None
+
     def step(self, target=None, q=None, direction=None) -> Tick:
         """One tick toward ``target`` (default the problem's), from ``q`` (default the last
-        tick's result), maximising the metric along ``direction`` (default the problem's)."""
+        tick's result, else a measured configuration, inside the joint limits or not), maximising
+        the metric along ``direction`` (default the problem's; normalised: only its direction
+        counts). Each coordinate moves at most ``min(trust region, v_max Δt)``, and never
+        beyond a joint limit it is inside; a coordinate outside its limits moves back toward
+        them at that rate."""
         p = self.problem
         if q is not None:
             self.q = p.robot.check_configuration(q)[0]
@@ -114,8 +129,9 @@ class Resolver:
         u = (
             self.directions
             if direction is None
-            else vector(direction, "direction", len(self.directions))
+            else unit_vector(direction, "direction", len(self.directions))
         )
+        start = self.q
         try:
             out = self._tick(self.q, u, goal, self._H, self._lam, self._step)
         except BridgeError:  # the QP failed (an ill-conditioned state): forget the curvature
@@ -127,9 +143,7 @@ class Resolver:
         q_next, delta, lam, grad_old, grad_new, value, task, slack = out
         delta, q_next = delta.ravel(), q_next.ravel()
         # The QP meets its bounds to its tolerance (~1e-12); limits are limits: clip onto them.
-        lower, upper = self._limits.at(self.q)
-        lb = np.maximum(lower, -self._step)
-        ub = np.maximum(np.minimum(upper, self._step), lb)
+        lb, ub = step_bounds(*self._limits.at(self.q), self._step)
         clipped = np.clip(delta, lb, ub)
         if np.any(clipped != delta):
             delta = clipped
@@ -140,5 +154,7 @@ class Resolver:
             self._H = HESSIAN_SCALE * np.eye(len(delta)) if updated is None else updated
         self.q, self._s, self._lam, self._grad = q_next, delta, lam.ravel(), grad_new.ravel()
         metric = float(np.exp(-value.item())) if np.isfinite(value.item()) else None
+        if metric is None:  # a singular state: the numeric core's defined value (or None)
+            metric = self._numeric_value(start, u)
         status = "sqp" if slack.item() <= 1e-9 * max(1.0, task.item()) else "relaxed"
         return Tick(q=self.q.copy(), value=metric, task_error=task.item(), status=status)

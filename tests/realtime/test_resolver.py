@@ -6,7 +6,7 @@ import pinocchio as pin
 import pytest
 from helpers import recheck
 
-from optimizer import ProblemError, Resolver, optimize_configuration
+from optimizer import ProblemError, Resolver, dynamic_manipulability, optimize_configuration
 from problems.optimization import example2, panda_problem
 
 
@@ -112,10 +112,15 @@ def test_through_a_near_singular_configuration():
     for _ in range(50):
         t = resolver.step(1.2 * direction)
     assert t.status == "sqp" and np.abs(tip(problem, t.q)[:2] - 1.2 * direction).max() < 1e-8
-    # Starting exactly at a singular configuration (the arm straight up) is no failure either.
+    # Starting exactly at a singular configuration (the arm straight up) is no failure either,
+    # and the tick's value there is the defined one (d off the flat ellipse's span is 0).
     straight = Resolver(example2("d2"))
     first = straight.step()
-    assert first.value is None and first.status == "relaxed" and np.all(np.isfinite(first.q))
+    problem = example2("d2")
+    defined = dynamic_manipulability(
+        problem.robot, problem.point, problem.reference, weighting=problem.weighting
+    ).length(problem.objective.directions[0])
+    assert first.value == defined and first.status == "relaxed" and np.all(np.isfinite(first.q))
 
 
 def test_bad_resolver_input():
