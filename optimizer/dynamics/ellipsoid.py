@@ -17,11 +17,16 @@ from .mapping import Mapping, torque_mapping
 from .quantities import Quantities, evaluate, to_numpy
 from .weighting import TorqueBounds, Weighting
 
-#: Eigenvalues of A below this fraction of the largest make the ellipsoid singular (flat).
+#: An ellipsoid whose smallest eigenvalue is below this fraction of its largest is ill-conditioned:
+#: the one-call report and the NLP leave it to the numeric path (eigen-decompositions), and an
+#: objective flat to this degree at every configuration tried is singular everywhere.
 SINGULAR_TOLERANCE = 1e-10
 #: A direction lies in a flat ellipsoid's span when its unit vector has a component below this
 #: off the span; off the span the length is 0 (no acceleration along it is possible).
 SPAN_TOLERANCE = 1e-8
+#: Rounding of float64 arithmetic (unit roundoff, times a small factor for the products that
+#: form A).
+_ROUNDING = 8 * np.finfo(float).eps
 
 
 def unit_direction(u: Sequence[float], m: int, field: str = "direction") -> np.ndarray:
@@ -29,18 +34,34 @@ def unit_direction(u: Sequence[float], m: int, field: str = "direction") -> np.n
     return unit_vector(u, field, m)
 
 
-def span(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``(λ, V)``: the eigenvalues of ``A`` above :data:`SINGULAR_TOLERANCE` (relative) and their
-    unit eigenvectors as columns: the subspace a flat ellipsoid spans."""
+def eigen(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(λ, V, flat)``: the eigenvalues of ``A`` (ascending), their unit eigenvectors as columns,
+    and which eigenvalues are zero to the rounding of ``A``: ``λ_i ≤ c ε |v_i|ᵀ|A||v_i|``, below
+    the rounding error of ``v_iᵀ A v_i`` itself (a non-positive one always is). A tiny eigenvalue
+    that ``A``'s entries determine is not flat: d stays continuous up to an exact singularity."""
     eig, vectors = np.linalg.eigh(A)
-    keep = eig > SINGULAR_TOLERANCE * max(eig[-1], 0.0) if eig[-1] > 0 else np.zeros(eig.size, bool)
-    return eig[keep], vectors[:, keep]
+    magnitude = np.einsum("ji,jk,ki->i", np.abs(vectors), np.abs(A), np.abs(vectors))
+    flat = (eig <= _ROUNDING * magnitude) | (eig <= 0)
+    return eig, vectors, flat
+
+
+def span(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(λ, V)``: the eigenvalues of ``A`` that are not zero to its rounding (see :func:`eigen`)
+    and their unit eigenvectors as columns: the subspace a flat ellipsoid spans."""
+    eig, vectors, flat = eigen(A)
+    return eig[~flat], vectors[:, ~flat]
 
 
 def in_span(A: np.ndarray, u: np.ndarray) -> bool:
     """Whether the unit direction ``u`` lies in the span of ``A`` (see :data:`SPAN_TOLERANCE`)."""
     _, V = span(A)
     return bool(np.linalg.norm(u - V @ (V.T @ u)) <= SPAN_TOLERANCE)
+
+
+def ill_conditioned(A: np.ndarray) -> bool:
+    """Whether ``A``'s smallest eigenvalue is below :data:`SINGULAR_TOLERANCE` of its largest."""
+    eig = np.linalg.eigvalsh(A)
+    return bool(eig[-1] <= 0 or eig[0] <= SINGULAR_TOLERANCE * eig[-1])
 
 
 @dataclass(frozen=True)
@@ -66,26 +87,28 @@ class Ellipsoid:
 
     @property
     def singular(self) -> bool:
-        """True when A is rank deficient: the ellipsoid is flat and has no length off its span."""
-        eig = np.linalg.eigvalsh(self.A)
-        return bool(eig[-1] <= 0 or eig[0] <= SINGULAR_TOLERANCE * eig[-1])
+        """True when A is rank deficient to its rounding (:func:`eigen`): the ellipsoid is flat
+        and has no length off its span."""
+        return bool(eigen(self.A)[2].any())
 
     @property
     def volume(self) -> float:
         """``√det A`` (§4); 0 for a singular ellipsoid."""
-        return 0.0 if self.singular else float(np.sqrt(np.linalg.det(self.A)))
+        eig, _, flat = eigen(self.A)
+        return 0.0 if flat.any() else float(np.sqrt(np.prod(eig)))
 
     def length(self, u: Sequence[float]) -> float:
-        """``d`` along ``u`` (eq 33). A flat (singular) ellipsoid has, along a direction in its
-        span, its extent ``(uᵀ A⁺ u)^(−1/2)`` (``A⁺`` the pseudo-inverse on the span), and 0
-        along any other direction (see :data:`SPAN_TOLERANCE`)."""
+        """``d`` along ``u`` (eq 33), from the eigen-decomposition ``A = V Λ Vᵀ``:
+        ``d = (Σ_i (v_iᵀ u)² / λ_i)^(−1/2)``, continuous up to an exact singularity. A flat
+        ellipsoid (an eigenvalue zero to A's rounding) has, along a direction in its span, its
+        extent ``(uᵀ A⁺ u)^(−1/2)`` (the sum over the span), and 0 along any other direction
+        (see :data:`SPAN_TOLERANCE`)."""
         u = unit_direction(u, self.dimension)
-        if not self.singular:
-            return float(metrics.length(ca.DM(self.A), ca.DM(u)))
-        eig, V = span(self.A)
-        if eig.size == 0 or not in_span(self.A, u):
+        eig, V, flat = eigen(self.A)
+        c = V.T @ u
+        if flat.all() or np.linalg.norm(c[flat]) > SPAN_TOLERANCE:
             return 0.0
-        return float(1.0 / np.sqrt(np.sum((V.T @ u) ** 2 / eig)))
+        return float(1.0 / np.sqrt(np.sum(c[~flat] ** 2 / eig[~flat])))
 
     def projection(self, u: Sequence[float]) -> float:
         """``s`` along ``u`` (eq 35)."""
@@ -179,7 +202,7 @@ def minimum_torques(s: State, u: Sequence[float], weighting: Weighting) -> Minim
     Wtau_inv = weighting.torque_weight_inverse(s.robot, s.quantities, s.mapping)
     Jp = s.mapping.Jp
     A = to_numpy(metrics.manipulability_matrix(Jp, Wtau_inv))
-    if not Ellipsoid(np.zeros(len(u)), 0.5 * (A + A.T)).singular:
+    if not ill_conditioned(0.5 * (A + A.T)):
         tau = to_numpy(metrics.minimum_torques(Jp, Wtau_inv, ca.DM(u))).ravel()
     elif in_span(A, u):  # eq 16 on the span: (Jp Wτ⁻¹ Jpᵀ)⁻¹ becomes the pseudo-inverse
         eig, V = span(A)

@@ -22,7 +22,14 @@ from ..exceptions import DynmanipError
 from ..model.points import PointOfInterest
 from ..model.robot import Robot
 from . import metrics
-from .ellipsoid import Ellipsoid, ellipsoid, minimum_torques, state, unit_direction
+from .ellipsoid import (
+    Ellipsoid,
+    ellipsoid,
+    ill_conditioned,
+    minimum_torques,
+    state,
+    unit_direction,
+)
 from .mapping import torque_mapping
 from .quantities import evaluate
 from .weighting import (
@@ -143,7 +150,7 @@ def snapshot(
     A, center, position, Jp, A1, A2, w, d, s, d1, d2, tau, tau_norm, qdd, norm_acc = out
     center = center.ravel()
     ellipsoids = [Ellipsoid(center, 0.5 * (X + X.T)) for X in (A, A1, A2, Jp @ Jp.T)]
-    if any(e.singular for e in ellipsoids):
+    if any(ill_conditioned(e.A) for e in ellipsoids):  # the numeric path's eigen-decompositions
         return None
     return Snapshot(
         ellipsoids[0],

@@ -12,6 +12,7 @@ import ctypes
 import hashlib
 import os
 import pathlib
+import queue
 import shutil
 import subprocess
 import tempfile
@@ -108,30 +109,30 @@ class _Library:
 
     def __init__(self, function: ca.Function, library: pathlib.Path, copies: int) -> None:
         self.function, self.library, self.copies = function, library, copies
-        self._free: list[_Instance] = []
+        self._free: queue.SimpleQueue[_Instance] = queue.SimpleQueue()
         self._loaded = 0
-        self._ready = threading.Condition()
+        self._lock = threading.Lock()
 
     def checkout(self) -> _Instance:
-        with self._ready:
-            while not self._free and self._loaded >= self.copies:
-                self._ready.wait()
-            if self._free:
-                return self._free.pop()
-            index = self._loaded
-            self._loaded += 1
+        try:
+            return self._free.get_nowait()
+        except queue.Empty:
+            pass
+        with self._lock:
+            index = self._loaded if self._loaded < self.copies else None
+            if index is not None:
+                self._loaded += 1
+        if index is None:  # every copy is in use: wait for one
+            return self._free.get()
         try:
             return _Instance(self.function, self._copy(index))
         except BaseException:
-            with self._ready:
+            with self._lock:
                 self._loaded -= 1
-                self._ready.notify()
             raise
 
     def release(self, instance: _Instance) -> None:
-        with self._ready:
-            self._free.append(instance)
-            self._ready.notify()
+        self._free.put(instance)
 
     def _copy(self, index: int) -> pathlib.Path:
         """The file the ``index``-th copy loads (a library loads once per path)."""
@@ -147,7 +148,7 @@ class _Library:
     @property
     def loaded(self) -> int:
         """How many copies are loaded."""
-        with self._ready:
+        with self._lock:
             return self._loaded
 
 

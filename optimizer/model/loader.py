@@ -15,6 +15,7 @@ from ..exceptions import ModelError
 from ..io.schema import RobotDoc
 from .points import Contact
 from .robot import Robot
+from .urdf import check_urdf
 
 #: A registry of ready robots: names to factories.
 Registry = Mapping[str, Callable[[], Robot]]
@@ -44,6 +45,7 @@ def load_robot(entry: str | RobotDoc, ready: Registry | None = None) -> Robot:
     contacts = [Contact(c.frame, c.axes) for c in entry.contacts]
     overrides = entry.torque_limits is not None or bool(contacts)
     if entry.urdf is not None:
+        check_urdf(entry.urdf)  # limits and inertials, before urdfdom sees the text
         root = pin.JointModelFreeFlyer() if entry.floating else None
         try:
             model = (

@@ -8,7 +8,7 @@ from collections.abc import Callable, Iterator
 import numpy as np
 
 from ..dynamics.ellipsoid import ellipsoid as numeric_ellipsoid
-from ..dynamics.ellipsoid import state
+from ..dynamics.ellipsoid import ill_conditioned, state
 from ..dynamics.snapshot import numbers
 from ..exceptions import ModelError, ProblemError, WeightingError
 from .problem import Problem
@@ -63,7 +63,7 @@ def check_objective(
         if problem.objective.kind == "projection":
             if e.projection(U[:, 0]) > 0:
                 return
-        elif not e.singular:  # d (eq 33) and the volume need A⁻¹ in the NLP
+        elif not ill_conditioned(e.A):  # d (eq 33) and the volume need A⁻¹ in the NLP
             return
     projection = problem.objective.kind == "projection"
     along = f" along {np.round(U[:, 0], 6).tolist()}" if projection else ""

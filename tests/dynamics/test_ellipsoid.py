@@ -102,3 +102,29 @@ def test_04_minimum_torques_at_a_singular_configuration(capsys):
     data = strict_json(out)
     assert data["length"] == 0.0 and data["minimum_torques"] is None
     assert "not defined" in data["minimum_torques_status"] and data["polytope"] is None
+
+
+def test_d_is_continuous_up_to_an_exact_singularity():
+    """Issue 16: on the planar RRR at q = (0, q2, 0), d along y was 4.1777 down to q2 = 1e-4, 0.0
+    for q2 = 1e-5 … 1e-7 and 4.948 below: a relative tolerance turned a well-determined answer
+    into 0. From the eigen-decomposition it is continuous over q2 = 1e-1 … 1e-12, equal to eq 33
+    by a linear solve where A is well conditioned; across the arm it shrinks in proportion to q2;
+    only the exactly straight arm is flat (its extent along y, 0 across)."""
+    robot = ready_robot("planar_rrr")
+    tip = robot.point("tip", "xy")
+    along, across = [], []
+    for k in range(1, 13):
+        e = dynamic_manipulability(robot, tip, [0.0, 10.0**-k, 0.0])
+        assert not e.singular
+        along.append(e.length([0.0, 1.0]))
+        across.append(e.length([1.0, 0.0]) * 10.0**k)
+        if k <= 4:  # well conditioned: eq 33 by a linear solve
+            A = e.A
+            solved = 1 / np.sqrt(np.linalg.solve(A, [0.0, 1.0])[1])
+            assert along[-1] == pytest.approx(solved, rel=1e-9)
+    np.testing.assert_allclose(along[3:], along[3], rtol=1e-6)  # 4.1777 from q2 = 1e-4 on
+    assert along[3] == pytest.approx(4.1777, abs=1e-4)
+    np.testing.assert_allclose(across[3:], across[3], rtol=1e-5)
+    straight = dynamic_manipulability(robot, tip, [0.0, 0.0, 0.0])
+    assert straight.singular and straight.length([1.0, 0.0]) == 0.0
+    assert straight.length([0.0, 1.0]) == pytest.approx(4.948, abs=1e-3)

@@ -1,0 +1,87 @@
+"""URDF text from a user, checked before Pinocchio's parser sees it.
+
+urdfdom (behind ``pinocchio.buildModelFromXML``) recurses over the kinematic tree, so a deep
+enough chain crashes the process, and it silently drops an ``<inertial>`` whose numbers it cannot
+parse, so a different, massless robot would be analysed. The text is therefore parsed here first,
+with Python's expat (no DTD, no entities), and refused with a :class:`ModelError` naming the
+limit or the link when it has more than :data:`MAX_LINKS` links or :data:`MAX_JOINTS` joints,
+more than :data:`MAX_DOFS` moving joints (the symbolic build grows steeply with them: a 300-joint
+chain took 2.4 GB and a minute), a chain deeper than :data:`MAX_DEPTH`, or an inertial block whose
+mass or inertia is not a finite number (a negative mass too)."""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+
+from ..exceptions import ModelError
+
+__all__ = ["MAX_DEPTH", "MAX_DOFS", "MAX_JOINTS", "MAX_LINKS", "check_urdf"]
+
+#: Limits of a URDF given as text (example-robot-data's own robots have at most 102 joints).
+MAX_LINKS = 256
+MAX_JOINTS = 256
+MAX_DOFS = 128
+MAX_DEPTH = 128
+_INERTIA = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+
+
+def _number(element: ET.Element | None, attribute: str, where: str) -> float:
+    text = None if element is None else element.get(attribute)
+    try:
+        value = float(text)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        value = math.nan
+    if not math.isfinite(value):
+        raise ModelError(
+            f"urdf: {where}: {attribute}={text!r} is not a finite number (urdfdom would drop the "
+            "inertial block and analyse a massless link): give a number"
+        )
+    return value
+
+
+def check_urdf(text: str) -> None:
+    """Refuse URDF ``text`` beyond the limits of the module docstring, or with an unparsable
+    inertial; the message names the limit, or the link and the attribute."""
+    if "<!DOCTYPE" in text or "<!ENTITY" in text:
+        raise ModelError("urdf: a document type or entity declaration is not allowed in a URDF")
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as error:
+        raise ModelError(f"urdf: cannot parse the URDF text: {error}") from None
+    links, joints = root.findall("link"), root.findall("joint")
+    if len(links) > MAX_LINKS or len(joints) > MAX_JOINTS:
+        raise ModelError(
+            f"urdf: {len(links)} links and {len(joints)} joints; at most {MAX_LINKS} links and "
+            f"{MAX_JOINTS} joints are accepted"
+        )
+    moving = [j for j in joints if j.get("type", "fixed") != "fixed"]
+    if len(moving) > MAX_DOFS:
+        raise ModelError(f"urdf: {len(moving)} moving joints; at most {MAX_DOFS} are accepted")
+    parent = {}
+    for joint in joints:
+        p, c = joint.find("parent"), joint.find("child")
+        if p is not None and c is not None:
+            parent[c.get("link")] = p.get("link")
+    for link in parent:
+        depth, node = 0, link
+        while node in parent and depth <= MAX_DEPTH:
+            node, depth = parent[node], depth + 1
+        if depth > MAX_DEPTH:
+            raise ModelError(
+                f"urdf: the chain to link {link!r} is deeper than {MAX_DEPTH} joints (or has a "
+                "loop); give a shallower tree"
+            )
+    for link in links:
+        inertial = link.find("inertial")
+        if inertial is None:
+            continue
+        where = f"link {link.get('name')!r}"
+        mass = _number(inertial.find("mass"), "value", f"{where} mass")
+        if mass < 0:
+            raise ModelError(f"urdf: {where}: the mass {mass} is negative: give m ≥ 0")
+        inertia = inertial.find("inertia")
+        if inertia is None:
+            raise ModelError(f"urdf: {where}: the inertial block has no <inertia>: give one")
+        for attribute in _INERTIA:
+            _number(inertia, attribute, f"{where} inertia")
