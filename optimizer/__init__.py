@@ -26,6 +26,7 @@ from .dynamics import (
 )
 from .exceptions import (
     BridgeError,
+    CancelledError,
     DimensionError,
     DynmanipError,
     FrameError,
@@ -60,6 +61,7 @@ __all__ = [
     "VERIFY_TOLERANCE",
     "AccelerationBounds",
     "BridgeError",
+    "CancelledError",
     "Contact",
     "DimensionError",
     "DynmanipError",

@@ -60,3 +60,8 @@ class SingularError(DynmanipError):
 
 class NumericalError(DynmanipError):
     """A computation gave a non-finite number (an overflow): the inputs are out of scale."""
+
+
+class CancelledError(DynmanipError):
+    """The caller's time is up: the work stopped between two of its steps (starts, path steps)
+    when its ``cancel`` event was set."""

@@ -310,34 +310,63 @@ def cmd_sweep(args) -> int:
     return 0
 
 
+def _token(path_text: str) -> str:
+    """The bearer token in ``--token-file``, read once here (the workers get it from this
+    process, so a later change to the file cannot turn authentication off); a file that others
+    may read is refused, as ssh refuses a private key."""
+    path = pathlib.Path(path_text)
+    if not path.is_file():
+        raise DynmanipError(f"--token-file: {path_text!r} is not a file holding a token")
+    if path.stat().st_mode & 0o077:
+        raise DynmanipError(
+            f"--token-file: {path_text!r} can be read by others (mode "
+            f"{path.stat().st_mode & 0o777:o}): chmod 600 it"
+        )
+    token = path.read_text().strip()
+    if not token or any(c.isspace() for c in token):
+        raise DynmanipError(f"--token-file: {path_text!r} holds no token (one word, no spaces)")
+    return token
+
+
 def cmd_serve(args) -> int:
-    """Run the service (uvicorn, ``--workers`` processes); a non-loopback bind needs a token."""
+    """Run the service (uvicorn, ``--workers`` processes); a non-loopback bind needs a token.
+    It says on standard error where it listens."""
     import os
+    import shutil
+    import sys
+    import tempfile
 
     from ..validate import integer
     from .robots import is_loopback
 
     workers = integer(args.workers, "--workers", low=1, high=64)
     port = integer(args.port, "--port", low=1, high=65535)
+    os.environ.pop("DYNMANIP_TOKEN_FILE", None)
     if args.token_file is not None:
-        path = pathlib.Path(args.token_file)
-        if not path.is_file() or not path.read_text().strip():
-            raise DynmanipError(f"--token-file: {args.token_file!r} is not a file holding a token")
-        os.environ["DYNMANIP_TOKEN_FILE"] = str(path.resolve())
+        os.environ["DYNMANIP_TOKEN"] = _token(args.token_file)
     elif not is_loopback(args.host):
         raise DynmanipError(
             f"--host {args.host}: binding beyond loopback needs --token-file (a bearer token)"
         )
     else:
-        os.environ.pop("DYNMANIP_TOKEN_FILE", None)
+        os.environ.pop("DYNMANIP_TOKEN", None)
     import uvicorn
 
-    uvicorn.run(
-        "optimizer.app.service.app:app_from_environment",
-        factory=True,
-        host=args.host,
-        port=port,
-        workers=workers,
-        log_level="warning",
-    )
+    metrics = tempfile.mkdtemp(prefix="dynmanip-metrics-")  # every worker's counters, summed
+    os.environ["PROMETHEUS_MULTIPROC_DIR"] = metrics
+    host = f"[{args.host}]" if ":" in args.host else args.host
+    auth = "a bearer token" if args.token_file is not None else "no token (loopback)"
+    print(f"dynmanip serve: listening on http://{host}:{port} ({workers} worker"
+          f"{'s' if workers > 1 else ''}, {auth}); docs at /docs", file=sys.stderr)  # fmt: skip
+    try:
+        uvicorn.run(
+            "optimizer.app.service.app:app_from_environment",
+            factory=True,
+            host=args.host,
+            port=port,
+            workers=workers,
+            log_level="warning",
+        )
+    finally:
+        shutil.rmtree(metrics, ignore_errors=True)
     return 0

@@ -7,12 +7,13 @@ from __future__ import annotations
 
 import functools
 import os
+import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-from ..exceptions import ProblemError
+from ..exceptions import CancelledError, ProblemError
 from ..validate import MAX_SCREEN, MAX_SEED, MAX_STARTS, integer
 from .cache import CompiledProblem, compiled_problem
 from .local import LOCAL_SOLVERS, Outcome
@@ -40,14 +41,26 @@ def _pool() -> ThreadPoolExecutor:
     return ThreadPoolExecutor(THREADS - 1, thread_name_prefix="dynmanip-start")
 
 
-def _solve_all(name: str, compiled: CompiledProblem, chosen, parameters: Parameters):
+def check_cancel(cancel) -> None:
+    """:class:`~optimizer.exceptions.CancelledError` once the caller's ``cancel`` event is set."""
+    if cancel is not None and cancel.is_set():
+        raise CancelledError("cancelled: the caller's time is up")
+
+
+def _solve_all(name: str, compiled: CompiledProblem, chosen, parameters: Parameters, cancel):
     """The local solver ``name`` from each start, in order; compiled SQP starts are shared out
-    among :data:`THREADS` threads (IPOPT's calls on one problem are serialised anyway)."""
+    among :data:`THREADS` threads (IPOPT's calls on one problem are serialised anyway). Between
+    two starts the work stops when ``cancel`` is set, or when the caller's thread is interrupted
+    (Ctrl-C): no helper thread runs on."""
     solve = LOCAL_SOLVERS[name]
     out: list[Outcome | None] = [None] * len(chosen)
+    halt = threading.Event()
 
     def run(indices) -> None:
         for i in indices:
+            if halt.is_set():
+                return
+            check_cancel(cancel)
             out[i] = solve(compiled, chosen[i], parameters)
 
     if name != "sqp" or THREADS < 2 or len(chosen) < PARALLEL_FROM:
@@ -55,9 +68,13 @@ def _solve_all(name: str, compiled: CompiledProblem, chosen, parameters: Paramet
         return out
     shares = [range(k, len(chosen), THREADS) for k in range(THREADS)]
     pending = [_pool().submit(run, share) for share in shares[1:]]
-    run(shares[0])
-    for job in pending:
-        job.result()
+    try:
+        run(shares[0])
+        for job in pending:
+            job.result()
+    except BaseException:
+        halt.set()  # the helpers stop at their next start
+        raise
     return out
 
 
@@ -92,6 +109,7 @@ def optimize_configuration(
     metrics: bool = True,
     screen: int = 4,
     parameters: Parameters | None = None,
+    cancel=None,
 ) -> Result:
     """Solve ``problem`` from ``starts`` deterministic starts (the reference and ``starts − 1``
     draws seeded by ``seed``; at most :data:`~optimizer.validate.MAX_STARTS`) and return the best
@@ -114,7 +132,10 @@ def optimize_configuration(
     ``screen`` (SQP only): draw ``screen × starts`` samples, project each onto the task and rank
     them by the metric (:mod:`optimizer.optimize.screening`); the SQP starts from the reference
     and the best distinct ones (up to ``starts`` in all). ``screen=1`` starts from the raw
-    draws."""
+    draws.
+
+    ``cancel`` (a :class:`threading.Event`): once set, the work stops before its next start and
+    raises :class:`~optimizer.exceptions.CancelledError`."""
     starts = integer(starts, "starts", low=1, high=MAX_STARTS)
     seed = integer(seed, "seed", low=0, high=MAX_SEED)
     screen = integer(screen, "screen", low=1, high=MAX_SCREEN)
@@ -137,7 +158,7 @@ def optimize_configuration(
     iterations, failures, closest = 0, [], []
     for name in names:
         chosen, origin = _starts(problem, compiled, name, starts, seed, screen, parameters)
-        outcomes = _solve_all(name, compiled, chosen, parameters)
+        outcomes = _solve_all(name, compiled, chosen, parameters, cancel)
         found: list[tuple[LocalOptimum, Outcome]] = []
         failures = []
         for i, outcome in enumerate(outcomes):

@@ -11,7 +11,7 @@ from ..exceptions import DimensionError, ProblemError
 from ..validate import MAX_SEED, MAX_STARTS, MAX_TRACK_STEPS, integer, real_array
 from .cache import CompiledProblem, compiled_problem
 from .ipopt import FEASIBLE
-from .multistart import optimize_configuration
+from .multistart import check_cancel, optimize_configuration
 from .objective import configuration_metrics, objective_value
 from .parameters import Parameters
 from .problem import Problem
@@ -137,6 +137,7 @@ def track(
     allow_switch: bool = False,
     metrics: bool = False,
     method: str = "auto",
+    cancel=None,
 ) -> list[Result]:
     """Redundancy resolution along a path: re-solve for each task target (rows of ``targets``)
     and/or direction (rows of ``directions``), each step started from the previous optimum
@@ -151,7 +152,8 @@ def track(
     ``method``: ``"sqp"`` solves warm steps with the compiled SQP, iterated to convergence
     (step and task residual below 1e-10 within 200 iterations), falling back to IPOPT when it
     does not; ``"ipopt"`` always uses IPOPT; ``"auto"`` (default) is SQP for single-direction
-    objectives, IPOPT otherwise."""
+    objectives, IPOPT otherwise. ``cancel`` (a :class:`threading.Event`): once set, the work stops
+    before its next step or start and raises :class:`~optimizer.exceptions.CancelledError`."""
     if method not in ("auto", "sqp", "ipopt"):
         raise ProblemError(f"method: give 'auto', 'sqp' or 'ipopt', got {method!r}")
     starts = integer(starts, "starts", low=1, high=MAX_STARTS)
@@ -166,8 +168,11 @@ def track(
             rows["targets"][i] if "targets" in rows else None,
             rows["directions"][i] if "directions" in rows else None,
         )
+        check_cancel(cancel)
         if i == 0 or not path[-1].success:  # a failed step is no branch to stay on: restart
-            result = optimize_configuration(problem, starts, seed, parameters=parameters)
+            result = optimize_configuration(
+                problem, starts, seed, parameters=parameters, cancel=cancel
+            )
             result.message = f"step {i}: {result.message}"
             path.append(result)
             continue
@@ -181,7 +186,9 @@ def track(
                 continue
         result = _ipopt_step(problem, compiled, previous, parameters, warm, metrics)
         if allow_switch:
-            cold = optimize_configuration(problem, starts, seed, parameters=parameters)
+            cold = optimize_configuration(
+                problem, starts, seed, parameters=parameters, cancel=cancel
+            )
             if cold.success and (not result.success or cold.value > result.value * (1 + 1e-9)):
                 cold.message = f"step {i}: switched to a better branch ({cold.message})"
                 path.append(cold)

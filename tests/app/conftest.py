@@ -19,11 +19,12 @@ def guarded(tmp_path_factory):
     """One worker, a bearer token."""
     token_file = tmp_path_factory.mktemp("token") / "token"
     token_file.write_text("s3cret-token\n")
+    token_file.chmod(0o600)
     port = free_port()
     process = start("--port", str(port), "--token-file", str(token_file))
     url = f"http://127.0.0.1:{port}"
     wait_healthy(url, process)
-    yield url, "s3cret-token"
+    yield url, "s3cret-token", token_file, process
     stop(process)
 
 

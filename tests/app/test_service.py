@@ -97,7 +97,7 @@ def test_malformed_bodies(server):
 
 
 def test_auth(guarded, tmp_path):
-    url, token = guarded
+    url, token, _, _ = guarded
     assert httpx.get(url + "/v1/health").status_code == 200
     assert httpx.get(url + "/v1/robots").status_code == 401
     wrong = {"Authorization": "Bearer nope"}
@@ -114,7 +114,7 @@ def test_auth(guarded, tmp_path):
 
 def test_solvers_are_shared_by_structure(guarded):
     """Two requests that differ only in the target share one cached problem and its solvers."""
-    url, token = guarded
+    url, token, _, _ = guarded
     headers = {"Authorization": f"Bearer {token}"}
 
     def hits() -> float:

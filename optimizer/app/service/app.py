@@ -5,38 +5,31 @@ Each worker process keeps its own least-recently-used caches (:data:`ROBOT_CACHE
 :data:`PROBLEM_CACHE` documents read as problems) beside the library's compiled-problem cache
 (:mod:`optimizer.optimize.cache`: problems of one structure share their compiled solvers, and each
 request is solved for its own document's target and directions). No request depends on state
-another request left, so replicas scale behind any HTTP load balancer. Each request has a
-wall-time limit (504 and ``status: "timeout"`` past it); more than :data:`MAX_INFLIGHT` solves at
-once answer 503 with ``Retry-After``. With a token configured, every route but ``/v1/health`` needs
-``Authorization: Bearer <token>`` (401 otherwise). No CORS."""
+another request left, so replicas scale behind any HTTP load balancer.
+
+Limits: the body (:mod:`~optimizer.app.service.guard`), a wall time per request (504 and
+``status: "timeout"`` past it; the work itself stops at its next start or step, so its slot is
+freed), :data:`MAX_INFLIGHT` solves and resolver sessions at once per worker (503 with
+``Retry-After`` beyond; ``/v1/health`` says ``busy`` with 503 then). With a token configured,
+every route but ``/v1/health`` needs ``Authorization: Bearer <token>`` (401 otherwise). No
+CORS."""
 
 from __future__ import annotations
 
 import asyncio
-import hmac
 import json
 import os
-import pathlib
 import threading
-import time
 from collections import OrderedDict
 from collections.abc import Callable
 
 import numpy as np
-from fastapi import Depends, FastAPI, HTTPException, Request, WebSocket, WebSocketDisconnect
+from fastapi import FastAPI, HTTPException, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse, PlainTextResponse
-from prometheus_client import CollectorRegistry, Counter, Histogram, generate_latest
-from pydantic import ValidationError
+from prometheus_client import CollectorRegistry, Counter, Gauge, Histogram, generate_latest
 
-from optimizer import (
-    DynmanipError,
-    InputError,
-    ModelError,
-    Problem,
-    Resolver,
-    SingularError,
-)
+from optimizer import DynmanipError, InputError, ModelError, Problem, SingularError
 from optimizer.io.plain import plain
 from optimizer.io.schema import ProblemDoc
 from optimizer.optimize.cache import problem_cache
@@ -44,28 +37,34 @@ from optimizer.optimize.problem import weighting_of
 from problems import load_robot
 
 from ..robots import describe, find_robot, robot_names
+from .guard import Guard
 from .models import (
     Health,
     MetricsOut,
     MetricsRequest,
     OptimizeRequest,
-    ResolveStart,
-    ResolveTick,
     ResultOut,
     RobotOut,
-    TickOut,
     TrackRequest,
 )
+from .session import resolver_session
 
 #: Cache sizes per worker process (least recently used entries are dropped).
 ROBOT_CACHE, PROBLEM_CACHE = 16, 32
-#: Requests larger than this are refused (413).
-MAX_BODY_BYTES = 1024 * 1024
-#: Solves running at once per worker; more answer 503 with Retry-After.
+#: Solves and resolver sessions running at once per worker; more answer 503 with Retry-After.
 MAX_INFLIGHT = 4
 #: Default wall-time limit of a request, in seconds.
 REQUEST_TIMEOUT = 60.0
 VERSION = "1"
+#: The error statuses every route may answer, as the OpenAPI document lists them.
+ERRORS = {
+    400: {"description": "A request the server cannot read"},
+    401: {"description": "The bearer token is missing or wrong"},
+    413: {"description": "The body exceeds 1 MiB"},
+    422: {"description": "A field is missing or wrong; the message names it"},
+    503: {"description": "Every solve slot of this worker is taken (Retry-After)"},
+    504: {"description": "The request ran over its time limit"},
+}
 
 
 class LRU:
@@ -100,19 +99,17 @@ def unprocessable(message: str) -> list[dict]:
     return [{"loc": loc, "msg": message, "type": "value_error"}]
 
 
-class _CompiledCaches:
-    """Prometheus counters of the library's compiled-problem cache (hits and misses)."""
+def _registry() -> tuple[CollectorRegistry, CollectorRegistry | None]:
+    """``(exposed, owned)``: with ``PROMETHEUS_MULTIPROC_DIR`` (set by ``dynmanip serve``) every
+    worker's counters are summed at each scrape; else this process's own registry."""
+    if os.environ.get("PROMETHEUS_MULTIPROC_DIR"):
+        from prometheus_client import multiprocess
 
-    def collect(self):
-        from prometheus_client.core import CounterMetricFamily
-
-        cache = problem_cache()
-        family = CounterMetricFamily(
-            "dynmanip_compiled_cache", "Compiled-problem cache lookups", labels=["cache", "outcome"]
-        )
-        family.add_metric(["problems", "hit"], cache.hits)
-        family.add_metric(["problems", "miss"], cache.misses)
-        yield family
+        exposed = CollectorRegistry()
+        multiprocess.MultiProcessCollector(exposed)
+        return exposed, None
+    owned = CollectorRegistry()
+    return owned, owned
 
 
 def create_app(
@@ -121,20 +118,34 @@ def create_app(
     max_inflight: int = MAX_INFLIGHT,
 ) -> FastAPI:
     """The service's ASGI application."""
-    registry = CollectorRegistry()
-    requests = Counter("dynmanip_requests", "Requests", ["path", "code"], registry=registry)
-    latency = Histogram("dynmanip_latency_seconds", "Latency", ["path"], registry=registry)
-    caches = Counter("dynmanip_cache", "Cache lookups", ["cache", "outcome"], registry=registry)
-    statuses = Counter("dynmanip_solver_status", "Solver statuses", ["status"], registry=registry)
-    registry.register(_CompiledCaches())
+    exposed, owned = _registry()
+    requests = Counter("dynmanip_requests", "Requests", ["path", "code"], registry=owned)
+    latency = Histogram("dynmanip_latency_seconds", "Latency", ["path"], registry=owned)
+    caches = Counter("dynmanip_cache", "Cache lookups", ["cache", "outcome"], registry=owned)
+    statuses = Counter("dynmanip_solver_status", "Solver statuses", ["status"], registry=owned)
+    refused = Counter("dynmanip_refused", "Requests refused at the door", ["code"], registry=owned)
+    sessions = Counter("dynmanip_resolver_sessions", "Resolver sessions opened", registry=owned)
+    compiled = Gauge(
+        "dynmanip_compiled_cache", "Compiled-problem cache lookups (this worker's, summed)",
+        ["cache", "outcome"], registry=owned, multiprocess_mode="livesum",
+    )  # fmt: skip
     robots = LRU(ROBOT_CACHE, caches, "robots")
     documents = LRU(PROBLEM_CACHE, caches, "documents")
-    inflight = {"solves": 0}  # solves running in this worker (touched on the event loop only)
+    inflight = {"solves": 0}  # solves and sessions in this worker (touched on the event loop)
     app = FastAPI(
         title="dynmanip",
         version=VERSION,
         description="Dynamic manipulability (Azad, Babič, Mistry 2019): ellipsoids, metrics, "
         "configuration optimisation and real-time redundancy resolution.",
+        responses=ERRORS,
+    )
+
+    def observe(path: str, code: str, seconds: float) -> None:
+        latency.labels(path=path).observe(seconds)
+        requests.labels(path=path, code=code).inc()
+
+    app.add_middleware(
+        Guard, token=token, observe=observe, refused=lambda code: refused.labels(code=code).inc()
     )
 
     def robot(name: str):
@@ -154,45 +165,10 @@ def create_app(
         key = json.dumps(data, sort_keys=True)
         return documents.get(key, lambda: Problem.from_dict(data, loader))
 
-    async def authorised(request: Request) -> None:  # async: no thread hop per request
-        if token is None:
-            return
-        given = request.headers.get("authorization", "")
-        if not hmac.compare_digest(given.encode(), f"Bearer {token}".encode()):
-            raise HTTPException(401, "give Authorization: Bearer <token>")
-
-    class Observe:
-        """The body-size limit, and latency and counts per route: a plain ASGI layer (Starlette's
-        ``BaseHTTPMiddleware`` costs a task and a stream per request)."""
-
-        def __init__(self, inner) -> None:
-            self.inner = inner
-
-        async def __call__(self, scope, receive, send) -> None:
-            if scope["type"] != "http":
-                await self.inner(scope, receive, send)
-                return
-            length = dict(scope["headers"]).get(b"content-length")
-            if length is not None and (not length.isdigit() or int(length) > MAX_BODY_BYTES):
-                too_large = {"detail": f"the body exceeds {MAX_BODY_BYTES} bytes"}
-                await JSONResponse(too_large, 413)(scope, receive, send)
-                return
-            t0, status = time.perf_counter(), {"code": 500}
-
-            async def sending(message) -> None:
-                if message["type"] == "http.response.start":
-                    status["code"] = message["status"]
-                await send(message)
-
-            try:
-                await self.inner(scope, receive, sending)
-            finally:
-                route = scope.get("route")
-                path = route.path if route is not None else "other"
-                latency.labels(path=path).observe(time.perf_counter() - t0)
-                requests.labels(path=path, code=str(status["code"])).inc()
-
-    app.add_middleware(Observe)
+    def count_compiled() -> None:
+        cache = problem_cache()
+        compiled.labels(cache="problems", outcome="hit").set(cache.hits)
+        compiled.labels(cache="problems", outcome="miss").set(cache.misses)
 
     @app.exception_handler(RequestValidationError)
     async def invalid_request(request: Request, error: RequestValidationError):
@@ -210,47 +186,58 @@ def create_app(
             return JSONResponse({"detail": unprocessable(str(error))}, 422)
         return JSONResponse({"detail": str(error)}, 500)
 
-    async def solve(call: Callable):
-        """Run a blocking solve within the limits: 503 when ``max_inflight`` solves are running
-        (a timed-out solve counts until its thread ends), 504 past the time limit."""
+    def take_slot() -> None:
         if inflight["solves"] >= max_inflight:
             raise HTTPException(503, "the service is busy", headers={"Retry-After": "1"})
         inflight["solves"] += 1
-        task = asyncio.ensure_future(asyncio.to_thread(call))
+
+    def free_slot(*_) -> None:
+        inflight["solves"] -= 1
+
+    async def solve(call: Callable[[threading.Event], object]):
+        """Run a blocking solve within the limits: 503 when ``max_inflight`` are running, 504 past
+        the time limit, at which the solve's ``cancel`` event is set: it stops at its next start
+        or step, and its slot is free once it has."""
+        take_slot()
+        cancel = threading.Event()
+        task = asyncio.ensure_future(asyncio.to_thread(call, cancel))
 
         def finished(done: asyncio.Future) -> None:
-            inflight["solves"] -= 1
+            free_slot()
             if not done.cancelled():
-                done.exception()  # retrieved: a solve that ran over may still fail later
+                done.exception()  # retrieved: a timed-out solve raises CancelledError
 
         task.add_done_callback(finished)
         try:
             return await asyncio.wait_for(asyncio.shield(task), timeout)
         except TimeoutError:
+            cancel.set()
             statuses.labels(status="timeout").inc()
             return JSONResponse(
                 {"status": "timeout", "detail": f"the request ran over {timeout:g} s"}, 504
             )
 
-    @app.get("/v1/health", response_model=Health)
-    def health() -> dict:
+    @app.get("/v1/health", response_model=Health, responses={503: {"model": Health}})
+    def health():
+        if inflight["solves"] >= max_inflight:
+            return JSONResponse({"status": "busy", "version": VERSION}, 503)
         return {"status": "ok", "version": VERSION}
 
-    @app.get("/v1/robots", response_model=list[str], dependencies=[Depends(authorised)])
+    @app.get("/v1/robots", response_model=list[str])
     def list_robots() -> list[str]:
         return robot_names(every=True)
 
-    @app.get("/v1/robots/{name}", response_model=RobotOut, dependencies=[Depends(authorised)])
+    @app.get("/v1/robots/{name}", response_model=RobotOut)
     def describe_robot(name: str) -> dict:
         return describe(name, robot(name))
 
-    @app.post("/v1/metrics", response_model=MetricsOut, dependencies=[Depends(authorised)])
+    @app.post("/v1/metrics", response_model=MetricsOut)
     async def metrics(body: MetricsRequest):
         from optimizer.dynamics.report import metrics_report
 
         weighting = weighting_of(body.weighting)
 
-        def run():
+        def run(cancel):
             r = robot(body.robot)
             point = r.point(body.point.frame, body.point.axes)
             report = metrics_report(r, point, body.q, body.v, weighting, body.direction,
@@ -259,81 +246,54 @@ def create_app(
 
         return await solve(run)
 
-    @app.post("/v1/optimize", response_model=ResultOut, dependencies=[Depends(authorised)])
+    @app.post("/v1/optimize", response_model=ResultOut)
     async def optimize(body: OptimizeRequest):
         from optimizer import optimize_configuration
 
-        def run():
+        def run(cancel):
             p = problem(body.problem)  # in the worker thread: building takes a while
             directions = None if body.directions is None else np.array(body.directions).T
             out = optimize_configuration(
-                p, body.starts, body.seed, body.target, directions, screen=body.screen
-            )
+                p, body.starts, body.seed, body.target, directions, screen=body.screen,
+                cancel=cancel,
+            )  # fmt: skip
             statuses.labels(status=out.status.split(":")[0]).inc()
+            count_compiled()
             return out.to_dict()
 
         return await solve(run)
 
-    @app.post("/v1/track", response_model=list[ResultOut], dependencies=[Depends(authorised)])
+    @app.post("/v1/track", response_model=list[ResultOut])
     async def track_path(body: TrackRequest):
         from optimizer import track
 
-        def run():
+        def run(cancel):
             # Each step takes the document's own target or direction where the request has none.
-            path = track(problem(body.problem), body.targets, body.directions, starts=body.starts)
+            p = problem(body.problem)
+            path = track(p, body.targets, body.directions, starts=body.starts, cancel=cancel)
             for r in path:
                 statuses.labels(status=r.status.split(":")[0]).inc()
+            count_compiled()
             return [r.to_dict() for r in path]
 
         return await solve(run)
 
-    @app.get("/metrics", response_class=PlainTextResponse, dependencies=[Depends(authorised)])
+    @app.get("/metrics", response_class=PlainTextResponse)
     def prometheus() -> str:
-        return generate_latest(registry).decode()
+        return generate_latest(exposed).decode()
 
-    @app.websocket("/v1/resolve")
-    async def resolve(socket: WebSocket):
-        """A real-time resolver session: send a :class:`ResolveStart`, then one
-        :class:`ResolveTick` per control tick; each answer is a :class:`TickOut`."""
-        if token is not None and not hmac.compare_digest(
-            socket.headers.get("authorization", "").encode(), f"Bearer {token}".encode()
-        ):
-            await socket.close(code=1008, reason="give Authorization: Bearer <token>")
-            return
-        await socket.accept()
-        try:
-            start = ResolveStart.model_validate(await socket.receive_json())
-
-            def build():
-                p = problem(start.problem)
-                return Resolver(p, velocity_limits=start.velocity_limits, dt=start.dt)
-
-            resolver = await asyncio.to_thread(build)  # its own document's target and direction
-            await socket.send_json({"ready": True, "q": resolver.q.tolist()})
-            while True:
-                tick = ResolveTick.model_validate(await socket.receive_json())
-                out = resolver.step(tick.target, tick.q, tick.direction)
-                answer = TickOut(
-                    q=out.q.tolist(), value=out.value, task_error=out.task_error, status=out.status
-                )
-                await socket.send_json(answer.model_dump())
-        except WebSocketDisconnect:
-            return
-        except (ValidationError, DynmanipError, ValueError) as error:
-            await socket.send_json({"error": str(error)[:2000]})
-            await socket.close(code=1003)
-
+    resolver_session(app, problem, timeout, take_slot, free_slot, sessions)
     return app
 
 
 def app_from_environment() -> FastAPI:
-    """The app ``dynmanip serve`` runs in each worker: the token from ``DYNMANIP_TOKEN_FILE``, the
-    limits from ``DYNMANIP_REQUEST_TIMEOUT`` (s) and ``DYNMANIP_MAX_INFLIGHT``."""
-    path = os.environ.get("DYNMANIP_TOKEN_FILE")
-    token = pathlib.Path(path).read_text().strip() if path else None
+    """The app ``dynmanip serve`` runs in each worker: the token its parent read once
+    (``DYNMANIP_TOKEN``), the limits from ``DYNMANIP_REQUEST_TIMEOUT`` (s) and
+    ``DYNMANIP_MAX_INFLIGHT``."""
+    token = os.environ.get("DYNMANIP_TOKEN") or None
     timeout = float(os.environ.get("DYNMANIP_REQUEST_TIMEOUT", REQUEST_TIMEOUT))
     inflight = int(os.environ.get("DYNMANIP_MAX_INFLIGHT", MAX_INFLIGHT))
-    return create_app(token=token or None, timeout=timeout, max_inflight=inflight)
+    return create_app(token=token, timeout=timeout, max_inflight=inflight)
 
 
 __all__ = ["app_from_environment", "create_app"]

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from pydantic import BaseModel, Field
+from pydantic import BaseModel, Field, model_validator
 
 from optimizer.io.schema import (
     Document,
@@ -34,6 +34,14 @@ class MetricsRequest(Document):
     polytope: bool = False
 
 
+def _rows_of_one_length(rows: list[list[float]] | None, field: str) -> None:
+    """Every row of a matrix given as rows has the same length (else a 422 naming ``field``)."""
+    if rows and len({len(r) for r in rows}) > 1:
+        raise ValueError(
+            f"{field}: give rows of one length, got lengths {sorted({len(r) for r in rows})}"
+        )
+
+
 class OptimizeRequest(Document):
     """A problem document and the multi-start's options; ``target`` and ``directions`` override
     the document's (they are parameters: requests that differ only in them share one solver)."""
@@ -45,6 +53,11 @@ class OptimizeRequest(Document):
     target: Vector | None = None
     directions: Annotated[list[Vector], Field(min_length=1, max_length=32)] | None = None
 
+    @model_validator(mode="after")
+    def _rectangular(self) -> OptimizeRequest:
+        _rows_of_one_length(self.directions, "directions")
+        return self
+
 
 class TrackRequest(Document):
     """Converged tracking along rows of ``targets`` and/or ``directions``."""
@@ -55,6 +68,12 @@ class TrackRequest(Document):
         None
     )
     starts: Starts = 16
+
+    @model_validator(mode="after")
+    def _rectangular(self) -> TrackRequest:
+        _rows_of_one_length(self.targets, "targets")
+        _rows_of_one_length(self.directions, "directions")
+        return self
 
 
 class ResolveStart(Document):
