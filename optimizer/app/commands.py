@@ -65,14 +65,14 @@ def cmd_robots(args) -> int:
 
     from .robots import describe, find_robot, robot_names
 
-    names = [args.name] if args.name else robot_names(args.all)
+    names = [args.name] if args.name is not None else robot_names(args.all)
     out = []
     for name in names:
         entry = {"name": name, "source": "ready" if name in ROBOTS else "example-robot-data"}
         try:
             robot = find_robot(name, "robots NAME")
         except DynmanipError as error:
-            if args.name:
+            if args.name is not None:
                 raise
             out.append({**entry, "usable_limits": False, "error": str(error)})
             continue
@@ -120,7 +120,7 @@ def cmd_metrics(args) -> int:
     from ..dynamics.report import metrics_report
 
     robot, _ = _robot_from_flags(args)
-    point = robot.point(args.point, args.axes or "xyz")
+    point = robot.point(args.point, "xyz" if args.axes is None else args.axes)
     q = args.q if args.q is not None else robot.random_configuration(np.random.default_rng(0))
     report = metrics_report(
         robot, point, q, args.v, _weighting(args), args.direction, args.polytope
@@ -161,7 +161,7 @@ def _problem(args, direction_required: bool = True):
         robot, entry = _robot_from_flags(args)
         document: dict = {
             "robot": entry if isinstance(entry, str) else entry.model_dump(exclude_none=True),
-            "point": {"frame": args.point, "axes": args.axes or "xyz"},
+            "point": {"frame": args.point, "axes": "xyz" if args.axes is None else args.axes},
             "weighting": _weighting_document(args),
             "objective": (
                 {"type": "volume"}
@@ -307,6 +307,11 @@ def cmd_sweep(args) -> int:
         plot_sweep(dataset, png)
         summary["png"] = str(png)
     _print(summary)
+    if summary["points"] and summary["failed"] == summary["points"]:
+        raise DynmanipError(
+            f"sweep: every one of the {summary['points']} points failed (their messages are in "
+            f"the output's error variable, e.g. {str(dataset['error'].values.ravel()[0])!r})"
+        )
     return 0
 
 

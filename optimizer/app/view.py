@@ -204,11 +204,13 @@ def _configurations(problem, path: str | None) -> list[np.ndarray]:
 
 def cmd_view(args) -> int:
     """``dynmanip view``: serve the scene until interrupted, or write it with ``--png``."""
+    from ..validate import integer
     from ..viz.pictures import plot_result
     from .commands import PICTURES, _output_path, _problem
     from .robots import is_loopback
 
     png = _output_path(args.png, "--png", PICTURES)
+    port = integer(args.port, "--port", low=1, high=65535)
     if not is_loopback(args.host):
         raise DynmanipError(
             f"--host: the view has no authentication, so it listens on loopback only (got "
@@ -233,7 +235,7 @@ def cmd_view(args) -> int:
 
     u = problem.objective.directions[0] if problem.objective.directions else None
     frames = frames_of(problem.robot, problem.point, configurations, problem.weighting, u)
-    view = View(problem.robot, frames, visual_model_of(problem.robot), args.host, args.port)
+    view = View(problem.robot, frames, visual_model_of(problem.robot), args.host, port)
     print(
         f"dynmanip view: http://{args.host}:{view.port} (Ctrl-C stops)", file=sys.stderr, flush=True
     )

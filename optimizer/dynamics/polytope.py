@@ -15,7 +15,7 @@ from scipy.optimize import minimize
 from scipy.spatial import ConvexHull, QhullError
 
 from ..exceptions import DimensionError
-from ..validate import MAX_TORQUE, MIN_TORQUE, real_array, vector
+from ..validate import MAX_NORM, MAX_TORQUE, MIN_NORM, MIN_TORQUE, real_array, scalar, vector
 
 
 @dataclass(frozen=True)
@@ -104,13 +104,19 @@ def torque_and_acceleration_region(
 
     The set is convex; each boundary point maximises ``nᵀ Jp τ`` for one of ``directions`` unit
     vectors ``n`` (a small convex program). Returned counter-clockwise, ``directions × 2``."""
-    Jp = np.asarray(Jp, dtype=float)
-    if Jp.shape[0] != 2:
-        raise DimensionError("the torque-and-acceleration region is drawn for 2-D task spaces")
-    tau_max = np.asarray(torque_limits, dtype=float)
-    Jq, Wq = np.asarray(Jq, dtype=float), np.asarray(Wq, dtype=float)
-    b = np.zeros(Jq.shape[0]) if offset is None else np.asarray(offset, dtype=float)
-    c = np.zeros(2) if center is None else np.asarray(center, dtype=float)
+    Jp = real_array(Jp, "Jp", (2, -1), magnitude=None)
+    k = Jp.shape[1]
+    tau_max = vector(torque_limits, "torque_limits", k, magnitude=None)
+    if np.any(tau_max < MIN_TORQUE) or np.any(tau_max > MAX_TORQUE):
+        raise DimensionError(
+            f"torque_limits: give k = {k} values in [{MIN_TORQUE:g}, {MAX_TORQUE:g}]"
+        )
+    Jq = real_array(Jq, "Jq", (-1, k), magnitude=None)
+    n = Jq.shape[0]
+    Wq = real_array(Wq, "Wq", (n, n), magnitude=None)
+    norm = scalar(norm, "norm", low=MIN_NORM, high=MAX_NORM)
+    b = np.zeros(n) if offset is None else vector(offset, "offset", n, magnitude=None)
+    c = np.zeros(2) if center is None else vector(center, "center", 2, magnitude=None)
     H = Jq.T @ Wq @ Jq
     g = Jq.T @ Wq @ b
     r = float(norm) ** 2 - b @ Wq @ b

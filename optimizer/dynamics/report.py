@@ -14,7 +14,7 @@ from ..model.points import PointOfInterest
 from ..model.robot import Robot
 from .polytope import acceleration_polytope
 from .snapshot import numbers
-from .weighting import Weighting
+from .weighting import Weighting, torque_box
 
 __all__ = ["metrics_report"]
 
@@ -53,7 +53,7 @@ def metrics_report(
                 "norm_Minv": n.tau_norm_Minv,
             }
     if polytope:
-        _polytope(out, robot, point, n.Jp, e.center)
+        _polytope(out, robot, point, n.Jp, e.center, torque_box(robot, weighting))
     return out
 
 
@@ -69,12 +69,12 @@ def _ellipsoid_fields(q, e) -> dict:
     }
 
 
-def _polytope(out: dict, robot: Robot, point: PointOfInterest, Jp, center) -> None:
+def _polytope(out: dict, robot: Robot, point: PointOfInterest, Jp, center, limits) -> None:
     if len(point.axes) not in (2, 3):
         raise DimensionError("polytope: give a point with 2 or 3 task axes (e.g. 'xy')")
 
     def zonotope() -> dict:
-        poly = acceleration_polytope(Jp, robot.torque_limits, center)
+        poly = acceleration_polytope(Jp, limits, center)
         return {"vertices": poly.vertices, "normals": poly.normals, "offsets": poly.offsets}
 
     _defined(out, "polytope", zonotope)

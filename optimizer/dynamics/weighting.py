@@ -177,6 +177,15 @@ class AccelerationBounds(Weighting):
         return reduced_manipulability_matrix(x.J, Jqc, self.joint_weight(robot, x))
 
 
+def torque_box(robot: Robot, weighting: Weighting | None) -> np.ndarray:
+    """The torque limits that bound the exact polytope for ``weighting``: a
+    :class:`TorqueBounds`' own limits (a problem may replace a URDF's placeholder efforts with
+    real ones), else the robot's."""
+    if isinstance(weighting, TorqueBounds):
+        return weighting.limits_of(robot)
+    return robot.torque_limits
+
+
 def weighting_key(weighting: Weighting) -> tuple:
     """What identifies ``weighting`` for a compiled function: its type and field values, or, for
     a weighting of the user's own that is not a dataclass, the object itself (by identity)."""

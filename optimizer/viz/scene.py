@@ -17,7 +17,7 @@ import pinocchio as pin
 
 from ..dynamics.polytope import acceleration_polytope
 from ..dynamics.snapshot import numbers
-from ..dynamics.weighting import Weighting
+from ..dynamics.weighting import Weighting, torque_box
 from ..exceptions import DimensionError, DynmanipError
 from ..model.points import AXES, COM, PointOfInterest
 from ..model.robot import Robot
@@ -146,7 +146,7 @@ def build_scene(
     poly_vertices = poly_faces = None
     if len(point.axes) in (2, 3) and len(translational) == len(point.axes):
         try:
-            poly = acceleration_polytope(n.Jp, robot.torque_limits, e.center)
+            poly = acceleration_polytope(n.Jp, torque_box(robot, weighting), e.center)
             drawn = origin + scale * _embed(world_rows, poly.vertices)
             if len(translational) == 2:
                 n = len(drawn)
