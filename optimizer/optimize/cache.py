@@ -6,7 +6,10 @@ engine, the compiled screening, the real-time tick and the IPOPT solvers. Proble
 :meth:`~optimizer.optimize.problem.Problem.structure_key` share one entry; what differs between
 them (the target and the directions) is passed to every solve as
 :class:`~optimizer.optimize.parameters.Parameters`, never read from the entry. The cache keeps the
-:data:`PROBLEM_CACHE` entries used last (``$DYNMANIP_PROBLEM_CACHE``).
+:data:`PROBLEM_CACHE` entries used last (``$DYNMANIP_PROBLEM_CACHE``), and no more than
+:data:`CACHE_MEMORY` MiB of them (``$DYNMANIP_CACHE_MEMORY``): an entry weighs the resident memory
+its builds added (measured around each build: an estimate, since other threads allocate too);
+dropped entries give their memory back to the system.
 
 Safe for concurrent callers: each part is built once under the entry's lock; compiled C
 functions check out a loaded copy of their library per call
@@ -21,7 +24,7 @@ from typing import TypeVar
 
 import numpy as np
 
-from ..caching import LRU, cache_size
+from ..caching import LRU, cache_size, resident_bytes
 from ..exceptions import ProblemError
 from .ipopt import IpoptSolvers
 from .local import SQPEngine
@@ -30,8 +33,10 @@ from .problem import Problem
 
 __all__ = ["PROBLEM_CACHE", "CompiledProblem", "compiled_problem", "problem_cache"]
 
-#: Compiled problems kept per process (least recently used dropped).
+#: Compiled problems kept per process (least recently used dropped), and the memory they may hold
+#: (MiB; a Talos problem with every solver built holds about 2 GiB, a planar RRR's about 4 MiB).
 PROBLEM_CACHE = 32
+CACHE_MEMORY = 4096
 T = TypeVar("T")
 
 
@@ -42,7 +47,9 @@ class CompiledProblem:
     def __init__(self, problem: Problem) -> None:
         self.problem = problem
         self.key = problem.structure_key()
+        before = resident_bytes()
         self.nlp = ConfigurationNLP(problem)
+        self._bytes = max(0, resident_bytes() - before)
         #: Serialises IPOPT calls on this entry.
         self.ipopt_lock = threading.Lock()
         self._lock = threading.Lock()
@@ -52,8 +59,15 @@ class CompiledProblem:
     def _part(self, name: str, build: Callable[[], T]) -> T:
         with self._lock:
             if name not in self._parts:
+                before = resident_bytes()
                 self._parts[name] = build()
+                self._bytes += max(0, resident_bytes() - before)
             return self._parts[name]  # type: ignore[return-value]
+
+    @property
+    def nbytes(self) -> int:
+        """The resident memory this entry's builds added (an estimate)."""
+        return self._bytes
 
     @property
     def sqp(self) -> SQPEngine:
@@ -100,14 +114,20 @@ class CompiledProblem:
             self._checked.add(key)
 
 
-_cache: LRU[CompiledProblem] = LRU(cache_size("DYNMANIP_PROBLEM_CACHE", PROBLEM_CACHE))
+_cache: LRU[CompiledProblem] = LRU(
+    cache_size("DYNMANIP_PROBLEM_CACHE", PROBLEM_CACHE),
+    max_bytes=cache_size("DYNMANIP_CACHE_MEMORY", CACHE_MEMORY) * 2**20,
+    weigh=lambda entry: entry.nbytes,
+)
 
 
 def compiled_problem(problem: Problem) -> CompiledProblem:
     """The :class:`CompiledProblem` of ``problem``'s structure (built on first use)."""
     if not isinstance(problem, Problem):
         raise ProblemError(f"problem: give a Problem, got {type(problem).__name__}")
-    return _cache.get(problem.structure_key(), lambda: CompiledProblem(problem))
+    entry = _cache.get(problem.structure_key(), lambda: CompiledProblem(problem))
+    _cache.trim()  # parts built since the last lookup count now
+    return entry
 
 
 def problem_cache() -> LRU[CompiledProblem]:

@@ -166,3 +166,27 @@ def test_lru_builds_each_value_once_for_concurrent_callers():
     with pytest.raises(ZeroDivisionError):
         cache.get("bad", lambda: 1 / 0)
     assert cache.get("bad", lambda: 7) == 7  # a failed build leaves nothing behind
+
+
+def test_the_cache_is_bounded_in_memory_and_gives_it_back(monkeypatch):
+    """Issue 16: an LRU of 32 problems did not bound memory (a worker grew 197 MiB → 2.5 GiB over
+    260 structures; a Talos problem holds about 2 GiB). With a 48 MiB bound, 100 distinct
+    structures (about 4 MiB each) leave the process at most the bound (plus slack) larger, and
+    the entries kept weigh about the bound."""
+    import optimizer.optimize.cache as cache
+    from optimizer.caching import resident_bytes
+
+    bound = 48 * 2**20
+    monkeypatch.setattr(cache, "_cache", LRU(32, max_bytes=bound, weigh=lambda e: e.nbytes))
+    base = example2("d1")
+    optimize_configuration(base, starts=1, screen=1)  # the compiled libraries, loaded once
+    before = resident_bytes()
+    for i in range(100):
+        result = optimize_configuration(base.start_from([1.0 + 0.01 * i, 0.0, 0.0]), starts=1,
+                                        screen=1)  # fmt: skip
+        assert result.success
+    grown = resident_bytes() - before
+    kept = problem_cache()
+    assert len(kept) < 32  # the memory bound, not the count, decided
+    assert kept.bytes() <= bound + max(e.nbytes for e in kept._items.values())
+    assert grown <= bound + 32 * 2**20, f"{grown / 2**20:.0f} MiB"
