@@ -134,11 +134,24 @@ def test_solvers_are_shared_by_structure(guarded):
 
 
 # -- schemathesis against the live OpenAPI document (bounded, CI-sized) --------------------------
+def _pin_robot(body) -> None:
+    """The robot of a generated body (``robot``, ``problem.robot``) set to ``planar_rrr``."""
+    if not isinstance(body, dict):
+        return
+    if "robot" in body:
+        body["robot"] = "planar_rrr"
+    problem = body.get("problem")
+    if isinstance(problem, dict) and "robot" in problem:
+        problem["robot"] = "planar_rrr"
+
+
 def test_the_api_against_its_openapi_document(server):
     """Every operation, with schemathesis-generated requests (valid and not): no 5xx, every status
-    code and content type is documented, and every response matches its documented schema. (A
-    schema-valid request may still be refused with a 422 naming the field: an unknown frame or
-    robot, a wrong size; so schemathesis' positive-data-acceptance check does not apply.)"""
+    code and content type is documented, and every response matches its documented schema. A
+    hook pins the robot of every generated body to ``planar_rrr``, so the requests get past the
+    robot lookup into the solvers (where a ragged override once gave a 500). (A schema-valid
+    request may still be refused with a 422 naming the field: an unknown frame, a wrong size; so
+    schemathesis' positive-data-acceptance check does not apply.)"""
     import schemathesis
     from hypothesis import HealthCheck, given, settings
     from schemathesis.checks import (
@@ -165,6 +178,7 @@ def test_the_api_against_its_openapi_document(server):
         @given(case=operation.as_strategy())
         @settings(max_examples=examples, deadline=None, suppress_health_check=list(HealthCheck))
         def check(case):
+            _pin_robot(case.body)
             response = case.call(base_url=url, timeout=60)
             case.validate_response(response, checks=checks)
 
