@@ -9,7 +9,7 @@ import pinocchio as pin
 from optimizer import AccelerationBounds, Problem, ProblemError, TorqueBounds
 
 from .paper import EXAMPLE2_DIRECTION, EXAMPLE2_POSITION
-from .robots import _load, panda, planar_rrr, solo12, talos
+from .robots import SOLO12_TORQUE, _load, panda, planar_rrr, solo12, talos
 
 #: A comfortable Panda configuration (the usual "ready" pose).
 PANDA_READY = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
@@ -56,7 +56,10 @@ def solo12_problem(direction=(1.0, 0.0, 0.0)) -> Problem:
     lower, upper = robot.lower.copy(), robot.upper.copy()
     lower[7:], upper[7:] = -np.pi, np.pi
     problem = Problem(
-        robot, robot.point("com", "xyz"), TorqueBounds(limits=(2.7,) * 12), robot_name="solo12"
+        robot,
+        robot.point("com", "xyz"),
+        TorqueBounds(limits=(SOLO12_TORQUE,) * 12),
+        robot_name="solo12",
     )
     problem = problem.start_from(SOLO12_STANDING).limit_joints(lower, upper)
     return problem.hold_contacts().maximize_length(direction).reach(com)

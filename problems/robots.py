@@ -202,11 +202,20 @@ def talos() -> Robot:
     return Robot(model, contacts=contacts, name="talos")
 
 
+#: Solo12's joint torque limit (N m): its URDF's 1000 N m efforts are placeholders. The ODRI
+#: actuator module (Grimminger et al., "An open torque-controlled modular robot architecture for
+#: legged locomotion research", RA-L 2020): motor constant 0.025 N m/A, 9:1 transmission, 12 A
+#: peak current, so about 2.7 N m at the joint.
+SOLO12_TORQUE = 2.7
+
+
 def solo12() -> Robot:
-    """Solo12 quadruped on a free-flyer base, its four feet as 3-D point contacts."""
+    """Solo12 quadruped on a free-flyer base, its four feet as 3-D point contacts, with the real
+    actuators' torque limit :data:`SOLO12_TORQUE` on its 12 joints."""
     model = _load("solo12").model
     feet = ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"]
-    return Robot(model, contacts=[Contact.point(f) for f in feet], name="solo12")
+    contacts = [Contact.point(f) for f in feet]
+    return Robot(model, torque_limits=[SOLO12_TORQUE] * 12, contacts=contacts, name="solo12")
 
 
 #: Ready robots by name.

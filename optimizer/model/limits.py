@@ -3,7 +3,7 @@ bound, their tangent-space form at a configuration, and a configuration kept ins
 
 Only Euclidean joints (``nq == nv``: revolute with limits, prismatic, the translation of a
 floating base) have limits in their coordinates; a limit at or beyond
-:data:`~optimizer.model.robot.UNBOUNDED` in magnitude is no limit."""
+:data:`~optimizer.model.bounds.UNBOUNDED` in magnitude is no limit."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .robot import bounded
+from .bounds import bounded
 
 __all__ = ["TangentLimits", "inside_limits", "tangent_limits"]
 

@@ -19,17 +19,12 @@ from ..validate import (
     unit_norm,
     vector,
 )
+from .bounds import bounded
 from .bridge import SymbolicModel, model_key, symbolic_model
+from .efforts import placeholders
 from .points import COM, Contact, PointOfInterest
 
-#: Limits at or beyond this magnitude mean "unbounded" (pinocchio stores ±max-float for them).
-UNBOUNDED = 1e10
 _FLOATING = {"JointModelFreeFlyer", "JointModelPlanar"}
-
-
-def bounded(limits: np.ndarray) -> np.ndarray:
-    """Which entries of ``limits`` are real bounds (below :data:`UNBOUNDED` in magnitude)."""
-    return np.abs(np.asarray(limits, dtype=float)) < UNBOUNDED
 
 
 class Robot:
@@ -136,13 +131,17 @@ class Robot:
     def _torque_limits(self, limits: Sequence[float] | None) -> np.ndarray:
         if limits is None:
             effort = np.asarray(self.model.effortLimit, dtype=float)
-            tau = effort[np.argmax(self.B, axis=0)]  # the actuated coordinates' efforts
+            columns = np.argmax(self.B, axis=0)  # the actuated coordinates
+            tau = effort[columns]
             bad = ~((tau > 0) & bounded(tau))
+            if not np.any(bad):
+                bad = placeholders(self.model, columns, tau)
             if np.any(bad):
                 raise LimitError(
                     f"torque_limits: the model {self.name!r} gives no usable effort limit for "
                     f"actuated coordinates {np.flatnonzero(bad).tolist()} (got "
-                    f"{tau[bad].tolist()}): give torque_limits= (k = {self.k} positive values)"
+                    f"{tau[bad].tolist()}: missing, unbounded or placeholders, see "
+                    f"optimizer.model.efforts): give torque_limits= (k = {self.k} positive values)"
                 )
         else:
             tau = real_array(limits, "torque_limits", magnitude=None, error=LimitError).ravel()

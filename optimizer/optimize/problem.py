@@ -25,9 +25,10 @@ from ..io.schema import (
     TorqueBoundsDoc,
     parse,
 )
+from ..model.bounds import bounded
 from ..model.limits import inside_limits
 from ..model.points import COM, PointOfInterest
-from ..model.robot import Robot, bounded, check_limits
+from ..model.robot import Robot, check_limits
 from ..validate import MAX_DIRECTIONS, rotation_matrix, unit_vector, vector
 from .parameters import Parameters, parameters_of
 

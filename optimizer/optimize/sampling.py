@@ -7,7 +7,7 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from ..model.robot import bounded
+from ..model.bounds import bounded
 from .problem import Problem
 
 __all__ = ["sampling_box", "starts"]

@@ -21,7 +21,7 @@ import numpy as np
 from ..exceptions import DynmanipError, InputError, SweepError
 from ..io.documents import read_document
 from ..io.schema import GridDoc, SampleDoc, SweepDoc, parse
-from ..model.robot import bounded
+from ..model.bounds import bounded
 from ..validate import MAX_CONFIGURATIONS
 
 __all__ = ["SweepError", "SweepSpec", "assemble", "compute_point", "plot_sweep", "run_sweep"]
