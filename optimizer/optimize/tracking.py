@@ -141,10 +141,12 @@ def track(
 ) -> list[Result]:
     """Redundancy resolution along a path: re-solve for each task target (rows of ``targets``)
     and/or direction (rows of ``directions``), each step started from the previous optimum
-    (primal and dual warm start, so the solver stays on the branch it is on). The first step, and
-    any step after a failed one, is a multi-start solve. ``warm=False`` solves each step cold
-    from the previous configuration. ``allow_switch=True`` also runs a multi-start at every step
-    and jumps to another branch when it is better (the path may then be discontinuous). At most
+    (primal and dual warm start, so the solver stays on the branch it is on). The first step, any
+    step after a failed one, and any step whose warm solve fails, is a multi-start solve: a
+    failed step's status says whether no start met the task (``infeasible``) or none converged.
+    ``warm=False`` solves each step cold from the previous configuration. ``allow_switch=True``
+    also runs a multi-start at every step and jumps to another branch when it is better (the path
+    may then be discontinuous). At most
     :data:`~optimizer.validate.MAX_TRACK_STEPS` steps. The report's metrics (d1, d2, ‖τ‖, ...) of
     the warm steps are computed only with ``metrics=True``; every step is verified either way,
     and each records the parameters it was solved for.
@@ -185,12 +187,17 @@ def track(
                 path.append(lean)
                 continue
         result = _ipopt_step(problem, compiled, previous, parameters, warm, metrics)
-        if allow_switch:
+        if allow_switch or not result.success:  # a failed warm step is re-solved from scratch
             cold = optimize_configuration(
                 problem, starts, seed, parameters=parameters, cancel=cancel
             )
             if cold.success and (not result.success or cold.value > result.value * (1 + 1e-9)):
-                cold.message = f"step {i}: switched to a better branch ({cold.message})"
+                why = "switched to a better branch" if result.success else "the warm step failed"
+                cold.message = f"step {i}: {why} ({result.message}); a multi-start: {cold.message}"
+                path.append(cold)
+                continue
+            if not result.success:  # the multi-start says why: infeasible or not converged
+                cold.message = f"step {i}: the warm step failed; {cold.message}"
                 path.append(cold)
                 continue
         result.message = f"step {i}" + (f": {result.message}" if result.message else "")

@@ -91,3 +91,26 @@ def test_lean_sqp_tracking_equals_ipopt_tracking(make, offset):
             np.testing.assert_allclose(a.q, b.q, atol=1e-6)
     with pytest.raises(ProblemError, match="method"):
         track(problem, targets[:2], method="newton")
+
+
+def test_a_failed_warm_step_is_re_solved_and_its_status_is_true():
+    """Issue 16: tracking (0.5, 1.5) → (5, 5) → (−2.9, 0.1) → (0.5, 1.5) reported the last step
+    ``infeasible``, though step 0 had solved that very target. A warm step that fails is now
+    re-solved by a multi-start; an unreachable step still says ``infeasible``."""
+    problem = example2("d1")
+    targets = [[0.5, 1.5], [5.0, 5.0], [-2.9, 0.1], [0.5, 1.5]]
+    path = track(problem, targets)
+    assert path[0].success and path[1].status == "infeasible"
+    assert path[3].success and path[3].value == pytest.approx(path[0].value, rel=1e-9)
+    recheck(problem, path[3], targets[3])
+
+
+def test_a_target_on_the_workspace_boundary_is_not_called_infeasible():
+    """Example II with the target (0, 3), reachable only with the arm straight up, was reported
+    ``infeasible`` with a smallest residual of 9.3e-18."""
+    problem = example2("d1").reach([0.0, 3.0])
+    one = optimize_configuration(problem, starts=1)  # met the task, did not converge
+    assert one.status == "failed: no start converged" and one.constraint_violation <= 1e-15
+    result = optimize_configuration(problem)  # the optimum: d ≈ 0 at the straight arm
+    assert result.success and result.constraint_violation <= 1e-7
+    assert 0 <= result.value < 1e-6
