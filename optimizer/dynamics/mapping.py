@@ -80,5 +80,7 @@ def torque_mapping(x: Quantities) -> Mapping:
         Jq = joint_acceleration_map(x.Minv, x.B, x.Jc, Jf)
         qdd_vg = joint_acceleration_bias(x.Minv, x.h, x.Jc, fvg)
     Jp = task_acceleration_map(x.J, x.Minv, x.B, x.Jc, Jf)
+    if x.free_com:  # no internal torque accelerates a free body's centre of mass
+        Jp = ca.DM.zeros(*Jp.shape)
     pdd_vg = task_acceleration_bias(x.J, qdd_vg, x.J_bias)
     return Mapping(Jf=Jf, fvg=fvg, Jq=Jq, qdd_vg=qdd_vg, Jp=Jp, pdd_vg=pdd_vg)

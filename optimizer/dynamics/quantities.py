@@ -35,6 +35,9 @@ class Quantities:
     J: Matrix
     J_bias: Matrix
     position: Matrix
+    #: The point is the centre of mass of a floating robot without contacts: by the momentum
+    #: theorem no joint torque accelerates it (``Jp = 0`` exactly, not rounding noise).
+    free_com: bool = False
 
     @property
     def n(self) -> int:
@@ -71,6 +74,12 @@ def contact_kinematics(robot: Robot, q: Matrix, v: Matrix):
     return ca.vertcat(*jacobians), ca.vertcat(*biases)
 
 
+def is_free_com(robot: Robot, point: PointOfInterest) -> bool:
+    """Whether ``point`` is the centre of mass of a floating robot without contacts, which no
+    joint torque can accelerate (the momentum theorem: only external forces move it)."""
+    return point.frame == COM and robot.has_floating_base and not robot.contacts
+
+
 def evaluate(robot: Robot, point: PointOfInterest, q: Matrix, v: Matrix) -> Quantities:
     """All :class:`Quantities` of ``robot`` and ``point`` at ``(q, v)``."""
     s = robot.symbolic
@@ -86,4 +95,5 @@ def evaluate(robot: Robot, point: PointOfInterest, q: Matrix, v: Matrix) -> Quan
         J=J,
         J_bias=J_bias,
         position=position,
+        free_com=is_free_com(robot, point),
     )

@@ -9,6 +9,7 @@ import numpy as np
 
 from ..dynamics.ellipsoid import ellipsoid as numeric_ellipsoid
 from ..dynamics.ellipsoid import ill_conditioned, state
+from ..dynamics.quantities import is_free_com
 from ..dynamics.snapshot import numbers
 from ..exceptions import ModelError, ProblemError, WeightingError
 from .problem import Problem
@@ -51,6 +52,12 @@ def check_objective(
     yields: the ellipsoid is flat (d of eq 33 and the volume need ``A⁻¹``), or for the
     projection has no extent along the direction; e.g. ``xyz`` task axes on a planar robot. A
     contact that holds the point of interest raises :class:`~optimizer.exceptions.ModelError`."""
+    if is_free_com(problem.robot, problem.point):
+        raise ProblemError(
+            f"point: the centre of mass of {problem.robot.name!r}, a floating robot without "
+            "contacts, cannot be accelerated by its joint torques (only external forces move it):"
+            " give the robot contacts, or choose a frame as the point of interest"
+        )
     for i, q in enumerate(starts()):
         try:
             e = numeric_ellipsoid(state(problem.robot, problem.point, q), problem.weighting)

@@ -128,3 +128,26 @@ def test_d_is_continuous_up_to_an_exact_singularity():
     straight = dynamic_manipulability(robot, tip, [0.0, 0.0, 0.0])
     assert straight.singular and straight.length([1.0, 0.0]) == 0.0
     assert straight.length([0.0, 1.0]) == pytest.approx(4.948, abs=1e-3)
+
+
+def test_a_free_bodys_centre_of_mass_has_a_flat_ellipsoid():
+    """Issue 16: the CoM of a floating robot without contacts gave radii around 1e-12 and
+    ``singular: false`` (rounding noise of Jp = J M⁻¹ B, which is exactly 0 by the momentum
+    theorem), minimum torques of 1.6e14, and a 69 s optimisation blaming a target never given."""
+    from optimizer import Problem, ProblemError, SingularError, optimize_configuration
+    from problems import load_robot
+
+    robot = load_robot("a1")
+    assert robot.has_floating_base and not robot.contacts
+    com = robot.point("com", "xyz")
+    q = robot.random_configuration(np.random.default_rng(0))
+    e = dynamic_manipulability(robot, com, q)
+    assert e.singular and np.all(e.radii == 0.0) and e.volume == 0.0
+    assert e.length([0.0, 0.0, 1.0]) == 0.0
+    with pytest.raises(SingularError):
+        minimum_torques(state(robot, com, q), [0.0, 0.0, 1.0], TorqueBounds())
+    problem = Problem(robot, com).maximize_length([0.0, 0.0, 1.0])
+    with pytest.raises(ProblemError, match="floating robot without contacts"):
+        optimize_configuration(problem, starts=2)
+    foot = dynamic_manipulability(robot, robot.point(robot.frames[-1], "xyz"), q)
+    assert not foot.singular  # a frame of the same free body can be accelerated
