@@ -11,7 +11,7 @@ from dataclasses import dataclass, fields, is_dataclass
 import casadi as ca
 import numpy as np
 
-from ..exceptions import DimensionError, WeightingError
+from ..exceptions import DimensionError, SingularError, WeightingError
 from ..model.points import PointOfInterest
 from ..model.robot import Robot
 from ..validate import MAX_NORM, MAX_TORQUE, MIN_NORM, MIN_TORQUE, real_array, scalar
@@ -201,7 +201,18 @@ def weighting_key(weighting: Weighting) -> tuple:
 def full_rank_factorization(Jq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Appendix II, eq 24: ``Jq = Jqc Jqr`` with ``Jqc = U1 Σ1`` (n×r, full column rank) and
     ``Jqr = V1ᵀ`` (r×k, full row rank) from the SVD, ``r`` the numerical rank of ``Jq``."""
-    U, sigma, Vt = np.linalg.svd(np.asarray(Jq, dtype=float), full_matrices=False)
+    Jq = np.asarray(Jq, dtype=float)
+    if not np.all(np.isfinite(Jq)):
+        raise SingularError(
+            "Jq: the joint-acceleration map is not finite at this configuration (the held "
+            "contacts are rank deficient here?): choose another configuration or reference"
+        )
+    try:
+        U, sigma, Vt = np.linalg.svd(Jq, full_matrices=False)
+    except np.linalg.LinAlgError as error:
+        raise SingularError(
+            f"Jq: its SVD did not converge ({error}) at this configuration"
+        ) from None
     r = int(np.sum(sigma > RANK_TOLERANCE * sigma[0])) if sigma.size else 0
     return U[:, :r] * sigma[:r], Vt[:r]
 

@@ -67,3 +67,17 @@ def test_gauss_inequality(name, point, axes, seed, data):
         lhs = (qdd - qdd_u) @ M @ (qdd - qdd_u)
         rhs = tau @ Jq.T @ M @ Jq @ tau
         assert lhs >= rhs - 1e-9 * max(1.0, lhs)
+
+
+def test_a_joint_acceleration_map_that_is_not_finite_is_a_typed_error():
+    """Issue 16: ``numpy.linalg.LinAlgError: SVD did not converge`` reached the caller of an
+    ``AccelerationBounds`` problem whose held contacts were rank deficient at the reference (the
+    map Jq had NaN entries)."""
+    from optimizer import SingularError
+    from optimizer.dynamics.weighting import full_rank_factorization
+
+    with pytest.raises(SingularError, match="Jq"):
+        full_rank_factorization(np.array([[np.nan, 1.0], [0.0, 1.0]]))
+    Jqc, Jqr = full_rank_factorization(np.array([[1.0, 2.0], [2.0, 4.0]]))  # rank 1
+    np.testing.assert_allclose(Jqc @ Jqr, [[1.0, 2.0], [2.0, 4.0]], atol=1e-12)
+    assert Jqr.shape == (1, 2)
