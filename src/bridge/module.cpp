@@ -55,8 +55,10 @@ void build(
 
 NB_MODULE(_bridge, m) {
   m.doc() = "Pinocchio algorithms on casadi::SX, saved as casadi Functions.";
+  // The build takes seconds to minutes and touches no Python object: other threads (a server's
+  // event loop, its other clients) run while it does.
   m.def("build", &dynmanip::build, nb::arg("serialized_model"), nb::arg("core"), nb::arg("frames"),
-        nb::arg("directory"),
+        nb::arg("directory"), nb::call_guard<nb::gil_scoped_release>(),
         "Build the symbolic functions of a serialized pinocchio model into a folder.");
   m.attr("casadi_version") = CASADI_VERSION_STRING;
   m.attr("pinocchio_version") = PINOCCHIO_VERSION;
