@@ -124,6 +124,7 @@ def test_resolvers_of_one_structure_from_four_threads():
     assert len(errors) == 4 and max(errors.values()) < 1e-8, errors
 
 
+@pytest.mark.slow  # 100 structures compiled: a load test
 def test_the_cache_stays_within_its_bound(monkeypatch):
     """100 distinct structures solved: the cache never holds more than its bound, and the
     problems solved last are the ones kept."""
@@ -168,6 +169,7 @@ def test_lru_builds_each_value_once_for_concurrent_callers():
     assert cache.get("bad", lambda: 7) == 7  # a failed build leaves nothing behind
 
 
+@pytest.mark.slow  # 100 structures compiled: a load test
 def test_the_cache_is_bounded_in_memory_and_gives_it_back(monkeypatch):
     """Issue 16: an LRU of 32 problems did not bound memory (a worker grew 197 MiB → 2.5 GiB over
     260 structures; a Talos problem holds about 2 GiB). With a 48 MiB bound, 100 distinct
