@@ -25,6 +25,15 @@ def d_along(problem, q, u):
     return ellipsoid(state(problem.robot, problem.point, q), problem.weighting).length(u)
 
 
+def in_threads(work, count: int = 4) -> None:
+    """``work(k)`` for k = 0 … count − 1, each in its own thread, all at once."""
+    threads = [threading.Thread(target=work, args=(k,)) for k in range(count)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+
+
 def test_problems_of_one_structure_share_one_compiled_problem():
     first, second = example2("d1"), example2("d1").reach([0.6, 1.4])
     assert compiled_problem(first) is compiled_problem(second)
@@ -70,11 +79,7 @@ def test_interleaved_problems_of_one_structure_from_four_threads():
             elif r.value != pytest.approx(expected[id(p)], rel=1e-9):
                 failures.append(f"{k}/{i}: {r.value} differs from the serial {expected[id(p)]}")
 
-    threads = [threading.Thread(target=solve, args=(k,)) for k in range(4)]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
+    in_threads(solve)
     assert not failures, failures[:5]
 
 
@@ -95,11 +100,7 @@ def test_four_structures_of_one_robot_from_four_threads_equal_the_serial_answers
             if r.value != serial[j].value or not np.array_equal(r.q, serial[j].q):
                 failures.append(f"thread {k}, solve {i}: {r.value} != {serial[j].value}")
 
-    threads = [threading.Thread(target=solve, args=(k,)) for k in range(4)]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
+    in_threads(solve)
     assert not failures, failures[:5]
 
 
@@ -116,11 +117,7 @@ def test_resolvers_of_one_structure_from_four_threads():
             tick = resolver.step()
         errors[k] = float(np.abs(tip(problem, tick.q) - targets[k]).max())
 
-    threads = [threading.Thread(target=loop, args=(k,)) for k in range(4)]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
+    in_threads(loop)
     assert len(errors) == 4 and max(errors.values()) < 1e-8, errors
 
 
