@@ -58,6 +58,20 @@ class Solved:
         return bool(self.stats.get("success", False)) and self.violation <= FEASIBLE
 
 
+#: How IPOPT through CasADi reports a solve that Ctrl-C stopped: CasADi takes the interrupt as an
+#: exception of its own and returns, which would let the work run on. The NLPs here are pure
+#: SX (no Python callbacks), so nothing else throws inside a solve.
+_STOPPED = ("NonIpopt_Exception_Thrown", "User_Requested_Stop")
+
+
+def _interrupted(solver) -> dict:
+    """The solver's stats, or :class:`KeyboardInterrupt` when Ctrl-C stopped it."""
+    stats = solver.stats()
+    if stats.get("return_status") in _STOPPED:
+        raise KeyboardInterrupt
+    return stats
+
+
 class IpoptSolvers:
     """The IPOPT solvers of one NLP (CasADi's ``nlpsol``; calls are serialised by the
     compiled-problem cache)."""
@@ -108,6 +122,7 @@ class IpoptSolvers:
             lbg=lbg[:rows],
             ubg=ubg[:rows],
         )
+        _interrupted(self.projector)
         x = sol["x"].full().ravel()
         violation = nlp.violation(sol["g"].full().ravel())
         q = nlp.configuration(q_start, x).full().ravel()
@@ -141,7 +156,7 @@ class IpoptSolvers:
         if nlp.n_t:
             x0[-1] = epigraph
         sol = solver(**args)
-        stats = solver.stats()
+        stats = _interrupted(solver)
         x = sol["x"].full().ravel()
         q = nlp.configuration(q_ref, x[: nlp.nv]).full().ravel()
         violation = nlp.violation(sol["g"].full().ravel())
