@@ -13,6 +13,7 @@ import casadi as ca
 import numpy as np
 
 from .nlp import ConfigurationNLP
+from .objective import objective_value
 from .parameters import Parameters
 
 __all__ = ["IPOPT_OPTIONS", "IpoptSolvers", "Projection", "Solved"]
@@ -128,15 +129,10 @@ class IpoptSolvers:
         q = nlp.configuration(q_start, x).full().ravel()
         return Projection(q, violation <= FEASIBLE, violation)
 
-    def solve(
-        self,
-        q_ref: np.ndarray,
-        parameters: Parameters,
-        epigraph: float = 0.0,
-        warm: tuple | None = None,
-    ) -> Solved:
-        """IPOPT from ``q_ref`` (the tangent origin). ``epigraph``: the start of the max-min's
-        variable ``t``; ``warm``: the ``dual`` of a previous :class:`Solved` to start from."""
+    def solve(self, q_ref: np.ndarray, parameters: Parameters, warm: tuple | None = None) -> Solved:
+        """IPOPT from ``q_ref`` (the tangent origin); ``warm``: the ``dual`` of a previous
+        :class:`Solved` to start from. A cold max-min starts its variable ``t`` at
+        ``max −log d_i = −log(min d)`` at ``q_ref``."""
         nlp = self.nlp
         lbx, ubx = nlp.bounds(q_ref)
         lbg, ubg = nlp.constraint_bounds()
@@ -153,6 +149,9 @@ class IpoptSolvers:
         if warm is not None:
             args["lam_x0"], args["lam_g0"], epigraph = warm
             solver = self.warm
+        elif nlp.n_t:
+            value = objective_value(nlp.problem, q_ref, parameters.columns)
+            epigraph = -np.log(max(value, 1e-300))
         if nlp.n_t:
             x0[-1] = epigraph
         sol = solver(**args)

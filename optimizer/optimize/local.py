@@ -119,18 +119,12 @@ def _sqp(compiled: CompiledProblem, q0: np.ndarray, parameters: Parameters) -> O
 
 
 def _ipopt(compiled: CompiledProblem, q0: np.ndarray, parameters: Parameters) -> Outcome:
-    from .objective import objective_value
-
     with compiled.ipopt_lock:
         projection = compiled.ipopt.project(q0, parameters.target)
     if not projection.feasible:
         return Outcome(projection.q, None, 0, NO_PROJECTION, "failed", projection.violation)
-    epigraph = 0.0
-    if compiled.nlp.n_t:  # t = max −log d_i = −log(min d) at the start
-        value = objective_value(compiled.problem, projection.q, parameters.columns)
-        epigraph = -np.log(max(value, 1e-300))
     with compiled.ipopt_lock:
-        solved = compiled.ipopt.solve(projection.q, parameters, epigraph)
+        solved = compiled.ipopt.solve(projection.q, parameters)
     iterations = int(solved.stats.get("iter_count", 0))
     status = plain_status(solved.stats)
     if not solved.converged:

@@ -65,11 +65,8 @@ def _ipopt_step(
     with compiled.ipopt_lock:
         q_ref = previous.q if warm else ipopt.project(previous.q, parameters.target).q
     dual = previous._dual if warm else None
-    epigraph = 0.0
-    if dual is None and compiled.nlp.n_t:  # t = max −log d_i = −log(min d) at the start
-        epigraph = -np.log(max(objective_value(problem, q_ref, parameters.columns), 1e-300))
     with compiled.ipopt_lock:
-        solved = ipopt.solve(q_ref, parameters, epigraph, dual)
+        solved = ipopt.solve(q_ref, parameters, dual)
     iterations = int(solved.stats.get("iter_count", 0))
     said = plain_status(solved.stats)
     if not solved.converged:
