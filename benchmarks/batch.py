@@ -1,7 +1,9 @@
-"""Batch d(q, u) on the 7-dof Panda: dynmanip's compiled batch metric against a numeric
-pinocchio + numpy loop and against pycapacity's acceleration_ellipsoid (same configurations, same
-numbers), on one thread and on every core. Prints configurations per second and the ratios, all
-measured in this run (the loops are single-threaded Python, as a user would write them).
+"""Batch d(q, u) on the 7-dof Panda.
+
+Dynmanip's compiled batch metric against a numeric pinocchio + numpy loop and against pycapacity's
+acceleration_ellipsoid (same configurations, same numbers), on one thread and on every core. Prints
+configurations per second and the ratios, all measured in this run (the loops are single-threaded
+Python, as a user would write them).
 
     python benchmarks/batch.py [--n 200000]
 """

@@ -130,8 +130,10 @@ def panda_rows(seeds: int) -> None:
 
 
 def legged_rows() -> None:
-    """Solo12 and Talos (CoM, feet held): the first call (NLP build and C compilation, cached on
-    disk afterwards) and the solves after it."""
+    """Solo12 and Talos (CoM, feet held).
+
+    The first call (NLP build and C compilation, cached on disk afterwards) and the solves after it.
+    """
     for name, make in (("Solo12", solo12_problem), ("Talos", talos_problem)):
         t0 = time.perf_counter()
         problem = make()

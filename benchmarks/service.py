@@ -1,5 +1,7 @@
-"""The service under bounded loopback load, against in-process calls and one CLI process per call,
-all measured in the same run:
+"""The service under bounded loopback load, against in-process calls and CLI processes.
+
+The service under bounded loopback load, against in-process calls and one CLI process per call, all
+measured in the same run:.
 
 - warm request latency (p50, p99) of ``/v1/metrics`` (planar RRR) and of an Example II
   single-start ``/v1/optimize``, against the same library call in this process, and against

@@ -1,6 +1,8 @@
-"""Sweep throughput: the same design-space sweep (planar RRR link lengths, d, s and volume over
-configurations) on the local process pool and on a Dask LocalCluster with as many workers.
-Prints points per second and their ratio, measured in this run.
+"""Sweep throughput.
+
+The same design-space sweep (planar RRR link lengths, d, s and volume over configurations) on the
+local process pool and on a Dask LocalCluster with as many workers. Prints points per second and
+their ratio, measured in this run.
 
     python benchmarks/sweep.py [--workers 2]
 """

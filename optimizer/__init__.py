@@ -4,7 +4,8 @@ The package is laid out by role, each layer importing only those below it (``lin
 checks this): :mod:`~optimizer.app` (CLI, view, service) above :mod:`~optimizer.sweep`,
 :mod:`~optimizer.viz` and :mod:`~optimizer.realtime`, above :mod:`~optimizer.optimize`, above
 :mod:`~optimizer.dynamics`, above :mod:`~optimizer.model`, above :mod:`~optimizer.io`. The names
-below are the public API."""
+below are the public API.
+"""
 
 from .dynamics import (
     AccelerationBounds,

@@ -1,11 +1,14 @@
-"""The library's own caches: small, thread-safe, least-recently-used, bounded in count and, where
-a value says what it weighs, in memory.
+"""The library's own caches.
+
+Small, thread-safe, least-recently-used, bounded in count and, where a value says what it weighs, in
+memory.
 
 Every cache of compiled or symbolic work the library keeps (symbolic models, one-call report
 functions, compiled problems) is one of these, owned by the module that fills it, never by a
 user's object. Each value is built once: concurrent callers asking for a missing key wait for
 the one build instead of starting their own. Dropped values give their memory back to the
-system (glibc's ``malloc_trim``)."""
+system (glibc's ``malloc_trim``).
+"""
 
 from __future__ import annotations
 
@@ -26,8 +29,7 @@ V = TypeVar("V")
 
 
 def cache_size(variable: str, default: int) -> int:
-    """The size set by the environment variable ``variable`` (a whole number ≥ 1), else
-    ``default``."""
+    """The size in the environment variable ``variable`` (a whole number ≥ 1), else ``default``."""
     text = os.environ.get(variable)
     if text is None:
         return default
@@ -66,7 +68,8 @@ class LRU(Generic[V]):
     waiting for it. With ``max_bytes``, ``weigh(value)`` says what a value holds in memory and
     the least recently used values are dropped while the total is over ``max_bytes`` (the value
     used last is always kept); values may grow after they are stored (call :meth:`trim`).
-    ``on_evict(value)``, when given, is called for each value dropped."""
+    ``on_evict(value)``, when given, is called for each value dropped.
+    """
 
     def __init__(
         self,
@@ -83,6 +86,10 @@ class LRU(Generic[V]):
         self.hits = self.misses = 0
 
     def get(self, key: Hashable, build: Callable[[], V]) -> V:
+        """The value of ``key``, built by ``build()`` once when missing.
+
+        Concurrent callers of a missing key wait for the one build.
+        """
         with self._lock:
             if key in self._items:
                 self._items.move_to_end(key)
@@ -144,6 +151,7 @@ class LRU(Generic[V]):
             return len(self._items)
 
     def clear(self) -> None:
+        """Drop every value and give its memory back."""
         with self._lock:
             dropped = list(self._items.values())
             self._items.clear()

@@ -1,7 +1,8 @@
 """Exceptions of dynmanip: every error the library raises derives from :class:`DynmanipError`.
 
 Errors about what the caller gave (a value, a file, a document) also derive from ``ValueError``,
-and their messages name the field and say what to give instead."""
+and their messages name the field and say what to give instead.
+"""
 
 
 class DynmanipError(Exception):
@@ -43,7 +44,8 @@ class ProblemError(InputError):
 class SchemaError(ProblemError):
     """A document (problem file, sweep spec, request) that does not match its schema.
 
-    ``errors`` lists ``(field, message)`` pairs, the field as a dotted path."""
+    ``errors`` lists ``(field, message)`` pairs, the field as a dotted path.
+    """
 
     def __init__(self, message: str, errors: list[tuple[str, str]] | None = None) -> None:
         super().__init__(message)
@@ -63,5 +65,8 @@ class NumericalError(DynmanipError):
 
 
 class CancelledError(DynmanipError):
-    """The caller's time is up: the work stopped between two of its steps (starts, path steps)
-    when its ``cancel`` event was set."""
+    """The caller's time is up.
+
+    The work stopped between two of its steps (starts, path steps) when its ``cancel`` event was
+    set.
+    """

@@ -2,7 +2,8 @@
 
 Every check raises a typed :class:`~optimizer.exceptions.InputError` whose message starts with the
 field's name and says what to give instead. The documents (problem files, sweep specs, requests)
-are checked by :mod:`optimizer.schema` and then pass through these same functions."""
+are checked by :mod:`optimizer.schema` and then pass through these same functions.
+"""
 
 from __future__ import annotations
 
@@ -52,12 +53,15 @@ def real_array(
     error: type[InputError] = DimensionError,
     copy: bool = True,
 ) -> np.ndarray:
-    """``value`` as a float array of ``shape`` (``-1`` entries match any size; a list of shapes
-    accepts any of them), or ``error``.
+    """``value`` as a float array of ``shape``, or ``error``.
+
+    ``value`` as a float array of ``shape`` (``-1`` entries match any size; a list of shapes accepts
+    any of them), or ``error``.
 
     Rejected: ``None``, strings, booleans, complex or non-numeric entries, ragged nesting, the
     wrong shape, NaN or infinity (when ``finite``) and entries beyond ``magnitude``. The result is
-    a new array unless ``copy`` is false (then a float64 input is returned as it is)."""
+    a new array unless ``copy`` is false (then a float64 input is returned as it is).
+    """
     shapes = [shape] if shape is None or isinstance(shape, tuple) else list(shape)
     want = " or ".join(_shape_words(s) for s in shapes)
     if value is None or isinstance(value, str | bytes | dict):
@@ -120,7 +124,9 @@ def _shape_words(shape: tuple[int, ...] | None) -> str:
 
 def vector(value, field: str, size: int | None = None, **options) -> np.ndarray:
     """A 1-D float vector of ``size`` entries (any size when ``None``); see :func:`real_array`.
-    A scalar is not a vector: give ``[x]``."""
+
+    A scalar is not a vector: give ``[x]``.
+    """
     return real_array(value, field, (-1 if size is None else size,), **options)
 
 
@@ -187,8 +193,10 @@ def unit_norm(values: Sequence[float], field: str, what: str) -> None:
 
 
 def check_finite(values: dict, what: str) -> None:
-    """Every array in ``values`` is finite, or :class:`NumericalError` naming the first that
-    is not (an overflow: the inputs are out of scale)."""
+    """Every array in ``values`` is finite, or :class:`NumericalError`.
+
+    Naming the first that is not (an overflow: the inputs are out of scale).
+    """
     from .exceptions import NumericalError
 
     for name, x in values.items():

@@ -37,6 +37,8 @@ __all__ = [
 
 
 def load_robot(entry: str | RobotDoc) -> Robot:
-    """The robot a document's ``robot`` entry names or describes, with the ready robots of
-    :data:`ROBOTS` (see :func:`optimizer.model.loader.load_robot`)."""
+    """The robot a document's ``robot`` entry names or describes.
+
+    With the ready robots of :data:`ROBOTS` (see :func:`optimizer.model.loader.load_robot`).
+    """
     return _load_robot(entry, ROBOTS)

@@ -1,12 +1,14 @@
-"""Example I recovered: the six planar-RRR configurations of Fig 5 and Tables 1–2, fitted to the
-paper's published numbers.
+"""Example I recovered.
+
+The six planar-RRR configurations of Fig 5 and Tables 1–2, fitted to the paper's published numbers.
 
 The paper gives no joint angles, but each row of Tables 1–2 fixes 12 numbers at its configuration:
 ‖τ‖, d1 (Table 1) and ‖τ‖_M⁻¹, d2 (Table 2) along 0°, 45° and 90°. :func:`fit` finds the three
 angles that reproduce them best: a least-squares fit of the 12 relative residuals, on CasADi
 expressions of the bridge's symbolic A(q) (eq 17 with eq 18 for d1, ``Wτ = I`` for ‖τ‖, eq 27 with
 ``Wq = M`` for d2 and ‖τ‖_M⁻¹), solved by IPOPT from a grid of starts. The recovered angles are kept
-in :data:`RECOVERED` with their residuals; :func:`fit` recomputes them (a test does)."""
+in :data:`RECOVERED` with their residuals; :func:`fit` recomputes them (a test does).
+"""
 
 from __future__ import annotations
 
@@ -80,9 +82,12 @@ def model() -> ca.Function:
 
 
 def fit(plot: int, grid: int = 8) -> list[tuple[np.ndarray, float]]:
-    """The local minima of the fit for a plot, best first: ``(q, rms relative residual)``,
-    distinct to 1e-4 rad (q2, q3 wrapped to (−π, π]; q1 to [0, π): turning the arm by π turns the
-    ellipses by π, which leaves every length and torque norm as it is)."""
+    """The local minima of the fit for a plot, best first.
+
+    ``(q, rms relative residual)``, distinct to 1e-4 rad (q2, q3 wrapped to (−π, π]; q1 to [0, π):
+    turning the arm by π turns the ellipses by π, which leaves every length and torque norm as it
+    is).
+    """
     f = model()
     q = ca.SX.sym("q", 3)
     target = published(plot)

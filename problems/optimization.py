@@ -1,5 +1,8 @@
-"""Ready optimisation problems: Example II of the paper (§5.2, both metrics), a Panda problem and
-two floating-base problems (Solo12 and Talos: the CoM with the feet held)."""
+"""Ready optimisation problems.
+
+Example II of the paper (§5.2, both metrics), a Panda problem and two floating-base problems (Solo12
+and Talos: the CoM with the feet held).
+"""
 
 from __future__ import annotations
 
@@ -18,9 +21,12 @@ SOLO12_STANDING = np.concatenate([[0, 0, 0.24, 0, 0, 0, 1], np.tile([0.0, 0.8, -
 
 
 def example2(metric: str = "d1") -> Problem:
-    """Example II (eq 36): the planar RRR's tip held at (0.5, 1.5), maximise the ellipse's length
-    along 60° — ``"d1"`` with bounded torques (eq 18), ``"d2"`` with bounded joint
-    accelerations, Wq = M (eq 30). Joint limits q1 ∈ [0, π], q2, q3 ∈ [−π/2, π/2]."""
+    """Example II (eq 36).
+
+    The planar RRR's tip held at (0.5, 1.5), maximise the ellipse's length along 60° — ``"d1"`` with
+    bounded torques (eq 18), ``"d2"`` with bounded joint accelerations, Wq = M (eq 30). Joint limits
+    q1 ∈ [0, π], q2, q3 ∈ [−π/2, π/2].
+    """
     weightings = {"d1": TorqueBounds(), "d2": AccelerationBounds()}
     if metric not in weightings:
         raise ProblemError(f"metric must be 'd1' or 'd2', got {metric!r}")
@@ -34,8 +40,11 @@ def example2(metric: str = "d1") -> Problem:
 
 
 def panda_problem(direction=(0.0, 0.0, 1.0)) -> Problem:
-    """Panda: maximise the hand's acceleration ability along ``direction`` (bounded torques from
-    the URDF's effort limits) with the hand held where it is in :data:`PANDA_READY`."""
+    """Panda: maximise the hand's acceleration ability along ``direction``.
+
+    (bounded torques from the URDF's effort limits) with the hand held where it is in
+    :data:`PANDA_READY`.
+    """
     robot = panda()
     data = robot.model.createData()
     pin.framesForwardKinematics(robot.model, data, PANDA_READY)
@@ -45,10 +54,13 @@ def panda_problem(direction=(0.0, 0.0, 1.0)) -> Problem:
 
 
 def solo12_problem(direction=(1.0, 0.0, 0.0)) -> Problem:
-    """Solo12 on its four feet: maximise the CoM's acceleration ability along ``direction`` with
-    the feet held where they stand in :data:`SOLO12_STANDING` and the CoM kept where it is. The
-    URDF's limits are placeholders (±10 rad, 1000 N m): the problem uses the robot's knee/hip
-    range ±π and 2.7 N m, roughly the real actuators' peak torque."""
+    """Solo12 on its four feet.
+
+    Maximise the CoM's acceleration ability along ``direction`` with the feet held where they stand
+    in :data:`SOLO12_STANDING` and the CoM kept where it is. The URDF's limits are placeholders (±10
+    rad, 1000 N m): the problem uses the robot's knee/hip range ±π and 2.7 N m, roughly the real
+    actuators' peak torque.
+    """
     robot = solo12()
     data = robot.model.createData()
     pin.centerOfMass(robot.model, data, SOLO12_STANDING)
@@ -66,9 +78,11 @@ def solo12_problem(direction=(1.0, 0.0, 0.0)) -> Problem:
 
 
 def talos_problem(direction=(1.0, 0.0, 0.0)) -> Problem:
-    """Talos standing on both soles (example-robot-data's half-sitting pose): maximise the CoM's
-    acceleration ability along ``direction`` (the URDF's effort limits) with both soles held
-    where they stand (6-D surface contacts) and the CoM kept where it is."""
+    """Talos standing on both soles (example-robot-data's half-sitting pose).
+
+    Maximise the CoM's acceleration ability along ``direction`` (the URDF's effort limits) with both
+    soles held where they stand (6-D surface contacts) and the CoM kept where it is.
+    """
     robot = talos()
     standing = _load("talos").q0.copy()
     data = robot.model.createData()

@@ -1,5 +1,8 @@
-"""The paper's examples: Example I (Fig 5, Tables 1–2) and Example II (Fig 6, Table 3) on the
-planar RRR robot, and Figs 1–3 on the planar quadruped."""
+"""The paper's examples.
+
+Example I (Fig 5, Tables 1–2) and Example II (Fig 6, Table 3) on the planar RRR robot, and Figs 1–3
+on the planar quadruped.
+"""
 
 from __future__ import annotations
 

@@ -1,6 +1,9 @@
-"""The paper-vs-dynmanip report: every cell of Tables 1, 2 and 3 with the paper's value,
-dynmanip's value and the difference, and a flag where the paper contradicts its own equations.
-``dynmanip reproduce --out DIR`` writes it as ``DIR/report.json`` and ``DIR/report.md``."""
+"""The paper-vs-dynmanip report.
+
+Every cell of Tables 1, 2 and 3 with the paper's value, dynmanip's value and the difference, and a
+flag where the paper contradicts its own equations. ``dynmanip reproduce --out DIR`` writes it as
+``DIR/report.json`` and ``DIR/report.md``.
+"""
 
 from __future__ import annotations
 

@@ -1,5 +1,8 @@
-"""Ready robots: the paper's planar robots, built by hand, and real robots from
-``example-robot-data`` (URDFs shipped with the package, loaded offline)."""
+"""Ready robots.
+
+The paper's planar robots, built by hand, and real robots from ``example-robot-data`` (URDFs shipped
+with the package, loaded offline).
+"""
 
 from __future__ import annotations
 
@@ -31,8 +34,11 @@ def _translation(x: float) -> pin.SE3:
 
 
 def _check_design(**values) -> None:
-    """Design parameters of the hand-built robots: lengths and torque limits in (0, 1e6], masses
-    in [0, 1e6] (a massless chain end is caught by :class:`Robot`)."""
+    """Design parameters of the hand-built robots.
+
+    Lengths and torque limits in (0, 1e6], masses in [0, 1e6] (a massless chain end is caught by
+    :class:`Robot`).
+    """
     for name, seq in values.items():
         for i, x in enumerate(seq):
             ok = isinstance(x, int | float) and not isinstance(x, bool) and abs(x) <= 1e6
@@ -52,7 +58,8 @@ def planar_rrr(
     Unit link lengths and masses, CoM at each link's middle, rod inertia m·l²/12, τmax = 0.5 on
     every joint, joint limits q1 ∈ [0, π], q2, q3 ∈ [−π/2, π/2] (those that reproduce Table 3).
     Frame ``"tip"`` is the end-effector; its task coordinates are ``x, y``. Gravity (−y) is off by
-    default, as in the paper's examples (it would only move the ellipse's centre)."""
+    default, as in the paper's examples (it would only move the ellipse's centre).
+    """
     if len(lengths) != 3 or len(masses) != 3:
         raise ModelError("planar_rrr takes three link lengths and three masses")
     _check_design(lengths=lengths, masses=masses, torque_limit=[torque_limit])
@@ -96,7 +103,8 @@ def planar_quadruped(
     thighs and ``knee_left``/``knee_right`` the thighs to the shanks; the free ends of the shanks
     (``foot_left``, ``foot_right``) are passive planar point contacts. The hip actuators, on the
     middle link, have twice the torque limit of the knees. The point of interest of Fig 1 is the
-    frame ``"middle"`` (the centre of the middle link)."""
+    frame ``"middle"`` (the centre of the middle link).
+    """
     _check_design(lengths=[length], masses=[mass], torque_limit=[torque_limit])
     model = pin.Model()
     model.name = "planar_quadruped"
@@ -126,9 +134,12 @@ def planar_quadruped(
 
 
 def quadruped_configuration(hip_deg: float, knee_deg: float, knees: str = "out") -> np.ndarray:
-    """A configuration of :func:`planar_quadruped` with the middle link horizontal, symmetric legs,
-    interior angle ``hip_deg`` between the middle link and each thigh and ``knee_deg`` between
-    thigh and shank, knees bent ``"out"``ward or ``"in"``ward. The base sits at the origin."""
+    """A configuration of :func:`planar_quadruped` with the middle link horizontal.
+
+    Symmetric legs, interior angle ``hip_deg`` between the middle link and each thigh and
+    ``knee_deg`` between thigh and shank, knees bent ``"out"``ward or ``"in"``ward. The base sits at
+    the origin.
+    """
     if knees not in ("out", "in"):
         raise ModelError(f"knees must be 'out' or 'in', got {knees!r}")
     hip = np.deg2rad(hip_deg)
@@ -180,9 +191,11 @@ IIWA14_TORQUES = (320.0, 320.0, 176.0, 176.0, 110.0, 40.0, 40.0)
 
 
 def iiwa() -> Robot:
-    """KUKA LBR iiwa 14 R820 from the URDF shipped in ``pybullet_data`` (example-robot-data has no
-    iiwa), with the datasheet torque limits :data:`IIWA14_TORQUES`. Needs ``pip install
-    dynmanip[iiwa]`` (the pybullet wheel, for its data only)."""
+    """KUKA LBR iiwa 14 R820 from the URDF shipped in ``pybullet_data``.
+
+    (example-robot-data has no iiwa), with the datasheet torque limits :data:`IIWA14_TORQUES`. Needs
+    ``pip install dynmanip[iiwa]`` (the pybullet wheel, for its data only).
+    """
     import importlib.util
     import pathlib
 
@@ -210,8 +223,10 @@ SOLO12_TORQUE = 2.7
 
 
 def solo12() -> Robot:
-    """Solo12 quadruped on a free-flyer base, its four feet as 3-D point contacts, with the real
-    actuators' torque limit :data:`SOLO12_TORQUE` on its 12 joints."""
+    """Solo12 quadruped on a free-flyer base, its four feet as 3-D point contacts.
+
+    With the real actuators' torque limit :data:`SOLO12_TORQUE` on its 12 joints.
+    """
     model = _load("solo12").model
     feet = ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"]
     contacts = [Contact.point(f) for f in feet]

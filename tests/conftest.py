@@ -1,5 +1,8 @@
-"""Shared fixtures; hypothesis profiles: ``dev`` (default) and ``ci`` (fewer examples); the fuzz
-tally in the summary. Helpers the tests import are in :mod:`helpers`."""
+"""Shared fixtures.
+
+Hypothesis profiles: ``dev`` (default) and ``ci`` (fewer examples); the fuzz tally in the summary.
+Helpers the tests import are in :mod:`helpers`.
+"""
 
 import os
 

@@ -1,6 +1,9 @@
-"""What the tests share: ready robots built once per session, the independent recheck of an
-optimal result (numeric pinocchio written here, not the library's own check), the CLI runner,
-reference problems and hypothesis strategies, and the fuzz tally."""
+"""What the tests share.
+
+Ready robots built once per session, the independent recheck of an optimal result (numeric pinocchio
+written here, not the library's own check), the CLI runner, reference problems and hypothesis
+strategies, and the fuzz tally.
+"""
 
 import json
 import os
@@ -35,9 +38,12 @@ def ready_robot(name: str):
 
 
 def recheck(problem, result, target=None, tolerance=1e-7):
-    """An independent check of an optimal result, written here with numeric pinocchio alone (not
-    the library's verify): the task position, orientation, held contacts and joint limits hold
-    at result.q, every reported number is finite, and the reported residual is not understated."""
+    """An independent check of an optimal result, with numeric pinocchio alone.
+
+    An independent check of an optimal result, written here with numeric pinocchio alone (not the
+    library's verify): the task position, orientation, held contacts and joint limits hold at
+    result.q, every reported number is finite, and the reported residual is not understated.
+    """
     import pinocchio as pin
 
     assert result.success, result.status

@@ -1,5 +1,8 @@
-"""The package's architecture, checked: import-linter's contracts (pyproject.toml) hold, and each
-subpackage says what it owns and lists its names."""
+"""The package's architecture, checked.
+
+Import-linter's contracts (pyproject.toml) hold, and each subpackage says what it owns and lists its
+names.
+"""
 
 import importlib
 import pathlib
@@ -13,8 +16,11 @@ SUBPACKAGES = ["model", "io", "dynamics", "optimize", "realtime", "sweep", "viz"
 
 
 def test_the_layer_contracts_hold():
-    """``lint-imports``: the layers, nothing below ``app`` importing ``problems``, and the
-    optimiser's own modules in layers (no import circle)."""
+    """``lint-imports``.
+
+    The layers, nothing below ``app`` importing ``problems``, and the optimiser's own modules in
+    layers (no import circle).
+    """
     lint = pathlib.Path(sys.executable).with_name("lint-imports")
     done = subprocess.run([str(lint)], cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stdout[-3000:]

@@ -1,10 +1,12 @@
-"""The ``dynmanip`` command line: ``robots``, ``metrics``, ``optimize``, ``track``, ``view``,
-``sweep``, ``reproduce``, ``schema`` and ``serve``. Results go to standard output as JSON; errors
-to standard error.
+"""The ``dynmanip`` command line.
+
+``robots``, ``metrics``, ``optimize``, ``track``, ``view``, ``sweep``, ``reproduce``, ``schema`` and
+``serve``. Results go to standard output as JSON; errors to standard error.
 
 Exit codes: 0 success, 1 a library error (bad input: the message says what to fix), 2 a usage
 error, 3 an optimisation that found no feasible optimum (the JSON still says why), 4 an internal
-error (a bug), 130 interrupted. Output is strict JSON: no NaN or Infinity tokens."""
+error (a bug), 130 interrupted. Output is strict JSON: no NaN or Infinity tokens.
+"""
 
 from __future__ import annotations
 
@@ -34,7 +36,7 @@ __all__ = ["EXIT_ERROR", "EXIT_INTERNAL", "EXIT_NO_SOLUTION", "EXIT_USAGE", "mai
 
 
 def _finite_float(text: str) -> float:
-    """argparse type: a finite number (``nan``, ``inf`` are usage errors)."""
+    """Argparse type: a finite number (``nan``, ``inf`` are usage errors)."""
     try:
         value = float(text)
     except ValueError:
@@ -68,6 +70,7 @@ def _numbers(p: argparse.ArgumentParser, flag: str, helptext: str, **kw) -> None
 
 
 def parser() -> argparse.ArgumentParser:
+    """The argument parser of every ``dynmanip`` command."""
     top = argparse.ArgumentParser(prog="dynmanip", description=__doc__.split("\n\n")[0])
     sub = top.add_subparsers(dest="command", required=True)
 
@@ -164,6 +167,10 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``dynmanip`` with ``argv`` (default the process's) and return its exit code.
+
+    0 done, 1 failed, 2 bad input, 130 interrupted.
+    """
     args = parser().parse_args(argv)
     try:
         return args.run(args)

@@ -1,7 +1,10 @@
-"""The ``dynmanip`` commands: each takes the parsed arguments, builds library objects through the
-document schema, runs, and prints strict JSON (no NaN or Infinity tokens) to standard output.
-Bad input raises :class:`~optimizer.exceptions.DynmanipError`; :mod:`optimizer.app.cli` turns it
-into a one-line message and an exit code."""
+"""The ``dynmanip`` commands.
+
+Each takes the parsed arguments, builds library objects through the document schema, runs, and
+prints strict JSON (no NaN or Infinity tokens) to standard output. Bad input raises
+:class:`~optimizer.exceptions.DynmanipError`; :mod:`optimizer.app.cli` turns it into a one-line
+message and an exit code.
+"""
 
 from __future__ import annotations
 
@@ -59,8 +62,11 @@ def _weighting(args):
 
 
 def cmd_robots(args) -> int:
-    """Ready robots (and with ``--all`` every example-robot-data robot): their joints, frames,
-    torque limits, and whether those limits are usable (else the error saying what to give)."""
+    """Ready robots (and with ``--all`` every example-robot-data robot).
+
+    Their joints, frames, torque limits, and whether those limits are usable (else the error saying
+    what to give).
+    """
     from problems import ROBOTS
 
     from .robots import describe, find_robot, robot_names
@@ -110,6 +116,7 @@ def _robot_from_flags(args):
 
 
 def cmd_schema(args) -> int:
+    """``dynmanip schema``: the JSON schema of problem documents."""
     from ..io.schema import json_schema
 
     _print(json_schema(args.name))
@@ -117,6 +124,10 @@ def cmd_schema(args) -> int:
 
 
 def cmd_metrics(args) -> int:
+    """``dynmanip metrics``: the report at one configuration.
+
+    The ellipsoid, d, s, the volume and the minimum torques.
+    """
     from ..dynamics.report import metrics_report
 
     robot, _ = _robot_from_flags(args)
@@ -142,8 +153,11 @@ _FLAGS = ("robot", "urdf", "point", "axes", "direction", "target", "q", "weighti
 
 
 def _problem(args, direction_required: bool = True):
-    """The problem a command works on: a file, a ready problem's name, or one built from flags
-    (without ``--direction`` when not required: the volume objective, no arrow to draw)."""
+    """The problem a command works on.
+
+    A file, a ready problem's name, or one built from flags (without ``--direction`` when not
+    required: the volume objective, no arrow to draw).
+    """
     from problems import load_robot
     from problems.optimization import PROBLEMS
 
@@ -205,6 +219,7 @@ def _plot_plane(problem) -> str:
 
 
 def cmd_optimize(args) -> int:
+    """``dynmanip optimize``: the multi-start's result, independently checked."""
     from ..optimize.multistart import optimize_configuration
 
     png = _output_path(args.png, "--png", PICTURES)
@@ -222,6 +237,7 @@ def cmd_optimize(args) -> int:
 
 
 def cmd_track(args) -> int:
+    """``dynmanip track``: one result per target along a path."""
     from ..optimize.tracking import track
     from ..validate import MAX_TRACK_STEPS, integer
 
@@ -285,6 +301,7 @@ def cmd_reproduce(args) -> int:
 
 
 def cmd_sweep(args) -> int:
+    """``dynmanip sweep``: run (or resume) a sweep spec and write its dataset."""
     from ..sweep.run import SweepSpec, run_sweep
     from ..validate import integer
 
@@ -316,9 +333,11 @@ def cmd_sweep(args) -> int:
 
 
 def _token(path_text: str) -> str:
-    """The bearer token in ``--token-file``, read once here (the workers get it from this
-    process, so a later change to the file cannot turn authentication off); a file that others
-    may read is refused, as ssh refuses a private key."""
+    """The bearer token in ``--token-file``, read once here.
+
+    (the workers get it from this process, so a later change to the file cannot turn authentication
+    off); a file that others may read is refused, as ssh refuses a private key.
+    """
     path = pathlib.Path(path_text)
     if not path.is_file():
         raise DynmanipError(f"--token-file: {path_text!r} is not a file holding a token")
@@ -335,7 +354,9 @@ def _token(path_text: str) -> str:
 
 def cmd_serve(args) -> int:
     """Run the service (uvicorn, ``--workers`` processes); a non-loopback bind needs a token.
-    It says on standard error where it listens."""
+
+    It says on standard error where it listens.
+    """
     import os
     import shutil
     import sys

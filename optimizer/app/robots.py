@@ -1,5 +1,7 @@
-"""What the command line and the service share: finding a robot by name, describing it, and
-whether a host is loopback."""
+"""What the command line and the service share.
+
+Finding a robot by name, describing it, and whether a host is loopback.
+"""
 
 from __future__ import annotations
 
@@ -22,8 +24,10 @@ def robot_names(every: bool = False) -> list[str]:
 
 
 def find_robot(name: str, field: str = "robot") -> Robot:
-    """A ready robot, or one of example-robot-data's, by name; :class:`ModelError` naming
-    ``field`` otherwise."""
+    """A ready robot, or one of example-robot-data's, by name.
+
+    :class:`ModelError` naming ``field`` otherwise.
+    """
     if not isinstance(name, str) or (name not in ROBOTS and name not in example_robot_names()):
         raise ModelError(
             f"{field}: unknown robot {name!r}; give one of {', '.join(ROBOTS)} or an "
@@ -33,8 +37,7 @@ def find_robot(name: str, field: str = "robot") -> Robot:
 
 
 def describe(name: str, robot: Robot) -> dict:
-    """The description of a robot that ``dynmanip robots`` prints and ``/v1/robots/{name}``
-    answers."""
+    """A robot's description, as ``dynmanip robots`` prints and ``/v1/robots/{name}`` answers."""
     return {
         "name": name,
         "nq": robot.nq,

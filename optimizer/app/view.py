@@ -1,11 +1,13 @@
-"""``dynmanip view``: a 3-D scene in the browser (viser), for a problem's reference, a result or a
-tracked path.
+"""``dynmanip view``.
+
+A 3-D scene in the browser (viser), for a problem's reference, a result or a tracked path.
 
 The scene holds the robot (its meshes when the robot comes with a visual model, else its
 skeleton) under ``/dynmanip-robot``, the ellipsoid (``/dynmanip-ellipsoid``), the exact polytope
 (``/dynmanip-polytope``) and the direction arrow (``/dynmanip-direction``), from
 :func:`~optimizer.scene.build_scene`; the side panel gives the scale and the metrics, and a
-slider steps through a path. viser is an optional extra: ``pip install 'dynmanip[view]'``."""
+slider steps through a path. viser is an optional extra: ``pip install 'dynmanip[view]'``.
+"""
 
 from __future__ import annotations
 
@@ -91,6 +93,7 @@ class View:
 
     @property
     def port(self) -> int:
+        """The port the viser server listens on."""
         return self.server.get_port()
 
     def show(self, index: int) -> None:
@@ -175,8 +178,11 @@ def frames_of(robot, point, configurations, weighting=None, direction=None) -> l
 
 
 def _configurations(problem, path: str | None) -> list[np.ndarray]:
-    """The configurations to show: ``--result``'s (the JSON of ``dynmanip optimize``, or the list
-    ``dynmanip track`` prints), else the problem's reference."""
+    """The configurations to show.
+
+    ``--result``'s (the JSON of ``dynmanip optimize``, or the list ``dynmanip track`` prints), else
+    the problem's reference.
+    """
     import json
 
     from ..io.documents import read_text

@@ -1,7 +1,9 @@
-"""The dynamics of the paper, each equation written once on CasADi types: the rigid-body
-quantities (eq 1–2), the torque-to-acceleration mapping (eqs 3–13), the weightings and metrics
-(eqs 14–35), the ellipsoid and the minimum torques in numbers, the exact polytope, the report in
-one call, and the compiled batch metric."""
+"""The dynamics of the paper, each equation written once on CasADi types.
+
+The rigid-body quantities (eq 1–2), the torque-to-acceleration mapping (eqs 3–13), the weightings
+and metrics (eqs 14–35), the ellipsoid and the minimum torques in numbers, the exact polytope, the
+report in one call, and the compiled batch metric.
+"""
 
 from .ellipsoid import (
     Ellipsoid,

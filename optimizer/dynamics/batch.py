@@ -1,7 +1,9 @@
-"""Fast batch evaluation of a metric over many configurations: the symbolic metric is generated as
-C by CasADi, compiled with the machine's C compiler into a shared library with a batch loop, cached
-on disk per model and metric, and called once per batch through ctypes on numpy buffers (no
-per-configuration Python work)."""
+"""Fast batch evaluation of a metric over many configurations.
+
+The symbolic metric is generated as C by CasADi, compiled with the machine's C compiler into a
+shared library with a batch loop, cached on disk per model and metric, and called once per batch
+through ctypes on numpy buffers (no per-configuration Python work).
+"""
 
 from __future__ import annotations
 
@@ -57,8 +59,11 @@ def _pool() -> ThreadPoolExecutor:
 def metric_function(
     robot: Robot, point: PointOfInterest, metric: str, weighting: Weighting | None = None
 ) -> ca.Function:
-    """``(q, u) -> value`` of ``metric`` (d, s, volume, or ``‖τ‖`` of the ``Wτ = I`` minimum
-    torques), at zero velocity, from the same formulation as the numeric core."""
+    """``(q, u) -> value`` of ``metric`` at zero velocity.
+
+    ``(q, u) -> value`` of ``metric`` (d, s, volume, or ``‖τ‖`` of the ``Wτ = I`` minimum torques),
+    at zero velocity, from the same formulation as the numeric core.
+    """
     if metric not in METRICS:
         raise DimensionError(f"unknown metric {metric!r}; choose one of {METRICS}")
     weighting = TorqueBounds() if weighting is None else weighting
@@ -90,7 +95,8 @@ class BatchMetric:
     >>> d = BatchMetric(robot, robot.point("panda_hand"), "length")
     >>> values = d(Q, u)   # Q: N×nq, u: m or N×m
 
-    Batches of 4096 rows or more are split across ``threads`` threads (default: every core)."""
+    Batches of 4096 rows or more are split across ``threads`` threads (default: every core).
+    """
 
     def __init__(
         self,
@@ -129,7 +135,8 @@ class BatchMetric:
 
         Rows where the compiled formula is not finite (an exactly singular configuration) are
         evaluated by the numeric core instead, with its definitions (a flat ellipsoid's length is
-        its extent along its span, 0 off it; its volume is 0)."""
+        its extent along its span, 0 off it; its volume is 0).
+        """
         m = len(self.point.axes)
         Q = np.ascontiguousarray(real_array(Q, "configurations", (-1, self.robot.nq), copy=False))
         self._check_units(Q)

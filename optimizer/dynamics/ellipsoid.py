@@ -35,10 +35,13 @@ def unit_direction(u: Sequence[float], m: int, field: str = "direction") -> np.n
 
 
 def eigen(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(λ, V, flat)``: the eigenvalues of ``A`` (ascending), their unit eigenvectors as columns,
-    and which eigenvalues are zero to the rounding of ``A``: ``λ_i ≤ c ε |v_i|ᵀ|A||v_i|``, below
-    the rounding error of ``v_iᵀ A v_i`` itself (a non-positive one always is). A tiny eigenvalue
-    that ``A``'s entries determine is not flat: d stays continuous up to an exact singularity."""
+    """``(λ, V, flat)``.
+
+    The eigenvalues of ``A`` (ascending), their unit eigenvectors as columns, and which eigenvalues
+    are zero to the rounding of ``A``: ``λ_i ≤ c ε |v_i|ᵀ|A||v_i|``, below the rounding error of
+    ``v_iᵀ A v_i`` itself (a non-positive one always is). A tiny eigenvalue that ``A``'s entries
+    determine is not flat: d stays continuous up to an exact singularity.
+    """
     eig, vectors = np.linalg.eigh(A)
     magnitude = np.einsum("ji,jk,ki->i", np.abs(vectors), np.abs(A), np.abs(vectors))
     flat = (eig <= _ROUNDING * magnitude) | (eig <= 0)
@@ -46,8 +49,10 @@ def eigen(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def span(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``(λ, V)``: the eigenvalues of ``A`` that are not zero to its rounding (see :func:`eigen`)
-    and their unit eigenvectors as columns: the subspace a flat ellipsoid spans."""
+    """``(λ, V)``: the eigenvalues of ``A`` that are not zero to its rounding.
+
+    (see :func:`eigen`) and their unit eigenvectors as columns: the subspace a flat ellipsoid spans.
+    """
     eig, vectors, flat = eigen(A)
     return eig[~flat], vectors[:, ~flat]
 
@@ -73,6 +78,7 @@ class Ellipsoid:
 
     @property
     def dimension(self) -> int:
+        """The dimension of the task space, m."""
         return self.A.shape[0]
 
     @property
@@ -87,8 +93,10 @@ class Ellipsoid:
 
     @property
     def singular(self) -> bool:
-        """True when A is rank deficient to its rounding (:func:`eigen`): the ellipsoid is flat
-        and has no length off its span."""
+        """True when A is rank deficient to its rounding (:func:`eigen`).
+
+        The ellipsoid is flat and has no length off its span.
+        """
         return bool(eigen(self.A)[2].any())
 
     @property
@@ -98,11 +106,13 @@ class Ellipsoid:
         return 0.0 if flat.any() else float(np.sqrt(np.prod(eig)))
 
     def length(self, u: Sequence[float]) -> float:
-        """``d`` along ``u`` (eq 33), from the eigen-decomposition ``A = V Λ Vᵀ``:
+        """``d`` along ``u`` (eq 33), from the eigen-decomposition ``A = V Λ Vᵀ``.
+
         ``d = (Σ_i (v_iᵀ u)² / λ_i)^(−1/2)``, continuous up to an exact singularity. A flat
         ellipsoid (an eigenvalue zero to A's rounding) has, along a direction in its span, its
-        extent ``(uᵀ A⁺ u)^(−1/2)`` (the sum over the span), and 0 along any other direction
-        (see :data:`SPAN_TOLERANCE`)."""
+        extent ``(uᵀ A⁺ u)^(−1/2)`` (the sum over the span), and 0 along any other direction (see
+        :data:`SPAN_TOLERANCE`).
+        """
         u = unit_direction(u, self.dimension)
         eig, V, flat = eigen(self.A)
         c = V.T @ u
@@ -152,7 +162,8 @@ def state(robot: Robot, point: PointOfInterest, q, v=None) -> State:
 
     Raises :class:`~optimizer.exceptions.ModelError` naming the contact when the contacts are
     rank deficient at ``q`` or one of them holds the point of interest, and
-    :class:`~optimizer.exceptions.NumericalError` when a quantity overflows."""
+    :class:`~optimizer.exceptions.NumericalError` when a quantity overflows.
+    """
     if not isinstance(robot, Robot) or not isinstance(point, PointOfInterest):
         raise DimensionError("give a Robot and a point of interest from robot.point(frame, axes)")
     q, v = robot.check_configuration(q, v)
@@ -180,8 +191,10 @@ def ellipsoid(s: State, weighting: Weighting | None = None) -> Ellipsoid:
 def dynamic_manipulability(
     robot: Robot, point: PointOfInterest, q, v=None, weighting: Weighting | None = None
 ) -> Ellipsoid:
-    """The dynamic manipulability ellipsoid of ``point`` at ``(q, v)`` for ``weighting``
-    (default :class:`TorqueBounds`, eq 18)."""
+    """The dynamic manipulability ellipsoid of ``point`` at ``(q, v)`` for ``weighting``.
+
+    (default :class:`TorqueBounds`, eq 18).
+    """
     return ellipsoid(state(robot, point, q, v), weighting)
 
 
@@ -195,9 +208,12 @@ class MinimumTorques:
 
 
 def minimum_torques(s: State, u: Sequence[float], weighting: Weighting) -> MinimumTorques:
-    """The ``Wτ``-minimal torques that accelerate the point by one unit along ``u`` (eq 15–16)
-    and their ``Wτ`` norm: ``Wτ = I`` gives ``‖τ‖`` of Table 1, ``AccelerationBounds()`` gives
-    ``‖τ‖_M⁻¹`` of Table 2 (``Jqᵀ M Jq = M⁻¹`` for a fully actuated robot without contacts)."""
+    """The ``Wτ``-minimal torques that accelerate the point by one unit along ``u`` (eqs 15–16).
+
+    The ``Wτ``-minimal torques that accelerate the point by one unit along ``u`` (eq 15–16) and
+    their ``Wτ`` norm: ``Wτ = I`` gives ``‖τ‖`` of Table 1, ``AccelerationBounds()`` gives
+    ``‖τ‖_M⁻¹`` of Table 2 (``Jqᵀ M Jq = M⁻¹`` for a fully actuated robot without contacts).
+    """
     u = unit_direction(u, s.mapping.Jp.shape[0])
     Wtau_inv = weighting.torque_weight_inverse(s.robot, s.quantities, s.mapping)
     Jp = s.mapping.Jp
@@ -228,7 +244,8 @@ def manipulability_function(
     """``(q, v) -> (A, p̈vg, position)`` as one symbolic CasADi Function (the optimiser's path).
 
     For rank-deficient acceleration bounds, ``reduction`` is ``V`` of ``Jqc = Jq V`` (see
-    :meth:`AccelerationBounds.reduction`)."""
+    :meth:`AccelerationBounds.reduction`).
+    """
     weighting = TorqueBounds() if weighting is None else weighting
     q = ca.SX.sym("q", robot.nq)
     v = ca.SX.sym("v", robot.nv)

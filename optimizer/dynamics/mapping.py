@@ -1,7 +1,8 @@
 """The mapping from joint torques to accelerations, eqs 3–13 of the paper.
 
 Each function is one equation, written once on CasADi types: it takes ``casadi.DM`` numbers or
-``casadi.SX``/``MX`` expressions alike. Without contacts (``l = 0``) the contact terms vanish."""
+``casadi.SX``/``MX`` expressions alike. Without contacts (``l = 0``) the contact terms vanish.
+"""
 
 from __future__ import annotations
 
@@ -26,8 +27,11 @@ def contact_force_map(Jc_pinv: Matrix, B: Matrix) -> Matrix:
 def contact_force_bias(
     Jc_pinv: Matrix, Jc: Matrix, Minv: Matrix, h: Matrix, Jc_bias: Matrix
 ) -> Matrix:
-    """Eq 5: ``fvg = −J#cMᵀ h + (Jc M⁻¹ Jcᵀ)⁻¹ J̇c q̇``, the contact forces due to gravity and
-    velocity."""
+    """Eq 5: the contact forces due to gravity and velocity.
+
+    Eq 5: ``fvg = −J#cMᵀ h + (Jc M⁻¹ Jcᵀ)⁻¹ J̇c q̇``, the contact forces due to gravity and
+    velocity.
+    """
     return -ca.mtimes(Jc_pinv.T, h) + ca.solve(ca.mtimes(ca.mtimes(Jc, Minv), Jc.T), Jc_bias)
 
 
@@ -42,9 +46,12 @@ def joint_acceleration_map(Minv: Matrix, B: Matrix, Jc: Matrix, Jf: Matrix) -> M
 
 
 def task_acceleration_map(J: Matrix, Minv: Matrix, B: Matrix, Jc: Matrix, Jf: Matrix) -> Matrix:
-    """Eq 12 with eq 9: ``Jp = J Jq = (J M⁻¹)(B − Jcᵀ Jf)`` (m×k), from joint torques to the
-    point's acceleration. ``J M⁻¹`` (m×n) is formed first: on symbols this costs m·n² products
-    instead of the n²·k of ``Jq`` (Talos' objective: 82 k operations instead of 121 k)."""
+    """Eq 12 with eq 9.
+
+    ``Jp = J Jq = (J M⁻¹)(B − Jcᵀ Jf)`` (m×k), from joint torques to the point's acceleration.
+    ``J M⁻¹`` (m×n) is formed first: on symbols this costs m·n² products instead of the n²·k of
+    ``Jq`` (Talos' objective: 82 k operations instead of 121 k).
+    """
     torques = B if Jc.shape[0] == 0 else B - ca.mtimes(Jc.T, Jf)
     return ca.mtimes(ca.mtimes(J, Minv), torques)
 

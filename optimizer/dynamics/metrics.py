@@ -1,5 +1,7 @@
-"""The manipulability matrix and its metrics (paper §2 and §4), on CasADi types (numbers or
-expressions alike)."""
+"""The manipulability matrix and its metrics (paper §2 and §4), on CasADi types.
+
+(numbers or expressions alike).
+"""
 
 from __future__ import annotations
 
@@ -19,8 +21,10 @@ def reduced_torque_weight(Jqc: Matrix, Wq: Matrix) -> Matrix:
 
 
 def reduced_manipulability_matrix(J: Matrix, Jqc: Matrix, Wq: Matrix) -> Matrix:
-    """Eqs 27 and 31: ``A = J Jqc Wrq⁻¹ Jqcᵀ Jᵀ`` (bounded joint accelerations). With
-    ``Jqc = Jq`` (full column rank) it equals eq 17 with the weighting of eq 22."""
+    """Eqs 27 and 31: ``A = J Jqc Wrq⁻¹ Jqcᵀ Jᵀ`` (bounded joint accelerations).
+
+    With ``Jqc = Jq`` (full column rank) it equals eq 17 with the weighting of eq 22.
+    """
     JJqc = ca.mtimes(J, Jqc)
     return ca.mtimes(JJqc, ca.solve(reduced_torque_weight(Jqc, Wq), JJqc.T))
 

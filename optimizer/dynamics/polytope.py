@@ -3,7 +3,8 @@
 Under box torque limits ``|τ_i| ≤ τ_i,max`` the feasible accelerations ``p̈ = Jp τ + p̈vg``
 (eq 11) form a zonotope: the Minkowski sum of the segments ``[−1, 1] τ_i,max Jp[:, i]``. Its
 facets are known in closed form (normals orthogonal to m−1 generators), so it is exact for any
-number of actuators, contacts included (they are in ``Jp``)."""
+number of actuators, contacts included (they are in ``Jp``).
+"""
 
 from __future__ import annotations
 
@@ -27,6 +28,7 @@ class Polytope:
     offsets: np.ndarray
 
     def contains(self, points: np.ndarray, tolerance: float = 1e-9) -> np.ndarray:
+        """Which rows of ``points`` satisfy ``normals · p ≤ offsets`` (relative ``tolerance``)."""
         points = np.atleast_2d(points)
         scale = max(1.0, np.abs(self.offsets).max())
         return np.all(points @ self.normals.T <= self.offsets + tolerance * scale, axis=1)
@@ -98,12 +100,15 @@ def torque_and_acceleration_region(
     center=None,
     directions: int = 180,
 ) -> np.ndarray:
-    """Boundary points of the 2-D set ``{Jp τ + center : |τ_i| ≤ τ_i,max,
-    (Jq τ + b)ᵀ Wq (Jq τ + b) ≤ c²}`` (the coloured regions of Figs 2–3; ``b`` is the
-    ``−M⁻¹ Jcᵀ fvg`` term of eq 29, zero without gravity and velocity).
+    """Boundary points of the 2-D region of Figs 2–3.
+
+    Boundary points of the 2-D set
+    ``{Jp τ + center : |τ_i| ≤ τ_i,max, (Jq τ + b)ᵀ Wq (Jq τ + b) ≤ c²}`` (the coloured regions of
+    Figs 2–3; ``b`` is the ``−M⁻¹ Jcᵀ fvg`` term of eq 29, zero without gravity and velocity).
 
     The set is convex; each boundary point maximises ``nᵀ Jp τ`` for one of ``directions`` unit
-    vectors ``n`` (a small convex program). Returned counter-clockwise, ``directions × 2``."""
+    vectors ``n`` (a small convex program). Returned counter-clockwise, ``directions × 2``.
+    """
     Jp = real_array(Jp, "Jp", (2, -1), magnitude=None)
     k = Jp.shape[1]
     tau_max = vector(torque_limits, "torque_limits", k, magnitude=None)

@@ -1,7 +1,8 @@
 """The rigid-body quantities of eqs 1, 2 and 11 at one state, for a robot and a point of interest.
 
 ``q`` and ``v`` may be numbers (the result holds ``casadi.DM``) or CasADi symbols (the result holds
-expressions the optimiser differentiates): the same code serves both."""
+expressions the optimiser differentiates): the same code serves both.
+"""
 
 from __future__ import annotations
 
@@ -23,8 +24,11 @@ def to_numpy(x) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Quantities:
-    """``M``, ``M⁻¹``, ``h`` and ``B`` of eq 1; ``Jc`` and ``J̇c q̇`` of eq 2 (``l`` rows, one per
-    held contact coordinate); ``J`` and ``J̇ q̇`` of the point of interest (``m`` task rows)."""
+    """``M``, ``M⁻¹``, ``h`` and ``B`` of eq 1.
+
+    ``Jc`` and ``J̇c q̇`` of eq 2 (``l`` rows, one per held contact coordinate); ``J`` and ``J̇ q̇``
+    of the point of interest (``m`` task rows).
+    """
 
     M: Matrix
     Minv: Matrix
@@ -41,17 +45,20 @@ class Quantities:
 
     @property
     def n(self) -> int:
+        """The number of velocity coordinates, n."""
         return self.M.shape[0]
 
     @property
     def l(self) -> int:  # noqa: E743 - the paper's name
+        """The number of held contact coordinates (rows of ``Jc``), l."""
         return self.Jc.shape[0]
 
 
 def point_kinematics(robot: Robot, point: PointOfInterest, q: Matrix, v: Matrix):
     """Position, task Jacobian ``J`` (rows = ``point.axes``) and bias ``J̇ q̇`` of a point.
 
-    For a frame, position holds the translation rows among the axes (rotation rows have none)."""
+    For a frame, position holds the translation rows among the axes (rotation rows have none).
+    """
     if point.frame == COM:
         position, jacobian, bias = robot.symbolic.com(q, v)
     else:
@@ -75,8 +82,10 @@ def contact_kinematics(robot: Robot, q: Matrix, v: Matrix):
 
 
 def is_free_com(robot: Robot, point: PointOfInterest) -> bool:
-    """Whether ``point`` is the centre of mass of a floating robot without contacts, which no
-    joint torque can accelerate (the momentum theorem: only external forces move it)."""
+    """Whether ``point`` is the centre of mass of a floating robot without contacts.
+
+    Which no joint torque can accelerate (the momentum theorem: only external forces move it).
+    """
     return point.frame == COM and robot.has_floating_base and not robot.contacts
 
 

@@ -1,9 +1,11 @@
-"""The metrics report at one configuration, as plain data (numpy arrays and numbers): the
-ellipsoid (eq 31), its radii, axes and volume, and along a direction d (eq 33), s (eq 35), the
+"""The metrics report at one configuration, as plain data (numpy arrays and numbers).
+
+The ellipsoid (eq 31), its radii, axes and volume, and along a direction d (eq 33), s (eq 35), the
 minimum torques (eqs 15–16) and the exact polytope. Shared by the CLI and the service.
 
 A quantity that is not defined at this state (a direction off a flat ellipsoid, a flat polytope)
-is ``None`` beside ``<name>_status`` saying why: never NaN."""
+is ``None`` beside ``<name>_status`` saying why: never NaN.
+"""
 
 from __future__ import annotations
 

@@ -1,6 +1,7 @@
-"""The report's quantities at one configuration: :func:`numbers`, in one CasADi call where it
-applies (:func:`snapshot`), else by the numeric path. Every caller (the objective's value, the
-report, the scene) takes them from :func:`numbers`.
+"""The report's quantities at one configuration.
+
+:func:`numbers`, in one CasADi call where it applies (:func:`snapshot`), else by the numeric path.
+Every caller (the objective's value, the report, the scene) takes them from :func:`numbers`.
 
 The numeric path (:func:`~optimizer.ellipsoid.state` and friends) evaluates each equation on
 ``casadi.DM`` numbers, one Python call per matrix product (1.5–2.5 ms for a report). Here the same
@@ -8,7 +9,8 @@ equations (eqs 1–17, 22, 31, 15–16) are written once on symbols, as one Func
 per robot, point and weighting (built on first use, kept in a bounded cache), and evaluated in a
 single call (30–50 µs). It covers the regular case only: a robot without held contacts, whose
 ellipsoids are not flat and whose numbers are finite. Elsewhere :func:`snapshot` returns ``None``
-and the numeric path, with its singular-state handling and its typed errors, takes over."""
+and the numeric path, with its singular-state handling and its typed errors, takes over.
+"""
 
 from __future__ import annotations
 
@@ -48,10 +50,13 @@ _functions: LRU = LRU(cache_size("DYNMANIP_REPORT_CACHE", CACHE_SIZE))
 
 @dataclass(frozen=True)
 class Snapshot:
-    """The report's numbers at one state: the ellipsoid of the requested weighting with its
-    volume (§4), length d (eq 33) and projection s (eq 35) along ``u``; d along ``u`` for eqs 18
-    (``d1``) and 22 (``d2``); the point's position and ``Jp``; the minimum torques along ``u`` for
-    ``Wτ = I`` (τ, its norm, q̈, eq 15) and their ``M⁻¹`` norm (Table 2's ‖τ‖_M⁻¹)."""
+    """The report's numbers at one state.
+
+    The ellipsoid of the requested weighting with its volume (§4), length d (eq 33) and projection s
+    (eq 35) along ``u``; d along ``u`` for eqs 18 (``d1``) and 22 (``d2``); the point's position and
+    ``Jp``; the minimum torques along ``u`` for ``Wτ = I`` (τ, its norm, q̈, eq 15) and their
+    ``M⁻¹`` norm (Table 2's ‖τ‖_M⁻¹).
+    """
 
     ellipsoid: Ellipsoid
     volume: float
@@ -70,8 +75,11 @@ class Snapshot:
 
 
 def report_function(robot: Robot, point: PointOfInterest, weighting: Weighting) -> ca.Function:
-    """``(q, v, u) -> (A, center, position, Jp, A1, A2, w, d, s, d1, d2, τ, ‖τ‖, q̈, ‖τ‖_M⁻¹)``
-    on symbols, for a robot without held contacts (``u`` a unit direction)."""
+    """The report's quantities on symbols, for a robot without held contacts.
+
+    ``(q, v, u) -> (A, center, position, Jp, A1, A2, w, d, s, d1, d2, τ, ‖τ‖, q̈, ‖τ‖_M⁻¹)`` on
+    symbols, for a robot without held contacts (``u`` a unit direction).
+    """
     q, v = ca.SX.sym("q", robot.nq), ca.SX.sym("v", robot.nv)
     u = ca.SX.sym("u", len(point.axes))
     x = evaluate(robot, point, q, v)
@@ -98,8 +106,10 @@ def report_function(robot: Robot, point: PointOfInterest, weighting: Weighting) 
 
 
 def _flat(report: ca.Function) -> tuple[ca.Function, list[tuple[int, int]]]:
-    """``report`` with its inputs and outputs stacked into one vector each (one conversion per
-    call instead of one per matrix), and the outputs' shapes."""
+    """``report`` with its inputs and outputs stacked into one vector each.
+
+    (one conversion per call instead of one per matrix), and the outputs' shapes.
+    """
     z = ca.SX.sym("z", sum(report.numel_in(i) for i in range(report.n_in())))
     parts, start = [], 0
     for i in range(report.n_in()):
@@ -126,9 +136,12 @@ def snapshot(
     weighting: Weighting | None = None,
     u=None,
 ) -> Snapshot | None:
-    """The :class:`Snapshot` at ``(q, v)`` (``q``, ``v`` already checked by
+    """The :class:`Snapshot` at ``(q, v)`` along ``u``, or ``None`` where it does not apply.
+
+    The :class:`Snapshot` at ``(q, v)`` (``q``, ``v`` already checked by
     :meth:`Robot.check_configuration`) along ``u`` (default the first task axis), or ``None``
-    outside the regular case (held contacts, a flat ellipsoid, a number not finite)."""
+    outside the regular case (held contacts, a flat ellipsoid, a number not finite).
+    """
     weighting = TorqueBounds() if weighting is None else weighting
     kinds = (isinstance(robot, Robot), isinstance(point, PointOfInterest))
     if not (all(kinds) and isinstance(weighting, Weighting)) or robot.contacts:
@@ -173,12 +186,15 @@ def numbers(
     u=None,
     full: bool = True,
 ) -> Snapshot:
-    """The report's numbers at ``(q, v)``: the one-call :func:`snapshot` where it applies, else
-    the numeric path (:func:`~optimizer.dynamics.ellipsoid.state`), which handles held contacts
-    and singular states and raises the typed errors of a state that has no ellipsoid. There, a
-    quantity that is not defined (minimum torques off a flat ellipsoid's span, ``M⁻¹`` norms of a
-    rank-deficient ``Jq``) is ``None`` with its reason in :attr:`Snapshot.undefined`;
-    ``full=False`` computes only the ellipsoid and its metrics along ``u``."""
+    """The report's numbers at ``(q, v)``.
+
+    The one-call :func:`snapshot` where it applies, else the numeric path
+    (:func:`~optimizer.dynamics.ellipsoid.state`), which handles held contacts and singular states
+    and raises the typed errors of a state that has no ellipsoid. There, a quantity that is not
+    defined (minimum torques off a flat ellipsoid's span, ``M⁻¹`` norms of a rank-deficient ``Jq``)
+    is ``None`` with its reason in :attr:`Snapshot.undefined`; ``full=False`` computes only the
+    ellipsoid and its metrics along ``u``.
+    """
     weighting = TorqueBounds() if weighting is None else weighting
     if isinstance(robot, Robot):  # else the numeric path raises the typed error
         q, v = robot.check_configuration(q, v)

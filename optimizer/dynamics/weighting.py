@@ -1,7 +1,8 @@
 """Weighting matrices of the torque bound ``τᵀ Wτ τ ≤ 1`` (eq 14), paper §3.
 
 A weighting gives the manipulability matrix ``A`` (eq 31) and the torque weight ``Wτ`` used by the
-minimum-torque solution (eqs 15–16)."""
+minimum-torque solution (eqs 15–16).
+"""
 
 from __future__ import annotations
 
@@ -80,6 +81,7 @@ class TorqueBounds(Weighting):
             object.__setattr__(self, "limits", tuple(tau.tolist()))
 
     def limits_of(self, robot: Robot) -> np.ndarray:
+        """The torque limits ``τ_max`` (N·m), this weighting's or else the robot's."""
         if self.limits is None:
             return robot.torque_limits
         tau = np.asarray(self.limits, dtype=float)
@@ -96,6 +98,7 @@ class TorqueBounds(Weighting):
         return np.diag(1.0 / self.limits_of(robot) ** 2) / k
 
     def torque_weight_inverse(self, robot: Robot, x: Quantities, m: Mapping) -> Matrix:
+        """``Wτ⁻¹ = k diag(τ_max²)`` of eq 18 (``k = 1`` when not per actuator)."""
         k = robot.k if self.per_actuator else 1
         return ca.DM(np.diag(k * self.limits_of(robot) ** 2))
 
@@ -107,6 +110,7 @@ class TorqueWeighting(Weighting):
     matrix: np.ndarray
 
     def torque_weight_inverse(self, robot: Robot, x: Quantities, m: Mapping) -> Matrix:
+        """``Wτ⁻¹`` of a given positive-definite ``Wτ``."""
         W = check_positive_definite(self.matrix, robot.k, "Wτ")
         return ca.DM(np.linalg.inv(W))
 
@@ -118,9 +122,11 @@ def identity_weighting(robot: Robot) -> TorqueWeighting:
 
 @dataclass(frozen=True)
 class AccelerationBounds(Weighting):
-    """Second choice (§3.2), bounded joint accelerations ``(q̈−q̈vg)ᵀ Wq (q̈−q̈vg) ≤ 1`` (eq 20),
-    i.e. ``Wτ = Jqᵀ Wq Jq`` (eq 22); with contacts that make ``Jq`` rank deficient, the reduced
-    form of eqs 23–27.
+    """Second choice (§3.2), bounded joint accelerations (eqs 20 and 22).
+
+    Second choice (§3.2), bounded joint accelerations ``(q̈−q̈vg)ᵀ Wq (q̈−q̈vg) ≤ 1`` (eq 20), i.e.
+    ``Wτ = Jqᵀ Wq Jq`` (eq 22); with contacts that make ``Jq`` rank deficient, the reduced form of
+    eqs 23–27.
 
     Args:
         Wq: a constant symmetric positive-definite n×n matrix; default ``None`` means the inertia
@@ -146,6 +152,7 @@ class AccelerationBounds(Weighting):
         return ca.mtimes(ca.mtimes(m.Jq.T, self.joint_weight(robot, x)), m.Jq)
 
     def torque_weight_inverse(self, robot: Robot, x: Quantities, m: Mapping) -> Matrix:
+        """``Wτ⁻¹`` of eq 22; a typed error when ``Jq`` is rank deficient (use eq 27 instead)."""
         if _is_numeric(m.Jq) and rank(to_numpy(m.Jq)) < robot.k:
             raise WeightingError(
                 "Jq is rank deficient (contacts cancel some torques): Wτ = Jqᵀ Wq Jq is singular, "
@@ -154,9 +161,12 @@ class AccelerationBounds(Weighting):
         return ca.inv(self.torque_weight(robot, x, m))
 
     def reduction(self, Jq: np.ndarray) -> np.ndarray | None:
-        """The k×r matrix ``V1`` of the SVD ``Jq = U1 Σ1 V1ᵀ`` (Appendix II), or ``None`` when
-        ``Jq`` has full column rank. ``Jqc = Jq V1`` is then a full-rank factor (eq 24) near the
-        configuration where ``Jq`` was evaluated: it is smooth in q, so the optimiser can use it."""
+        """The k×r matrix ``V1`` of the SVD ``Jq = U1 Σ1 V1ᵀ`` (Appendix II).
+
+        Or ``None`` when ``Jq`` has full column rank. ``Jqc = Jq V1`` is then a full-rank factor (eq
+        24) near the configuration where ``Jq`` was evaluated: it is smooth in q, so the optimiser
+        can use it.
+        """
         _, Jqr = full_rank_factorization(Jq)
         return None if Jqr.shape[0] == Jq.shape[1] else Jqr.T
 
@@ -168,8 +178,11 @@ class AccelerationBounds(Weighting):
     def manipulability_matrix(
         self, robot: Robot, x: Quantities, m: Mapping, reduction: np.ndarray | None = None
     ) -> Matrix:
-        """Eq 27 with ``Jqc`` from the SVD of ``Jq`` (numeric) or ``Jqc = Jq V`` (symbolic, with
-        ``V`` the given ``reduction``; ``None`` means ``Jq`` has full column rank, ``Jqc = Jq``)."""
+        """Eq 27 with a full-rank factor ``Jqc`` of ``Jq``.
+
+        Eq 27 with ``Jqc`` from the SVD of ``Jq`` (numeric) or ``Jqc = Jq V`` (symbolic, with ``V``
+        the given ``reduction``; ``None`` means ``Jq`` has full column rank, ``Jqc = Jq``).
+        """
         if _is_numeric(m.Jq):
             Jqc = ca.DM(full_rank_factorization(to_numpy(m.Jq))[0])
         else:
@@ -178,17 +191,22 @@ class AccelerationBounds(Weighting):
 
 
 def torque_box(robot: Robot, weighting: Weighting | None) -> np.ndarray:
-    """The torque limits that bound the exact polytope for ``weighting``: a
-    :class:`TorqueBounds`' own limits (a problem may replace a URDF's placeholder efforts with
-    real ones), else the robot's."""
+    """The torque limits that bound the exact polytope for ``weighting``.
+
+    A :class:`TorqueBounds`' own limits (a problem may replace a URDF's placeholder efforts with
+    real ones), else the robot's.
+    """
     if isinstance(weighting, TorqueBounds):
         return weighting.limits_of(robot)
     return robot.torque_limits
 
 
 def weighting_key(weighting: Weighting) -> tuple:
-    """What identifies ``weighting`` for a compiled function: its type and field values, or, for
-    a weighting of the user's own that is not a dataclass, the object itself (by identity)."""
+    """What identifies ``weighting`` for a compiled function.
+
+    Its type and field values, or, for a weighting of the user's own that is not a dataclass, the
+    object itself (by identity).
+    """
     if not is_dataclass(weighting):
         return ("object", weighting)
     values = []
@@ -199,8 +217,11 @@ def weighting_key(weighting: Weighting) -> tuple:
 
 
 def full_rank_factorization(Jq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Appendix II, eq 24: ``Jq = Jqc Jqr`` with ``Jqc = U1 Σ1`` (n×r, full column rank) and
-    ``Jqr = V1ᵀ`` (r×k, full row rank) from the SVD, ``r`` the numerical rank of ``Jq``."""
+    """Appendix II, eq 24.
+
+    ``Jq = Jqc Jqr`` with ``Jqc = U1 Σ1`` (n×r, full column rank) and ``Jqr = V1ᵀ`` (r×k, full row
+    rank) from the SVD, ``r`` the numerical rank of ``Jq``.
+    """
     Jq = np.asarray(Jq, dtype=float)
     if not np.all(np.isfinite(Jq)):
         raise SingularError(

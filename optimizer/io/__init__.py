@@ -1,5 +1,8 @@
-"""Documents in and data out: the strict pydantic schema of problem files, sweep specs and robot
-tables, reading document files within their limits, and numbers as strict JSON."""
+"""Documents in and data out.
+
+The strict pydantic schema of problem files, sweep specs and robot tables, reading document files
+within their limits, and numbers as strict JSON.
+"""
 
 from .plain import plain
 from .schema import ProblemDoc, RobotDoc, SweepDoc, json_schema, parse

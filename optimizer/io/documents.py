@@ -1,5 +1,8 @@
-"""Reading the project's description files (problems, sweep specs): TOML or JSON, checked for
-size, encoding and nesting before they are parsed, then validated by :mod:`optimizer.schema`."""
+"""Reading the project's description files (problems, sweep specs).
+
+TOML or JSON, checked for size, encoding and nesting before they are parsed, then validated by
+:mod:`optimizer.schema`.
+"""
 
 from __future__ import annotations
 
@@ -42,9 +45,11 @@ def read_text(path: str | pathlib.Path, field: str, limit: int) -> str:
 
 
 def read_document(path: str | pathlib.Path, error: type[DynmanipError], what: str) -> dict:
-    """The mapping in a ``.toml`` file (any other suffix is read as JSON), or ``error`` saying
-    what is missing or cannot be read: no such file, a folder, not UTF-8, over
-    :data:`~optimizer.validate.MAX_DOCUMENT_BYTES`, not parseable, not a table."""
+    """The mapping in a ``.toml`` file (any other suffix is read as JSON), or ``error``.
+
+    Saying what is missing or cannot be read: no such file, a folder, not UTF-8, over
+    :data:`~optimizer.validate.MAX_DOCUMENT_BYTES`, not parseable, not a table.
+    """
     path = pathlib.Path(path)
     if not path.exists():
         raise error(f"no {what} {path}: give the path of a .json or .toml file")

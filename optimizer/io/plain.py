@@ -10,8 +10,11 @@ __all__ = ["plain"]
 
 
 def plain(x):
-    """``x`` as JSON-ready data: numpy arrays and scalars become lists and numbers, keys strings,
-    and a non-finite float ``None`` (strict JSON has no NaN; the fields beside it say why)."""
+    """``x`` as JSON-ready data.
+
+    Numpy arrays and scalars become lists and numbers, keys strings, and a non-finite float ``None``
+    (strict JSON has no NaN; the fields beside it say why).
+    """
     if isinstance(x, dict):
         return {str(k): plain(v) for k, v in x.items()}
     if isinstance(x, list | tuple):

@@ -4,7 +4,8 @@ One schema serves every way in: files (JSON or TOML), the CLI's flags (turned in
 later, service requests. ``dynmanip schema problem|sweep`` prints its JSON Schema. Documents are
 strict: unknown keys, wrong types, NaN or infinity and out-of-range counts are errors that name
 the field (:class:`~optimizer.exceptions.SchemaError`). What depends on the robot (sizes, frame
-names) is checked when the document is built into a :class:`~optimizer.problem.Problem`."""
+names) is checked when the document is built into a :class:`~optimizer.problem.Problem`.
+"""
 
 from __future__ import annotations
 
@@ -77,8 +78,11 @@ WeightingDoc = Annotated[TorqueBoundsDoc | AccelerationBoundsDoc, Field(discrimi
 
 
 class ObjectiveDoc(Document):
-    """What to maximise: ``length`` d (eq 33; several directions: the smallest), ``projection``
-    s (eq 35, one direction) or ``volume`` (no direction)."""
+    """What to maximise.
+
+    ``length`` d (eq 33; several directions: the smallest), ``projection`` s (eq 35, one direction)
+    or ``volume`` (no direction).
+    """
 
     type: Literal["length", "projection", "volume"] = "length"
     directions: Annotated[list[Vector], Field(max_length=MAX_DIRECTIONS)] = []
@@ -103,6 +107,7 @@ class JointLimitsDoc(Document):
     upper: Annotated[list[Limit], Field(min_length=1, max_length=1000)]
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """The lower and upper limits as float arrays."""
         return tuple(np.array([float(v) for v in side]) for side in (self.lower, self.upper))
 
 
@@ -154,9 +159,12 @@ class ContactDoc(Document):
 
 
 class RobotDoc(Document):
-    """A robot given inline: a ``name`` (ready, or example-robot-data's) or ``urdf`` text (meshes
-    are ignored; no file is read), with an optional free-flyer root (``floating``), torque limits
-    (when the URDF's efforts are missing or placeholders) and contacts."""
+    """A robot given inline.
+
+    A ``name`` (ready, or example-robot-data's) or ``urdf`` text (meshes are ignored; no file is
+    read), with an optional free-flyer root (``floating``), torque limits (when the URDF's efforts
+    are missing or placeholders) and contacts.
+    """
 
     name: Name | None = None
     urdf: Annotated[str, Field(max_length=MAX_URDF_BYTES)] | None = None
@@ -223,9 +231,11 @@ Value = Annotated[float, Field(allow_inf_nan=False)] | bool | Annotated[str, Fie
 
 
 class SweepDoc(Document):
-    """A design-space sweep: ``factory`` (``module:function`` returning a Robot; ``problems:*``
-    or a module the user allows), ``parameters`` (name → values, or a sample), ``compute`` and
-    ``fixed`` keyword arguments."""
+    """A design-space sweep.
+
+    ``factory`` (``module:function`` returning a Robot; ``problems:*`` or a module the user allows),
+    ``parameters`` (name → values, or a sample), ``compute`` and ``fixed`` keyword arguments.
+    """
 
     factory: Annotated[str, Field(max_length=200)]
     parameters: Annotated[
@@ -281,8 +291,10 @@ def _location(loc: tuple) -> str:
 
 
 def parse(model: type[T], data, what: str, error: type[SchemaError] = SchemaError) -> T:
-    """``data`` validated against ``model``, or :class:`SchemaError` listing every problem as
-    ``field: what is wrong`` (the field as a dotted path)."""
+    """``data`` validated against ``model``, or :class:`SchemaError` listing every problem.
+
+    As ``field: what is wrong`` (the field as a dotted path).
+    """
     try:
         return model.model_validate(data)
     except ValidationError as invalid:

@@ -1,5 +1,8 @@
-"""What a limit is: a number below :data:`UNBOUNDED` in magnitude (pinocchio stores ±max-float for
-a side with no limit)."""
+"""What a limit is.
+
+A number below :data:`UNBOUNDED` in magnitude (pinocchio stores ±max-float for a side with no
+limit).
+"""
 
 from __future__ import annotations
 

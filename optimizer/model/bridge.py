@@ -1,5 +1,7 @@
-"""Symbolic rigid-body quantities: Pinocchio's algorithms run on ``casadi::SX`` in the compiled
-extension ``optimizer._bridge`` and come back as CasADi Functions, cached in memory and on disk.
+"""Symbolic rigid-body quantities.
+
+Pinocchio's algorithms run on ``casadi::SX`` in the compiled extension ``optimizer._bridge`` and
+come back as CasADi Functions, cached in memory and on disk.
 
 Every function takes the configuration ``q`` (size ``nq``) and, where relevant, the velocity
 ``v`` (size ``nv``):
@@ -65,8 +67,11 @@ def build_count() -> int:
 
 
 def cache_root() -> pathlib.Path:
-    """Folder of the on-disk cache: ``$DYNMANIP_CACHE_DIR`` or ``~/.cache/dynmanip``, keyed by the
-    casadi and pinocchio versions (serialized Functions load only in the same or a newer casadi)."""
+    """Folder of the on-disk cache.
+
+    ``$DYNMANIP_CACHE_DIR`` or ``~/.cache/dynmanip``, keyed by the casadi and pinocchio versions
+    (serialized Functions load only in the same or a newer casadi).
+    """
     base = os.environ.get("DYNMANIP_CACHE_DIR")
     root = pathlib.Path(base) if base else pathlib.Path.home() / ".cache" / "dynmanip"
     return root / f"casadi-{ca.__version__}_pin-{pin.__version__}_format-{BRIDGE_FORMAT}"
@@ -135,9 +140,11 @@ class SymbolicModel:
 
 
 def _with_identifier_names(model: pin.Model) -> pin.Model:
-    """A copy whose frame names are valid CasADi Function names (letters, digits, single
-    underscores): the C++ side names each frame's Function after its frame. Frames are found by
-    index, so the names only have to be legal."""
+    """A copy whose frame names are valid CasADi Function names.
+
+    (letters, digits, single underscores): the C++ side names each frame's Function after its frame.
+    Frames are found by index, so the names only have to be legal.
+    """
     copy = pin.Model(model)
     for i, frame in enumerate(copy.frames):
         legal = re.sub(r"_+", "_", re.sub(r"\W", "_", frame.name)).strip("_") or "frame"
@@ -148,7 +155,9 @@ def _with_identifier_names(model: pin.Model) -> pin.Model:
 
 
 def symbolic_model(model: pin.Model, key: str | None = None) -> SymbolicModel:
-    """The (cached) :class:`SymbolicModel` of ``model`` (``key``: its :func:`model_key`, when the
-    caller has it)."""
+    """The (cached) :class:`SymbolicModel` of ``model``.
+
+    (``key``: its :func:`model_key`, when the caller has it).
+    """
     key = model_key(model) if key is None else key
     return _memory.get(key, lambda: SymbolicModel(pin.Model(model), key))

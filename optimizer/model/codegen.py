@@ -1,10 +1,12 @@
-"""CasADi Functions compiled to C and called through ctypes: the project's one way to run a
-symbolic function at C speed.
+"""CasADi Functions compiled to C and called through ctypes.
+
+The project's one way to run a symbolic function at C speed.
 
 CasADi generates the C code; the machine's C compiler builds it into a shared library cached on
 disk (keyed by the Function's serialisation and the casadi version, published atomically). A
 :class:`CompiledFunction` is safe from any number of threads: each call checks out a loaded copy
-of the library with its own work buffers, so it costs a few microseconds plus the arithmetic."""
+of the library with its own work buffers, so it costs a few microseconds plus the arithmetic.
+"""
 
 from __future__ import annotations
 
@@ -105,7 +107,8 @@ class _Library:
     A generated solver keeps static memory, shared by every user of one loaded library, so a
     caller checks out a copy of its own for the length of a call: the file itself for the first,
     a copy of the file (loaded as another library) for each further concurrent caller, up to
-    :data:`MAX_COPIES`; beyond that callers wait."""
+    :data:`MAX_COPIES`; beyond that callers wait.
+    """
 
     def __init__(self, function: ca.Function, library: pathlib.Path, copies: int) -> None:
         self.function, self.library, self.copies = function, library, copies
@@ -171,7 +174,8 @@ class CompiledFunction:
 
     ``outputs = compiled(*inputs)`` returns new arrays at every call. Safe from any number of
     threads: each call runs on a loaded copy of the library that no other call is using (see
-    :class:`_Library`); the compiled call releases the GIL."""
+    :class:`_Library`); the compiled call releases the GIL.
+    """
 
     def __init__(self, f: ca.Function, directory: pathlib.Path, tag: str) -> None:
         for i in range(f.n_in()):
@@ -196,6 +200,10 @@ class CompiledFunction:
         return self._library.loaded
 
     def __call__(self, *inputs) -> list[np.ndarray]:
+        """Call the compiled function on numpy ``inputs``.
+
+        The call runs on a loaded copy no other thread is using.
+        """
         library = self._library
         instance = library.checkout()
         try:

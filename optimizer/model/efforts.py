@@ -15,7 +15,8 @@ alone):
   weight: a human ankle's 185 N·m is real), so only round values of at least
   :data:`ROUND_FLOOR` (1, 2 or 5 × 10ⁿ: Solo's and Bolt's 1000) are placeholders.
 
-A robot whose efforts are placeholders needs ``torque_limits=``."""
+A robot whose efforts are placeholders needs ``torque_limits=``.
+"""
 
 from __future__ import annotations
 
@@ -34,8 +35,11 @@ SAMPLES = 16
 
 
 def _revolute(model: pin.Model) -> np.ndarray:
-    """Which tangent coordinates belong to revolute joints (efforts in N·m; a prismatic joint's
-    are forces, and a gripper's real force is many times its finger's weight)."""
+    """Which tangent coordinates belong to revolute joints.
+
+    (efforts in N·m; a prismatic joint's are forces, and a gripper's real force is many times its
+    finger's weight).
+    """
     out = np.zeros(model.nv, dtype=bool)
     for joint in model.joints[1:]:
         kind = joint.shortname().removeprefix("JointModel")
@@ -51,8 +55,11 @@ def _round(values: np.ndarray) -> np.ndarray:
 
 
 def placeholders(model: pin.Model, columns: np.ndarray, efforts: np.ndarray) -> np.ndarray:
-    """Which of ``efforts`` (one per actuated coordinate, the tangent index ``columns``) are
-    placeholders by the rule of the module docstring."""
+    """Which of ``efforts`` are placeholders by the rule of the module docstring.
+
+    Which of ``efforts`` (one per actuated coordinate, the tangent index ``columns``) are
+    placeholders by the rule of the module docstring.
+    """
     suspect = (efforts >= PLACEHOLDER_FLOOR) & _revolute(model)[columns]
     if not suspect.any():
         return suspect

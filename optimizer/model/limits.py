@@ -1,9 +1,12 @@
-"""Joint position limits on the configuration manifold, written once: which coordinates they
-bound, their tangent-space form at a configuration, and a configuration kept inside them.
+"""Joint position limits on the configuration manifold, written once.
+
+Which coordinates they bound, their tangent-space form at a configuration, and a configuration kept
+inside them.
 
 Only Euclidean joints (``nq == nv``: revolute with limits, prismatic, the translation of a
 floating base) have limits in their coordinates; a limit at or beyond
-:data:`~optimizer.model.bounds.UNBOUNDED` in magnitude is no limit."""
+:data:`~optimizer.model.bounds.UNBOUNDED` in magnitude is no limit.
+"""
 
 from __future__ import annotations
 
@@ -27,10 +30,13 @@ def _euclidean(model: pin.Model):
 
 @dataclass(frozen=True, eq=False)
 class TangentLimits:
-    """Limits on the tangent coordinates: ``lower ≤ select q ≤ upper`` (nv each; ±inf where a
-    coordinate is unbounded or not Euclidean), ``select`` the nv × nq matrix that picks each
-    Euclidean coordinate of ``q`` (zero rows elsewhere), and the same limits on the nq
-    coordinates of ``q`` (``q_lower``, ``q_upper``; ±inf where unbounded)."""
+    """Limits on the tangent coordinates.
+
+    ``lower ≤ select q ≤ upper`` (nv each; ±inf where a coordinate is unbounded or not Euclidean),
+    ``select`` the nv × nq matrix that picks each Euclidean coordinate of ``q`` (zero rows
+    elsewhere), and the same limits on the nq coordinates of ``q`` (``q_lower``, ``q_upper``; ±inf
+    where unbounded).
+    """
 
     lower: np.ndarray
     upper: np.ndarray
@@ -39,8 +45,10 @@ class TangentLimits:
     q_upper: np.ndarray
 
     def at(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Bounds on a tangent step ``δ`` at ``q`` (``q ⊕ δ`` stays inside): ``lower − q`` and
-        ``upper − q`` on the Euclidean coordinates, ±inf elsewhere."""
+        """Bounds on a tangent step ``δ`` at ``q`` (``q ⊕ δ`` stays inside).
+
+        ``lower − q`` and ``upper − q`` on the Euclidean coordinates, ±inf elsewhere.
+        """
         qv = self.select @ q
         return self.lower - qv, self.upper - qv
 

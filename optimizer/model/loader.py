@@ -1,8 +1,10 @@
-"""Robots from a document's ``robot`` entry: a ready robot's name (from a registry the
-application hands in), an example-robot-data name, or an inline URDF
-(:class:`~optimizer.io.schema.RobotDoc`). The application binds its registry and hands the loader
-to :meth:`optimizer.Problem.from_dict`; it reads no file a user names (example-robot-data's own
-files only) and ignores meshes."""
+"""Robots from a document's ``robot`` entry.
+
+A ready robot's name (from a registry the application hands in), an example-robot-data name, or an
+inline URDF (:class:`~optimizer.io.schema.RobotDoc`). The application binds its registry and hands
+the loader to :meth:`optimizer.Problem.from_dict`; it reads no file a user names
+(example-robot-data's own files only) and ignores meshes.
+"""
 
 from __future__ import annotations
 
@@ -37,8 +39,10 @@ def example_robot_names() -> list[str]:
 
 
 def load_robot(entry: str | RobotDoc, ready: Registry | None = None) -> Robot:
-    """The robot an entry names or describes (see the module docstring); ``ready`` is the
-    application's registry of ready robots (names to factories)."""
+    """The robot an entry names or describes (see the module docstring).
+
+    ``ready`` is the application's registry of ready robots (names to factories).
+    """
     registry = {} if ready is None else ready
     if isinstance(entry, str):
         entry = RobotDoc(name=entry)
@@ -76,10 +80,12 @@ def load_robot(entry: str | RobotDoc, ready: Registry | None = None) -> Robot:
 
 
 def visual_model_of(robot: Robot) -> pin.GeometryModel | None:
-    """The meshes of an example-robot-data robot, matched to ``robot``'s joints (a ready robot may
-    lock some, e.g. the Panda's fingers), or ``None`` when ``robot`` is not that model (another
-    robot, or a URDF that only shares a name: the view draws its skeleton). Only
-    example-robot-data's own mesh files are read."""
+    """The meshes of an example-robot-data robot, matched to ``robot``'s joints.
+
+    (a ready robot may lock some, e.g. the Panda's fingers), or ``None`` when ``robot`` is not that
+    model (another robot, or a URDF that only shares a name: the view draws its skeleton). Only
+    example-robot-data's own mesh files are read.
+    """
     if robot.name not in example_robot_names():
         return None
     import example_robot_data

@@ -1,5 +1,8 @@
-"""Where the analysis looks: points of interest (a frame or the centre of mass, with the task
-coordinates that matter) and bilateral contacts (eq 2), each naming the coordinates it holds."""
+"""Where the analysis looks.
+
+Points of interest (a frame or the centre of mass, with the task coordinates that matter) and
+bilateral contacts (eq 2), each naming the coordinates it holds.
+"""
 
 from __future__ import annotations
 
@@ -39,8 +42,11 @@ def _axes(axes: str | Sequence[str], allowed: Sequence[str]) -> tuple[str, ...]:
 
 @dataclass(frozen=True)
 class PointOfInterest:
-    """A frame of the robot (or its centre of mass, ``"com"``) and the task coordinates that
-    matter, e.g. ``axes="xy"`` for a planar robot or ``"xyz"`` for a point in space."""
+    """A frame of the robot (or its centre of mass) and the task coordinates that matter.
+
+    A frame of the robot (or its centre of mass, ``"com"``) and the task coordinates that matter,
+    e.g. ``axes="xy"`` for a planar robot or ``"xyz"`` for a point in space.
+    """
 
     frame: str
     axes: tuple[str, ...] = ("x", "y", "z")
@@ -61,7 +67,8 @@ class Contact:
     """A bilateral contact (eq 2) at a frame: which of its 6 coordinates are held.
 
     ``Contact.point(f)`` holds the 3 translations, ``Contact.planar(f, "xy")`` the two in-plane
-    translations of a planar robot, ``Contact.surface(f)`` all six coordinates."""
+    translations of a planar robot, ``Contact.surface(f)`` all six coordinates.
+    """
 
     frame: str
     axes: tuple[str, ...]
@@ -72,16 +79,20 @@ class Contact:
 
     @classmethod
     def point(cls, frame: str) -> Contact:
+        """A point contact that holds its position in x, y and z."""
         return cls(frame, "xyz")
 
     @classmethod
     def planar(cls, frame: str, plane: str = "xy") -> Contact:
+        """A contact that holds its position in ``plane`` (two axes), for planar robots."""
         return cls(frame, plane)
 
     @classmethod
     def surface(cls, frame: str) -> Contact:
+        """A surface contact that holds the frame's position and orientation (six rows)."""
         return cls(frame, ("x", "y", "z", "rx", "ry", "rz"))
 
     @property
     def rows(self) -> list[int]:
+        """The rows of the frame's 6-D Jacobian that the contact holds."""
         return [AXES[a] for a in self.axes]

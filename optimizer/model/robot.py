@@ -1,5 +1,8 @@
-"""The robot model of eq 1: a pinocchio model with its actuation (selection matrix B), torque and
-joint limits, gravity and contacts (eq 2), plus the points of interest the analysis looks at."""
+"""The robot model of eq 1.
+
+A pinocchio model with its actuation (selection matrix B), torque and joint limits, gravity and
+contacts (eq 2), plus the points of interest the analysis looks at.
+"""
 
 from __future__ import annotations
 
@@ -82,8 +85,10 @@ class Robot:
 
     @property
     def key(self) -> str:
-        """What identifies this robot for a compiled solver: its model, actuation, torque and
-        position limits and contacts."""
+        """What identifies this robot for a compiled solver.
+
+        Its model, actuation, torque and position limits and contacts.
+        """
         parts = [
             self.model_key,
             repr(self.actuated),
@@ -205,24 +210,30 @@ class Robot:
     # -- accessors ------------------------------------------------------------------------------
     @property
     def nq(self) -> int:
+        """The number of configuration coordinates, nq."""
         return self.model.nq
 
     @property
     def nv(self) -> int:
+        """The number of velocity (tangent) coordinates, nv = n."""
         return self.model.nv
 
     @property
     def frames(self) -> list[str]:
+        """The model's frame names."""
         return [f.name for f in self.model.frames]
 
     @property
     def has_floating_base(self) -> bool:
+        """Whether the first joint is a free flyer (a floating base)."""
         return self.model.nv > 0 and self.model.joints[1].shortname() in _FLOATING
 
     @property
     def symbolic(self) -> SymbolicModel:
-        """The CasADi Functions of this robot's model (built once, cached by the bridge in memory
-        and on disk)."""
+        """The CasADi Functions of this robot's model.
+
+        (built once, cached by the bridge in memory and on disk).
+        """
         return symbolic_model(self.model, self.model_key)
 
     def point(self, frame: str, axes: str | Sequence[str] = "xyz") -> PointOfInterest:
@@ -233,8 +244,11 @@ class Robot:
     def check_configuration(
         self, q: Sequence[float], v: Sequence[float] | None = None, field: str = "q"
     ):
-        """``q`` (nq) and ``v`` (nv, default zero) as float arrays: sizes, finite values within
-        :data:`~optimizer.validate.MAX_MAGNITUDE`, unit quaternions and (cos, sin) pairs."""
+        """``q`` (nq) and ``v`` (nv, default zero) as float arrays.
+
+        Sizes, finite values within :data:`~optimizer.validate.MAX_MAGNITUDE`, unit quaternions and
+        (cos, sin) pairs.
+        """
         q = vector(q, field, self.nq)
         v = np.zeros(self.nv) if v is None else vector(v, "v", self.nv)
         for joint in self.model.joints[1:]:
@@ -246,9 +260,11 @@ class Robot:
         return q, v
 
     def check_contacts(self, q: np.ndarray, point: PointOfInterest | None = None) -> None:
-        """With numeric pinocchio at ``q``: the held coordinates of the contacts are independent
-        (``Jc`` has full row rank) and no contact holds the point of interest; else
-        :class:`ModelError` naming the contact."""
+        """With numeric pinocchio at ``q``.
+
+        The held coordinates of the contacts are independent (``Jc`` has full row rank) and no
+        contact holds the point of interest; else :class:`ModelError` naming the contact.
+        """
         if not self.contacts:
             return
         model, data = self.model, self.model.createData()
@@ -287,10 +303,13 @@ class Robot:
         low: np.ndarray | None = None,
         high: np.ndarray | None = None,
     ) -> np.ndarray:
-        """``count × nq`` configurations, the project's one sampler: Euclidean coordinates
-        uniform in ``[low, high]`` (default the joint limits, an unbounded coordinate (see
-        :func:`bounded`) in [−1, 1]), orientations and (cos, sin) pairs uniform. A robot whose
-        every joint is Euclidean is drawn in one call (``rng.uniform(low, high, (count, nq))``)."""
+        """``count × nq`` configurations, the project's one sampler.
+
+        Euclidean coordinates uniform in ``[low, high]`` (default the joint limits, an unbounded
+        coordinate (see :func:`bounded`) in [−1, 1]), orientations and (cos, sin) pairs uniform. A
+        robot whose every joint is Euclidean is drawn in one call
+        (``rng.uniform(low, high, (count, nq))``).
+        """
         count = integer(count, "count", low=0, high=MAX_CONFIGURATIONS)
         lower = np.where(bounded(self.lower), self.lower, -1.0) if low is None else low
         upper = np.where(bounded(self.upper), self.upper, 1.0) if high is None else high
@@ -339,9 +358,12 @@ def check_limits(lower: np.ndarray, upper: np.ndarray, field: str):
 
 
 def _check_inertias(model: pin.Model) -> None:
-    """Every body has a finite, non-negative mass and a positive semi-definite rotational
-    inertia, and the joint-space inertia matrix is positive definite at the neutral
-    configuration (a massless link at a chain's end leaves it singular)."""
+    """Every body's inertia is physical and the joint-space inertia matrix is positive definite.
+
+    Every body has a finite, non-negative mass and a positive semi-definite rotational inertia, and
+    the joint-space inertia matrix is positive definite at the neutral configuration (a massless
+    link at a chain's end leaves it singular).
+    """
     for jid, inertia in enumerate(model.inertias):
         if jid == 0:
             continue

@@ -7,7 +7,8 @@ with Python's expat (no DTD, no entities), and refused with a :class:`ModelError
 limit or the link when it has more than :data:`MAX_LINKS` links or :data:`MAX_JOINTS` joints,
 more than :data:`MAX_DOFS` moving joints (the symbolic build grows steeply with them: a 300-joint
 chain took 2.4 GB and a minute), a chain deeper than :data:`MAX_DEPTH`, or an inertial block whose
-mass or inertia is not a finite number (a negative mass too)."""
+mass or inertia is not a finite number (a negative mass too).
+"""
 
 from __future__ import annotations
 
@@ -41,8 +42,10 @@ def _number(element: ET.Element | None, attribute: str, where: str) -> float:
 
 
 def check_urdf(text: str) -> None:
-    """Refuse URDF ``text`` beyond the limits of the module docstring, or with an unparsable
-    inertial; the message names the limit, or the link and the attribute."""
+    """Refuse URDF ``text`` beyond the limits of the module docstring.
+
+    Or with an unparsable inertial; the message names the limit, or the link and the attribute.
+    """
     if "<!DOCTYPE" in text or "<!ENTITY" in text:
         raise ModelError("urdf: a document type or entity declaration is not allowed in a URDF")
     try:

@@ -1,6 +1,9 @@
-"""Configuration optimisation (eq 36 and beyond): the problem as a value, its parameters, the
-symbolic NLP, the compiled-problem cache, screening, the local solvers (compiled SQP, IPOPT), the
-multi-start, tracking along a path, the independent verification and the result."""
+"""Configuration optimisation (eq 36 and beyond).
+
+The problem as a value, its parameters, the symbolic NLP, the compiled-problem cache, screening, the
+local solvers (compiled SQP, IPOPT), the multi-start, tracking along a path, the independent
+verification and the result.
+"""
 
 from .multistart import optimize_configuration
 from .problem import Objective, Problem

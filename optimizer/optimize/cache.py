@@ -1,5 +1,7 @@
-"""The compiled-problem cache: what the solvers build for one problem structure, owned by the
-library and shared by every problem of that structure.
+"""The compiled-problem cache.
+
+What the solvers build for one problem structure, owned by the library and shared by every problem
+of that structure.
 
 A :class:`CompiledProblem` holds the symbolic NLP and, built on first use, the compiled SQP
 engine, the compiled screening, the real-time tick and the IPOPT solvers. Problems with equal
@@ -14,7 +16,8 @@ dropped entries give their memory back to the system.
 Safe for concurrent callers: each part is built once under the entry's lock; compiled C
 functions check out a loaded copy of their library per call
 (:class:`~optimizer.model.codegen.CompiledFunction`), and IPOPT calls on one entry are
-serialised by :attr:`CompiledProblem.ipopt_lock`."""
+serialised by :attr:`CompiledProblem.ipopt_lock`.
+"""
 
 from __future__ import annotations
 
@@ -41,8 +44,11 @@ T = TypeVar("T")
 
 
 class CompiledProblem:
-    """The compiled work of one problem structure. ``problem`` is the first problem of that
-    structure: only its structure is read (robot, point, weighting, constraint kinds, limits)."""
+    """The compiled work of one problem structure.
+
+    ``problem`` is the first problem of that structure: only its structure is read (robot, point,
+    weighting, constraint kinds, limits).
+    """
 
     def __init__(self, problem: Problem) -> None:
         self.problem = problem
@@ -100,8 +106,10 @@ class CompiledProblem:
         return self._part("tick", build)
 
     def check_objective(self, U: np.ndarray) -> None:
-        """:func:`~optimizer.optimize.objective.check_objective` for the directions ``U``, once
-        per direction set."""
+        """:func:`~optimizer.optimize.objective.check_objective` for the directions ``U``.
+
+        Once per direction set.
+        """
         from .objective import check_objective
         from .sampling import starts
 

@@ -1,9 +1,12 @@
-"""IPOPT on the configuration NLP: the cold and the warm-started solver, and the feasibility
-projection of a start onto the task. Built once per problem structure (they live in the
-compiled-problem cache, :mod:`optimizer.optimize.cache`).
+"""IPOPT on the configuration NLP.
+
+The cold and the warm-started solver, and the feasibility projection of a start onto the task. Built
+once per problem structure (they live in the compiled-problem cache,
+:mod:`optimizer.optimize.cache`).
 
 Where the objective is not defined (A loses rank), IPOPT's evaluations return NaN and it
-backtracks; those evaluations print nothing (``show_eval_warnings`` off)."""
+backtracks; those evaluations print nothing (``show_eval_warnings`` off).
+"""
 
 from __future__ import annotations
 
@@ -44,9 +47,12 @@ class Projection:
 
 @dataclass(frozen=True)
 class Solved:
-    """One IPOPT solve: ``q``, IPOPT's ``stats``, the largest constraint ``violation``, the
-    ``dual`` values for a warm start ``(lam_x, lam_g, t)``, and ``metric`` = ``exp(−f)``, the
-    solver's own final value of the metric."""
+    """One IPOPT solve.
+
+    ``q``, IPOPT's ``stats``, the largest constraint ``violation``, the ``dual`` values for a warm
+    start ``(lam_x, lam_g, t)``, and ``metric`` = ``exp(−f)``, the solver's own final value of the
+    metric.
+    """
 
     q: np.ndarray
     stats: dict
@@ -56,6 +62,7 @@ class Solved:
 
     @property
     def converged(self) -> bool:
+        """IPOPT succeeded and the task constraints hold to the feasibility tolerance."""
         return bool(self.stats.get("success", False)) and self.violation <= FEASIBLE
 
 
@@ -74,8 +81,11 @@ def _interrupted(solver) -> dict:
 
 
 class IpoptSolvers:
-    """The IPOPT solvers of one NLP (CasADi's ``nlpsol``; calls are serialised by the
-    compiled-problem cache)."""
+    """The IPOPT solvers of one NLP (CasADi's ``nlpsol``).
+
+    The IPOPT solvers of one NLP (CasADi's ``nlpsol``; calls are serialised by the compiled-problem
+    cache).
+    """
 
     def __init__(self, nlp: ConfigurationNLP) -> None:
         self.nlp = nlp
@@ -130,9 +140,11 @@ class IpoptSolvers:
         return Projection(q, violation <= FEASIBLE, violation)
 
     def solve(self, q_ref: np.ndarray, parameters: Parameters, warm: tuple | None = None) -> Solved:
-        """IPOPT from ``q_ref`` (the tangent origin); ``warm``: the ``dual`` of a previous
-        :class:`Solved` to start from. A cold max-min starts its variable ``t`` at
-        ``max −log d_i = −log(min d)`` at ``q_ref``."""
+        """IPOPT from ``q_ref`` (the tangent origin).
+
+        ``warm``: the ``dual`` of a previous :class:`Solved` to start from. A cold max-min starts
+        its variable ``t`` at ``max −log d_i = −log(min d)`` at ``q_ref``.
+        """
         nlp = self.nlp
         lbx, ubx = nlp.bounds(q_ref)
         lbg, ubg = nlp.constraint_bounds()

@@ -1,5 +1,7 @@
-"""Local solvers: from one start to a local optimum of the configuration NLP, all with one
-signature and chosen by name from :data:`LOCAL_SOLVERS`.
+"""Local solvers.
+
+From one start to a local optimum of the configuration NLP, all with one signature and chosen by
+name from :data:`LOCAL_SOLVERS`.
 
 - ``"sqp"``: the compiled SQP (:mod:`optimizer.optimize.sqp`) iterated to convergence in one C
   call per round of iterations;
@@ -7,7 +9,8 @@ signature and chosen by name from :data:`LOCAL_SOLVERS`.
   (:mod:`optimizer.optimize.ipopt`).
 
 Each returns an :class:`Outcome`: the configuration reached, the solver's own value of the metric
-there, the iterations, and why it failed when it did."""
+there, the iterations, and why it failed when it did.
+"""
 
 from __future__ import annotations
 
@@ -42,11 +45,14 @@ NO_PROJECTION = "no feasible projection"
 
 @dataclass(frozen=True, eq=False)
 class Outcome:
-    """One local solve. ``q``: where it ended (the local optimum when ``failure`` is ``None``);
-    ``value``: the solver's own metric there (d, s, the volume, or the smallest d);
-    ``status``: ``"optimal"`` or IPOPT's plain status; ``violation``: the largest task residual
-    where the solver reports one; ``curvature`` (SQP) and ``dual`` (IPOPT): what a warm start of
-    the next solve along a path takes."""
+    """One local solve.
+
+    ``q``: where it ended (the local optimum when ``failure`` is ``None``); ``value``: the solver's
+    own metric there (d, s, the volume, or the smallest d); ``status``: ``"optimal"`` or IPOPT's
+    plain status; ``violation``: the largest task residual where the solver reports one;
+    ``curvature`` (SQP) and ``dual`` (IPOPT): what a warm start of the next solve along a path
+    takes.
+    """
 
     q: np.ndarray
     value: float | None
@@ -59,12 +65,15 @@ class Outcome:
 
     @property
     def converged(self) -> bool:
+        """The solve reached a local optimum."""
         return self.failure is None
 
 
 class SQPEngine:
-    """The compiled SQP of one NLP, iterated to convergence: :meth:`converge`. It holds no state
-    between calls, so any number of threads may call it at once."""
+    """The compiled SQP of one NLP, iterated to convergence: :meth:`converge`.
+
+    It holds no state between calls, so any number of threads may call it at once.
+    """
 
     def __init__(self, nlp: ConfigurationNLP, iterations: int = SQP_ITERATIONS) -> None:
         self.nlp = nlp
@@ -83,12 +92,14 @@ class SQPEngine:
         curvature: np.ndarray | None = None,
         rounds: int = 1,
     ) -> Outcome:
-        """SQP at a fixed target from ``q0``, at most ``rounds`` compiled calls, each going on
-        from where the last stopped (its configuration and curvature). Converged once the last
-        step and the task residual are below 1e-10 (the value is the metric before that last,
-        negligible step); a call that stands still with the task still relaxed is stuck (the task
-        is out of reach from there) and stops early. ``curvature`` starts from a previous
-        solve's Hessian approximation (for a path of nearby targets)."""
+        """SQP at a fixed target from ``q0``, at most ``rounds`` compiled calls.
+
+        Each going on from where the last stopped (its configuration and curvature). Converged once
+        the last step and the task residual are below 1e-10 (the value is the metric before that
+        last, negligible step); a call that stands still with the task still relaxed is stuck (the
+        task is out of reach from there) and stops early. ``curvature`` starts from a previous
+        solve's Hessian approximation (for a path of nearby targets).
+        """
         nv = self.nlp.nv
         q = np.asarray(q0, dtype=float)
         H = HESSIAN_SCALE * np.eye(nv) if curvature is None else curvature

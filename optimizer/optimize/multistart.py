@@ -1,7 +1,10 @@
-"""``optimize_configuration``: the multi-start. Samples screened onto the task
-(:mod:`optimizer.optimize.screening`), a local solver (:mod:`optimizer.optimize.local`: the compiled
-SQP, IPOPT as the fallback) from the best distinct ones, shared among the cores; the best optimum
-checked independently (:mod:`optimizer.optimize.verification`) before it is called optimal."""
+"""``optimize_configuration``: the multi-start.
+
+Samples screened onto the task (:mod:`optimizer.optimize.screening`), a local solver
+(:mod:`optimizer.optimize.local`: the compiled SQP, IPOPT as the fallback) from the best distinct
+ones, shared among the cores; the best optimum checked independently
+(:mod:`optimizer.optimize.verification`) before it is called optimal.
+"""
 
 from __future__ import annotations
 
@@ -48,10 +51,12 @@ def check_cancel(cancel) -> None:
 
 
 def _solve_all(name: str, compiled: CompiledProblem, chosen, parameters: Parameters, cancel):
-    """The local solver ``name`` from each start, in order; compiled SQP starts are shared out
-    among :data:`THREADS` threads (IPOPT's calls on one problem are serialised anyway). Between
-    two starts the work stops when ``cancel`` is set, or when the caller's thread is interrupted
-    (Ctrl-C): no helper thread runs on."""
+    """The local solver ``name`` from each start, in order.
+
+    Compiled SQP starts are shared out among :data:`THREADS` threads (IPOPT's calls on one problem
+    are serialised anyway). Between two starts the work stops when ``cancel`` is set, or when the
+    caller's thread is interrupted (Ctrl-C): no helper thread runs on.
+    """
     solve = LOCAL_SOLVERS[name]
     out: list[Outcome | None] = [None] * len(chosen)
     halt = threading.Event()
@@ -111,9 +116,11 @@ def optimize_configuration(
     parameters: Parameters | None = None,
     cancel=None,
 ) -> Result:
-    """Solve ``problem`` from ``starts`` deterministic starts (the reference and ``starts − 1``
-    draws seeded by ``seed``; at most :data:`~optimizer.validate.MAX_STARTS`) and return the best
-    optimum with the list of distinct local optima. The best is checked independently
+    """Solve ``problem`` from ``starts`` deterministic starts.
+
+    (the reference and ``starts − 1`` draws seeded by ``seed``; at most
+    :data:`~optimizer.validate.MAX_STARTS`) and return the best optimum with the list of distinct
+    local optima. The best is checked independently
     (:func:`~optimizer.optimize.verification.verify`) before it is called optimal.
 
     ``target`` and ``directions`` override the problem's own parameters (as in :func:`track`),
@@ -135,7 +142,8 @@ def optimize_configuration(
     draws.
 
     ``cancel`` (a :class:`threading.Event`): once set, the work stops before its next start and
-    raises :class:`~optimizer.exceptions.CancelledError`."""
+    raises :class:`~optimizer.exceptions.CancelledError`.
+    """
     starts = integer(starts, "starts", low=1, high=MAX_STARTS)
     seed = integer(seed, "seed", low=0, high=MAX_SEED)
     screen = integer(screen, "screen", low=1, high=MAX_SCREEN)
@@ -186,8 +194,10 @@ def optimize_configuration(
 
 
 def _given(problem: Problem, parameters: Parameters):
-    """``(target, directions)`` of ``parameters`` to check against ``problem`` (``None`` where
-    neither has one)."""
+    """``(target, directions)`` of ``parameters`` to check against ``problem``.
+
+    (``None`` where neither has one).
+    """
     target = parameters.target
     directions = parameters.directions
     none = problem.target is None and not target.size
@@ -200,8 +210,11 @@ def _residual(name: str, outcome: Outcome) -> float | None:
 
 
 def _best(problem, found: list[tuple[LocalOptimum, Outcome]], parameters, metrics) -> Result:
-    """The best of the distinct optima, checked independently: constraints by numeric pinocchio,
-    and the solver's own value against the numeric core's (which is the value reported)."""
+    """The best of the distinct optima, checked independently.
+
+    Constraints by numeric pinocchio, and the solver's own value against the numeric core's (which
+    is the value reported).
+    """
     optima = distinct(problem, [optimum for optimum, _ in found])
     best = optima[0]
     outcome = next(o for optimum, o in found if optimum is best)

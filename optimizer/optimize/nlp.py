@@ -1,5 +1,6 @@
-"""The symbolic NLP of a :class:`~optimizer.optimize.problem.Problem`: decision variable, objective
-and constraints as CasADi expressions of the bridge's A(q).
+"""The symbolic NLP of a :class:`~optimizer.optimize.problem.Problem`.
+
+Decision variable, objective and constraints as CasADi expressions of the bridge's A(q).
 
 The decision variable is a tangent vector ``x`` at a reference configuration, ``q = q_ref ⊕ x``
 (pinocchio's ``integrate``): free-flyer quaternions stay normalised, nothing is clamped.
@@ -8,7 +9,8 @@ Maximising ``d`` (eq 33) is minimising ``−log d``, and likewise ``−log s`` (
 over several directions takes the epigraph form ``min t  s.t.  −log d_i ≤ t``. Logarithms make
 the objective scale-free. Where the objective is not defined (A loses rank), its evaluations are
 NaN (:mod:`optimizer.optimize.ipopt` and :mod:`optimizer.optimize.sqp` say how each solver
-copes)."""
+copes).
+"""
 
 from __future__ import annotations
 
@@ -25,22 +27,31 @@ from .problem import Problem
 
 
 def _vee_skew(R: ca.SX) -> ca.SX:
-    """The axis part of a rotation error: ``vee((R − Rᵀ)/2)``, zero at the identity and at
-    half-turns; :func:`_not_half_turn` rules the latter out."""
+    """The axis part of a rotation error.
+
+    ``vee((R − Rᵀ)/2)``, zero at the identity and at half-turns; :func:`_not_half_turn` rules the
+    latter out.
+    """
     return ca.vertcat(R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]) / 2
 
 
 def _not_half_turn(R: ca.SX) -> ca.SX:
-    """``−trace R ≤ 0`` (rotation angle at most 120°): inactive at the identity, so the
-    equality ``vee_skew = 0`` keeps regular constraint gradients while half-turns are excluded."""
+    """``−trace R ≤ 0`` (rotation angle at most 120°).
+
+    Inactive at the identity, so the equality ``vee_skew = 0`` keeps regular constraint gradients
+    while half-turns are excluded.
+    """
     return -(R[0, 0] + R[1, 1] + R[2, 2])
 
 
 class ConfigurationNLP:
-    """The symbolic NLP of a :class:`Problem`'s structure: expressions only, built once per
-    structure (:mod:`optimizer.optimize.cache`) and shared by every problem of that structure, so
-    it reads nothing of the problem's :class:`~optimizer.optimize.parameters.Parameters` (the
-    target and the directions are NLP parameters)."""
+    """The symbolic NLP of a :class:`Problem`'s structure.
+
+    Expressions only, built once per structure (:mod:`optimizer.optimize.cache`) and shared by every
+    problem of that structure, so it reads nothing of the problem's
+    :class:`~optimizer.optimize.parameters.Parameters` (the target and the directions are NLP
+    parameters).
+    """
 
     def __init__(self, problem: Problem) -> None:
         self.problem = p = problem
@@ -133,8 +144,11 @@ class ConfigurationNLP:
         self.limits = tangent_limits(robot.model, p.lower, p.upper)
 
     def bounds(self, q_ref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Bounds on the variables ``(x, t)`` at ``q_ref``: the joint limits in the tangent space
-        (:class:`~optimizer.model.limits.TangentLimits`), ``t`` free."""
+        """Bounds on the variables ``(x, t)`` at ``q_ref``.
+
+        The joint limits in the tangent space (:class:`~optimizer.model.limits.TangentLimits`),
+        ``t`` free.
+        """
         lbx, ubx = self.limits.at(q_ref)
         free = np.full(self.n_t, np.inf)
         return np.concatenate([lbx, -free]), np.concatenate([ubx, free])
@@ -149,6 +163,7 @@ class ConfigurationNLP:
         return float(max(equalities, np.max(g[self.n_eq :], initial=0.0)))
 
     def constraint_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(lbg, ubg)``: the equalities at zero, the inequalities at most zero."""
         lbg = np.concatenate([np.zeros(self.n_eq), np.full(self.n_ineq, -np.inf)])
         ubg = np.zeros(self.n_eq + self.n_ineq)
         return lbg, ubg

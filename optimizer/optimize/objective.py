@@ -1,5 +1,8 @@
-"""The numeric side of a problem's objective: its metric at a configuration, the report's
-metrics, and the check that the objective is not singular everywhere."""
+"""The numeric side of a problem's objective.
+
+Its metric at a configuration, the report's metrics, and the check that the objective is not
+singular everywhere.
+"""
 
 from __future__ import annotations
 
@@ -31,9 +34,12 @@ def objective_value(problem: Problem, q: np.ndarray, directions: np.ndarray | No
 
 
 def configuration_metrics(problem: Problem, q: np.ndarray, u=None) -> dict:
-    """d1, d2, ‖τ‖, ‖τ‖_M⁻¹ and q̈ of the minimum torques along ``u`` (default the first
-    direction), plus the volume and projection of the problem's weighting. A quantity that is
-    not defined here (a rank-deficient Jq, a direction off a flat ellipsoid) is ``None``."""
+    """The minimum torques' metrics along ``u``, and the volume and projection.
+
+    D1, d2, ‖τ‖, ‖τ‖_M⁻¹ and q̈ of the minimum torques along ``u`` (default the first direction),
+    plus the volume and projection of the problem's weighting. A quantity that is not defined here
+    (a rank-deficient Jq, a direction off a flat ellipsoid) is ``None``.
+    """
     if u is None and problem.objective.directions:
         u = problem.objective.directions[0]
     n = numbers(problem.robot, problem.point, q, None, problem.weighting, u, full=u is not None)
@@ -48,10 +54,13 @@ def configuration_metrics(problem: Problem, q: np.ndarray, u=None) -> dict:
 def check_objective(
     problem: Problem, U: np.ndarray, starts: Callable[[], Iterator[np.ndarray]]
 ) -> None:
-    """:class:`ProblemError` when the objective is singular at every configuration ``starts()``
-    yields: the ellipsoid is flat (d of eq 33 and the volume need ``A⁻¹``), or for the
-    projection has no extent along the direction; e.g. ``xyz`` task axes on a planar robot. A
-    contact that holds the point of interest raises :class:`~optimizer.exceptions.ModelError`."""
+    """:class:`ProblemError` when the objective is singular at every start.
+
+    :class:`ProblemError` when the objective is singular at every configuration ``starts()`` yields:
+    the ellipsoid is flat (d of eq 33 and the volume need ``A⁻¹``), or for the projection has no
+    extent along the direction; e.g. ``xyz`` task axes on a planar robot. A contact that holds the
+    point of interest raises :class:`~optimizer.exceptions.ModelError`.
+    """
     if is_free_com(problem.robot, problem.point):
         raise ProblemError(
             f"point: the centre of mass of {problem.robot.name!r}, a floating robot without "

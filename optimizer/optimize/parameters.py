@@ -1,6 +1,9 @@
-"""The values a compiled problem takes as parameters: the task position's target and the
-objective's directions. Problems that differ only in them share one compiled solver
-(:meth:`~optimizer.optimize.problem.Problem.structure_key`), so every solve is handed its own."""
+"""The values a compiled problem takes as parameters.
+
+The task position's target and the objective's directions. Problems that differ only in them share
+one compiled solver (:meth:`~optimizer.optimize.problem.Problem.structure_key`), so every solve is
+handed its own.
+"""
 
 from __future__ import annotations
 
@@ -26,9 +29,11 @@ def _frozen(x: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class Parameters:
-    """``target``: the position target on the problem's task axes (empty without a position
-    task); ``directions``: the objective's unit directions as the columns of an ``m × n`` array
-    (``m`` task coordinates; ``n = 0`` for the volume)."""
+    """``target``: the position target on the problem's task axes (empty without a position task).
+
+    ``directions``: the objective's unit directions as the columns of an ``m × n`` array (``m`` task
+    coordinates; ``n = 0`` for the volume).
+    """
 
     target: np.ndarray
     directions: np.ndarray
@@ -69,8 +74,11 @@ class Parameters:
 
 
 def parameters_of(problem: Problem, target=None, directions=None) -> Parameters:
-    """The parameters to solve ``problem`` for: its own target and directions, or the given
-    ones (checked against the problem: sizes, finite, non-zero directions, normalised)."""
+    """The parameters to solve ``problem`` for.
+
+    Its own target and directions, or the given ones (checked against the problem: sizes, finite,
+    non-zero directions, normalised).
+    """
     if target is None:
         goal = problem.target if problem.target is not None else np.zeros(0)
     elif problem.target is None:

@@ -1,5 +1,8 @@
-"""The configuration-optimisation problem of eq 36 and beyond, built step by step and checked as it
-is built: a robot, a point of interest, a weighting, an objective and constraints."""
+"""The configuration-optimisation problem of eq 36 and beyond, as a value.
+
+The configuration-optimisation problem of eq 36 and beyond, built step by step and checked as it is
+built: a robot, a point of interest, a weighting, an objective and constraints.
+"""
 
 from __future__ import annotations
 
@@ -38,8 +41,11 @@ RobotLoader = Callable[[str | RobotDoc], Robot]
 
 @dataclass(frozen=True)
 class Objective:
-    """What to maximise: ``length`` d (eq 33) along the direction — the worst case, in epigraph
-    form, when several directions are given — ``projection`` s (eq 35), or ``volume`` √det A."""
+    """What to maximise.
+
+    ``length`` d (eq 33) along the direction — the worst case, in epigraph form, when several
+    directions are given — ``projection`` s (eq 35), or ``volume`` √det A.
+    """
 
     kind: str = "length"
     directions: tuple[tuple[float, ...], ...] = ()
@@ -56,12 +62,15 @@ def _frozen(x) -> np.ndarray | None:
 
 @dataclass(frozen=True, eq=False)
 class Problem:
-    """A robot, a point of interest and a weighting (default :class:`TorqueBounds`), then an
-    objective and constraints added with the builder methods, each checked when called.
+    """A robot, a point of interest, a weighting, an objective and constraints.
+
+    A robot, a point of interest and a weighting (default :class:`TorqueBounds`), then an objective
+    and constraints added with the builder methods, each checked when called.
 
     A problem is a value: it cannot be changed, and every builder returns a new problem
     (``problem = problem.reach(target)``). What a compiled solver depends on is
-    :meth:`structure_key`; the target and the directions are its :meth:`parameters`."""
+    :meth:`structure_key`; the target and the directions are its :meth:`parameters`.
+    """
 
     robot: Robot
     point: PointOfInterest
@@ -117,12 +126,15 @@ class Problem:
 
     @property
     def task_dimension(self) -> int:
+        """The number of task coordinates of the point of interest, m."""
         return len(self.point.axes)
 
     def structure_key(self) -> tuple:
-        """What a compiled solver of this problem depends on: everything but the
-        :meth:`parameters` (the target's values and the directions' values). Problems with equal
-        keys share one compiled problem (:mod:`optimizer.optimize.cache`)."""
+        """What a compiled solver of this problem depends on.
+
+        Everything but the :meth:`parameters` (the target's values and the directions' values).
+        Problems with equal keys share one compiled problem (:mod:`optimizer.optimize.cache`).
+        """
 
         def raw(x):
             return None if x is None else x.tobytes()
@@ -143,8 +155,11 @@ class Problem:
         )
 
     def parameters(self, target=None, directions=None) -> Parameters:
-        """The parameters to solve for: the problem's own target and directions, or the given
-        ones, checked against the problem (:class:`~optimizer.optimize.parameters.Parameters`)."""
+        """The parameters to solve for.
+
+        The problem's own target and directions, or the given ones, checked against the problem
+        (:class:`~optimizer.optimize.parameters.Parameters`).
+        """
         return parameters_of(self, target, directions)
 
     # -- objectives -----------------------------------------------------------------------------
@@ -171,8 +186,10 @@ class Problem:
 
     # -- constraints ----------------------------------------------------------------------------
     def limit_joints(self, lower: Sequence[float], upper: Sequence[float]) -> Problem:
-        """Override the robot's joint position limits (nq values each; ±inf leaves a side
-        unbounded). A one-sided limit is kept as a bound."""
+        """Override the robot's joint position limits.
+
+        (nq values each; ±inf leaves a side unbounded). A one-sided limit is kept as a bound.
+        """
         nq = self.robot.nq
         lower = vector(lower, "joint_limits.lower", nq, finite=False, magnitude=None)
         upper = vector(upper, "joint_limits.upper", nq, finite=False, magnitude=None)
@@ -215,12 +232,15 @@ class Problem:
         return replace(self, hold=hold)
 
     def start_from(self, q: Sequence[float]) -> Problem:
-        """The reference configuration: first start, and the tangent-space origin. It must lie
-        within the joint limits."""
+        """The reference configuration: first start, and the tangent-space origin.
+
+        It must lie within the joint limits.
+        """
         return replace(self, reference=q, reference_given=True)
 
     # -- serialisation --------------------------------------------------------------------------
     def to_dict(self) -> dict:
+        """The problem as a document (the schema of :mod:`optimizer.io.schema`)."""
         document = self.robot_document
         if self.robot_name is None and document is None:
             raise ProblemError("only problems on a named or inline robot can be saved")
@@ -261,10 +281,12 @@ class Problem:
     def from_dict(
         cls, data: dict, robots: Mapping[str, Callable[[], Robot]] | RobotLoader
     ) -> Problem:
-        """Build a problem from a document (see :class:`~optimizer.schema.ProblemDoc`). The
-        application hands in how robots are found: a registry (names to factories) or a loader
+        """Build a problem from a document (see :class:`~optimizer.schema.ProblemDoc`).
+
+        The application hands in how robots are found: a registry (names to factories) or a loader
         (a callable taking the ``robot`` entry, a name or a :class:`~optimizer.schema.RobotDoc`).
-        Errors name the document's field."""
+        Errors name the document's field.
+        """
         doc = parse(ProblemDoc, data, "problem document")
         if callable(robots) and not isinstance(robots, Mapping):
             with _field("robot"):
@@ -323,8 +345,7 @@ class Problem:
 
     @classmethod
     def load(cls, path: str | pathlib.Path, robots: Mapping[str, Callable[[], Robot]]) -> Problem:
-        """Read a problem written by :meth:`save` (or by hand); ``robots`` as in
-        :meth:`from_dict`."""
+        """Read a problem written by :meth:`save` or by hand; ``robots`` as in :meth:`from_dict`."""
         return cls.from_dict(read_document(path, ProblemError, "problem file"), robots)
 
 

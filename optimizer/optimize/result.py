@@ -1,5 +1,8 @@
-"""What an optimisation returns: :class:`Result` (status, the optimum, the parameters it was solved
-for, its verified residuals, the failed starts by reason) and :class:`LocalOptimum`."""
+"""What an optimisation returns.
+
+:class:`Result` (status, the optimum, the parameters it was solved for, its verified residuals, the
+failed starts by reason) and :class:`LocalOptimum`.
+"""
 
 from __future__ import annotations
 
@@ -29,6 +32,7 @@ class Status(StrEnum):
 
     @property
     def success(self) -> bool:
+        """Whether this status is an optimum."""
         return self in (Status.OPTIMAL, Status.OPTIMAL_ACCEPTABLE)
 
 
@@ -52,6 +56,7 @@ def plain_status(stats: dict) -> str:
 
 @dataclass(frozen=True)
 class LocalOptimum:
+    """A distinct local optimum of a multi-start: its configuration and metric value."""
     q: np.ndarray
     value: float
 
@@ -82,7 +87,8 @@ class Result:
     q̈ for the first direction (``None`` where a quantity is not defined, e.g. ‖τ‖_M⁻¹ for a
     rank-deficient Jq). ``constraint_violation`` is the largest residual recomputed with
     numeric pinocchio (``residuals`` by constraint); ``warnings`` lists the starts that failed
-    (:class:`StartFailure`) and :attr:`failures` counts them by reason."""
+    (:class:`StartFailure`) and :attr:`failures` counts them by reason.
+    """
 
     status: Status
     message: str
@@ -105,6 +111,7 @@ class Result:
 
     @property
     def success(self) -> bool:
+        """Whether the result is an optimum."""
         return Status(self.status).success
 
     @classmethod
@@ -125,8 +132,11 @@ class Result:
     def checked(
         cls, q: np.ndarray, value: float, metrics: dict, check, status: Status, **fields
     ) -> Result:
-        """A converged solve's result: optimal with ``value`` and ``metrics`` when the
-        independent ``check`` passed, else rejected with its failures."""
+        """A converged solve's result.
+
+        Optimal with ``value`` and ``metrics`` when the independent ``check`` passed, else rejected
+        with its failures.
+        """
         ok = check.passed
         return cls(
             status=status if ok else Status.REJECTED,

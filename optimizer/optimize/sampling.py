@@ -1,5 +1,8 @@
-"""Where the multi-start begins: the reference, then configurations drawn within the problem's
-joint limits (lazily, deterministic for a seed)."""
+"""Where the multi-start begins.
+
+The reference, then configurations drawn within the problem's joint limits (lazily, deterministic
+for a seed).
+"""
 
 from __future__ import annotations
 
@@ -18,8 +21,11 @@ STANCE_SCALE = 0.3
 
 
 def sampling_box(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
-    """Where starts are drawn, per coordinate: the joint limits, a side left unbounded replaced
-    by the other side ∓ 2π (or the reference ± π when both are unbounded)."""
+    """Where starts are drawn, per coordinate.
+
+    The joint limits, a side left unbounded replaced by the other side ∓ 2π (or the reference ± π
+    when both are unbounded).
+    """
     lo, hi, ref = problem.lower, problem.upper, problem.reference
     low = np.where(bounded(lo), lo, np.where(bounded(hi), hi - 2 * np.pi, ref - np.pi))
     high = np.where(bounded(hi), hi, np.where(bounded(lo), lo + 2 * np.pi, ref + np.pi))
@@ -27,9 +33,12 @@ def sampling_box(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
 
 
 def starts(problem: Problem, count: int, rng: np.random.Generator) -> Iterator[np.ndarray]:
-    """The reference first, then ``count − 1`` configurations: for a fixed base drawn by the
-    robot's sampler within :func:`sampling_box`, for a floating base the reference's base with
-    the joints drawn near the stance (normal, :data:`STANCE_SCALE`, clipped to the limits)."""
+    """The reference first, then ``count − 1`` configurations.
+
+    For a fixed base drawn by the robot's sampler within :func:`sampling_box`, for a floating base
+    the reference's base with the joints drawn near the stance (normal, :data:`STANCE_SCALE`,
+    clipped to the limits).
+    """
     robot, model = problem.robot, problem.robot.model
     yield problem.reference.copy()
     if not robot.has_floating_base:

@@ -1,5 +1,7 @@
-"""Global screening for the multi-start: many sampled configurations, each projected cheaply onto
-the task and ranked by the objective, so the local solver starts only from the best distinct ones.
+"""Global screening for the multi-start.
+
+Many sampled configurations, each projected cheaply onto the task and ranked by the objective, so
+the local solver starts only from the best distinct ones.
 
 One compiled C call screens a batch of samples. For each sample ``q`` it takes
 :data:`PROJECTION_STEPS` damped Gauss–Newton steps onto the task equalities ``g(q) = 0`` (task
@@ -11,7 +13,8 @@ and returns the projected configuration, its largest residual (an orientation er
 half-turn branch counts as unmet) and the objective ``f`` there
 (``−log`` of d, s or the volume). Samples that reach the task within :data:`REACHED` are ranked
 by the metric; the best ones at least :data:`SEPARATION` apart (tangent distance) become starts.
-The local solver (:mod:`optimizer.optimize.local`) then meets the task exactly."""
+The local solver (:mod:`optimizer.optimize.local`) then meets the task exactly.
+"""
 
 from __future__ import annotations
 
@@ -66,8 +69,10 @@ def _projection_function(nlp: ConfigurationNLP):
 
 
 class Screen:
-    """The compiled screening of one NLP's samples (compiled on first use, cached on disk;
-    thread-safe)."""
+    """The compiled screening of one NLP's samples.
+
+    (compiled on first use, cached on disk; thread-safe).
+    """
 
     def __init__(self, nlp: ConfigurationNLP) -> None:
         robot = nlp.problem.robot
@@ -81,8 +86,11 @@ class Screen:
         self._batch = CompiledFunction(batch, cache_root() / robot.symbolic.key, "screen")
 
     def project(self, samples: np.ndarray, u: np.ndarray, target: np.ndarray):
-        """``(q, residual, metric)`` for ``samples`` (``n × nq``): projected configurations, their
-        largest task residuals and the metric there (``exp(−f)``, 0 where not defined)."""
+        """``(q, residual, metric)`` for ``samples`` (``n × nq``).
+
+        Projected configurations, their largest task residuals and the metric there (``exp(−f)``, 0
+        where not defined).
+        """
         n, nq = samples.shape
         qs, residuals, metrics = np.empty((n, nq)), np.empty(n), np.empty(n)
         for start in range(0, n, BATCH):
@@ -98,8 +106,11 @@ class Screen:
 
 
 def apart(model: pin.Model, q: np.ndarray, kept, distance: float) -> bool:
-    """Whether ``q`` lies farther than ``distance`` (the norm of ``pin.difference``, a tangent
-    vector) from every configuration in ``kept``."""
+    """Whether ``q`` lies farther than ``distance`` from every configuration in ``kept``.
+
+    Whether ``q`` lies farther than ``distance`` (the norm of ``pin.difference``, a tangent vector)
+    from every configuration in ``kept``.
+    """
     return all(np.linalg.norm(pin.difference(model, k, q)) > distance for k in kept)
 
 
@@ -110,9 +121,12 @@ def screened_starts(
     count: int,
     parameters: Parameters,
 ) -> list[np.ndarray]:
-    """At most ``count`` starts: the first sample (the reference) as it is, then the projected
-    samples that reach the task, best metric first, each at least :data:`SEPARATION` from those
-    already chosen. Fewer than ``count`` when fewer samples reach the task distinctly."""
+    """At most ``count`` starts.
+
+    The first sample (the reference) as it is, then the projected samples that reach the task, best
+    metric first, each at least :data:`SEPARATION` from those already chosen. Fewer than ``count``
+    when fewer samples reach the task distinctly.
+    """
     drawn = np.array(list(samples))
     reference, rest = drawn[0], drawn[1:]
     if not len(rest):

@@ -1,7 +1,8 @@
-"""The compiled SQP of the configuration NLP: one elastic QP step, its damped BFGS, and whole
-local solves in one C call. The real-time resolver (:mod:`optimizer.realtime`) takes one step per
-control tick; the multi-start and the tracker (:mod:`optimizer.optimize.local`) iterate it to
-convergence.
+"""The compiled SQP of the configuration NLP.
+
+One elastic QP step, its damped BFGS, and whole local solves in one C call. The real-time resolver
+(:mod:`optimizer.realtime`) takes one step per control tick; the multi-start and the tracker
+(:mod:`optimizer.optimize.local`) iterate it to convergence.
 
 Each step linearises the problem at the current configuration ``q`` and solves one convex QP in
 the tangent space (DAQP through CasADi, generated as C together with the rigid-body quantities):
@@ -15,7 +16,8 @@ objective (``−log d``, ``−log s`` or ``−log √det A``), so a step tracks 
 metric in its null space. ``H`` is a damped BFGS approximation of the Lagrangian's Hessian. The
 task rows are elastic (an exact ℓ1 penalty on slacks): where the linearised task cannot be met
 within the bounds, the step moves as close as they allow instead of failing. Where the metric is
-not defined (an exact singularity) its gradient is dropped for that step."""
+not defined (an exact singularity) its gradient is dropped for that step.
+"""
 
 from __future__ import annotations
 
@@ -41,10 +43,13 @@ STUCK_STEP = 1e-8
 
 
 def damped_bfgs(H: np.ndarray, s: np.ndarray, y: np.ndarray) -> np.ndarray | None:
-    """Powell's damped BFGS update of ``H`` with step ``s`` and gradient change ``y``, or ``None``
-    when the result is not safely positive definite (an eigenvalue below ``MIN_CURVATURE``, a
-    trace above ``MAX_CURVATURE``, or not finite). Steps below 1e-6 carry no curvature
-    information above the rounding of ``y``: ``H`` is returned as it is."""
+    """Powell's damped BFGS update of ``H``, or ``None`` when not safely positive definite.
+
+    Powell's damped BFGS update of ``H`` with step ``s`` and gradient change ``y``, or ``None`` when
+    the result is not safely positive definite (an eigenvalue below ``MIN_CURVATURE``, a trace above
+    ``MAX_CURVATURE``, or not finite). Steps below 1e-6 carry no curvature information above the
+    rounding of ``y``: ``H`` is returned as it is.
+    """
     if s @ s <= 1e-12:
         return H
     Hs = H @ s
@@ -63,8 +68,11 @@ def damped_bfgs(H: np.ndarray, s: np.ndarray, y: np.ndarray) -> np.ndarray | Non
 
 
 def _bfgs_graph(H, s, y):
-    """:func:`damped_bfgs` on CasADi expressions (no eigenvalue check: a non-finite update or one
-    whose trace exceeds ``MAX_CURVATURE`` restarts at ``HESSIAN_SCALE · I``)."""
+    """:func:`damped_bfgs` on CasADi expressions.
+
+    (no eigenvalue check: a non-finite update or one whose trace exceeds ``MAX_CURVATURE`` restarts
+    at ``HESSIAN_SCALE · I``).
+    """
     Hs = ca.mtimes(H, s)
     sHs, sy = ca.dot(s, Hs), ca.dot(s, y)
     theta = ca.if_else(sy >= 0.2 * sHs, 1.0, 0.8 * sHs / (sHs - sy), True)
@@ -79,19 +87,24 @@ def _bfgs_graph(H, s, y):
 
 
 def step_bounds(lower, upper, step, fmin=np.minimum, fmax=np.maximum):
-    """Bounds on a step ``δ`` from the joint limits' ``lower − q``, ``upper − q`` and the step
-    bound ``Δ`` (trust region, velocity × period): ``|δ| ≤ Δ`` always, and inside the limits where
-    ``q`` is; from a ``q`` outside its limits the step goes back toward them at ``Δ``:
+    """Bounds on a step ``δ`` from the joint limits and the step bound ``Δ``.
 
-        lb = min(max(lower − q, −Δ), Δ),    ub = max(min(upper − q, Δ), lb)."""
+    Bounds on a step ``δ`` from the joint limits' ``lower − q``, ``upper − q`` and the step bound
+    ``Δ`` (trust region, velocity × period): ``|δ| ≤ Δ`` always, and inside the limits where ``q``
+    is; from a ``q`` outside its limits the step goes back toward them at ``Δ``:.
+
+        lb = min(max(lower − q, −Δ), Δ),    ub = max(min(upper − q, Δ), lb).
+    """
     lb = fmin(fmax(lower, -step), step)
     return lb, fmax(fmin(upper, step), lb)
 
 
 def tick_function(nlp: ConfigurationNLP, limits: TangentLimits) -> ca.Function:
-    """One SQP iteration (a control tick) as one CasADi Function: the elastic QP of the module
-    docstring at ``q``, solved by DAQP, and ``q ⊕ δ`` with the multipliers and the Lagrangian
-    gradients the BFGS update needs."""
+    """One SQP iteration (a control tick) as one CasADi Function.
+
+    The elastic QP of the module docstring at ``q``, solved by DAQP, and ``q ⊕ δ`` with the
+    multipliers and the Lagrangian gradients the BFGS update needs.
+    """
     sym, robot = nlp.symbols, nlp.problem.robot
     x, q_ref, U, target = sym["x"], sym["q_ref"], sym["U"], sym["target"]
     f, g = sym["f"], sym["equalities"]
@@ -161,9 +174,11 @@ def tick_function(nlp: ConfigurationNLP, limits: TangentLimits) -> ca.Function:
 
 
 def converge_function(nlp: ConfigurationNLP, tick: ca.Function, iterations: int) -> ca.Function:
-    """``iterations`` SQP iterations at a fixed target in one Function (one C call): the tick
-    with the damped BFGS update in the graph (an update that is not finite, or whose trace
-    exceeds ``MAX_CURVATURE``, restarts at ``HESSIAN_SCALE · I``)."""
+    """``iterations`` SQP iterations at a fixed target in one Function (one C call).
+
+    The tick with the damped BFGS update in the graph (an update that is not finite, or whose trace
+    exceeds ``MAX_CURVATURE``, restarts at ``HESSIAN_SCALE · I``).
+    """
     robot = nlp.problem.robot
     nv, nq, n_eq = robot.nv, robot.nq, nlp.n_eq
     # One iteration as its own Function: the generated C calls it, it is not inlined.

@@ -1,5 +1,8 @@
-"""Converged tracking (redundancy resolution along a path): ``track`` re-solves the problem at
-each target or direction, warm-started from the previous optimum so it stays on its branch."""
+"""Converged tracking (redundancy resolution along a path).
+
+``track`` re-solves the problem at each target or direction, warm-started from the previous optimum
+so it stays on its branch.
+"""
 
 from __future__ import annotations
 
@@ -31,9 +34,12 @@ def _report(problem: Problem, q: np.ndarray, parameters: Parameters, metrics: bo
 def _sqp_step(
     problem: Problem, compiled: CompiledProblem, previous: Result, parameters, metrics: bool
 ) -> Result | None:
-    """A converged warm step by SQP from the previous optimum and its curvature (one compiled
-    call, early exit once converged), or ``None`` when it does not converge or the independent
-    check fails."""
+    """A converged warm step by SQP from the previous optimum, or ``None``.
+
+    A converged warm step by SQP from the previous optimum and its curvature (one compiled call,
+    early exit once converged), or ``None`` when it does not converge or the independent check
+    fails.
+    """
     found = compiled.sqp.converge(previous.q, parameters, curvature=previous._curvature)
     if not found.converged:
         return None
@@ -59,8 +65,11 @@ def _sqp_step(
 def _ipopt_step(
     problem: Problem, compiled: CompiledProblem, previous: Result, parameters, warm, metrics
 ) -> Result:
-    """A step by IPOPT from the previous optimum (with its duals when it has them), or with
-    ``warm=False`` cold from the previous optimum's projection onto the new task."""
+    """A step by IPOPT from the previous optimum.
+
+    (with its duals when it has them), or with ``warm=False`` cold from the previous optimum's
+    projection onto the new task.
+    """
     ipopt = compiled.ipopt
     with compiled.ipopt_lock:
         q_ref = previous.q if warm else ipopt.project(previous.q, parameters.target).q
@@ -136,23 +145,25 @@ def track(
     method: str = "auto",
     cancel=None,
 ) -> list[Result]:
-    """Redundancy resolution along a path: re-solve for each task target (rows of ``targets``)
-    and/or direction (rows of ``directions``), each step started from the previous optimum
-    (primal and dual warm start, so the solver stays on the branch it is on). The first step, any
-    step after a failed one, and any step whose warm solve fails, is a multi-start solve: a
-    failed step's status says whether no start met the task (``infeasible``) or none converged.
-    ``warm=False`` solves each step cold from the previous configuration. ``allow_switch=True``
-    also runs a multi-start at every step and jumps to another branch when it is better (the path
-    may then be discontinuous). At most
+    """Redundancy resolution along a path.
+
+    Re-solve for each task target (rows of ``targets``) and/or direction (rows of ``directions``),
+    each step started from the previous optimum (primal and dual warm start, so the solver stays on
+    the branch it is on). The first step, any step after a failed one, and any step whose warm solve
+    fails, is a multi-start solve: a failed step's status says whether no start met the task
+    (``infeasible``) or none converged. ``warm=False`` solves each step cold from the previous
+    configuration. ``allow_switch=True`` also runs a multi-start at every step and jumps to another
+    branch when it is better (the path may then be discontinuous). At most
     :data:`~optimizer.validate.MAX_TRACK_STEPS` steps. The report's metrics (d1, d2, ‖τ‖, ...) of
-    the warm steps are computed only with ``metrics=True``; every step is verified either way,
-    and each records the parameters it was solved for.
+    the warm steps are computed only with ``metrics=True``; every step is verified either way, and
+    each records the parameters it was solved for.
 
     ``method``: ``"sqp"`` solves warm steps with the compiled SQP, iterated to convergence
     (step and task residual below 1e-10 within 200 iterations), falling back to IPOPT when it
     does not; ``"ipopt"`` always uses IPOPT; ``"auto"`` (default) is SQP for single-direction
     objectives, IPOPT otherwise. ``cancel`` (a :class:`threading.Event`): once set, the work stops
-    before its next step or start and raises :class:`~optimizer.exceptions.CancelledError`."""
+    before its next step or start and raises :class:`~optimizer.exceptions.CancelledError`.
+    """
     if method not in ("auto", "sqp", "ipopt"):
         raise ProblemError(f"method: give 'auto', 'sqp' or 'ipopt', got {method!r}")
     starts = integer(starts, "starts", low=1, high=MAX_STARTS)

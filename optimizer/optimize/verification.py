@@ -1,7 +1,10 @@
-"""The independent check of a result: every constraint of the problem recomputed at ``q`` with
-numeric pinocchio (not the CasADi expressions the solver used), every reported number finite.
+"""The independent check of a result.
 
-A result is called optimal only when the solver converged *and* this check passed."""
+Every constraint of the problem recomputed at ``q`` with numeric pinocchio (not the CasADi
+expressions the solver used), every reported number finite.
+
+A result is called optimal only when the solver converged *and* this check passed.
+"""
 
 from __future__ import annotations
 
@@ -20,18 +23,23 @@ VERIFY_TOLERANCE = 1e-7
 
 @dataclass(frozen=True)
 class Verification:
-    """``residuals`` by constraint (position, orientation, contacts, joint_limits,
-    configuration), their maximum ``violation``, and what failed (empty when all passed)."""
+    """The task's residuals by constraint, their maximum and what failed.
+
+    ``residuals`` by constraint (position, orientation, contacts, joint_limits, configuration),
+    their maximum ``violation``, and what failed (empty when all passed).
+    """
 
     residuals: dict[str, float]
     failures: tuple[str, ...]
 
     @property
     def violation(self) -> float:
+        """The largest residual."""
         return max(self.residuals.values(), default=0.0)
 
     @property
     def passed(self) -> bool:
+        """Every check passed."""
         return not self.failures
 
 
@@ -102,8 +110,11 @@ def verify(
     target: np.ndarray | None = None,
     recomputed: float | None = None,
 ) -> Verification:
-    """Check a result: finite numbers, every residual within :data:`VERIFY_TOLERANCE`, and the
-    reported ``value`` equal (to 1e-9 relative) to ``recomputed``, the metric evaluated anew."""
+    """Check a result.
+
+    Finite numbers, every residual within :data:`VERIFY_TOLERANCE`, and the reported ``value`` equal
+    (to 1e-9 relative) to ``recomputed``, the metric evaluated anew.
+    """
     failures = []
     if not _finite(q):
         return Verification({}, ("q is not finite",))

@@ -1,5 +1,8 @@
-"""Real-time redundancy resolution: the resolver, one compiled QP per control tick, with the
-joint, velocity and trust-region limits held at every tick."""
+"""Real-time redundancy resolution.
+
+The resolver, one compiled QP per control tick, with the joint, velocity and trust-region limits
+held at every tick.
+"""
 
 from .resolver import Resolver, Tick
 

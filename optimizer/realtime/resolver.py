@@ -8,7 +8,8 @@ checked, a restart when it degrades), so at a fixed target the ticks converge (s
 a KKT point of the converged NLP: the same local optimum the tracker finds on that branch. Where
 the linearised task cannot be met within the bounds (far from the task, a near-singular task
 Jacobian, a joint on its limit) the tick moves as close as the bounds allow
-(``status="relaxed"``)."""
+(``status="relaxed"``).
+"""
 
 from __future__ import annotations
 
@@ -29,10 +30,13 @@ __all__ = ["Resolver", "Tick"]
 
 @dataclass(frozen=True)
 class Tick:
-    """One tick: the next configuration ``q``, the metric at the configuration the tick started
-    from (``value``: d, s or the volume; ``None`` where not defined), the largest task residual
-    there, and ``status``: ``"sqp"``, ``"relaxed"`` (the linearised task was out of reach) or
-    ``"failed"`` (the QP failed twice; ``q`` is unchanged, ``task_error`` is ``None``)."""
+    """One tick: the next configuration and what the tick measured.
+
+    One tick: the next configuration ``q``, the metric at the configuration the tick started from
+    (``value``: d, s or the volume; ``None`` where not defined), the largest task residual there,
+    and ``status``: ``"sqp"``, ``"relaxed"`` (the linearised task was out of reach) or ``"failed"``
+    (the QP failed twice; ``q`` is unchanged, ``task_error`` is ``None``).
+    """
 
     q: np.ndarray
     value: float | None
@@ -41,9 +45,11 @@ class Tick:
 
 
 class Resolver:
-    """Real-time redundancy resolution of ``problem``: build once, then call :meth:`step` every
-    control tick. A resolver holds one controller's state (the configuration, the curvature):
-    use one per control loop (its compiled tick is shared and thread-safe).
+    """Real-time redundancy resolution of ``problem``.
+
+    Build once, then call :meth:`step` every control tick. A resolver holds one controller's state
+    (the configuration, the curvature): use one per control loop (its compiled tick is shared and
+    thread-safe).
 
     Args:
         problem: a single-direction ``length``, a ``projection`` or a ``volume`` objective, with
@@ -52,7 +58,8 @@ class Resolver:
         dt: the control period (s); with ``velocity_limits`` it bounds each step.
         trust_region: the largest step of a tick in any coordinate.
 
-    The first resolver of a problem structure compiles the tick to C (cached on disk)."""
+    The first resolver of a problem structure compiles the tick to C (cached on disk).
+    """
 
     def __init__(
         self,
@@ -102,8 +109,10 @@ class Resolver:
         self._lam = np.zeros(self._n_eq)
 
     def _numeric_value(self, q: np.ndarray, u: np.ndarray) -> float | None:
-        """The metric at ``q`` by the numeric core, where the compiled tick has none (a flat
-        ellipsoid: d is its extent along its span, 0 off it)."""
+        """The metric at ``q`` by the numeric core, where the compiled tick has none.
+
+        (a flat ellipsoid: d is its extent along its span, 0 off it).
+        """
         columns = u[:, None] if self.problem.objective.directions else None
         try:
             value = objective_value(self.problem, q, columns)
@@ -112,12 +121,14 @@ class Resolver:
         return float(value) if np.isfinite(value) else None
 
     def step(self, target=None, q=None, direction=None) -> Tick:
-        """One tick toward ``target`` (default the problem's), from ``q`` (default the last
-        tick's result, else a measured configuration, inside the joint limits or not), maximising
-        the metric along ``direction`` (default the problem's; normalised: only its direction
-        counts). Each coordinate moves at most ``min(trust region, v_max Δt)``, and never
-        beyond a joint limit it is inside; a coordinate outside its limits moves back toward
-        them at that rate."""
+        """One tick toward ``target`` from ``q``.
+
+        One tick toward ``target`` (default the problem's), from ``q`` (default the last tick's
+        result, else a measured configuration, inside the joint limits or not), maximising the
+        metric along ``direction`` (default the problem's; normalised: only its direction counts).
+        Each coordinate moves at most ``min(trust region, v_max Δt)``, and never beyond a joint
+        limit it is inside; a coordinate outside its limits moves back toward them at that rate.
+        """
         p = self.problem
         if q is not None:
             self.q = p.robot.check_configuration(q)[0]

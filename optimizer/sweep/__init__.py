@@ -1,5 +1,8 @@
-"""Design-space sweeps: the spec, per-point compute, storage of each point as it arrives, and the
-executors (a process pool or Dask)."""
+"""Design-space sweeps.
+
+The spec (:mod:`.spec`), per-point compute, storage of each point as it arrives, and the executors (a process pool
+or Dask).
+"""
 
 from .run import SweepSpec, run_sweep
 

@@ -3,7 +3,8 @@
 The pool's workers ignore SIGINT (Ctrl-C reaches the parent, which stops them) and die with their
 parent (``PR_SET_PDEATHSIG``), so no worker outlives a sweep. On Dask, every result is stored and
 released as soon as it arrives, so a worker that dies later costs only its unfinished points; a bad
-or unreachable scheduler, or one without workers, is an error within seconds."""
+or unreachable scheduler, or one without workers, is an error within seconds.
+"""
 
 from __future__ import annotations
 
@@ -47,8 +48,11 @@ def run_on_pool(
     store: Callable[[int, dict], None],
     workers: int | None,
 ) -> None:
-    """Compute ``points[i]`` for ``i`` in ``todo`` on a fork process pool, storing each result as
-    it arrives. SIGINT or SIGTERM terminates the workers at once and raises KeyboardInterrupt."""
+    """Compute ``points[i]`` for ``i`` in ``todo`` on a fork process pool.
+
+    Storing each result as it arrives. SIGINT or SIGTERM terminates the workers at once and raises
+    KeyboardInterrupt.
+    """
     # fork (not spawn): user scripts need no __main__ guard; workers inherit the imports.
     context = multiprocessing.get_context("fork")
     pool = concurrent.futures.ProcessPoolExecutor(
@@ -98,8 +102,11 @@ def run_on_dask(
     store: Callable[[int, dict], None],
     scheduler,
 ) -> None:
-    """Compute the points on a Dask cluster (an address or a ``Client``), storing and releasing
-    each result as it arrives; a client made here is closed at the end."""
+    """Compute the points on a Dask cluster.
+
+    (an address or a ``Client``), storing and releasing each result as it arrives; a client made
+    here is closed at the end.
+    """
     from distributed import as_completed
 
     client, owned = _client(scheduler)

@@ -1,219 +1,35 @@
-"""Design-space sweeps: a robot factory × a grid (or random sample) of its parameters × what to
-compute at each point (metrics over a configuration sample, or a full optimisation).
+"""Design-space sweeps.
+
+A robot factory × a grid (or random sample) of its parameters × what to compute at each point
+(metrics over a configuration sample, or a full optimisation).
 
 Runs on a local process pool by default, or on a Dask cluster (a scheduler address or a
 ``distributed.Client``) — the same spec gives the same results. Each finished point is written at
 once to ``<out>.parts/``, so an interrupted sweep rerun with the same output computes only the
 missing points. The result is an xarray Dataset (dimensions = swept parameters) saved as NetCDF
-(``.nc``) or Zarr (``.zarr``), plus a tidy pandas table as Parquet beside it."""
+(``.nc``) or Zarr (``.zarr``), plus a tidy pandas table as Parquet beside it.
+"""
 
 from __future__ import annotations
 
-import importlib
-import inspect
-import itertools
 import json
 import pathlib
-from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from ..exceptions import DynmanipError, InputError, SweepError
-from ..io.documents import read_document
-from ..io.schema import GridDoc, SampleDoc, SweepDoc, parse
+from ..exceptions import DynmanipError, SweepError
+from ..io.schema import GridDoc
 from ..model.bounds import bounded
-from ..validate import MAX_CONFIGURATIONS
+from .spec import SweepSpec
 
 __all__ = ["SweepError", "SweepSpec", "assemble", "compute_point", "plot_sweep", "run_sweep"]
 
-STATISTICS = ("max", "mean", "min")
-#: Modules whose factories a sweep may call without ``allow``: the ready robots.
-ALLOWED_MODULES = ("problems",)
-
-
-def _allowed(module: str, allow: Sequence[str]) -> bool:
-    return any(module == m or module.startswith(m + ".") for m in (*ALLOWED_MODULES, *allow))
-
-
-def _factory(name: str, allow: Sequence[str] = ()) -> Callable:
-    """``"module:function"`` → the function, only from ``problems`` (and its submodules) or a
-    module in ``allow``: the name is checked before anything is imported."""
-    if not isinstance(name, str) or name.count(":") != 1:
-        raise SweepError(f"factory: give 'module:function', got {name!r}")
-    module, attr = name.split(":")
-    if not _allowed(module, allow) or attr.startswith("_"):
-        raise SweepError(
-            f"factory: {name!r} is not allowed: factories come from {list(ALLOWED_MODULES)} or a "
-            "module you allow (--allow-module MODULE, or allow=[...])"
-        )
-    try:
-        function = getattr(importlib.import_module(module), attr)
-    except (ImportError, AttributeError) as error:
-        raise SweepError(f"factory: cannot import {name!r}: {error}") from None
-    if not callable(function):
-        raise SweepError(f"factory: {name!r} is not a function")
-    return function
-
-
-class SweepSpec:
-    """What to sweep, validated whole (:class:`~optimizer.schema.SweepDoc`) before anything runs.
-
-    Attributes:
-        factory: ``"module:function"`` returning a :class:`Robot` from keyword parameters; the
-            module is ``problems`` or one named in ``allow``.
-        parameters: name → list of values (a grid axis); ``{"sample": n, "low": a, "high": b,
-            "seed": s}`` draws n sorted values uniformly instead.
-        compute: ``{"kind": "metrics", "point": ..., "axes": ..., "direction": [...],
-            "weighting": "torque"|"acceleration", "configurations": n | {"grid": n},
-            "seed": s}`` — d, s and volume (max, mean, min) over n random configurations or a
-            grid of n values per joint — or ``{"kind": "optimize",
-            "problem": {...}}`` with a problem document as in :meth:`Problem.from_dict` but
-            without ``robot`` (value, status and the optimal q).
-        fixed: keyword arguments passed to the factory unchanged.
-        allow: further modules whose factories may be called.
-    """
-
-    def __init__(
-        self,
-        factory: str,
-        parameters: dict,
-        compute: dict,
-        fixed: dict | None = None,
-        allow: Sequence[str] = (),
-    ) -> None:
-        data = {"factory": factory, "parameters": parameters, "compute": compute}
-        if fixed is not None:
-            data["fixed"] = fixed
-        self.doc = parse(SweepDoc, data, "sweep spec", SweepError)
-        self.allow = tuple(allow)
-        self.function = _factory(self.doc.factory, self.allow)
-        self._check_signature()
-        self.axes = {name: _values(spec) for name, spec in self.doc.parameters.items()}
-
-    def _check_signature(self) -> None:
-        try:
-            signature = inspect.signature(self.function)
-        except (TypeError, ValueError):
-            return
-        if any(p.kind is p.VAR_KEYWORD for p in signature.parameters.values()):
-            return
-        unknown = sorted(set(self.doc.parameters) | set(self.doc.fixed)) and sorted(
-            (set(self.doc.parameters) | set(self.doc.fixed)) - set(signature.parameters)
-        )
-        if unknown:
-            raise SweepError(
-                f"parameters: {self.factory} takes no parameter {unknown}; it takes "
-                f"{list(signature.parameters)}"
-            )
-
-    @property
-    def factory(self) -> str:
-        return self.doc.factory
-
-    @property
-    def parameters(self) -> dict:
-        return self.doc.model_dump()["parameters"]
-
-    @property
-    def compute(self) -> dict:
-        return self.doc.compute.model_dump(exclude_none=True)
-
-    @property
-    def fixed(self) -> dict:
-        return dict(self.doc.fixed)
-
-    @property
-    def points(self) -> list[dict]:
-        names = list(self.axes)
-        return [
-            dict(zip(names, combo, strict=True)) for combo in itertools.product(*self.axes.values())
-        ]
-
-    @property
-    def outputs(self) -> list[str]:
-        if self.doc.compute.kind == "metrics":
-            return [f"{m}_{s}" for m in ("length", "projection", "volume") for s in STATISTICS]
-        return ["value", "success"]
-
-    def robot(self, point: dict):
-        """The factory's robot at one design point."""
-        try:
-            return self.function(**self.fixed, **point)
-        except DynmanipError:
-            raise
-        except (TypeError, ValueError, ArithmeticError, RuntimeError) as error:
-            raise SweepError(f"the factory {self.factory} failed at {point}: {error}") from None
-
-    def check(self) -> None:
-        """A dry run at the first design point whose robot builds: the compute part fits it
-        (frame, axes, direction size, problem document). When no point builds, the first
-        point's error; points that fail in the run are recorded."""
-        first, robot = None, None
-        for point in self.points:
-            try:
-                robot = self.robot(point)
-                break
-            except DynmanipError as error:
-                first = first or error
-        if robot is None:
-            raise SweepError(f"no design point builds a robot; the first: {first}") from first
-        compute = self.doc.compute
-        try:
-            self._fits(robot, compute)
-        except SweepError:
-            raise
-        except InputError as error:
-            raise SweepError(f"compute: {error}") from None
-
-    def _fits(self, robot, compute) -> None:
-        if compute.kind == "metrics":
-            point = robot.point(compute.point, compute.axes)
-            if len(compute.direction) != len(point.axes):
-                raise SweepError(
-                    f"compute.direction: give {len(point.axes)} values (axes "
-                    f"{''.join(point.axes)}), got {len(compute.direction)}"
-                )
-            count = _configuration_count(robot, compute.configurations)
-            if count > MAX_CONFIGURATIONS:
-                raise SweepError(
-                    f"compute.configurations: a grid of {count} configurations exceeds "
-                    f"{MAX_CONFIGURATIONS}"
-                )
-        else:
-            from ..optimize.problem import Problem
-
-            Problem.from_document(compute.problem, robot)
-
-    def to_dict(self) -> dict:
-        return self.doc.model_dump(exclude_none=True)
-
-    @classmethod
-    def from_dict(cls, data, allow: Sequence[str] = (), what: str = "sweep spec") -> SweepSpec:
-        """A spec from a document (see :class:`~optimizer.schema.SweepDoc`), validated whole."""
-        spec = parse(SweepDoc, data, what, SweepError)
-        return cls(**spec.model_dump(exclude_none=True), allow=allow)
-
-    @classmethod
-    def load(cls, path, allow: Sequence[str] = ()) -> SweepSpec:
-        """A spec from a ``.toml`` or ``.json`` file."""
-        data = read_document(path, SweepError, "sweep spec")
-        return cls.from_dict(data, allow, f"sweep spec {path}")
-
-
-def _values(spec: list | SampleDoc) -> list:
-    if isinstance(spec, SampleDoc):
-        rng = np.random.default_rng(spec.seed)
-        return sorted(rng.uniform(spec.low, spec.high, spec.sample).tolist())
-    return list(spec)
-
-
-def _configuration_count(robot, spec: int | GridDoc) -> int:
-    return spec.grid**robot.nq if isinstance(spec, GridDoc) else int(spec)
-
 
 def _configurations(robot, spec, seed: int) -> np.ndarray:
-    """``n`` random configurations, or ``{"grid": n}``: n values per joint between its limits
-    (fixed-base robots with bounded joints)."""
+    """``n`` random configurations, or ``{"grid": n}``.
+
+    N values per joint between its limits (fixed-base robots with bounded joints).
+    """
     if isinstance(spec, dict | GridDoc):
         n = spec.grid if isinstance(spec, GridDoc) else spec.get("grid", 0)
         finite = (bounded(robot.lower) & bounded(robot.upper)).all()
@@ -259,8 +75,10 @@ def _compute(spec: SweepSpec, point: dict) -> dict:
 
 
 def compute_point(spec_data: dict, point: dict) -> dict:
-    """The outputs at one design point (runs in a worker process). A point that fails gives
-    ``{"error": message}`` instead, so the other points go on."""
+    """The outputs at one design point (runs in a worker process).
+
+    A point that fails gives ``{"error": message}`` instead, so the other points go on.
+    """
     try:
         spec = SweepSpec(**spec_data)
         return _compute(spec, point)
@@ -277,13 +95,16 @@ def _part_path(parts: pathlib.Path, index: int) -> pathlib.Path:
 def run_sweep(
     spec: SweepSpec, out, scheduler=None, workers: int | None = None, progress: bool = True
 ):
-    """Run (or resume) the sweep, write ``out`` (.nc or .zarr) and ``out``.parquet, and return the
+    """Run (or resume) the sweep, write ``out`` and return the xarray Dataset.
+
+    Run (or resume) the sweep, write ``out`` (.nc or .zarr) and ``out``.parquet, and return the
     xarray Dataset. ``scheduler``: a Dask scheduler address or ``distributed.Client``.
 
     Every finished point is stored at once in ``<out>.parts/``; a point that fails is stored with
     its error (``error`` in the Dataset, NaN values) and the others go on. Ctrl-C (or SIGTERM)
     stops the pool within seconds, keeps the stored points and raises :class:`SweepError`; a
-    rerun computes only the missing points."""
+    rerun computes only the missing points.
+    """
     from tqdm import tqdm
 
     from .executors import run_on_dask, run_on_pool
@@ -348,8 +169,11 @@ def run_sweep(
 
 
 def assemble(spec: SweepSpec, parts: pathlib.Path):
-    """The Dataset from the finished points in ``parts``: one variable per output (NaN where a
-    point failed or is missing) and ``error`` (the failure's message, empty where it ran)."""
+    """The Dataset from the finished points in ``parts``.
+
+    One variable per output (NaN where a point failed or is missing) and ``error`` (the failure's
+    message, empty where it ran).
+    """
     import xarray as xr
 
     shape = [len(v) for v in spec.axes.values()]

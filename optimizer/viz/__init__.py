@@ -1,5 +1,8 @@
-"""Pictures: the geometry of a scene (robot skeleton, ellipsoid, polytope, direction) and its
-drawing with matplotlib."""
+"""Pictures: the geometry of a scene and its drawing with matplotlib.
+
+Pictures: the geometry of a scene (robot skeleton, ellipsoid, polytope, direction) and its drawing
+with matplotlib.
+"""
 
 from .scene import Scene, build_scene
 

@@ -1,5 +1,8 @@
-"""The pictures the CLI writes with ``--png``: an optimum drawn in 2-D (a planar task: the ellipse
-and a stick figure) or in 3-D (a spatial point: :func:`~optimizer.plotting.draw_scene`)."""
+"""The pictures the CLI writes with ``--png``.
+
+An optimum drawn in 2-D (a planar task: the ellipse and a stick figure) or in 3-D (a spatial point:
+:func:`~optimizer.plotting.draw_scene`).
+"""
 
 from __future__ import annotations
 
@@ -7,8 +10,11 @@ import numpy as np
 
 
 def plot_result(problem, q, path) -> None:
-    """The picture ``--png`` writes: the ellipsoid and the robot at ``q`` (a 3-D picture for a
-    spatial point, the ellipse and a stick figure in a plane otherwise)."""
+    """The picture ``--png`` writes.
+
+    The ellipsoid and the robot at ``q`` (a 3-D picture for a spatial point, the ellipse and a stick
+    figure in a plane otherwise).
+    """
     import matplotlib
 
     matplotlib.use("Agg")

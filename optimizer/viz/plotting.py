@@ -1,5 +1,8 @@
-"""Matplotlib drawings: ellipses, polygons and a stick figure of the robot (planar robots, or 2-D
-projections of spatial ones)."""
+"""Matplotlib drawings.
+
+Ellipses, polygons and a stick figure of the robot (planar robots, or 2-D projections of spatial
+ones).
+"""
 
 from __future__ import annotations
 
@@ -66,8 +69,11 @@ def draw_direction(ax, origin: Sequence[float], u: Sequence[float], length: floa
 
 
 def draw_robot(ax, robot: Robot, q: Sequence[float], axes: str = "xy", marker=None) -> None:
-    """A stick figure: a segment from each joint to its parent's joint and to each operational
-    frame it carries; ``marker`` names a frame to mark with ⊗."""
+    """A stick figure.
+
+    A segment from each joint to its parent's joint and to each operational frame it carries;
+    ``marker`` names a frame to mark with ⊗.
+    """
     rows = [AXES[a] for a in axes]
     model, data = robot.model, robot.model.createData()
     pin.framesForwardKinematics(model, data, np.asarray(q, dtype=float))
@@ -94,8 +100,11 @@ def draw_robot(ax, robot: Robot, q: Sequence[float], axes: str = "xy", marker=No
 
 
 def draw_scene(ax, scene) -> None:
-    """A :class:`~optimizer.scene.Scene` on a matplotlib 3-D axis: the robot's skeleton, the
-    ellipsoid's surface, the polytope's edges and the direction arrow, with equal axes."""
+    """A :class:`~optimizer.scene.Scene` on a matplotlib 3-D axis.
+
+    The robot's skeleton, the ellipsoid's surface, the polytope's edges and the direction arrow,
+    with equal axes.
+    """
     for a, b in scene.segments:
         ax.plot(*np.stack([a, b]).T, color="k", lw=2.5, solid_capstyle="round")
     joints = scene.segments.reshape(-1, 3)

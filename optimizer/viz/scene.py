@@ -1,12 +1,14 @@
-"""What a 3-D picture of one state shows, as world-frame geometry (numpy only): the robot as a
-skeleton, the ellipsoid (eq 31) and the exact polytope drawn at the point of interest, and the
-direction arrow of length d (eq 33). :mod:`optimizer.view` puts it in a browser scene (viser) and
-:func:`optimizer.plotting.draw_scene` in a matplotlib 3-D picture.
+"""What a 3-D picture of one state shows, as world-frame geometry (numpy only).
+
+The robot as a skeleton, the ellipsoid (eq 31) and the exact polytope drawn at the point of
+interest, and the direction arrow of length d (eq 33). :mod:`optimizer.view` puts it in a browser
+scene (viser) and :func:`optimizer.plotting.draw_scene` in a matplotlib 3-D picture.
 
 Accelerations (m/s²) are drawn at the point (m) with one scale, ``scale`` metres per m/s²,
 chosen so that the ellipsoid's largest radius is :data:`DRAWN_RADIUS` times the robot's size.
 A point with two translational task axes (a planar task) is drawn in its plane; rotational task
-axes are left out of the picture (the ellipsoid's shadow on the translational ones)."""
+axes are left out of the picture (the ellipsoid's shadow on the translational ones).
+"""
 
 from __future__ import annotations
 
@@ -107,9 +109,11 @@ def build_scene(
     direction=None,
     scale: float | None = None,
 ) -> Scene:
-    """The :class:`Scene` of ``point`` at ``q`` (``scale`` fixed, e.g. along a path, or chosen
-    from the robot's size). :class:`DimensionError` for a point with fewer than two
-    translational task axes."""
+    """The :class:`Scene` of ``point`` at ``q``.
+
+    (``scale`` fixed, e.g. along a path, or chosen from the robot's size). :class:`DimensionError`
+    for a point with fewer than two translational task axes.
+    """
     q = robot.check_configuration(q)[0]
     translational = [i for i, a in enumerate(point.axes) if AXES[a] < 3]
     if len(translational) < 2:

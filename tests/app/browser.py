@@ -1,5 +1,7 @@
-"""A headless Chromium driven over the DevTools protocol (a WebSocket, no driver binary): open a
-page, read its text, take a screenshot. The tests that use it start the browser themselves."""
+"""A headless Chromium driven over the DevTools protocol (a WebSocket, no driver binary).
+
+Open a page, read its text, take a screenshot. The tests that use it start the browser themselves.
+"""
 
 from __future__ import annotations
 
@@ -24,8 +26,10 @@ def free_port() -> int:
 
 
 def chromium_path() -> str:
-    """The Chromium binary; a test without one is skipped, except in CI (``.ci/run`` installs it
-    with apt), where it fails."""
+    """The Chromium binary.
+
+    A test without one is skipped, except in CI (``.ci/run`` installs it with apt), where it fails.
+    """
     for name in ("chromium", "chromium-browser", "google-chrome"):
         path = shutil.which(name)
         if path:

@@ -1,5 +1,7 @@
-"""The service's test servers: real ``dynmanip serve`` processes on free loopback ports, started
-and stopped by process group."""
+"""The service's test servers.
+
+Real ``dynmanip serve`` processes on free loopback ports, started and stopped by process group.
+"""
 
 import os
 import signal

@@ -1,5 +1,8 @@
-"""The dynmanip command line: every command's output and exit codes, strict JSON, and flags that
-must be refused rather than ignored (optimizer.app.cli, optimizer.app.commands)."""
+"""The dynmanip command line.
+
+Every command's output and exit codes, strict JSON, and flags that must be refused rather than
+ignored (optimizer.app.cli, optimizer.app.commands).
+"""
 
 import json
 import pathlib

@@ -1,5 +1,7 @@
-"""Ctrl-C stops long work at once (issue 16, item 1): a ``track --starts 1000`` ran on for
-minutes after it, its helper threads still solving."""
+"""Ctrl-C stops long work at once (issue 16, item 1).
+
+A ``track --starts 1000`` ran on for minutes after it, its helper threads still solving.
+"""
 
 import os
 import signal

@@ -1,5 +1,8 @@
-"""The service end to end: real uvicorn servers on free loopback ports, round trips through the
-Python client and plain HTTP, bad input, auth, solvers shared by structure, its OpenAPI document."""
+"""The service end to end.
+
+Real uvicorn servers on free loopback ports, round trips through the Python client and plain HTTP,
+bad input, auth, solvers shared by structure, its OpenAPI document.
+"""
 
 import os
 
@@ -146,12 +149,14 @@ def _pin_robot(body) -> None:
 
 
 def test_the_api_against_its_openapi_document(server):
-    """Every operation, with schemathesis-generated requests (valid and not): no 5xx, every status
-    code and content type is documented, and every response matches its documented schema. A
-    hook pins the robot of every generated body to ``planar_rrr``, so the requests get past the
-    robot lookup into the solvers (where a ragged override once gave a 500). (A schema-valid
-    request may still be refused with a 422 naming the field: an unknown frame, a wrong size; so
-    schemathesis' positive-data-acceptance check does not apply.)"""
+    """Every operation, with schemathesis-generated requests (valid and not).
+
+    No 5xx, every status code and content type is documented, and every response matches its
+    documented schema. A hook pins the robot of every generated body to ``planar_rrr``, so the
+    requests get past the robot lookup into the solvers (where a ragged override once gave a 500).
+    (A schema-valid request may still be refused with a 422 naming the field: an unknown frame, a
+    wrong size; so schemathesis' positive-data-acceptance check does not apply.)
+    """
     import schemathesis
     from hypothesis import HealthCheck, given, settings
     from schemathesis.checks import (
@@ -210,8 +215,11 @@ def test_any_robot_by_name_or_inline_urdf(server):
 
 
 def test_documents_of_one_structure_keep_their_own_target_and_direction(server):
-    """Two documents that differ only in the target (or the direction) share one cached solver,
-    and each is solved for its own: the tip ends at each document's target."""
+    """Two documents that differ only in the target share one solver, each solved for its own.
+
+    Two documents that differ only in the target (or the direction) share one cached solver, and
+    each is solved for its own: the tip ends at each document's target.
+    """
     import pinocchio as pin
 
     url, _ = server

@@ -1,6 +1,8 @@
-"""Requests that must be refused, not obeyed (issue 16, item 2), and work that stops when its
-caller's time is up (item 1): real servers on loopback, each started and stopped by process
-group."""
+"""Requests that must be refused, not obeyed, and work that stops when its time is up.
+
+Requests that must be refused, not obeyed (issue 16, item 2), and work that stops when its caller's
+time is up (item 1): real servers on loopback, each started and stopped by process group.
+"""
 
 import json
 import os
@@ -21,8 +23,10 @@ pytestmark = pytest.mark.slow
 
 
 def test_a_chunked_body_is_counted_as_it_arrives(server):
-    """The 1 MiB limit read only Content-Length: a 30 MB body sent chunked was read and parsed
-    whole."""
+    """The 1 MiB limit read only Content-Length.
+
+    A 30 MB body sent chunked was read and parsed whole.
+    """
     url, _ = server
 
     def chunks():
@@ -56,8 +60,11 @@ def test_a_ragged_override_is_a_422_naming_the_field(server):
      (json.dumps({"problem": {**example2("d1").to_dict(), "robot": "r2d2"}}), 1008)],
 )  # fmt: skip
 def test_bad_websocket_messages_are_answered_and_closed_with_a_code(server, message, code):
-    """A binary frame, a first message nested 100 000 deep and an unknown robot each dropped the
-    connection without a close frame (and logged a traceback)."""
+    """Malformed first messages get a close frame with a code.
+
+    A binary frame, a first message nested 100 000 deep and an unknown robot each dropped the
+    connection without a close frame (and logged a traceback).
+    """
     url, _ = server
     with connect(url.replace("http", "ws") + "/v1/resolve", open_timeout=30) as socket:
         socket.send(message)
@@ -69,8 +76,11 @@ def test_bad_websocket_messages_are_answered_and_closed_with_a_code(server, mess
 
 
 def test_the_token_is_read_once_and_guards_every_route(tmp_path):
-    """Each worker re-read the token file when it started: emptying the file and killing a worker
-    turned authentication off (38 of 40 unauthenticated requests got 200)."""
+    """Each worker re-read the token file when it started.
+
+    Emptying the file and killing a worker turned authentication off (38 of 40 unauthenticated
+    requests got 200).
+    """
     token, token_file = "s3cret-token", tmp_path / "token"
     token_file.write_text(token + "\n")
     token_file.chmod(0o600)
@@ -112,8 +122,11 @@ def test_a_token_file_others_can_read_is_refused(tmp_path):
 
 
 def test_timed_out_work_stops_and_frees_its_slot(tight):
-    """With a 0.3 s limit, a track of 50 unreachable targets with starts=1000 answered 504 but kept
-    its slot for hours: after it every solve got 503 while /v1/health said 200."""
+    """A timed-out track gives its slot back.
+
+    With a 0.3 s limit, a track of 50 unreachable targets with starts=1000 answered 504 but kept its
+    slot for hours: after it every solve got 503 while /v1/health said 200.
+    """
     targets = [[5.0 + 0.01 * i, 5.0] for i in range(50)]
     body = {"problem": example2("d1").to_dict(), "targets": targets, "starts": 1000}
     r = httpx.post(tight + "/v1/track", json=body, timeout=60)

@@ -1,5 +1,7 @@
-"""dynmanip view: the scene's geometry, and the page in headless Chromium (optimizer.app.view,
-optimizer.viz.scene)."""
+"""dynmanip view.
+
+The scene's geometry, and the page in headless Chromium (optimizer.app.view, optimizer.viz.scene).
+"""
 
 import json
 import subprocess
@@ -185,8 +187,10 @@ def test_a_result_that_is_not_a_result(tmp_path):
 
 
 def test_meshes_only_for_example_robot_data_models():
-    """The view shows example-robot-data's meshes only for that very model: a URDF that merely
-    shares its name (here Panda with one mass changed) gets the skeleton."""
+    """The view shows example-robot-data's meshes only for that very model.
+
+    A URDF that merely shares its name (here Panda with one mass changed) gets the skeleton.
+    """
     from optimizer import Robot
     from optimizer.model.loader import visual_model_of
     from problems import load_robot, planar_rrr

@@ -1,5 +1,7 @@
-"""The compiled batch metric against the numeric core, and the rows it refuses
-(optimizer.dynamics.batch)."""
+"""The compiled batch metric against the numeric core, and the rows it refuses.
+
+(optimizer.dynamics.batch).
+"""
 
 import numpy as np
 import pytest

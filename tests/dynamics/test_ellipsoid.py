@@ -1,5 +1,8 @@
-"""The ellipsoid in numbers (eqs 31–35): singular states, geometry, minimum torques at a singular
-configuration, bad inputs (optimizer.dynamics.ellipsoid)."""
+"""The ellipsoid in numbers (eqs 31–35).
+
+Singular states, geometry, minimum torques at a singular configuration, bad inputs
+(optimizer.dynamics.ellipsoid).
+"""
 
 import numpy as np
 import pytest
@@ -30,7 +33,7 @@ def test_singular_configuration_gives_zero_length_and_a_flag():
 
 
 def test_metrics_geometry():
-    """d ≤ s along any direction, both equal a radius along an axis; volume = Π radii."""
+    """D ≤ s along any direction, both equal a radius along an axis; volume = Π radii."""
     robot = ready_robot("planar_rrr")
     e = dynamic_manipulability(robot, robot.point("tip", "xy"), [0.4, 0.8, -0.5])
     for angle in np.linspace(0, np.pi, 7):
@@ -105,11 +108,14 @@ def test_04_minimum_torques_at_a_singular_configuration(capsys):
 
 
 def test_d_is_continuous_up_to_an_exact_singularity():
-    """Issue 16: on the planar RRR at q = (0, q2, 0), d along y was 4.1777 down to q2 = 1e-4, 0.0
-    for q2 = 1e-5 … 1e-7 and 4.948 below: a relative tolerance turned a well-determined answer
-    into 0. From the eigen-decomposition it is continuous over q2 = 1e-1 … 1e-12, equal to eq 33
-    by a linear solve where A is well conditioned; across the arm it shrinks in proportion to q2;
-    only the exactly straight arm is flat (its extent along y, 0 across)."""
+    """Issue 16: d along y stays continuous toward the RRR's singularity.
+
+    Issue 16: on the planar RRR at q = (0, q2, 0), d along y was 4.1777 down to q2 = 1e-4, 0.0 for
+    q2 = 1e-5 … 1e-7 and 4.948 below: a relative tolerance turned a well-determined answer into 0.
+    From the eigen-decomposition it is continuous over q2 = 1e-1 … 1e-12, equal to eq 33 by a linear
+    solve where A is well conditioned; across the arm it shrinks in proportion to q2; only the
+    exactly straight arm is flat (its extent along y, 0 across).
+    """
     robot = ready_robot("planar_rrr")
     tip = robot.point("tip", "xy")
     along, across = [], []
@@ -131,9 +137,12 @@ def test_d_is_continuous_up_to_an_exact_singularity():
 
 
 def test_a_free_bodys_centre_of_mass_has_a_flat_ellipsoid():
-    """Issue 16: the CoM of a floating robot without contacts gave radii around 1e-12 and
+    """Issue 16: the CoM of a floating robot without contacts has a flat ellipsoid.
+
+    Issue 16: the CoM of a floating robot without contacts gave radii around 1e-12 and
     ``singular: false`` (rounding noise of Jp = J M⁻¹ B, which is exactly 0 by the momentum
-    theorem), minimum torques of 1.6e14, and a 69 s optimisation blaming a target never given."""
+    theorem), minimum torques of 1.6e14, and a 69 s optimisation blaming a target never given.
+    """
     from optimizer import Problem, ProblemError, SingularError, optimize_configuration
     from problems import load_robot
 

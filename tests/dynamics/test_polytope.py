@@ -1,5 +1,8 @@
-"""The exact acceleration polytope: inside eq 18's ellipsoid, vertices the images of the torque
-box's, against pycapacity, and its inputs checked (optimizer.dynamics.polytope)."""
+"""The exact acceleration polytope.
+
+Inside eq 18's ellipsoid, vertices the images of the torque box's, against pycapacity, and its
+inputs checked (optimizer.dynamics.polytope).
+"""
 
 import numpy as np
 import pycapacity.robot as capacity
@@ -45,8 +48,10 @@ def test_panda_matches_pycapacity(seed):
 @pytest.mark.parametrize("name, point, axes", CASES)
 @given(seed=seeds)
 def test_polytope_inside_eq18_ellipsoid(name, point, axes, seed):
-    """Every vertex of the exact torque-box image lies inside the eq-18 ellipsoid (Fig 1), and
-    the k = 1 normalisation's ellipsoid is √k times smaller."""
+    """Every vertex of the exact torque-box image lies inside the eq-18 ellipsoid (Fig 1).
+
+    And the k = 1 normalisation's ellipsoid is √k times smaller.
+    """
     s = random_state(name, seed, point, axes, velocity=True)
     e = ellipsoid(s, TorqueBounds())
     limits = s.robot.torque_limits
@@ -59,8 +64,10 @@ def test_polytope_inside_eq18_ellipsoid(name, point, axes, seed):
 
 @given(seed=seeds)
 def test_polytope_vertices_are_torque_box_images(seed):
-    """The zonotope's vertices are images of torque-box corners, and every corner image lies in
-    the polytope (brute force over the 2^k corners)."""
+    """The zonotope's vertices are images of torque-box corners.
+
+    And every corner image lies in the polytope (brute force over the 2^k corners).
+    """
     s = random_state("planar_quadruped", seed, "middle", "xy")
     Jp, tau = s.mapping.Jp.full(), s.robot.torque_limits
     corners = np.array(np.meshgrid(*[[-1, 1]] * len(tau))).reshape(len(tau), -1).T * tau
@@ -73,9 +80,11 @@ def test_polytope_vertices_are_torque_box_images(seed):
 
 @given(seed=seeds)
 def test_torque_and_acceleration_region(seed):
-    """The Fig 2–3 region lies in the torque polygon and in the Wq = M/c² ellipse, and each
-    boundary point is the region's support point along its direction: no feasible torque (box
-    and eq-30 bound, sampled) maps further along it."""
+    """The Fig 2–3 region lies in the torque polygon and in the Wq = M/c² ellipse.
+
+    And each boundary point is the region's support point along its direction: no feasible torque
+    (box and eq-30 bound, sampled) maps further along it.
+    """
     s = random_state("planar_quadruped", seed, "middle", "xy")
     Jp, Jq, M = s.mapping.Jp.full(), s.mapping.Jq.full(), s.quantities.M.full()
     limits = s.robot.torque_limits

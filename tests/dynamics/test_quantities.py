@@ -26,8 +26,10 @@ SYMBOLIC_CASES = [
 @pytest.mark.parametrize("name, point, axes, weighting", SYMBOLIC_CASES)
 @given(seed=seeds)
 def test_symbolic_equals_numeric(name, point, axes, weighting, seed):
-    """The optimiser's symbolic A(q), centre and position equal the numeric ones to 1e-9; for
-    rank-deficient acceleration bounds through Jqc = Jq V anchored at a nearby configuration."""
+    """The optimiser's symbolic A(q), centre and position equal the numeric ones to 1e-9.
+
+    For rank-deficient acceleration bounds through Jqc = Jq V anchored at a nearby configuration.
+    """
     robot = ready_robot(name)
     rng = np.random.default_rng(seed)
     p = robot.point(point, axes)

@@ -1,5 +1,8 @@
-"""The report's numbers in one call (optimizer.dynamics.snapshot) against the numeric path and
-numeric pinocchio, and the states it leaves to the numeric path."""
+"""The report's numbers in one call against the numeric path and numeric pinocchio.
+
+The report's numbers in one call (optimizer.dynamics.snapshot) against the numeric path and numeric
+pinocchio, and the states it leaves to the numeric path.
+"""
 
 import numpy as np
 import pinocchio as pin
@@ -19,8 +22,10 @@ PROBLEMS = {
 
 
 def _numeric(monkeypatch):
-    """Every caller takes its numbers from ``snapshot.numbers``: without the one-call path, the
-    numeric path answers."""
+    """Every caller takes its numbers from ``snapshot.numbers``.
+
+    Without the one-call path, the numeric path answers.
+    """
     import optimizer.dynamics.snapshot as one_call
 
     monkeypatch.setattr(one_call, "snapshot", lambda *args, **kwargs: None)

@@ -1,5 +1,7 @@
-"""Weightings (section 3): eq 27 invariant to the factorisation, Gauss's inequality
-(optimizer.dynamics.weighting)."""
+"""Weightings (section 3).
+
+Eq 27 invariant to the factorisation, Gauss's inequality (optimizer.dynamics.weighting).
+"""
 
 import casadi as ca
 import numpy as np
@@ -44,8 +46,10 @@ def test_eq27_invariant_to_factorization(seed, data):
 )
 @given(seed=seeds, data=st.data())
 def test_gauss_inequality(name, point, axes, seed, data):
-    """Eq 30 / Appendix III with gravity and velocity on: for every torque,
-    (q̈ − q̈u)ᵀ M (q̈ − q̈u) ≥ τᵀ Jqᵀ M Jq τ."""
+    """Eq 30 / Appendix III with gravity and velocity on.
+
+    For every torque, (q̈ − q̈u)ᵀ M (q̈ − q̈u) ≥ τᵀ Jqᵀ M Jq τ.
+    """
     base = ready_robot(name)
     robot = Robot(
         base.model,
@@ -70,9 +74,12 @@ def test_gauss_inequality(name, point, axes, seed, data):
 
 
 def test_a_joint_acceleration_map_that_is_not_finite_is_a_typed_error():
-    """Issue 16: ``numpy.linalg.LinAlgError: SVD did not converge`` reached the caller of an
-    ``AccelerationBounds`` problem whose held contacts were rank deficient at the reference (the
-    map Jq had NaN entries)."""
+    """Issue 16: an SVD that does not converge is a typed error.
+
+    Issue 16: ``numpy.linalg.LinAlgError: SVD did not converge`` reached the caller of an
+    ``AccelerationBounds`` problem whose held contacts were rank deficient at the reference (the map
+    Jq had NaN entries).
+    """
     from optimizer import SingularError
     from optimizer.dynamics.weighting import full_rank_factorization
 

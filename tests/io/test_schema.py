@@ -1,5 +1,7 @@
-"""Documents: misspelt keys and malformed files are typed errors naming the field
-(optimizer.io.schema, optimizer.io.documents)."""
+"""Documents: misspelt keys and malformed files are typed errors naming the field.
+
+(optimizer.io.schema, optimizer.io.documents).
+"""
 
 import pytest
 from helpers import run

@@ -1,5 +1,7 @@
-"""Numbers from the Python API: strings, NaN and bad shapes are typed errors whose messages name
-the field (optimizer.validate)."""
+"""Numbers from the Python API.
+
+Strings, NaN and bad shapes are typed errors whose messages name the field (optimizer.validate).
+"""
 
 import numpy as np
 import pytest

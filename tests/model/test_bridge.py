@@ -1,5 +1,7 @@
-"""The Pinocchio-on-casadi::SX bridge against numeric pinocchio to 1e-9, and its caches
-(optimizer.model.bridge)."""
+"""The Pinocchio-on-casadi::SX bridge against numeric pinocchio to 1e-9, and its caches.
+
+(optimizer.model.bridge).
+"""
 
 import os
 import pathlib
@@ -74,8 +76,11 @@ def test_kinematics_equal_pinocchio(name, rng):
 
 @pytest.mark.parametrize("name", ROBOTS)
 def test_derivatives_equal_finite_differences(name, rng):
-    """casadi's Jacobian of M, h and the last frame's Jacobian, in the tangent space (through
-    ``integrate``), against central differences of numeric pinocchio."""
+    """Casadi's Jacobians in the tangent space against central differences.
+
+    Casadi's Jacobian of M, h and the last frame's Jacobian, in the tangent space (through
+    ``integrate``), against central differences of numeric pinocchio.
+    """
     robot = ready_robot(name)
     model, data, s = robot.model, robot.model.createData(), robot.symbolic
     frame = frames_of(robot)[-1]

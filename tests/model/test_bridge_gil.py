@@ -1,5 +1,8 @@
-"""A symbolic build lets other Python threads run (issue 16, item 2): a 300-joint chain's build
-blocked a server's event loop, and other clients' resolver ticks stalled for 6–9 s."""
+"""A symbolic build lets other Python threads run (issue 16, item 2).
+
+A 300-joint chain's build blocked a server's event loop, and other clients' resolver ticks stalled
+for 6–9 s.
+"""
 
 import threading
 import time

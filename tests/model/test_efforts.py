@@ -1,6 +1,8 @@
-"""Placeholder efforts are not torque limits (issue 16, item 5): ``dynmanip robots solo12``
-reported its URDF's 1000 N·m as usable limits (its actuators give about 2.7 N·m), and Baxter's
-50000 and pybullet's KUKA 300 were taken as real."""
+"""Placeholder efforts are not torque limits (issue 16, item 5).
+
+``dynmanip robots solo12`` reported its URDF's 1000 N·m as usable limits (its actuators give about
+2.7 N·m), and Baxter's 50000 and pybullet's KUKA 300 were taken as real.
+"""
 
 import json
 import pathlib

@@ -1,5 +1,8 @@
-"""Robots loaded offline from a document entry: ready names, example-robot-data names and inline
-URDF text, with their torque limits checked (optimizer.model.loader)."""
+"""Robots loaded offline from a document entry.
+
+Ready names, example-robot-data names and inline URDF text, with their torque limits checked
+(optimizer.model.loader).
+"""
 
 import pathlib
 
@@ -96,8 +99,11 @@ def test_a_problem_file_with_an_inline_urdf(tmp_path):
 
 @pytest.mark.slow
 def test_every_example_robot_data_robot():
-    """Every robot example-robot-data ships loads by name with inferred defaults and gives finite
-    metrics at a valid configuration, or a typed error that says what to give."""
+    """Every robot example-robot-data ships loads by name, or is a typed error.
+
+    Every robot example-robot-data ships loads by name with inferred defaults and gives finite
+    metrics at a valid configuration, or a typed error that says what to give.
+    """
     from optimizer import LimitError, dynamic_manipulability
     from problems import example_robot_names, load_robot
 

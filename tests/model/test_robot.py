@@ -1,5 +1,8 @@
-"""The robot model (eq 1–2): the paper's planar robots, typed errors for bad models, contacts,
-quaternions and extreme values, gravity (optimizer.model.robot)."""
+"""The robot model (eq 1–2).
+
+The paper's planar robots, typed errors for bad models, contacts, quaternions and extreme values,
+gravity (optimizer.model.robot).
+"""
 
 import numpy as np
 import pinocchio as pin

@@ -1,6 +1,8 @@
-"""URDF text from a user is checked before Pinocchio's parser sees it (issue 16, item 2): a deep
-chain that crashed urdfdom, a chain whose symbolic build would exhaust memory, and inertials that
-urdfdom silently drops are refused with a typed error naming the limit or the link."""
+"""URDF text from a user is checked before Pinocchio's parser sees it (issue 16, item 2).
+
+A deep chain that crashed urdfdom, a chain whose symbolic build would exhaust memory, and inertials
+that urdfdom silently drops are refused with a typed error naming the limit or the link.
+"""
 
 import subprocess
 import sys
@@ -61,7 +63,7 @@ def test_a_chain_deeper_than_the_limit_is_refused():
      ("inf", "1e-3", "mass"), ("-1", "1e-3", "negative")],
 )  # fmt: skip
 def test_unparsable_inertials_are_refused_naming_the_link(mass, ixx, what):
-    """urdfdom skipped such an inertial block: a massless-link robot was optimised as optimal."""
+    """Urdfdom skipped such an inertial block: a massless-link robot was optimised as optimal."""
     with pytest.raises(ModelError, match=rf"link 'l0'.*{what}|{what}.*link 'l0'|link 'l0'"):
         load_robot(RobotDoc(urdf=chain(2, mass=mass, ixx=ixx)))
 

@@ -1,5 +1,8 @@
-"""The compiled-problem cache the library owns: parameters passed, results that say what they were
-solved for, a bounded cache, and concurrent callers (optimizer.optimize.cache)."""
+"""The compiled-problem cache the library owns.
+
+Parameters passed, results that say what they were solved for, a bounded cache, and concurrent
+callers (optimizer.optimize.cache).
+"""
 
 import threading
 
@@ -21,7 +24,7 @@ def tip(problem, q):
 
 
 def d_along(problem, q, u):
-    """d (eq 33) recomputed by the numeric core for the direction ``u``."""
+    """D (eq 33) recomputed by the numeric core for the direction ``u``."""
     return ellipsoid(state(problem.robot, problem.point, q), problem.weighting).length(u)
 
 
@@ -54,9 +57,12 @@ def test_a_result_says_what_it_was_solved_for():
 
 
 def test_interleaved_problems_of_one_structure_from_four_threads():
-    """Two problems of one structure with different targets and directions, solved interleaved
-    from 4 threads (100 solves): each result meets its own target (numeric pinocchio), and its
-    value is d recomputed for its own direction."""
+    """Two problems of one structure, solved interleaved from 4 threads.
+
+    Two problems of one structure with different targets and directions, solved interleaved from 4
+    threads (100 solves): each result meets its own target (numeric pinocchio), and its value is d
+    recomputed for its own direction.
+    """
     a = example2("d1")
     b = example2("d1").reach([0.8, 1.2]).maximize_length([1.0, 0.0])
     assert a.structure_key() == b.structure_key()
@@ -84,9 +90,11 @@ def test_interleaved_problems_of_one_structure_from_four_threads():
 
 
 def test_four_structures_of_one_robot_from_four_threads_equal_the_serial_answers():
-    """Four structures of one robot (four references) share one compiled library file: 4 threads
-    × 250 solves each, interleaved, give exactly the serial answers and no crash (the shared
-    library's generated solver keeps static memory: before, this crashed with SIGSEGV)."""
+    """Four structures of one robot (four references) share one compiled library file.
+
+    4 threads × 250 solves each, interleaved, give exactly the serial answers and no crash (the
+    shared library's generated solver keeps static memory: before, this crashed with SIGSEGV).
+    """
     references = ([1.6, 0.0, 0.0], [1.2, 0.3, -0.4], [2.0, -0.5, 0.2], [0.9, 0.6, 0.6])
     problems = [example2("d1").start_from(r) for r in references]
     assert len({p.structure_key() for p in problems}) == 4
@@ -105,8 +113,11 @@ def test_four_structures_of_one_robot_from_four_threads_equal_the_serial_answers
 
 
 def test_resolvers_of_one_structure_from_four_threads():
-    """Four resolvers (four control loops) of one structure, ticking at once, each reach their
-    own target: the compiled tick is shared and thread-safe."""
+    """Four resolvers of one structure, ticking at once, each reach their own target.
+
+    Four resolvers (four control loops) of one structure, ticking at once, each reach their own
+    target: the compiled tick is shared and thread-safe.
+    """
     targets = ([0.5, 1.5], [0.7, 1.3], [0.3, 1.6], [0.9, 1.0])
     errors: dict[int, float] = {}
 
@@ -123,8 +134,10 @@ def test_resolvers_of_one_structure_from_four_threads():
 
 @pytest.mark.slow  # 100 structures compiled: a load test
 def test_the_cache_stays_within_its_bound(monkeypatch):
-    """100 distinct structures solved: the cache never holds more than its bound, and the
-    problems solved last are the ones kept."""
+    """100 distinct structures solved.
+
+    The cache never holds more than its bound, and the problems solved last are the ones kept.
+    """
     import optimizer.optimize.cache as cache
 
     monkeypatch.setattr(cache, "_cache", LRU(8))
@@ -168,10 +181,13 @@ def test_lru_builds_each_value_once_for_concurrent_callers():
 
 @pytest.mark.slow  # 100 structures compiled: a load test
 def test_the_cache_is_bounded_in_memory_and_gives_it_back(monkeypatch):
-    """Issue 16: an LRU of 32 problems did not bound memory (a worker grew 197 MiB → 2.5 GiB over
-    260 structures; a Talos problem holds about 2 GiB). With a 48 MiB bound, 100 distinct
-    structures (about 4 MiB each) leave the process at most the bound (plus slack) larger, and
-    the entries kept weigh about the bound."""
+    """Issue 16: the problem cache is bounded in memory, not only in count.
+
+    Issue 16: an LRU of 32 problems did not bound memory (a worker grew 197 MiB → 2.5 GiB over 260
+    structures; a Talos problem holds about 2 GiB). With a 48 MiB bound, 100 distinct structures
+    (about 4 MiB each) leave the process at most the bound (plus slack) larger, and the entries kept
+    weigh about the bound.
+    """
     import optimizer.optimize.cache as cache
     from optimizer.caching import resident_bytes
 

@@ -1,5 +1,8 @@
-"""The multi-start: global optima, other objectives, contacts and orientations, verified results,
-starts and failures counted (optimizer.optimize.multistart)."""
+"""The multi-start.
+
+Global optima, other objectives, contacts and orientations, verified results, starts and failures
+counted (optimizer.optimize.multistart).
+"""
 
 import numpy as np
 import pinocchio as pin
@@ -204,8 +207,10 @@ def test_orientation_constraint_on_panda():
 
 
 def test_a_failed_check_is_never_called_optimal(monkeypatch):
-    """With the check's tolerance below the solver's accuracy, the same solve is rejected: the
-    status names the residual that failed and no value is reported."""
+    """With the check's tolerance below the solver's accuracy, the same solve is rejected.
+
+    The status names the residual that failed and no value is reported.
+    """
     import optimizer.optimize.verification
 
     problem = example2("d1")

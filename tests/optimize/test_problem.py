@@ -1,5 +1,8 @@
-"""The problem as a value: builders return new problems, checked as they are built; parameters
-checked against the problem; files round trip (optimizer.optimize.problem)."""
+"""The problem as a value.
+
+Builders return new problems, checked as they are built; parameters checked against the problem;
+files round trip (optimizer.optimize.problem).
+"""
 
 import dataclasses
 

@@ -1,5 +1,8 @@
-"""Screened starts: on the task, distinct, ranked by the metric; parallel starts give the
-sequential answer (optimizer.optimize.screening)."""
+"""Screened starts.
+
+On the task, distinct, ranked by the metric; parallel starts give the sequential answer
+(optimizer.optimize.screening).
+"""
 
 import numpy as np
 import pinocchio as pin
@@ -62,8 +65,11 @@ def test_screen_is_checked():
 
 
 def test_parallel_starts_give_the_sequential_answer(monkeypatch):
-    """The starts shared out among threads (each call on its own loaded copy of the compiled SQP)
-    give the same optima, in the same order, as one thread."""
+    """The starts shared out among threads give the same optima as one thread.
+
+    The starts shared out among threads (each call on its own loaded copy of the compiled SQP) give
+    the same optima, in the same order, as one thread.
+    """
     import optimizer.optimize.multistart as solver
 
     problem = panda_problem()

@@ -1,5 +1,8 @@
-"""Converged tracking along a path: warm steps by SQP and IPOPT alike, directions, branch switches,
-true residuals (optimizer.optimize.tracking)."""
+"""Converged tracking along a path.
+
+Warm steps by SQP and IPOPT alike, directions, branch switches, true residuals
+(optimizer.optimize.tracking).
+"""
 
 import numpy as np
 import pytest
@@ -94,9 +97,12 @@ def test_lean_sqp_tracking_equals_ipopt_tracking(make, offset):
 
 
 def test_a_failed_warm_step_is_re_solved_and_its_status_is_true():
-    """Issue 16: tracking (0.5, 1.5) → (5, 5) → (−2.9, 0.1) → (0.5, 1.5) reported the last step
+    """Issue 16: a failed warm step is solved again by the multi-start.
+
+    Issue 16: tracking (0.5, 1.5) → (5, 5) → (−2.9, 0.1) → (0.5, 1.5) reported the last step
     ``infeasible``, though step 0 had solved that very target. A warm step that fails is now
-    re-solved by a multi-start; an unreachable step still says ``infeasible``."""
+    re-solved by a multi-start; an unreachable step still says ``infeasible``.
+    """
     problem = example2("d1")
     targets = [[0.5, 1.5], [5.0, 5.0], [-2.9, 0.1], [0.5, 1.5]]
     path = track(problem, targets)
@@ -106,8 +112,11 @@ def test_a_failed_warm_step_is_re_solved_and_its_status_is_true():
 
 
 def test_a_target_on_the_workspace_boundary_is_not_called_infeasible():
-    """Example II with the target (0, 3), reachable only with the arm straight up, was reported
-    ``infeasible`` with a smallest residual of 9.3e-18."""
+    """Issue 16: a target reachable only at the stretched arm is not infeasible.
+
+    Example II with the target (0, 3), reachable only with the arm straight up, was reported
+    ``infeasible`` with a smallest residual of 9.3e-18.
+    """
     problem = example2("d1").reach([0.0, 3.0])
     one = optimize_configuration(problem, starts=1)  # met the task, did not converge
     assert one.status == "failed: no start converged" and one.constraint_violation <= 1e-15

@@ -7,10 +7,12 @@ import problems.paper as paper
 
 
 def test_fig5_configurations_are_recovered_from_the_tables():
-    """The fit over each plot's 12 published numbers finds the stored configuration again, within
-    the tables' rounding (rms ≤ 1 %, every cell within 2 %); the identities of Tables 1–2 hold:
-    d1 ‖τ‖ = √3 τmax and d2 ‖τ‖_M⁻¹ = 1; and the paper's contrast (§5.1) holds: in each row
-    the odd plot is longer along the row's direction than the even one, for both ellipses."""
+    """The fit over each plot's 12 published numbers finds the stored configuration again.
+
+    Within the tables' rounding (rms ≤ 1 %, every cell within 2 %); the identities of Tables 1–2
+    hold: d1 ‖τ‖ = √3 τmax and d2 ‖τ‖_M⁻¹ = 1; and the paper's contrast (§5.1) holds: in each row
+    the odd plot is longer along the row's direction than the even one, for both ellipses.
+    """
     from problems.example1 import RECOVERED, fit
 
     for plot, (q, rms) in enumerate(RECOVERED, start=1):

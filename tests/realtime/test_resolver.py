@@ -1,5 +1,8 @@
-"""The real-time resolver: convergence to the NLP's optimum at a fixed target, paths, joint limits,
-singular states and bad ticks (optimizer.realtime.resolver)."""
+"""The real-time resolver.
+
+Convergence to the NLP's optimum at a fixed target, paths, joint limits, singular states and bad
+ticks (optimizer.realtime.resolver).
+"""
 
 import numpy as np
 import pinocchio as pin
@@ -70,9 +73,12 @@ def test_a_moving_target_is_tracked_within_velocity_limits():
 
 
 def test_a_path_onto_a_joint_limit():
-    """With q1 limited to [1.8, π], moving the tip from (0.5, 1.5) to (1.5, 1.5) drives q1 onto
-    its lower limit: the resolver holds it there exactly, the other joints keep the task, and it
-    tracks back to the start."""
+    """The resolver holds a joint on its limit exactly.
+
+    With q1 limited to [1.8, π], moving the tip from (0.5, 1.5) to (1.5, 1.5) drives q1 onto its
+    lower limit: the resolver holds it there exactly, the other joints keep the task, and it tracks
+    back to the start.
+    """
     problem = example2("d1").start_from([2.3, -0.9, -1.5])
     problem = problem.limit_joints([1.8, -np.pi / 2, -np.pi / 2], [np.pi, np.pi / 2, np.pi / 2])
     resolver = Resolver(problem)
@@ -95,8 +101,10 @@ def test_a_path_onto_a_joint_limit():
 
 
 def test_through_a_near_singular_configuration():
-    """Out to the edge of the workspace (|p| = 2.999 of 3, the arm nearly straight) and back:
-    no NaN, limits hold, and the task is met again on the way back."""
+    """Out to the edge of the workspace (|p| = 2.999 of 3, the arm nearly straight) and back.
+
+    No NaN, limits hold, and the task is met again on the way back.
+    """
     problem = example2("d1").limit_joints([-np.pi, -np.pi, -np.pi], [np.pi, np.pi, np.pi])
     resolver = Resolver(problem)
     for _ in range(100):
@@ -138,9 +146,12 @@ def test_bad_resolver_input():
 
 
 def test_more_rounds_let_a_slow_start_converge():
-    """A Solo12 start that needs more than one compiled call of 200 SQP iterations converges
-    when the call goes on from where it stopped, to the same optimum another start reaches
-    in one call, with the feet and the CoM held (numeric pinocchio)."""
+    """A Solo12 start that needs several compiled calls converges.
+
+    A Solo12 start that needs more than one compiled call of 200 SQP iterations converges when the
+    call goes on from where it stopped, to the same optimum another start reaches in one call, with
+    the feet and the CoM held (numeric pinocchio).
+    """
     from optimizer.optimize.cache import compiled_problem
     from optimizer.optimize.sampling import starts as draw_starts
     from optimizer.optimize.screening import screened_starts

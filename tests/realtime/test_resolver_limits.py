@@ -1,5 +1,8 @@
-"""The resolver is a controller: its limits hold at every tick, from any measured state, and a
-tick's direction and value mean what they say (issue 16, item 3)."""
+"""The resolver is a controller.
+
+Its limits hold at every tick, from any measured state, and a tick's direction and value mean what
+they say (issue 16, item 3).
+"""
 
 import numpy as np
 import pytest
@@ -12,8 +15,10 @@ UPPER = np.array([np.pi, np.pi / 2, np.pi / 2])
 
 
 def test_a_measured_state_far_outside_moves_back_at_the_allowed_rate():
-    """With v·dt = 1e-3, a measured q1 0.5 rad below its limit moved 0.5 rad in one tick; with no
-    velocity limit and q1 3 rad below, it moved 3 rad against a trust region of 0.2."""
+    """With v·dt = 1e-3, a measured q1 0.5 rad below its limit moved 0.5 rad in one tick.
+
+    With no velocity limit and q1 3 rad below, it moved 3 rad against a trust region of 0.2.
+    """
     limited = Resolver(example2("d1"), velocity_limits=[1.0] * 3, dt=1e-3)
     q = np.array([-0.5, 0.3, 0.2])
     tick = limited.step(q=q)
@@ -28,10 +33,11 @@ def test_a_measured_state_far_outside_moves_back_at_the_allowed_rate():
 
 @pytest.mark.parametrize("velocity, dt, bound", [(None, None, 0.2), ([1.0, 2.0, 0.5], 1e-2, None)])
 def test_every_tick_holds_its_limits_from_random_measured_states(velocity, dt, bound):
-    """Random measured states, inside and up to 1 rad outside the joint limits, and random
-    targets: each tick moves each coordinate at most its bound, never leaves a limit it is inside,
-    and moves a coordinate that is outside toward its limit by at least the bound (or the whole
-    way)."""
+    """Random measured states, inside and up to 1 rad outside the joint limits, and random targets.
+
+    Each tick moves each coordinate at most its bound, never leaves a limit it is inside, and moves
+    a coordinate that is outside toward its limit by at least the bound (or the whole way).
+    """
     resolver = Resolver(example2("d1"), velocity_limits=velocity, dt=dt)
     step = np.full(3, bound) if bound is not None else np.minimum(0.2, np.array(velocity) * dt)
     rng = np.random.default_rng(16)
@@ -65,8 +71,11 @@ def test_a_ticks_direction_is_normalised_and_never_zero():
 
 
 def test_a_tick_at_a_singular_state_has_the_defined_value():
-    """At the stretched arm q = (π/2, 0, 0) the tick's value was ``None`` where ``length`` gives
-    the defined 4.948 across the arm."""
+    """At the stretched arm the tick's value is the defined extent, not ``None``.
+
+    At the stretched arm q = (π/2, 0, 0) the tick's value was ``None`` where ``length`` gives the
+    defined 4.948 across the arm.
+    """
     problem = example2("d1")
     q = np.array([np.pi / 2, 0.0, 0.0])
     defined = dynamic_manipulability(problem.robot, problem.point, q).length([1.0, 0.0])

@@ -1,5 +1,7 @@
-"""Design-space sweeps: the spec, per-point compute, pool and Dask alike, and the factories allowed
-(optimizer.sweep)."""
+"""Design-space sweeps.
+
+The spec, per-point compute, pool and Dask alike, and the factories allowed (optimizer.sweep).
+"""
 
 import json
 import os
@@ -127,8 +129,11 @@ def test_bad_specs(tmp_path):
 
 
 def test_configuration_grid(tmp_path):
-    """Metrics over a configuration grid: the grid's best d along 60° at unit links is at most
-    the optimum of Example II without the position constraint, and grows with τmax linearly."""
+    """Metrics over a configuration grid.
+
+    The grid's best d along 60° at unit links is at most the optimum of Example II without the
+    position constraint, and grows with τmax linearly.
+    """
     spec = SweepSpec(
         factory="problems:planar_rrr_design",
         parameters={"torque_limit": [0.5, 1.0]},

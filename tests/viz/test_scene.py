@@ -1,6 +1,8 @@
-"""The scene's polytope is the problem's own (issue 16, item 5): Solo12's URDF efforts are 1000 N·m
-placeholders, and the problem bounds the torques at 2.7 N·m, so a polytope drawn from the robot's
-URDF limits was about 370 times too large."""
+"""The scene's polytope is the problem's own (issue 16, item 5).
+
+Solo12's URDF efforts are 1000 N·m placeholders, and the problem bounds the torques at 2.7 N·m, so a
+polytope drawn from the robot's URDF limits was about 370 times too large.
+"""
 
 import numpy as np
 

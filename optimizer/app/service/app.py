@@ -1,5 +1,7 @@
-"""The HTTP and WebSocket API (FastAPI). Versioned under ``/v1``; OpenAPI at ``/openapi.json``,
-interactive docs at ``/docs``; Prometheus metrics at ``/metrics``; ``/v1/health``.
+"""The HTTP and WebSocket API (FastAPI).
+
+Versioned under ``/v1``; OpenAPI at ``/openapi.json``, interactive docs at ``/docs``; Prometheus
+metrics at ``/metrics``; ``/v1/health``.
 
 Each worker process keeps its own least-recently-used caches (:data:`ROBOT_CACHE` robots,
 :data:`PROBLEM_CACHE` documents read as problems) beside the library's compiled-problem cache
@@ -12,7 +14,8 @@ Limits: the body (:mod:`~optimizer.app.service.guard`), a wall time per request 
 freed), :data:`MAX_INFLIGHT` solves and resolver sessions at once per worker (503 with
 ``Retry-After`` beyond; ``/v1/health`` says ``busy`` with 503 then). With a token configured,
 every route but ``/v1/health`` needs ``Authorization: Bearer <token>`` (401 otherwise). No
-CORS."""
+CORS.
+"""
 
 from __future__ import annotations
 
@@ -92,16 +95,22 @@ class LRU:
 
 
 def unprocessable(message: str) -> list[dict]:
-    """A 422 body in FastAPI's own shape (``detail`` a list of ``loc``/``msg``/``type``), the field
-    taken from the message's ``field: ...`` prefix."""
+    """A 422 body in FastAPI's own shape.
+
+    (``detail`` a list of ``loc``/``msg``/``type``), the field taken from the message's
+    ``field: ...`` prefix.
+    """
     field, _, rest = message.partition(": ")
     loc = ["body", field] if rest and " " not in field else ["body"]
     return [{"loc": loc, "msg": message, "type": "value_error"}]
 
 
 def _registry() -> tuple[CollectorRegistry, CollectorRegistry | None]:
-    """``(exposed, owned)``: with ``PROMETHEUS_MULTIPROC_DIR`` (set by ``dynmanip serve``) every
-    worker's counters are summed at each scrape; else this process's own registry."""
+    """``(exposed, owned)``.
+
+    With ``PROMETHEUS_MULTIPROC_DIR`` (set by ``dynmanip serve``) every worker's counters are summed
+    at each scrape; else this process's own registry.
+    """
     if os.environ.get("PROMETHEUS_MULTIPROC_DIR"):
         from prometheus_client import multiprocess
 
@@ -159,8 +168,11 @@ def create_app(
         return robot(entry) if isinstance(entry, str) else load_robot(entry)
 
     def problem(doc: ProblemDoc) -> Problem:
-        """The document's problem (a value: documents read before are kept). Its compiled
-        solvers come from the library's cache, shared by every problem of its structure."""
+        """The document's problem (a value: documents read before are kept).
+
+        Its compiled solvers come from the library's cache, shared by every problem of its
+        structure.
+        """
         data = doc.model_dump(exclude_none=True)
         key = json.dumps(data, sort_keys=True)
         return documents.get(key, lambda: Problem.from_dict(data, loader))
@@ -172,8 +184,10 @@ def create_app(
 
     @app.exception_handler(RequestValidationError)
     async def invalid_request(request: Request, error: RequestValidationError):
-        """422 naming each field and what is wrong (never echoing the input back: it may hold
-        NaN, which strict JSON cannot carry)."""
+        """422 naming each field and what is wrong.
+
+        (never echoing the input back: it may hold NaN, which strict JSON cannot carry).
+        """
         detail = [
             {"loc": [str(p) for p in e["loc"]], "msg": str(e["msg"]), "type": str(e["type"])}
             for e in error.errors()
@@ -195,9 +209,12 @@ def create_app(
         inflight["solves"] -= 1
 
     async def solve(call: Callable[[threading.Event], object]):
-        """Run a blocking solve within the limits: 503 when ``max_inflight`` are running, 504 past
-        the time limit, at which the solve's ``cancel`` event is set: it stops at its next start
-        or step, and its slot is free once it has."""
+        """Run a blocking solve within the limits.
+
+        503 when ``max_inflight`` are running, 504 past the time limit, at which the solve's
+        ``cancel`` event is set: it stops at its next start or step, and its slot is free once it
+        has.
+        """
         take_slot()
         cancel = threading.Event()
         task = asyncio.ensure_future(asyncio.to_thread(call, cancel))
@@ -287,9 +304,11 @@ def create_app(
 
 
 def app_from_environment() -> FastAPI:
-    """The app ``dynmanip serve`` runs in each worker: the token its parent read once
-    (``DYNMANIP_TOKEN``), the limits from ``DYNMANIP_REQUEST_TIMEOUT`` (s) and
-    ``DYNMANIP_MAX_INFLIGHT``."""
+    """The app ``dynmanip serve`` runs in each worker.
+
+    The token its parent read once (``DYNMANIP_TOKEN``), the limits from
+    ``DYNMANIP_REQUEST_TIMEOUT`` (s) and ``DYNMANIP_MAX_INFLIGHT``.
+    """
     token = os.environ.get("DYNMANIP_TOKEN") or None
     timeout = float(os.environ.get("DYNMANIP_REQUEST_TIMEOUT", REQUEST_TIMEOUT))
     inflight = int(os.environ.get("DYNMANIP_MAX_INFLIGHT", MAX_INFLIGHT))

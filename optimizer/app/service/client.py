@@ -1,5 +1,7 @@
-"""A Python client of the service: the library's calls, run remotely, returning the library's own
-types (:class:`~optimizer.Ellipsoid`, :class:`~optimizer.Result`, :class:`~optimizer.Tick`).
+"""A Python client of the service.
+
+The library's calls, run remotely, returning the library's own types (:class:`~optimizer.Ellipsoid`,
+:class:`~optimizer.Result`, :class:`~optimizer.Tick`).
 
     client = Client("http://127.0.0.1:8750")
     result = client.optimize_configuration(example2("d1"))       # a Problem or its document
@@ -69,6 +71,7 @@ class Client:
         self._http = httpx.Client(base_url=self.url, headers=headers, timeout=timeout)
 
     def close(self) -> None:
+        """Close the HTTP connection."""
         self._http.close()
 
     def __enter__(self) -> Client:
@@ -91,12 +94,15 @@ class Client:
         return response.json()
 
     def health(self) -> dict:
+        """``/v1/health``: status, version, free solve slots."""
         return self._call("GET", "/v1/health")
 
     def robots(self) -> list[str]:
+        """``/v1/robots``: the robot names the service accepts."""
         return self._call("GET", "/v1/robots")
 
     def robot(self, name: str) -> dict:
+        """``/v1/robots/{name}``: a robot's joints, frames and torque limits."""
         return self._call("GET", f"/v1/robots/{name}")
 
     def metrics(self, robot: str, frame: str, axes: str, q, **options) -> dict:
@@ -115,6 +121,7 @@ class Client:
 
     def optimize_configuration(self, problem, starts: int = 32, seed: int = 0, target=None,
                                directions=None, screen: int = 4) -> Result:  # fmt: skip
+        """:func:`~optimizer.optimize_configuration`, run by the service."""
         body = {"problem": _document(problem), "starts": starts, "seed": seed, "screen": screen}
         if target is not None:
             body["target"] = list(map(float, target))
@@ -123,6 +130,7 @@ class Client:
         return _result(self._call("POST", "/v1/optimize", body))
 
     def track(self, problem, targets=None, directions=None, starts: int = 16) -> list[Result]:
+        """:func:`~optimizer.track`, run by the service: one result per target."""
         body = {"problem": _document(problem), "starts": starts}
         if targets is not None:
             body["targets"] = np.atleast_2d(targets).tolist()
@@ -131,12 +139,16 @@ class Client:
         return [_result(r) for r in self._call("POST", "/v1/track", body)]
 
     def resolver(self, problem, velocity_limits=None, dt: float | None = None) -> RemoteResolver:
+        """A :class:`RemoteResolver` session for ``problem``."""
         return RemoteResolver(self, _document(problem), velocity_limits, dt)
 
 
 class RemoteResolver:
-    """A resolver session over the service's WebSocket: :meth:`step` as on
-    :class:`~optimizer.Resolver`. Use it as a context manager (or call :meth:`close`)."""
+    """A resolver session over the service's WebSocket.
+
+    :meth:`step` as on :class:`~optimizer.Resolver`. Use it as a context manager (or call
+    :meth:`close`).
+    """
 
     def __init__(self, client: Client, document: dict, velocity_limits, dt) -> None:
         from websockets.sync.client import connect
@@ -165,6 +177,7 @@ class RemoteResolver:
         return answer
 
     def step(self, target=None, q=None, direction=None) -> Tick:
+        """One tick, as :meth:`optimizer.Resolver.step`."""
         message = {}
         for key, value in (("target", target), ("q", q), ("direction", direction)):
             if value is not None:
@@ -175,6 +188,7 @@ class RemoteResolver:
                     status=answer["status"])  # fmt: skip
 
     def close(self) -> None:
+        """Close the WebSocket session."""
         self._connection.__exit__(None, None, None)
 
     def __enter__(self) -> RemoteResolver:

@@ -1,5 +1,7 @@
-"""The service's door: a plain ASGI layer in front of every route (Starlette's
-``BaseHTTPMiddleware`` costs a task and a stream per request).
+"""The service's door.
+
+A plain ASGI layer in front of every route (Starlette's ``BaseHTTPMiddleware`` costs a task and a
+stream per request).
 
 - **The body limit**: a declared ``Content-Length`` over :data:`MAX_BODY_BYTES` is refused at once,
   and the bytes of a body sent without one (``Transfer-Encoding: chunked``) are counted as they
@@ -8,7 +10,8 @@
   and the OpenAPI document included) and every WebSocket needs ``Authorization: Bearer <token>``
   (the scheme in any case); otherwise 401, for a WebSocket too (an HTTP denial response before
   the handshake).
-- **Counts**: latency and responses per route, and the 413s and 401s refused here."""
+- **Counts**: latency and responses per route, and the 413s and 401s refused here.
+"""
 
 from __future__ import annotations
 
@@ -25,8 +28,10 @@ __all__ = ["MAX_BODY_BYTES", "Guard", "bearer_ok"]
 
 
 def bearer_ok(header: str, token: str) -> bool:
-    """Whether an ``Authorization`` header carries ``token`` as a bearer token (the scheme is
-    case-insensitive, the token compared in constant time)."""
+    """Whether an ``Authorization`` header carries ``token`` as a bearer token.
+
+    (the scheme is case-insensitive, the token compared in constant time).
+    """
     scheme, _, given = header.strip().partition(" ")
     return scheme.lower() == "bearer" and hmac.compare_digest(
         given.strip().encode(), token.encode()
@@ -63,8 +68,10 @@ async def _json(send, status: int, body: dict, headers=()) -> None:
 
 
 class Guard:
-    """The ASGI layer of the module docstring around ``inner``. ``observe(path, code, seconds)``
-    and ``refused(reason)`` count what passes and what is refused."""
+    """The ASGI layer of the module docstring around ``inner``.
+
+    ``observe(path, code, seconds)`` and ``refused(reason)`` count what passes and what is refused.
+    """
 
     def __init__(self, inner, token: str | None, observe, refused) -> None:
         self.inner, self.token = inner, token
@@ -77,6 +84,7 @@ class Guard:
         return bearer_ok(header, self.token)
 
     async def __call__(self, scope, receive, send) -> None:
+        """The ASGI entry point: refuse or pass the request on to the inner app."""
         kind = scope["type"]
         if kind == "websocket":
             if not self._authorised(scope):

@@ -1,5 +1,8 @@
-"""Request and response models of the service: the requests reuse the document schema of
-:mod:`optimizer.schema` (strict: unknown keys, wrong types, NaN are 422 errors naming the field)."""
+"""Request and response models of the service.
+
+The requests reuse the document schema of :mod:`optimizer.schema` (strict: unknown keys, wrong
+types, NaN are 422 errors naming the field).
+"""
 
 from __future__ import annotations
 
@@ -43,8 +46,11 @@ def _rows_of_one_length(rows: list[list[float]] | None, field: str) -> None:
 
 
 class OptimizeRequest(Document):
-    """A problem document and the multi-start's options; ``target`` and ``directions`` override
-    the document's (they are parameters: requests that differ only in them share one solver)."""
+    """A problem document and the multi-start's options.
+
+    ``target`` and ``directions`` override the document's (they are parameters: requests that differ
+    only in them share one solver).
+    """
 
     problem: ProblemDoc
     starts: Starts = 32
@@ -93,6 +99,7 @@ class ResolveTick(Document):
 
 
 class Optimum(BaseModel):
+    """A configuration with its metric value."""
     q: list[float]
     value: float
 
@@ -125,6 +132,7 @@ class ResultOut(BaseModel):
 
 
 class RobotOut(BaseModel):
+    """A robot's description, as ``dynmanip robots`` prints it."""
     name: str
     nq: int
     nv: int
@@ -136,9 +144,12 @@ class RobotOut(BaseModel):
 
 
 class MetricsOut(BaseModel):
-    """The ellipsoid (eq 31: centre and A), its radii, axes, volume, and along ``direction`` its
-    length d (eq 33), projection s (eq 35) and the minimum torques (eqs 15–16; ``None`` with a
-    reason where not defined), and the exact polytope when asked for."""
+    """The ellipsoid (eq 31) and its metrics along ``direction``.
+
+    The ellipsoid (eq 31: centre and A), its radii, axes, volume, and along ``direction`` its length
+    d (eq 33), projection s (eq 35) and the minimum torques (eqs 15–16; ``None`` with a reason where
+    not defined), and the exact polytope when asked for.
+    """
 
     A: list[list[float]]
     center: list[float]
@@ -155,6 +166,7 @@ class MetricsOut(BaseModel):
 
 
 class TickOut(BaseModel):
+    """One resolver tick's answer: the next configuration, its metric and status."""
     q: list[float]
     value: float | None
     task_error: float | None
@@ -162,5 +174,6 @@ class TickOut(BaseModel):
 
 
 class Health(BaseModel):
+    """The worker's health: status, version and free solve slots."""
     status: str
     version: str

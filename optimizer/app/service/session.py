@@ -1,12 +1,15 @@
-"""The real-time resolver over a WebSocket (``/v1/resolve``): a :class:`ResolveStart` first, then
-one :class:`ResolveTick` per control tick, each answered by a :class:`TickOut`.
+"""The real-time resolver over a WebSocket (``/v1/resolve``).
+
+A :class:`ResolveStart` first, then one :class:`ResolveTick` per control tick, each answered by a
+:class:`TickOut`.
 
 A session holds one of its worker's solve slots for its lifetime, and its resolver's build
 (compiling the tick, on first use of a structure) counts against the request time limit. Every
 message that cannot be served is answered ``{"error": ...}`` and the socket closed with a code:
 1003 for a frame that is not JSON text (binary, unparsable, nested too deep), 1008 for a message
 the schema or the library refuses (an unknown robot, a bad problem), 1013 when every slot is
-taken or the build ran over its time, 1011 for anything else (one line, never a traceback)."""
+taken or the build ran over its time, 1011 for anything else (one line, never a traceback).
+"""
 
 from __future__ import annotations
 
@@ -54,8 +57,11 @@ async def _message(socket: WebSocket) -> dict:
 
 
 def resolver_session(app: FastAPI, problem, timeout: float, take_slot, free_slot, sessions):
-    """Add ``/v1/resolve`` to ``app``: ``problem(doc)`` reads a document, ``take_slot`` /
-    ``free_slot`` hold a solve slot, ``sessions`` counts the sessions opened."""
+    """Add ``/v1/resolve`` to ``app``.
+
+    ``problem(doc)`` reads a document, ``take_slot`` / ``free_slot`` hold a solve slot, ``sessions``
+    counts the sessions opened.
+    """
 
     @app.websocket("/v1/resolve")
     async def resolve(socket: WebSocket):
