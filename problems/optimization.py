@@ -42,7 +42,7 @@ def example2(metric: str = "d1") -> Problem:
 def panda_problem(direction=(0.0, 0.0, 1.0)) -> Problem:
     """Panda: maximise the hand's acceleration ability along ``direction``.
 
-    (bounded torques from the URDF's effort limits) with the hand held where it is in
+    Bounded torques from the URDF's effort limits, with the hand held where it is in
     :data:`PANDA_READY`.
     """
     robot = panda()

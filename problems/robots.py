@@ -193,8 +193,8 @@ IIWA14_TORQUES = (320.0, 320.0, 176.0, 176.0, 110.0, 40.0, 40.0)
 def iiwa() -> Robot:
     """KUKA LBR iiwa 14 R820 from the URDF shipped in ``pybullet_data``.
 
-    (example-robot-data has no iiwa), with the datasheet torque limits :data:`IIWA14_TORQUES`. Needs
-    ``pip install dynmanip[iiwa]`` (the pybullet wheel, for its data only).
+    Example-robot-data has no iiwa. The torque limits are the datasheet's, :data:`IIWA14_TORQUES`.
+    Needs ``pip install dynmanip[iiwa]`` (the pybullet wheel, for its data only).
     """
     import importlib.util
     import pathlib

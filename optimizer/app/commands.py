@@ -335,8 +335,8 @@ def cmd_sweep(args) -> int:
 def _token(path_text: str) -> str:
     """The bearer token in ``--token-file``, read once here.
 
-    (the workers get it from this process, so a later change to the file cannot turn authentication
-    off); a file that others may read is refused, as ssh refuses a private key.
+    The workers get it from this process, so a later change to the file cannot turn authentication
+    off; a file that others may read is refused, as ssh refuses a private key.
     """
     path = pathlib.Path(path_text)
     if not path.is_file():

@@ -51,7 +51,8 @@ def eigen(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def span(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``(λ, V)``: the eigenvalues of ``A`` that are not zero to its rounding.
 
-    (see :func:`eigen`) and their unit eigenvectors as columns: the subspace a flat ellipsoid spans.
+    With their unit eigenvectors as columns: the subspace a flat ellipsoid spans (see
+    :func:`eigen`).
     """
     eig, vectors, flat = eigen(A)
     return eig[~flat], vectors[:, ~flat]
@@ -193,7 +194,7 @@ def dynamic_manipulability(
 ) -> Ellipsoid:
     """The dynamic manipulability ellipsoid of ``point`` at ``(q, v)`` for ``weighting``.
 
-    (default :class:`TorqueBounds`, eq 18).
+    Default :class:`TorqueBounds`, eq 18.
     """
     return ellipsoid(state(robot, point, q, v), weighting)
 

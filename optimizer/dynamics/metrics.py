@@ -1,6 +1,6 @@
 """The manipulability matrix and its metrics (paper §2 and §4), on CasADi types.
 
-(numbers or expressions alike).
+Numbers or expressions alike.
 """
 
 from __future__ import annotations

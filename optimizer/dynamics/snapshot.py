@@ -108,7 +108,7 @@ def report_function(robot: Robot, point: PointOfInterest, weighting: Weighting) 
 def _flat(report: ca.Function) -> tuple[ca.Function, list[tuple[int, int]]]:
     """``report`` with its inputs and outputs stacked into one vector each.
 
-    (one conversion per call instead of one per matrix), and the outputs' shapes.
+    One conversion per call instead of one per matrix, and the outputs' shapes.
     """
     z = ca.SX.sym("z", sum(report.numel_in(i) for i in range(report.n_in())))
     parts, start = [], 0

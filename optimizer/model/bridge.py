@@ -142,7 +142,7 @@ class SymbolicModel:
 def _with_identifier_names(model: pin.Model) -> pin.Model:
     """A copy whose frame names are valid CasADi Function names.
 
-    (letters, digits, single underscores): the C++ side names each frame's Function after its frame.
+    Letters, digits, single underscores: the C++ side names each frame's Function after its frame.
     Frames are found by index, so the names only have to be legal.
     """
     copy = pin.Model(model)
@@ -157,7 +157,7 @@ def _with_identifier_names(model: pin.Model) -> pin.Model:
 def symbolic_model(model: pin.Model, key: str | None = None) -> SymbolicModel:
     """The (cached) :class:`SymbolicModel` of ``model``.
 
-    (``key``: its :func:`model_key`, when the caller has it).
+    ``key``: its :func:`model_key`, when the caller has it.
     """
     key = model_key(model) if key is None else key
     return _memory.get(key, lambda: SymbolicModel(pin.Model(model), key))

@@ -37,8 +37,8 @@ SAMPLES = 16
 def _revolute(model: pin.Model) -> np.ndarray:
     """Which tangent coordinates belong to revolute joints.
 
-    (efforts in N·m; a prismatic joint's are forces, and a gripper's real force is many times its
-    finger's weight).
+    Efforts in N·m; a prismatic joint's are forces, and a gripper's real force is many times its
+    finger's weight.
     """
     out = np.zeros(model.nv, dtype=bool)
     for joint in model.joints[1:]:

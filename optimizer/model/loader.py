@@ -82,7 +82,7 @@ def load_robot(entry: str | RobotDoc, ready: Registry | None = None) -> Robot:
 def visual_model_of(robot: Robot) -> pin.GeometryModel | None:
     """The meshes of an example-robot-data robot, matched to ``robot``'s joints.
 
-    (a ready robot may lock some, e.g. the Panda's fingers), or ``None`` when ``robot`` is not that
+    A ready robot may lock some joints (the Panda's fingers). ``None`` when ``robot`` is not that
     model (another robot, or a URDF that only shares a name: the view draws its skeleton). Only
     example-robot-data's own mesh files are read.
     """

@@ -30,6 +30,16 @@ from .points import COM, Contact, PointOfInterest
 _FLOATING = {"JointModelFreeFlyer", "JointModelPlanar"}
 
 
+def _robot_key(robot: Robot) -> str:
+    parts = [
+        robot.model_key,
+        repr(robot.actuated),
+        repr([(c.frame, c.axes) for c in robot.contacts]),
+    ]
+    parts += [a.tobytes().hex() for a in (robot.torque_limits, robot.lower, robot.upper)]
+    return hashlib.sha256("|".join(parts).encode()).hexdigest()[:32]
+
+
 class Robot:
     """A pinocchio model plus everything eq 1 needs.
 
@@ -76,26 +86,15 @@ class Robot:
         self.model_key = model_key(self.model)
         for array in (self.B, self.torque_limits, self.lower, self.upper):
             array.flags.writeable = False
+        #: What identifies this robot for a compiled solver: its model, actuation, torque and
+        #: position limits and contacts (a hash, computed once: a robot is a value).
+        self.key = _robot_key(self)
         self._frozen = True
 
     def __setattr__(self, name: str, value) -> None:
         if getattr(self, "_frozen", False):
             raise AttributeError(f"a Robot is a value: {name!r} cannot be set; build another")
         super().__setattr__(name, value)
-
-    @property
-    def key(self) -> str:
-        """What identifies this robot for a compiled solver.
-
-        Its model, actuation, torque and position limits and contacts.
-        """
-        parts = [
-            self.model_key,
-            repr(self.actuated),
-            repr([(c.frame, c.axes) for c in self.contacts]),
-        ]
-        parts += [a.tobytes().hex() for a in (self.torque_limits, self.lower, self.upper)]
-        return hashlib.sha256("|".join(parts).encode()).hexdigest()[:32]
 
     # -- construction helpers -------------------------------------------------------------------
     def _set_gravity(self, gravity: bool | Sequence[float]) -> None:
@@ -232,7 +231,7 @@ class Robot:
     def symbolic(self) -> SymbolicModel:
         """The CasADi Functions of this robot's model.
 
-        (built once, cached by the bridge in memory and on disk).
+        Built once, cached by the bridge in memory and on disk.
         """
         return symbolic_model(self.model, self.model_key)
 

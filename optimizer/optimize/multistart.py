@@ -118,8 +118,8 @@ def optimize_configuration(
 ) -> Result:
     """Solve ``problem`` from ``starts`` deterministic starts.
 
-    (the reference and ``starts − 1`` draws seeded by ``seed``; at most
-    :data:`~optimizer.validate.MAX_STARTS`) and return the best optimum with the list of distinct
+    The starts are the reference and ``starts − 1`` draws seeded by ``seed`` (at most
+    :data:`~optimizer.validate.MAX_STARTS`). Returns the best optimum with the list of distinct
     local optima. The best is checked independently
     (:func:`~optimizer.optimize.verification.verify`) before it is called optimal.
 
@@ -196,7 +196,7 @@ def optimize_configuration(
 def _given(problem: Problem, parameters: Parameters):
     """``(target, directions)`` of ``parameters`` to check against ``problem``.
 
-    (``None`` where neither has one).
+    ``None`` where neither has one.
     """
     target = parameters.target
     directions = parameters.directions

@@ -188,7 +188,7 @@ class Problem:
     def limit_joints(self, lower: Sequence[float], upper: Sequence[float]) -> Problem:
         """Override the robot's joint position limits.
 
-        (nq values each; ±inf leaves a side unbounded). A one-sided limit is kept as a bound.
+        ``nq`` values each; ±inf leaves a side unbounded. A one-sided limit is kept as a bound.
         """
         nq = self.robot.nq
         lower = vector(lower, "joint_limits.lower", nq, finite=False, magnitude=None)

@@ -71,7 +71,7 @@ def _projection_function(nlp: ConfigurationNLP):
 class Screen:
     """The compiled screening of one NLP's samples.
 
-    (compiled on first use, cached on disk; thread-safe).
+    Compiled on first use, cached on disk; thread-safe.
     """
 
     def __init__(self, nlp: ConfigurationNLP) -> None:

@@ -70,8 +70,8 @@ def damped_bfgs(H: np.ndarray, s: np.ndarray, y: np.ndarray) -> np.ndarray | Non
 def _bfgs_graph(H, s, y):
     """:func:`damped_bfgs` on CasADi expressions.
 
-    (no eigenvalue check: a non-finite update or one whose trace exceeds ``MAX_CURVATURE`` restarts
-    at ``HESSIAN_SCALE · I``).
+    No eigenvalue check: a non-finite update or one whose trace exceeds ``MAX_CURVATURE`` restarts
+    at ``HESSIAN_SCALE · I``.
     """
     Hs = ca.mtimes(H, s)
     sHs, sy = ca.dot(s, Hs), ca.dot(s, y)

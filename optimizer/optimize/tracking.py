@@ -67,7 +67,7 @@ def _ipopt_step(
 ) -> Result:
     """A step by IPOPT from the previous optimum.
 
-    (with its duals when it has them), or with ``warm=False`` cold from the previous optimum's
+    With its duals when it has them, or with ``warm=False`` cold from the previous optimum's
     projection onto the new task.
     """
     ipopt = compiled.ipopt

@@ -111,7 +111,7 @@ class Resolver:
     def _numeric_value(self, q: np.ndarray, u: np.ndarray) -> float | None:
         """The metric at ``q`` by the numeric core, where the compiled tick has none.
 
-        (a flat ellipsoid: d is its extent along its span, 0 off it).
+        A flat ellipsoid: d is its extent along its span, 0 off it.
         """
         columns = u[:, None] if self.problem.objective.directions else None
         try:

@@ -104,8 +104,8 @@ def run_on_dask(
 ) -> None:
     """Compute the points on a Dask cluster.
 
-    (an address or a ``Client``), storing and releasing each result as it arrives; a client made
-    here is closed at the end.
+    An address or a ``Client``, storing and releasing each result as it arrives; a client made here
+    is closed at the end.
     """
     from distributed import as_completed
 

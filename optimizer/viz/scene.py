@@ -111,8 +111,8 @@ def build_scene(
 ) -> Scene:
     """The :class:`Scene` of ``point`` at ``q``.
 
-    (``scale`` fixed, e.g. along a path, or chosen from the robot's size). :class:`DimensionError`
-    for a point with fewer than two translational task axes.
+    ``scale`` fixed, e.g. along a path, or chosen from the robot's size. :class:`DimensionError` for
+    a point with fewer than two translational task axes.
     """
     q = robot.check_configuration(q)[0]
     translational = [i for i, a in enumerate(point.axes) if AXES[a] < 3]

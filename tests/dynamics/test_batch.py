@@ -1,6 +1,6 @@
 """The compiled batch metric against the numeric core, and the rows it refuses.
 
-(optimizer.dynamics.batch).
+Module under test: ``optimizer.dynamics.batch``.
 """
 
 import numpy as np

@@ -1,6 +1,6 @@
 """Documents: misspelt keys and malformed files are typed errors naming the field.
 
-(optimizer.io.schema, optimizer.io.documents).
+Modules under test: ``optimizer.io.schema`` and ``optimizer.io.documents``.
 """
 
 import pytest

@@ -1,6 +1,6 @@
 """The Pinocchio-on-casadi::SX bridge against numeric pinocchio to 1e-9, and its caches.
 
-(optimizer.model.bridge).
+Module under test: ``optimizer.model.bridge``.
 """
 
 import os

@@ -97,8 +97,8 @@ class LRU:
 def unprocessable(message: str) -> list[dict]:
     """A 422 body in FastAPI's own shape.
 
-    (``detail`` a list of ``loc``/``msg``/``type``), the field taken from the message's
-    ``field: ...`` prefix.
+    ``detail`` a list of ``loc``/``msg``/``type``, the field taken from the message's ``field: ...``
+    prefix.
     """
     field, _, rest = message.partition(": ")
     loc = ["body", field] if rest and " " not in field else ["body"]
@@ -186,7 +186,7 @@ def create_app(
     async def invalid_request(request: Request, error: RequestValidationError):
         """422 naming each field and what is wrong.
 
-        (never echoing the input back: it may hold NaN, which strict JSON cannot carry).
+        Never echoing the input back: it may hold NaN, which strict JSON cannot carry.
         """
         detail = [
             {"loc": [str(p) for p in e["loc"]], "msg": str(e["msg"]), "type": str(e["type"])}

@@ -30,7 +30,7 @@ __all__ = ["MAX_BODY_BYTES", "Guard", "bearer_ok"]
 def bearer_ok(header: str, token: str) -> bool:
     """Whether an ``Authorization`` header carries ``token`` as a bearer token.
 
-    (the scheme is case-insensitive, the token compared in constant time).
+    The scheme is case-insensitive, the token compared in constant time.
     """
     scheme, _, given = header.strip().partition(" ")
     return scheme.lower() == "bearer" and hmac.compare_digest(
