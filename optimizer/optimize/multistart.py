@@ -25,7 +25,7 @@ from .parameters import Parameters
 from .problem import Problem
 from .result import LocalOptimum, Result, StartFailure, Status
 from .sampling import starts as draw_starts
-from .screening import apart, screened_starts
+from .screening import REACHED, apart, probe, screened_starts
 from .verification import residuals, verify
 
 __all__ = ["METHODS", "optimize_configuration"]
@@ -91,6 +91,11 @@ def distinct(problem: Problem, candidates: list[LocalOptimum], tol: float = 1e-4
         if apart(model, c.q, [k.q for k in kept], tol):
             kept.append(c)
     return kept
+
+
+#: Configurations projected onto the task before a solve with no feasible start is called
+#: infeasible.
+PROBES = 64
 
 
 def _starts(problem, compiled, name, starts, seed, screen, parameters) -> tuple[list, str]:
@@ -190,7 +195,9 @@ def optimize_configuration(
             result.iterations, result.wall_time = iterations, time.perf_counter() - t0
             result.starts, result.converged, result.warnings = len(chosen), len(found), failures
             return result
-    return _no_optimum(problem, compiled, parameters, closest, failures, iterations, starts, t0)
+    return _no_optimum(
+        problem, compiled, parameters, closest, failures, iterations, starts, seed, t0
+    )
 
 
 def _given(problem: Problem, parameters: Parameters):
@@ -234,18 +241,36 @@ def _best(problem, found: list[tuple[LocalOptimum, Outcome]], parameters, metric
     )
 
 
-def _no_optimum(problem, compiled, parameters, closest, failures, iterations, starts, t0):
-    """No start converged: infeasible where none met the task, else not converged."""
+def _no_optimum(problem, compiled, parameters, closest, failures, iterations, starts, seed, t0):
+    """No start converged: ``infeasible`` only where the task was not reached at all.
+
+    Starts that all missed the task are not evidence that it is out of reach: :data:`PROBES`
+    sampled configurations are projected onto it (:func:`~.screening.probe`), and if one reaches
+    it the status is ``not converged``, saying so.
+    """
     _, q = min(closest, key=lambda c: c[0], default=(np.inf, problem.reference.copy()))
     check = verify(problem, q, None, target=parameters.target)
     reached = compiled.nlp.n_eq == 0 or check.violation <= 1e-7
+    probed = np.inf
+    if not reached and compiled.nlp.symbols["f"] is not None:  # the screen needs one objective
+        samples = np.array(list(draw_starts(problem, PROBES, np.random.default_rng(seed))))
+        probed = probe(compiled.screen, samples, parameters)
     if reached:
         status = Status.NOT_CONVERGED
         message = f"no start converged (smallest residual {check.violation:.3g})"
+    elif probed <= REACHED:
+        status = Status.NOT_CONVERGED
+        missed = "the one start" if starts == 1 else f"all {starts} starts"
+        message = (
+            f"no start converged: {missed} missed the task (smallest residual "
+            f"{check.violation:.3g}), though it is reachable (a projection of {PROBES} sampled "
+            f"configurations reached it, residual {probed:.1g}); give more starts"
+        )
     else:
         status = Status.INFEASIBLE
+        tried = "" if probed == np.inf else f" or {PROBES} configurations projected onto the task"
         message = (
-            f"no start met the constraints (smallest residual {check.violation:.3g}): the "
+            f"no start{tried} met the constraints (smallest residual {check.violation:.3g}): the "
             "target may be outside the workspace or the limits too tight"
         )
     return Result.failed(

@@ -25,7 +25,8 @@ class Status(StrEnum):
     OPTIMAL_ACCEPTABLE = "optimal (acceptable tolerance)"
     #: No start met the task constraints: the target may be outside the workspace.
     INFEASIBLE = "infeasible"
-    #: Starts met the task but no local solve converged (not a sign of infeasibility).
+    #: No local solve converged, though the task was reached (by a start or a probe): not a sign
+    #: of infeasibility.
     NOT_CONVERGED = "failed: no start converged"
     #: The solver converged but the independent check failed (:attr:`Result.rejections`).
     REJECTED = "rejected"

@@ -105,6 +105,16 @@ class Screen:
         return qs, residuals, metrics
 
 
+def probe(screen: Screen, samples: np.ndarray, parameters: Parameters) -> float:
+    """The smallest task residual of ``samples`` projected onto the task.
+
+    The evidence behind an ``infeasible`` status: a residual within :data:`REACHED` shows the task
+    reachable, so starts that all missed it say nothing about the target (give more, or others).
+    """
+    _, residuals, _ = screen.project(samples, parameters.direction, parameters.target)
+    return float(residuals.min())
+
+
 def apart(model: pin.Model, q: np.ndarray, kept, distance: float) -> bool:
     """Whether ``q`` lies farther than ``distance`` from every configuration in ``kept``.
 

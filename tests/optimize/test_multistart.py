@@ -30,6 +30,7 @@ from optimizer import (
 )
 from optimizer.app.cli import EXIT_ERROR, main
 from optimizer.optimize.objective import objective_value
+from optimizer.optimize.result import Status
 from problems import planar_quadruped
 from problems.optimization import example2, panda_problem, solo12_problem
 
@@ -239,3 +240,19 @@ def test_failed_starts_are_counted_by_reason():
     result = optimize_configuration(problem, starts=32, seed=3)
     assert sum(result.failures.values()) == result.starts - result.converged
     assert set(result.failures) <= {"SQP did not converge"}
+
+
+@pytest.mark.parametrize("method", ["sqp", "ipopt"])
+def test_a_start_that_misses_a_reachable_task_is_not_infeasible(method):
+    """Issue 16: a start that misses a reachable task does not make it ``infeasible``.
+
+    One start from (0.8, −0.036, 0.027) on Example II missed the task (residual 0.679) and was
+    reported ``infeasible``, though other starts reach that very target.
+    """
+    problem = example2("d1").start_from([0.8, -0.036, 0.027])
+    result = optimize_configuration(problem, starts=1, method=method)
+    assert not result.success and result.status == Status.NOT_CONVERGED
+    assert "reachable" in result.message and "missed the task" in result.message
+    assert optimize_configuration(example2("d1"), starts=8).success  # the same target, reached
+    far = optimize_configuration(example2("d1").reach([5.0, 5.0]), starts=4, method=method)
+    assert far.status == Status.INFEASIBLE and "projected onto the task" in far.message
