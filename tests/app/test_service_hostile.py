@@ -16,7 +16,7 @@ from service_helpers import free_port, start, stop, wait_for_workers, wait_healt
 from websockets.exceptions import ConnectionClosed, InvalidStatus
 from websockets.sync.client import connect
 
-from problems.optimization import example2
+from problems.optimization import example2, panda_problem
 
 #: Service subprocesses: the slow lane.
 pytestmark = pytest.mark.slow
@@ -167,3 +167,71 @@ def test_metrics_sum_every_worker(server):
     for _ in range(40):  # a fresh connection each: the workers share them out
         assert httpx.get(url + "/v1/robots", timeout=10).status_code == 200
     assert [count() for _ in range(6)] == [before + 40] * 6  # whichever worker answers
+
+
+def _session_start(ws_url: str, document: dict):
+    """``(socket, answer, None)`` of a session that started, else ``(None, error, close code)``.
+
+    A refused session may be closed before its first message is sent.
+    """
+    socket = connect(ws_url, open_timeout=30)
+    try:
+        socket.send(json.dumps({"problem": document}))
+        answer = json.loads(socket.recv(timeout=60))
+    except ConnectionClosed as closed:
+        return None, "", closed.rcvd.code
+    if "error" not in answer:
+        return socket, answer, None
+    with pytest.raises(ConnectionClosed) as closed:
+        socket.recv(timeout=30)
+    return None, answer["error"], closed.value.rcvd.code
+
+
+def test_a_resolver_session_holds_a_slot_and_its_build_is_timed(tmp_path):
+    """Issue 16: the WebSocket ignored both limits.
+
+    A session started while every slot was taken, and a Talos session's start took 52 s under a
+    2 s limit. Here, on a cold cache under a 0.5 s limit with one slot: the first session's build
+    (a C compilation) runs over and is closed with 1013, and keeps the slot until it ends; once
+    the build is cached a session starts and holds the one slot, so a second is refused with 1013
+    and health says busy until it ends.
+    """
+    port = free_port()
+    env = {
+        "DYNMANIP_REQUEST_TIMEOUT": "0.5",
+        "DYNMANIP_MAX_INFLIGHT": "1",
+        "DYNMANIP_CACHE_DIR": str(tmp_path / "cold"),
+    }
+    process = start("--port", str(port), env=env)
+    url = f"http://127.0.0.1:{port}"
+    ws_url = f"ws://127.0.0.1:{port}/v1/resolve"
+    document = panda_problem().to_dict()  # a cold build takes about 3.4 s
+    try:
+        wait_healthy(url, process)
+        t0 = time.time()
+        socket, error, code = _session_start(ws_url, document)
+        assert socket is None and code == 1013 and "ran over 0.5 s" in error
+        assert time.time() - t0 < 3  # refused at its limit, not after the 3.4 s build
+        busy = httpx.get(url + "/v1/health", timeout=10)
+        assert busy.status_code == 503  # the build runs on, in the slot
+        deadline = time.time() + 300  # the build ends and is cached
+        while socket is None and time.time() < deadline:
+            time.sleep(0.5)
+            socket, answer, code = _session_start(ws_url, document)
+            assert socket is not None or code == 1013
+        assert socket is not None and answer["ready"], "the build never became cached"
+        try:
+            other, refused, code = _session_start(ws_url, document)
+            assert other is None and code == 1013 and (refused == "" or "busy" in refused)
+            health = httpx.get(url + "/v1/health", timeout=10)
+            assert health.status_code == 503 and health.json()["status"] == "busy"
+            socket.send(json.dumps({}))
+            assert "q" in json.loads(socket.recv(timeout=30))  # the held session still ticks
+        finally:
+            socket.close()
+        deadline = time.time() + 10
+        while httpx.get(url + "/v1/health", timeout=10).status_code != 200:
+            assert time.time() < deadline, "the closed session kept its slot"
+            time.sleep(0.1)
+    finally:
+        stop(process)

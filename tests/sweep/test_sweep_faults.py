@@ -257,3 +257,26 @@ def test_bad_or_empty_clusters_fail_fast(tmp_path):
         with pytest.raises(SweepError, match="no workers"):
             run_sweep(spec, tmp_path / "c.nc", scheduler=empty.scheduler_address, progress=False)
         assert time.time() - t0 < 15
+
+
+def test_a_sweep_whose_every_point_fails_exits_with_an_error(tmp_path, capsys, monkeypatch):
+    """Issue 16: a sweep in which every point failed exited 0.
+
+    The dry run passes (the first point's robot builds and the compute part fits it); then the
+    compute fails at every point, in the pool's forked workers, which inherit the patch.
+    """
+    import optimizer.sweep.run as run
+
+    def failing(spec, point):
+        raise run.SweepError(f"no configuration gave a finite value at {point}")
+
+    monkeypatch.setattr(run, "_compute", failing)
+    out = tmp_path / "all_failed.nc"
+    code = main(["sweep", str(slow_spec(tmp_path, points=3, configurations=50)), "--out",
+                 str(out), "--workers", "2", "--quiet"])  # fmt: skip
+    captured = capsys.readouterr()
+    assert code == EXIT_ERROR
+    assert "every one of the 3 points failed" in captured.err
+    assert "no configuration gave a finite value" in captured.err
+    summary = json.loads(captured.out)
+    assert summary["points"] == 3 and summary["failed"] == 3 and out.exists()

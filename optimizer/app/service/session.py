@@ -74,16 +74,20 @@ def resolver_session(app: FastAPI, problem, timeout: float, take_slot, free_slot
                 raise _RefusedError(TRY_LATER, "the service is busy: try again later") from None
             held = True
             sessions.inc()
+            start = ResolveStart.model_validate(await _message(socket))
+
+            def build():
+                p = problem(start.problem)  # its own document's target and direction
+                return Resolver(p, velocity_limits=start.velocity_limits, dt=start.dt)
+
+            task = asyncio.ensure_future(asyncio.to_thread(build))
             try:
-                start = ResolveStart.model_validate(await _message(socket))
-
-                def build():
-                    p = problem(start.problem)
-                    return Resolver(p, velocity_limits=start.velocity_limits, dt=start.dt)
-
-                # its own document's target and direction
-                resolver = await asyncio.wait_for(asyncio.to_thread(build), timeout)
+                resolver = await asyncio.wait_for(asyncio.shield(task), timeout)
             except TimeoutError:
+                # A build cannot be stopped half-way: it keeps the slot until it ends, and what
+                # it built is cached for the next session of that structure.
+                held = False
+                task.add_done_callback(_release(free_slot))
                 raise _RefusedError(
                     TRY_LATER, f"the resolver's build ran over {timeout:g} s"
                 ) from None
@@ -109,6 +113,17 @@ def resolver_session(app: FastAPI, problem, timeout: float, take_slot, free_slot
         finally:
             if held:
                 free_slot()
+
+
+def _release(free_slot):
+    """A done-callback that frees the slot of a build that ran over (its error is dropped)."""
+
+    def done(task: asyncio.Future) -> None:
+        if not task.cancelled():
+            task.exception()  # retrieved: a late build's error has no one to go to
+        free_slot()
+
+    return done
 
 
 async def _close(socket: WebSocket, code: int, message: str) -> None:
