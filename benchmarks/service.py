@@ -57,7 +57,7 @@ def start_server(workers: int) -> tuple[str, subprocess.Popen]:
         port = s.getsockname()[1]
     process = subprocess.Popen(
         [sys.executable, "-m", "optimizer.app.cli", "serve", "--port", str(port),
-         "--workers", str(workers)],
+         "--workers", str(workers), "--no-access-log"],  # the access log costs a write per request
         start_new_session=True,
     )  # fmt: skip
     url = f"http://127.0.0.1:{port}"

@@ -26,10 +26,10 @@ from .commands import (
     cmd_reproduce,
     cmd_robots,
     cmd_schema,
-    cmd_serve,
     cmd_sweep,
     cmd_track,
 )
+from .serve import cmd_serve
 from .view import cmd_view
 
 __all__ = ["EXIT_ERROR", "EXIT_INTERNAL", "EXIT_NO_SOLUTION", "EXIT_USAGE", "main", "parser"]
@@ -158,6 +158,18 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--port", type=int, default=8750)
     p.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
     p.add_argument("--token-file", help="a file holding the bearer token clients must send")
+    p.add_argument(
+        "--log-level",
+        choices=["critical", "error", "warning", "info", "debug"],
+        default="info",
+        help="uvicorn's log level (default info)",
+    )
+    p.add_argument(
+        "--access-log",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="one line per request on standard error, in uvicorn's format (default on)",
+    )
     p.set_defaults(run=cmd_serve)
 
     p = sub.add_parser("reproduce", help="the paper's Tables 1-3 as text and Figs 1-3, 5, 6")

@@ -27,6 +27,12 @@ def free_port() -> int:
 
 
 def start(*args, env=None):
+    """``dynmanip serve`` with ``args``, without an access log unless ``args`` ask for one.
+
+    The tests read standard error only at the end, and a pipe that fills up would stall the server.
+    """
+    if not any(a.endswith("access-log") for a in args):
+        args = (*args, "--no-access-log")
     return subprocess.Popen(
         [sys.executable, "-m", "optimizer.app.cli", "serve", *args],
         stdout=subprocess.PIPE,
@@ -50,13 +56,14 @@ def wait_healthy(url: str, process, timeout: float = 120.0) -> None:
     raise RuntimeError("the server did not become healthy")
 
 
-def stop(process) -> None:
+def stop(process) -> tuple[str, str]:
+    """Stop the server's process group; what it wrote, ``(stdout, stderr)``."""
     os.killpg(process.pid, signal.SIGTERM)
     try:
-        process.communicate(timeout=20)
+        return process.communicate(timeout=20)
     except subprocess.TimeoutExpired:
         os.killpg(process.pid, signal.SIGKILL)
-        process.communicate()
+        return process.communicate()
 
 
 def wait_for_workers(process, count: int, timeout: float = 30.0) -> bool:
