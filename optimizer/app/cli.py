@@ -56,13 +56,20 @@ def _weighting_flags(p: argparse.ArgumentParser) -> None:
     )
 
 
-def _urdf_flags(p: argparse.ArgumentParser) -> None:
+def _robot_flags(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--robot", help="a ready or example-robot-data robot")
     p.add_argument("--urdf", help="a URDF file instead of --robot (meshes are not loaded)")
-    p.add_argument("--floating", action="store_true", help="--urdf: a free-flyer root joint")
+    p.add_argument("--floating", action="store_true", help="on a free-flyer root joint")
     p.add_argument(
-        "--contact", action="append", metavar="FRAME:AXES", help="--urdf: a contact, repeatable"
+        "--contact", action="append", metavar="FRAME:AXES", help="a held contact, repeatable"
     )
-    _numbers(p, "--torque-limits", "--urdf: torque limits (when its efforts are missing)")
+    p.add_argument(
+        "--lock",
+        action="append",
+        metavar="JOINT",
+        help="lock a joint at its neutral position (a shell pattern, e.g. 'LFinger*'); repeatable",
+    )
+    _numbers(p, "--torque-limits", "torque limits, one per actuated joint or one for all")
 
 
 def _numbers(p: argparse.ArgumentParser, flag: str, helptext: str, **kw) -> None:
@@ -84,8 +91,7 @@ def parser() -> argparse.ArgumentParser:
     p.set_defaults(run=cmd_schema)
 
     p = sub.add_parser("metrics", help="ellipsoid, metrics and polytope at one configuration")
-    p.add_argument("--robot", help="a ready or example-robot-data robot")
-    _urdf_flags(p)
+    _robot_flags(p)
     p.add_argument("--point", required=True, help="a frame name or 'com'")
     p.add_argument("--axes", help="task coordinates, e.g. xy (default xyz)")
     _numbers(p, "--q", "configuration (default: a random one)")
@@ -107,8 +113,7 @@ def parser() -> argparse.ArgumentParser:
             help="a problem file (.json/.toml) or a ready problem: example2_d1, example2_d2, "
             "panda, solo12, talos; or build one with --robot, --point, --direction [--target]",
         )
-        p.add_argument("--robot", help="a ready or example-robot-data robot")
-        _urdf_flags(p)
+        _robot_flags(p)
         p.add_argument("--point", help="a frame name or 'com'")
         p.add_argument("--axes", help="task coordinates (default xyz)")
         _numbers(p, "--direction", "maximise d along it")

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import pathlib
+import re
 
 import numpy as np
 
@@ -87,32 +88,71 @@ def cmd_robots(args) -> int:
     return 0
 
 
-def _robot_from_flags(args):
-    """``--robot NAME`` or ``--urdf PATH [--floating] [--torque-limits …] [--contact F:AXES …]``."""
-    if args.urdf is None:
-        if args.floating or args.torque_limits or args.contact:
-            raise DynmanipError("--floating, --torque-limits and --contact go with --urdf")
-        from .robots import find_robot
+#: The robot document's fields as the command line names them.
+_FIELD_FLAGS = {
+    "torque_limits": "--torque-limits",
+    "contacts": "--contact",
+    "floating": "--floating",
+    "lock": "--lock",
+    "name": "--robot",
+    "urdf": "--urdf",
+}
+#: Advice worded for a document, and for the command line.
+_ADVICE = {
+    "give torque_limits=": "give --torque-limits",
+    "lock = [...] in a robot document": "--lock JOINT, a shell pattern such as 'LFinger*'",
+    "drop floating, or give its URDF text with floating = true": (
+        "drop --floating, or give its URDF file: --urdf FILE --floating"
+    ),
+}
 
-        return find_robot(args.robot, "--robot"), args.robot
-    if args.robot is not None:
-        raise DynmanipError("--robot and --urdf: give one of them")
+
+def _in_flags(error: DynmanipError) -> DynmanipError:
+    """``error`` worded for the command line: the flags that set the robot, not its fields."""
+    message = str(error)
+    field = re.match(r"(?:invalid robot flags: )?(\w+)((?:\[\d+\]|\.\w+)*):", message)
+    if field and field.group(1) in _FIELD_FLAGS:
+        message = _FIELD_FLAGS[field.group(1)] + field.group(2) + message[field.end(0) - 1 :]
+    for document, flags in _ADVICE.items():
+        message = message.replace(document, flags)
+    return type(error)(message)
+
+
+def _robot_from_flags(args):
+    """The robot of ``--robot NAME`` or ``--urdf PATH``, and its document entry.
+
+    Either takes ``--floating``, ``--torque-limits``, ``--contact FRAME:AXES`` and ``--lock JOINT``;
+    a message names the flag to change, not the document's field.
+    """
     from problems import load_robot
 
     from ..io.documents import read_text
     from ..io.schema import RobotDoc, parse
     from ..validate import MAX_URDF_BYTES
 
+    if (args.robot is None) == (args.urdf is None):
+        raise DynmanipError("--robot and --urdf: give one of them")
     contacts = []
     for spec in args.contact or []:
         frame, _, axes = spec.partition(":")
         contacts.append({"frame": frame, "axes": axes or "xyz"})
-    text = read_text(args.urdf, "--urdf", MAX_URDF_BYTES)
-    entry = {"urdf": text, "floating": args.floating, "contacts": contacts}
+    entry: dict = {"floating": args.floating, "contacts": contacts, "lock": args.lock or []}
     if args.torque_limits:
         entry["torque_limits"] = args.torque_limits
-    doc = parse(RobotDoc, entry, "--urdf robot")
-    return load_robot(doc), doc
+    if args.urdf is not None:
+        entry["urdf"] = read_text(args.urdf, "--urdf", MAX_URDF_BYTES)
+    else:
+        entry["name"] = args.robot
+    try:
+        doc = parse(RobotDoc, entry, "robot flags")
+        if args.robot is not None and entry == {"name": args.robot, "floating": False,
+                                                "contacts": [], "lock": []}:  # fmt: skip
+            from .robots import find_robot
+
+            return find_robot(args.robot, "--robot"), args.robot
+        return load_robot(doc), doc
+    except DynmanipError as error:
+        raise _in_flags(error) from None
 
 
 def cmd_schema(args) -> int:
@@ -195,6 +235,7 @@ def _problem(args, direction_required: bool = True):
             ("floating", args.floating),
             ("contact", args.contact),
             ("torque-limits", args.torque_limits),
+            ("lock", args.lock),
         )
         if on
     ]

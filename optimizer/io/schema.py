@@ -163,7 +163,8 @@ class RobotDoc(Document):
 
     A ``name`` (ready, or example-robot-data's) or ``urdf`` text (meshes are ignored; no file is
     read), with an optional free-flyer root (``floating``), torque limits (when the URDF's efforts
-    are missing or placeholders) and contacts.
+    are missing or placeholders), contacts, and joints to ``lock`` at their neutral position (names
+    or shell patterns such as ``"LFinger*"``: a massless finger, a gripper that plays no part).
     """
 
     name: Name | None = None
@@ -171,6 +172,7 @@ class RobotDoc(Document):
     floating: bool = False
     torque_limits: Annotated[list[Torque], Field(min_length=1, max_length=1000)] | None = None
     contacts: Annotated[list[ContactDoc], Field(max_length=64)] = []
+    lock: Annotated[list[Name], Field(max_length=256)] = []
 
     @model_validator(mode="after")
     def _one_source(self) -> RobotDoc:

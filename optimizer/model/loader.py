@@ -8,6 +8,7 @@ the loader to :meth:`optimizer.Problem.from_dict`; it reads no file a user names
 
 from __future__ import annotations
 
+import fnmatch
 import functools
 from collections.abc import Callable, Mapping
 
@@ -24,10 +25,23 @@ Registry = Mapping[str, Callable[[], Robot]]
 
 
 @functools.cache
-def _example_model(name: str) -> pin.Model:
-    """example-robot-data's model of ``name`` (loaded once per process: loading reads meshes)."""
-    import example_robot_data
+def _example_model(name: str, floating: bool = False) -> pin.Model:
+    """example-robot-data's model of ``name``, loaded once per process (loading reads meshes).
 
+    ``floating``: on a free-flyer root joint (a model that has one already is returned as it is).
+    """
+    import example_robot_data
+    from example_robot_data.robots_loader import ROBOTS
+
+    loader = ROBOTS[name]
+    if getattr(loader, "sdf_filename", "") and not hasattr(pin, "buildModelFromSdf"):
+        # example-robot-data then says "require pinocchio >= 3.0.0", whatever the version
+        raise ModelError(
+            f"name: {name!r} is an SDF model, and this pinocchio {pin.__version__} was built "
+            "without SDF support; give the robot as URDF text (--urdf) instead"
+        )
+    if floating and not loader.free_flyer:
+        return type(loader.__name__, (loader,), {"free_flyer": True})().robot.model
     return example_robot_data.load(name).model
 
 
@@ -44,10 +58,11 @@ def load_robot(entry: str | RobotDoc, ready: Registry | None = None) -> Robot:
     ``ready`` is the application's registry of ready robots (names to factories).
     """
     registry = {} if ready is None else ready
+    torque_limits = None if isinstance(entry, str) else entry.torque_limits
     if isinstance(entry, str):
         entry = RobotDoc(name=entry)
     contacts = [Contact(c.frame, c.axes) for c in entry.contacts]
-    overrides = entry.torque_limits is not None or bool(contacts)
+    overrides = entry.torque_limits is not None or bool(contacts) or bool(entry.lock)
     if entry.urdf is not None:
         check_urdf(entry.urdf)  # limits and inertials, before urdfdom sees the text
         root = pin.JointModelFreeFlyer() if entry.floating else None
@@ -60,15 +75,22 @@ def load_robot(entry: str | RobotDoc, ready: Registry | None = None) -> Robot:
         except (RuntimeError, ValueError) as error:
             raise ModelError(f"urdf: cannot parse the URDF text: {error}") from None
         name = model.name or "urdf"
+    elif entry.name in registry and entry.floating:
+        raise ModelError(
+            f"floating: the ready robot {entry.name!r} comes with its own base; drop floating, or "
+            "give its URDF text with floating = true"
+        )
     elif entry.name in registry and not overrides:
         return registry[entry.name]()
     elif entry.name in registry:
         ready_robot = registry[entry.name]()
         model, name = ready_robot.model, entry.name
         contacts = contacts or list(ready_robot.contacts)
+        if torque_limits is None and not entry.lock:  # the ready robot's own (e.g. datasheet)
+            torque_limits = ready_robot.torque_limits.tolist()
     elif entry.name in example_robot_names():
         try:
-            model, name = _example_model(entry.name), entry.name
+            model, name = _example_model(entry.name, entry.floating), entry.name
         except ImportError as error:  # e.g. an SDF model this pinocchio build cannot read
             raise ModelError(f"name: {entry.name!r} cannot be loaded here: {error}") from None
     else:
@@ -76,7 +98,24 @@ def load_robot(entry: str | RobotDoc, ready: Registry | None = None) -> Robot:
             f"name: unknown robot {entry.name!r}; give a ready robot {sorted(registry)} or one of "
             "example-robot-data's (dynmanip robots --all), or 'urdf' text"
         )
-    return Robot(model, torque_limits=entry.torque_limits, contacts=contacts, name=name)
+    if entry.lock:
+        model = _locked(model, entry.lock)
+    return Robot(model, torque_limits=torque_limits, contacts=contacts, name=name)
+
+
+def _locked(model: pin.Model, patterns: list[str]) -> pin.Model:
+    """``model`` with the joints ``patterns`` match locked at their neutral value."""
+    names = list(model.names)[1:]
+    ids = set()
+    for i, pattern in enumerate(patterns):
+        found = [n for n in names if fnmatch.fnmatchcase(n, pattern)]
+        if not found:
+            raise ModelError(
+                f"lock[{i}]: no joint matches {pattern!r}; the joints are {names[:40]}"
+                + (" …" if len(names) > 40 else "")
+            )
+        ids.update(model.getJointId(n) for n in found)
+    return pin.buildReducedModel(model, sorted(ids), pin.neutral(model))
 
 
 def visual_model_of(robot: Robot) -> pin.GeometryModel | None:

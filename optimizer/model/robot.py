@@ -389,5 +389,6 @@ def _check_inertias(model: pin.Model) -> None:
         joint = next(j for j in model.joints[1:] if j.idx_v <= index < j.idx_v + j.nv)
         raise ModelError(
             f"the joint-space inertia matrix M is singular: joint {model.names[joint.id]!r} moves "
-            "no mass or inertia (a massless link at a chain's end?): give its links a mass"
+            "no mass or inertia (a massless link at a chain's end?): give its links a mass, or "
+            "lock the joint at its neutral position (lock = [...] in a robot document)"
         )
