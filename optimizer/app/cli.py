@@ -59,6 +59,7 @@ def _weighting_flags(p: argparse.ArgumentParser) -> None:
 def _robot_flags(p: argparse.ArgumentParser) -> None:
     p.add_argument("--robot", help="a ready or example-robot-data robot")
     p.add_argument("--urdf", help="a URDF file instead of --robot (meshes are not loaded)")
+    p.add_argument("--mjcf", help="a MuJoCo MJCF file instead of --robot (no file references)")
     p.add_argument("--floating", action="store_true", help="on a free-flyer root joint")
     p.add_argument(
         "--contact", action="append", metavar="FRAME:AXES", help="a held contact, repeatable"

@@ -96,6 +96,7 @@ _FIELD_FLAGS = {
     "lock": "--lock",
     "name": "--robot",
     "urdf": "--urdf",
+    "mjcf": "--mjcf",
 }
 #: Advice worded for a document, and for the command line.
 _ADVICE = {
@@ -130,8 +131,9 @@ def _robot_from_flags(args):
     from ..io.schema import RobotDoc, parse
     from ..validate import MAX_URDF_BYTES
 
-    if (args.robot is None) == (args.urdf is None):
-        raise DynmanipError("--robot and --urdf: give one of them")
+    sources = [f for f in ("robot", "urdf", "mjcf") if getattr(args, f) is not None]
+    if len(sources) != 1:
+        raise DynmanipError("--robot, --urdf and --mjcf: give one of them")
     contacts = []
     for spec in args.contact or []:
         frame, _, axes = spec.partition(":")
@@ -141,6 +143,8 @@ def _robot_from_flags(args):
         entry["torque_limits"] = args.torque_limits
     if args.urdf is not None:
         entry["urdf"] = read_text(args.urdf, "--urdf", MAX_URDF_BYTES)
+    elif args.mjcf is not None:
+        entry["mjcf"] = read_text(args.mjcf, "--mjcf", MAX_URDF_BYTES)
     else:
         entry["name"] = args.robot
     try:
@@ -189,7 +193,7 @@ def cmd_metrics(args) -> int:
     return 0
 
 
-_FLAGS = ("robot", "urdf", "point", "axes", "direction", "target", "q", "weighting", "norm")
+_FLAGS = ("robot", "urdf", "mjcf", "point", "axes", "direction", "target", "q", "weighting", "norm")
 
 
 def _problem(args, direction_required: bool = True):
@@ -205,12 +209,13 @@ def _problem(args, direction_required: bool = True):
 
     if args.problem is None:  # built from flags, through the same schema as problem files
         if (
-            (args.robot is None and args.urdf is None)
+            (args.robot is None and args.urdf is None and args.mjcf is None)
             or args.point is None
             or (args.direction is None and direction_required)
         ):
             raise DynmanipError(
-                "give a problem file or name, or --robot (or --urdf), --point and --direction"
+                "give a problem file or name, or --robot (or --urdf, --mjcf), --point and "
+                "--direction"
             )
         robot, entry = _robot_from_flags(args)
         document: dict = {

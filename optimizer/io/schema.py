@@ -161,14 +161,16 @@ class ContactDoc(Document):
 class RobotDoc(Document):
     """A robot given inline.
 
-    A ``name`` (ready, or example-robot-data's) or ``urdf`` text (meshes are ignored; no file is
-    read), with an optional free-flyer root (``floating``), torque limits (when the URDF's efforts
-    are missing or placeholders), contacts, and joints to ``lock`` at their neutral position (names
-    or shell patterns such as ``"LFinger*"``: a massless finger, a gripper that plays no part).
+    A ``name`` (ready, or example-robot-data's), ``urdf`` text (meshes are ignored; no file is
+    read) or MuJoCo ``mjcf`` text (no file references: :mod:`optimizer.model.mjcf`), with an
+    optional free-flyer root (``floating``), torque limits (when the model's efforts are missing or
+    placeholders), contacts, and joints to ``lock`` at their neutral position (names or shell
+    patterns such as ``"LFinger*"``: a massless finger, a gripper that plays no part).
     """
 
     name: Name | None = None
     urdf: Annotated[str, Field(max_length=MAX_URDF_BYTES)] | None = None
+    mjcf: Annotated[str, Field(max_length=MAX_URDF_BYTES)] | None = None
     floating: bool = False
     torque_limits: Annotated[list[Torque], Field(min_length=1, max_length=1000)] | None = None
     contacts: Annotated[list[ContactDoc], Field(max_length=64)] = []
@@ -176,8 +178,8 @@ class RobotDoc(Document):
 
     @model_validator(mode="after")
     def _one_source(self) -> RobotDoc:
-        if (self.name is None) == (self.urdf is None):
-            raise ValueError("give exactly one of 'name' and 'urdf'")
+        if sum(x is not None for x in (self.name, self.urdf, self.mjcf)) != 1:
+            raise ValueError("give exactly one of 'name', 'urdf' and 'mjcf'")
         return self
 
 

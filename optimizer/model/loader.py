@@ -1,8 +1,8 @@
 """Robots from a document's ``robot`` entry.
 
-A ready robot's name (from a registry the application hands in), an example-robot-data name, or an
-inline URDF (:class:`~optimizer.io.schema.RobotDoc`). The application binds its registry and hands
-the loader to :meth:`optimizer.Problem.from_dict`; it reads no file a user names
+A ready robot's name (from a registry the application hands in), an example-robot-data name, or
+inline URDF or MJCF text (:class:`~optimizer.io.schema.RobotDoc`). The application binds its
+registry and hands the loader to :meth:`optimizer.Problem.from_dict`; it reads no file a user names
 (example-robot-data's own files only) and ignores meshes.
 """
 
@@ -16,6 +16,7 @@ import pinocchio as pin
 
 from ..exceptions import ModelError
 from ..io.schema import RobotDoc
+from .mjcf import model_from_mjcf
 from .points import Contact
 from .robot import Robot
 from .urdf import check_urdf
@@ -75,6 +76,9 @@ def load_robot(entry: str | RobotDoc, ready: Registry | None = None) -> Robot:
         except (RuntimeError, ValueError) as error:
             raise ModelError(f"urdf: cannot parse the URDF text: {error}") from None
         name = model.name or "urdf"
+    elif entry.mjcf is not None:
+        model = model_from_mjcf(entry.mjcf, entry.floating)
+        name = model.name or "mjcf"
     elif entry.name in registry and entry.floating:
         raise ModelError(
             f"floating: the ready robot {entry.name!r} comes with its own base; drop floating, or "
