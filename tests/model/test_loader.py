@@ -74,7 +74,7 @@ def test_robots_from_a_document_entry():
     from optimizer import SchemaError
     from optimizer.io.schema import ProblemDoc, parse
 
-    with pytest.raises(SchemaError, match="exactly one of 'name' and 'urdf'"):
+    with pytest.raises(SchemaError, match="exactly one of 'name', 'urdf' and 'mjcf'"):
         parse(ProblemDoc, {"robot": {"name": "ur5", "urdf": "<robot/>"}, "point": {"frame": "x"},
                            "objective": {"directions": [[1, 0, 0]]}}, "problem")  # fmt: skip
 
