@@ -16,6 +16,7 @@ import sys
 from collections.abc import Sequence
 
 from ..exceptions import DynmanipError
+from ..progress import reporting
 from .commands import (
     EXIT_ERROR,
     EXIT_INTERNAL,
@@ -29,6 +30,7 @@ from .commands import (
     cmd_sweep,
     cmd_track,
 )
+from .feedback import Feedback
 from .serve import cmd_serve
 from .view import cmd_view
 
@@ -181,6 +183,11 @@ def parser() -> argparse.ArgumentParser:
     p = sub.add_parser("reproduce", help="the paper's Tables 1-3 as text and Figs 1-3, 5, 6")
     p.add_argument("--out", default="figures", help="folder for the PNG files")
     p.set_defaults(run=cmd_reproduce)
+    for name, command in sub.choices.items():
+        if name not in ("schema", "serve", "sweep"):
+            command.add_argument(
+                "--quiet", action="store_true", help="no progress on standard error"
+            )
     return top
 
 
@@ -191,7 +198,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     """
     args = parser().parse_args(argv)
     try:
-        return args.run(args)
+        if getattr(args, "quiet", True):
+            return args.run(args)
+        with reporting(Feedback()):
+            return args.run(args)
     except DynmanipError as error:
         print(f"dynmanip: error: {error}", file=sys.stderr)
         return EXIT_ERROR

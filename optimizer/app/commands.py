@@ -15,6 +15,7 @@ import re
 import numpy as np
 
 from ..exceptions import DynmanipError
+from ..progress import report
 from ..viz.pictures import plot_result
 
 EXIT_ERROR, EXIT_USAGE, EXIT_NO_SOLUTION, EXIT_INTERNAL = 1, 2, 3, 4
@@ -74,7 +75,8 @@ def cmd_robots(args) -> int:
 
     names = [args.name] if args.name is not None else robot_names(args.all)
     out = []
-    for name in names:
+    for i, name in enumerate(names):
+        report("load", f"robot {i + 1} of {len(names)}: {name}", i + 1, len(names))
         entry = {"name": name, "source": "ready" if name in ROBOTS else "example-robot-data"}
         try:
             robot = find_robot(name, "robots NAME")

@@ -30,6 +30,7 @@ import pinocchio as pin
 
 from ..caching import LRU, cache_size
 from ..exceptions import BridgeError, FrameError
+from ..progress import report
 
 try:
     from . import _bridge
@@ -126,6 +127,11 @@ class SymbolicModel:
         global _builds
         frames = [int(n.removeprefix("frame_")) for n in names if n.startswith("frame_")]
         self.directory.mkdir(parents=True, exist_ok=True)
+        what = ", ".join(n for n in names if not n.startswith("frame_"))
+        parts = ([what] if what else []) + ([f"{len(frames)} frame(s)"] if frames else [])
+        report("build", f"building the symbolic quantities ({'; '.join(parts)}) of "
+               f"{self.model.name or 'the robot'} ({self.model.nv} dofs) with Pinocchio on "
+               "casadi::SX")  # fmt: skip
         with tempfile.TemporaryDirectory(dir=self.directory) as scratch:
             try:
                 core = any(n in _CORE for n in names)

@@ -19,6 +19,7 @@ import shutil
 import subprocess
 import tempfile
 import threading
+import time
 import weakref
 
 import casadi as ca
@@ -26,6 +27,7 @@ import numpy as np
 
 from ..caching import cache_size
 from ..exceptions import BridgeError
+from ..progress import report
 
 _POINTER = ctypes.POINTER(ctypes.c_double)
 
@@ -34,6 +36,17 @@ def library_path(f: ca.Function, directory: pathlib.Path, tag: str) -> pathlib.P
     """Where the compiled ``f`` lives in ``directory``: a name from its serialisation."""
     key = hashlib.sha256((f.serialize() + ca.__version__).encode()).hexdigest()[:24]
     return directory / f"{tag}_{key}.so"
+
+
+#: Seconds per megabyte of generated C at ``-O2`` on this project's 2-core machine, and the fixed
+#: cost of one compiler run (measured on Example II, Panda and Talos; see the README).
+COMPILE_SECONDS_PER_MB = 10.0
+COMPILE_SECONDS = 0.3
+
+
+def compile_estimate(size: int) -> float:
+    """About how long ``cc -O2`` takes on ``size`` bytes of CasADi's C (seconds)."""
+    return COMPILE_SECONDS + COMPILE_SECONDS_PER_MB * size / 1e6
 
 
 def compile_library(f: ca.Function, library: pathlib.Path, extra: str = "") -> None:
@@ -49,6 +62,13 @@ def compile_library(f: ca.Function, library: pathlib.Path, extra: str = "") -> N
         generator.generate(scratch + "/")
         code = source.read_text()
         source.write_text(code + extra)
+        size = len(code) + len(extra)
+        report(
+            "compile",
+            f"compiling {f.name()}: {size / 1e6:.2f} MB of C, about {compile_estimate(size):.0f} s "
+            f"(once: later calls and processes reuse {library.parent.parent})",
+        )
+        t0 = time.perf_counter()
         built = pathlib.Path(scratch) / library.name
         command = [compiler, "-O2", "-shared", "-fPIC", str(source), "-o", str(built)]
         if "daqp/api.h" in code:  # the daqp QP solver: headers and static library in casadi
@@ -58,6 +78,7 @@ def compile_library(f: ca.Function, library: pathlib.Path, extra: str = "") -> N
         done = subprocess.run(command, capture_output=True, text=True)
         if done.returncode != 0:
             raise BridgeError(f"compiling {f.name()} failed: {done.stderr[-2000:]}")
+        report("compile", f"compiled {f.name()} in {time.perf_counter() - t0:.1f} s")
         os.replace(built, library)  # atomic: concurrent processes never see half a library
 
 

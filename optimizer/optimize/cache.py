@@ -29,6 +29,7 @@ import numpy as np
 
 from ..caching import LRU, cache_size, resident_bytes
 from ..exceptions import ProblemError
+from ..progress import report
 from .ipopt import IpoptSolvers
 from .local import SQPEngine
 from .nlp import ConfigurationNLP
@@ -54,6 +55,8 @@ class CompiledProblem:
         self.problem = problem
         self.key = problem.structure_key()
         before = resident_bytes()
+        report("build", f"building the NLP of {problem.robot.name}'s {problem.objective.kind} "
+               f"objective at {problem.point.frame} ({problem.robot.nv} dofs)")  # fmt: skip
         self.nlp = ConfigurationNLP(problem)
         self._bytes = max(0, resident_bytes() - before)
         #: Serialises IPOPT calls on this entry.

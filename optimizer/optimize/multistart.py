@@ -17,6 +17,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 
 from ..exceptions import CancelledError, ProblemError
+from ..progress import carry, report
 from ..validate import MAX_SCREEN, MAX_SEED, MAX_STARTS, integer
 from .cache import CompiledProblem, compiled_problem
 from .local import LOCAL_SOLVERS, Outcome
@@ -60,6 +61,7 @@ def _solve_all(name: str, compiled: CompiledProblem, chosen, parameters: Paramet
     solve = LOCAL_SOLVERS[name]
     out: list[Outcome | None] = [None] * len(chosen)
     halt = threading.Event()
+    count, counting = [0, 0], threading.Lock()
 
     def run(indices) -> None:
         for i in indices:
@@ -67,12 +69,18 @@ def _solve_all(name: str, compiled: CompiledProblem, chosen, parameters: Paramet
                 return
             check_cancel(cancel)
             out[i] = solve(compiled, chosen[i], parameters)
+            with counting:
+                count[0] += 1
+                count[1] += out[i].failure is None
+                done, converged = count
+            report("solve", f"start {done} of {len(chosen)} solved ({converged} converged, "
+                   f"{name.upper()})", done, len(chosen))  # fmt: skip
 
     if name != "sqp" or THREADS < 2 or len(chosen) < PARALLEL_FROM:
         run(range(len(chosen)))
         return out
     shares = [range(k, len(chosen), THREADS) for k in range(THREADS)]
-    pending = [_pool().submit(run, share) for share in shares[1:]]
+    pending = [_pool().submit(carry(run, share)) for share in shares[1:]]
     try:
         run(shares[0])
         for job in pending:

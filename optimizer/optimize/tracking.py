@@ -11,6 +11,7 @@ import time
 import numpy as np
 
 from ..exceptions import DimensionError, ProblemError
+from ..progress import report
 from ..validate import MAX_SEED, MAX_STARTS, MAX_TRACK_STEPS, integer, real_array
 from .cache import CompiledProblem, compiled_problem
 from .ipopt import FEASIBLE
@@ -173,7 +174,10 @@ def track(
     if method == "auto":
         method = "sqp" if compiled.nlp.symbols["f"] is not None else "ipopt"
     path: list[Result] = []
-    for i in range(len(next(iter(rows.values())))):
+    steps = len(next(iter(rows.values())))
+    for i in range(steps):
+        if path:
+            _said(path, steps)
         parameters = problem.parameters(
             rows["targets"][i] if "targets" in rows else None,
             rows["directions"][i] if "directions" in rows else None,
@@ -211,4 +215,10 @@ def track(
         result.message = f"step {i}" + (f": {result.message}" if result.message else "")
         result.wall_time = time.perf_counter() - t0
         path.append(result)
+    _said(path, steps)
     return path
+
+
+def _said(path: list[Result], steps: int) -> None:
+    """Report the path's last step (:mod:`optimizer.progress`)."""
+    report("path", f"step {len(path)} of {steps}: {path[-1].status}", len(path), steps)

@@ -1,0 +1,79 @@
+"""Progress on standard error for the command line (standard output stays strict JSON).
+
+The library's :class:`~optimizer.progress.Event` objects are shown as a progress bar (tqdm) where
+standard error is a terminal, and as plain lines otherwise: every build and compile step, and for
+counted work (starts, path steps, robots) the first, the last and at most one a second, each with
+the time elapsed and an estimate of the time left. ``--quiet`` silences it.
+"""
+
+from __future__ import annotations
+
+import sys
+import threading
+import time
+from typing import TextIO
+
+from ..progress import Event
+
+__all__ = ["Feedback"]
+
+#: Seconds between two plain lines of one counted piece of work.
+LINE_EVERY = 1.0
+
+
+class Feedback:
+    """A :func:`~optimizer.progress.reporting` callback that writes to ``stream``."""
+
+    def __init__(self, stream: TextIO | None = None, bars: bool | None = None) -> None:
+        self.stream = sys.stderr if stream is None else stream
+        self.bars = self.stream.isatty() if bars is None else bars
+        self._lock = threading.Lock()
+        self._counted: dict[str, tuple[float, float, object]] = {}  # stage: (start, last, bar)
+
+    def _line(self, text: str) -> None:
+        if self.bars:
+            from tqdm import tqdm
+
+            tqdm.write(f"dynmanip: {text}", file=self.stream)
+        else:
+            print(f"dynmanip: {text}", file=self.stream, flush=True)
+
+    def __call__(self, event: Event) -> None:
+        """Show ``event``."""
+        with self._lock:
+            if event.total is None or event.done is None:
+                self._line(f"{event.message} [{event.elapsed:.1f} s]")
+                return
+            now = time.perf_counter()
+            start, last, bar = self._counted.get(event.stage, (now, 0.0, None))
+            if event.done <= 1 or event.stage not in self._counted:
+                start, last, bar = now, 0.0, self._close(event.stage)
+            rate = (now - start) / max(event.done, 1)
+            left = rate * (event.total - event.done)
+            finished = event.done >= event.total
+            if self.bars:
+                bar = bar or self._bar(event)
+                bar.n = event.done
+                bar.set_postfix_str(event.message, refresh=False)
+                bar.refresh()
+            elif finished or event.done == 1 or now - last >= LINE_EVERY:
+                tail = "" if finished or event.done <= 1 else f", about {left:.0f} s left"
+                self._line(f"{event.message} [{event.elapsed:.1f} s{tail}]")
+                last = now
+            self._counted[event.stage] = (start, last, bar)
+            if finished:
+                self._close(event.stage)
+                del self._counted[event.stage]
+
+    def _bar(self, event: Event):
+        from tqdm import tqdm
+
+        names = {"solve": "starts", "path": "steps", "load": "robots"}
+        return tqdm(total=event.total, desc=names.get(event.stage, event.stage), file=self.stream,
+                    leave=False, dynamic_ncols=True)  # fmt: skip
+
+    def _close(self, stage: str) -> None:
+        entry = self._counted.get(stage)
+        if entry is not None and entry[2] is not None:
+            entry[2].close()
+        return None
