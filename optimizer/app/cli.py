@@ -130,7 +130,10 @@ def parser() -> argparse.ArgumentParser:
             p.add_argument("--port", type=int, default=8080, help="default 8080")
             p.add_argument("--png", help="write the picture here instead (.png/.svg/.pdf)")
             continue
-        p.add_argument("--starts", type=int, default=16, help="1 to 1000 (default 16)")
+        default = 32 if name == "optimize" else 16  # as optimize_configuration() and track()
+        p.add_argument(
+            "--starts", type=int, default=default, help=f"1 to 1000 (default {default})"
+        )
         if name == "optimize":
             p.add_argument("--seed", type=int, default=0)
             p.add_argument(

@@ -10,13 +10,13 @@ from __future__ import annotations
 
 import json
 import pathlib
-import re
 
 import numpy as np
 
 from ..exceptions import DynmanipError
 from ..progress import report
 from ..viz.pictures import plot_result
+from .flags import problem_from_flags, robot_from_flags, weighting_from_flags
 
 EXIT_ERROR, EXIT_USAGE, EXIT_NO_SOLUTION, EXIT_INTERNAL = 1, 2, 3, 4
 PICTURES = (".png", ".svg", ".pdf")
@@ -40,27 +40,6 @@ def _output_path(path: str | None, flag: str, suffixes: tuple[str, ...]) -> path
     if out.is_dir():
         raise DynmanipError(f"{flag}: {path!r} is a folder; give a file name")
     return out
-
-
-def _weighting_document(args) -> dict:
-    """The ``weighting`` table of a problem document, from the weighting flags."""
-    kind = args.weighting or "torque"
-    if kind == "torque":
-        if args.norm is not None:
-            raise DynmanipError("--norm applies to --weighting acceleration only")
-        return {"type": "torque_bounds", "per_actuator": not args.unit_normalization}
-    if args.unit_normalization:
-        raise DynmanipError("--unit-normalization applies to --weighting torque only")
-    return {"type": "acceleration_bounds", "norm": 1.0 if args.norm is None else args.norm}
-
-
-def _weighting(args):
-    from ..io.schema import AccelerationBoundsDoc, TorqueBoundsDoc, parse
-    from ..optimize.problem import weighting_of
-
-    doc = _weighting_document(args)
-    model = TorqueBoundsDoc if doc["type"] == "torque_bounds" else AccelerationBoundsDoc
-    return weighting_of(parse(model, doc, "weighting flags"))
 
 
 def cmd_robots(args) -> int:
@@ -90,77 +69,6 @@ def cmd_robots(args) -> int:
     return 0
 
 
-#: The robot document's fields as the command line names them.
-_FIELD_FLAGS = {
-    "torque_limits": "--torque-limits",
-    "contacts": "--contact",
-    "floating": "--floating",
-    "lock": "--lock",
-    "name": "--robot",
-    "urdf": "--urdf",
-    "mjcf": "--mjcf",
-}
-#: Advice worded for a document, and for the command line.
-_ADVICE = {
-    "give torque_limits=": "give --torque-limits",
-    "lock = [...] in a robot document": "--lock JOINT, a shell pattern such as 'LFinger*'",
-    "drop floating, or give its URDF text with floating = true": (
-        "drop --floating, or give its URDF file: --urdf FILE --floating"
-    ),
-}
-
-
-def _in_flags(error: DynmanipError) -> DynmanipError:
-    """``error`` worded for the command line: the flags that set the robot, not its fields."""
-    message = str(error)
-    field = re.match(r"(?:invalid robot flags: )?(\w+)((?:\[\d+\]|\.\w+)*):", message)
-    if field and field.group(1) in _FIELD_FLAGS:
-        message = _FIELD_FLAGS[field.group(1)] + field.group(2) + message[field.end(0) - 1 :]
-    for document, flags in _ADVICE.items():
-        message = message.replace(document, flags)
-    return type(error)(message)
-
-
-def _robot_from_flags(args):
-    """The robot of ``--robot NAME`` or ``--urdf PATH``, and its document entry.
-
-    Either takes ``--floating``, ``--torque-limits``, ``--contact FRAME:AXES`` and ``--lock JOINT``;
-    a message names the flag to change, not the document's field.
-    """
-    from problems import load_robot
-
-    from ..io.documents import read_text
-    from ..io.schema import RobotDoc, parse
-    from ..validate import MAX_URDF_BYTES
-
-    sources = [f for f in ("robot", "urdf", "mjcf") if getattr(args, f) is not None]
-    if len(sources) != 1:
-        raise DynmanipError("--robot, --urdf and --mjcf: give one of them")
-    contacts = []
-    for spec in args.contact or []:
-        frame, _, axes = spec.partition(":")
-        contacts.append({"frame": frame, "axes": axes or "xyz"})
-    entry: dict = {"floating": args.floating, "contacts": contacts, "lock": args.lock or []}
-    if args.torque_limits:
-        entry["torque_limits"] = args.torque_limits
-    if args.urdf is not None:
-        entry["urdf"] = read_text(args.urdf, "--urdf", MAX_URDF_BYTES)
-    elif args.mjcf is not None:
-        entry["mjcf"] = read_text(args.mjcf, "--mjcf", MAX_URDF_BYTES)
-    else:
-        entry["name"] = args.robot
-    try:
-        doc = parse(RobotDoc, entry, "robot flags")
-        if args.robot is not None and entry == {"name": args.robot, "floating": False,
-                                                "contacts": [], "lock": []}:  # fmt: skip
-            from .robots import find_robot
-
-            return find_robot(args.robot, "--robot"), args.robot
-        return load_robot(doc), doc
-    except DynmanipError as error:
-        raise _in_flags(error) from None
-
-
 def cmd_schema(args) -> int:
     """``dynmanip schema``: the JSON schema of problem documents."""
     from ..io.schema import json_schema
@@ -176,11 +84,11 @@ def cmd_metrics(args) -> int:
     """
     from ..dynamics.report import metrics_report
 
-    robot, _ = _robot_from_flags(args)
+    robot, _ = robot_from_flags(args)
     point = robot.point(args.point, "xyz" if args.axes is None else args.axes)
     q = args.q if args.q is not None else robot.random_configuration(np.random.default_rng(0))
     report = metrics_report(
-        robot, point, q, args.v, _weighting(args), args.direction, args.polytope
+        robot, point, q, args.v, weighting_from_flags(args), args.direction, args.polytope
     )
     axes = report.pop("axes")
     out = {
@@ -193,67 +101,6 @@ def cmd_metrics(args) -> int:
     }
     _print(out)
     return 0
-
-
-_FLAGS = ("robot", "urdf", "mjcf", "point", "axes", "direction", "target", "q", "weighting", "norm")
-
-
-def _problem(args, direction_required: bool = True):
-    """The problem a command works on.
-
-    A file, a ready problem's name, or one built from flags (without ``--direction`` when not
-    required: the volume objective, no arrow to draw).
-    """
-    from problems import load_robot
-    from problems.optimization import PROBLEMS
-
-    from ..optimize.problem import Problem
-
-    if args.problem is None:  # built from flags, through the same schema as problem files
-        if (
-            (args.robot is None and args.urdf is None and args.mjcf is None)
-            or args.point is None
-            or (args.direction is None and direction_required)
-        ):
-            raise DynmanipError(
-                "give a problem file or name, or --robot (or --urdf, --mjcf), --point and "
-                "--direction"
-            )
-        robot, entry = _robot_from_flags(args)
-        document: dict = {
-            "robot": entry if isinstance(entry, str) else entry.model_dump(exclude_none=True),
-            "point": {"frame": args.point, "axes": "xyz" if args.axes is None else args.axes},
-            "weighting": _weighting_document(args),
-            "objective": (
-                {"type": "volume"}
-                if args.direction is None
-                else {"type": "length", "directions": [args.direction]}
-            ),
-        }
-        if args.q is not None:
-            document["reference"] = args.q
-        if args.target is not None:
-            document["position"] = {"target": args.target}
-        return Problem.from_dict(document, lambda _: robot)
-    given = [f for f in _FLAGS if getattr(args, f) is not None] + [
-        flag
-        for flag, on in (
-            ("unit-normalization", args.unit_normalization),
-            ("floating", args.floating),
-            ("contact", args.contact),
-            ("torque-limits", args.torque_limits),
-            ("lock", args.lock),
-        )
-        if on
-    ]
-    if given:
-        raise DynmanipError(
-            f"--{given[0]}: flags build a problem and cannot change the problem {args.problem!r}; "
-            "drop the flags, or drop PROBLEM and give --robot, --point and --direction"
-        )
-    if args.problem in PROBLEMS:
-        return PROBLEMS[args.problem]()
-    return Problem.load(args.problem, load_robot)
 
 
 def _plot_plane(problem) -> str:
@@ -271,7 +118,7 @@ def cmd_optimize(args) -> int:
     from ..optimize.multistart import optimize_configuration
 
     png = _output_path(args.png, "--png", PICTURES)
-    problem = _problem(args)
+    problem = problem_from_flags(args)
     if png is not None:
         _plot_plane(problem)
     result = optimize_configuration(problem, starts=args.starts, seed=args.seed, screen=args.screen)
@@ -289,7 +136,7 @@ def cmd_track(args) -> int:
     from ..optimize.tracking import track
     from ..validate import MAX_TRACK_STEPS, integer
 
-    problem = _problem(args)
+    problem = problem_from_flags(args)
     if problem.target is None:
         raise DynmanipError(
             "track: the problem holds no position: give --target (or a file with one)"

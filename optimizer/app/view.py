@@ -212,7 +212,8 @@ def cmd_view(args) -> int:
     """``dynmanip view``: serve the scene until interrupted, or write it with ``--png``."""
     from ..validate import integer
     from ..viz.pictures import plot_result
-    from .commands import PICTURES, _output_path, _problem
+    from .commands import PICTURES, _output_path
+    from .flags import problem_from_flags as _problem
     from .robots import is_loopback
 
     png = _output_path(args.png, "--png", PICTURES)

@@ -79,3 +79,25 @@ def test_an_sdf_robot_says_the_real_cause(capsys):
     if hasattr(pin, "buildModelFromSdf"):
         pytest.skip("this pinocchio reads SDF")
     assert "SDF" in err and "without SDF support" in err and ">= 3.0.0" not in err
+
+
+def test_a_ready_problem_is_varied_by_flags(capsys):
+    """``optimize panda --direction 1 0 0`` was refused.
+
+    The direction, target and reference vary a ready problem or a file; the robot, point and
+    weighting stay its own.
+    """
+    code, out, err = run(capsys, "optimize", "example2_d1", "--target", 0.6, 1.4, "--direction",
+                         1, 0, "--starts", 8, "--quiet")  # fmt: skip
+    assert code == 0, err
+    result = json.loads(out)
+    assert result["parameters"] == {"target": [0.6, 1.4], "directions": [[1.0, 0.0]]}
+    from problems.optimization import example2
+
+    robot = example2("d1").robot
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, np.array(result["q"]))
+    tip = data.oMf[robot.model.getFrameId("tip")].translation[:2]
+    assert np.abs(tip - [0.6, 1.4]).max() < 1e-7
+    code, _, err = run(capsys, "optimize", "example2_d1", "--point", "com", "--quiet")
+    assert code == EXIT_ERROR and "--point" in err and "--direction, --target or --q" in err

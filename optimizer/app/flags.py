@@ -1,0 +1,194 @@
+"""Robots and problems from the command line's flags, through the document schema.
+
+``--robot NAME`` / ``--urdf FILE`` / ``--mjcf FILE`` with ``--floating``, ``--torque-limits``,
+``--contact`` and ``--lock`` give a robot; with ``--point``, ``--axes``, ``--direction``,
+``--target``, ``--q`` and the weighting flags, a problem. A problem file or a ready problem's name
+may be varied by ``--direction``, ``--target`` and ``--q``. Messages name the flag to change.
+"""
+
+from __future__ import annotations
+
+import re
+
+from ..exceptions import DynmanipError
+
+__all__ = ["problem_from_flags", "robot_from_flags", "weighting_from_flags"]
+
+
+def _weighting_document(args) -> dict:
+    """The ``weighting`` table of a problem document, from the weighting flags."""
+    kind = args.weighting or "torque"
+    if kind == "torque":
+        if args.norm is not None:
+            raise DynmanipError("--norm applies to --weighting acceleration only")
+        return {"type": "torque_bounds", "per_actuator": not args.unit_normalization}
+    if args.unit_normalization:
+        raise DynmanipError("--unit-normalization applies to --weighting torque only")
+    return {"type": "acceleration_bounds", "norm": 1.0 if args.norm is None else args.norm}
+
+
+def weighting_from_flags(args):
+    """The weighting of ``--weighting``, ``--norm`` and ``--unit-normalization``."""
+    from ..io.schema import AccelerationBoundsDoc, TorqueBoundsDoc, parse
+    from ..optimize.problem import weighting_of
+
+    doc = _weighting_document(args)
+    model = TorqueBoundsDoc if doc["type"] == "torque_bounds" else AccelerationBoundsDoc
+    return weighting_of(parse(model, doc, "weighting flags"))
+
+
+#: The robot document's fields as the command line names them.
+_FIELD_FLAGS = {
+    "torque_limits": "--torque-limits",
+    "contacts": "--contact",
+    "floating": "--floating",
+    "lock": "--lock",
+    "name": "--robot",
+    "urdf": "--urdf",
+    "mjcf": "--mjcf",
+}
+#: Advice worded for a document, and for the command line.
+_ADVICE = {
+    "give torque_limits=": "give --torque-limits",
+    "lock = [...] in a robot document": "--lock JOINT, a shell pattern such as 'LFinger*'",
+    "drop floating, or give its URDF text with floating = true": (
+        "drop --floating, or give its URDF file: --urdf FILE --floating"
+    ),
+}
+
+
+def _in_flags(error: DynmanipError) -> DynmanipError:
+    """``error`` worded for the command line: the flags that set the robot, not its fields."""
+    message = str(error)
+    field = re.match(r"(?:invalid robot flags: )?(\w+)((?:\[\d+\]|\.\w+)*):", message)
+    if field and field.group(1) in _FIELD_FLAGS:
+        message = _FIELD_FLAGS[field.group(1)] + field.group(2) + message[field.end(0) - 1 :]
+    for document, flags in _ADVICE.items():
+        message = message.replace(document, flags)
+    return type(error)(message)
+
+
+def robot_from_flags(args):
+    """The robot of ``--robot NAME`` or ``--urdf PATH``, and its document entry.
+
+    Either takes ``--floating``, ``--torque-limits``, ``--contact FRAME:AXES`` and ``--lock JOINT``;
+    a message names the flag to change, not the document's field.
+    """
+    from problems import load_robot
+
+    from ..io.documents import read_text
+    from ..io.schema import RobotDoc, parse
+    from ..validate import MAX_URDF_BYTES
+
+    sources = [f for f in ("robot", "urdf", "mjcf") if getattr(args, f) is not None]
+    if len(sources) != 1:
+        raise DynmanipError("--robot, --urdf and --mjcf: give one of them")
+    contacts = []
+    for spec in args.contact or []:
+        frame, _, axes = spec.partition(":")
+        contacts.append({"frame": frame, "axes": axes or "xyz"})
+    entry: dict = {"floating": args.floating, "contacts": contacts, "lock": args.lock or []}
+    if args.torque_limits:
+        entry["torque_limits"] = args.torque_limits
+    if args.urdf is not None:
+        entry["urdf"] = read_text(args.urdf, "--urdf", MAX_URDF_BYTES)
+    elif args.mjcf is not None:
+        entry["mjcf"] = read_text(args.mjcf, "--mjcf", MAX_URDF_BYTES)
+    else:
+        entry["name"] = args.robot
+    try:
+        doc = parse(RobotDoc, entry, "robot flags")
+        if args.robot is not None and entry == {"name": args.robot, "floating": False,
+                                                "contacts": [], "lock": []}:  # fmt: skip
+            from .robots import find_robot
+
+            return find_robot(args.robot, "--robot"), args.robot
+        return load_robot(doc), doc
+    except DynmanipError as error:
+        raise _in_flags(error) from None
+
+
+_FLAGS = ("robot", "urdf", "mjcf", "point", "axes", "direction", "target", "q", "weighting", "norm")
+
+
+def problem_from_flags(args, direction_required: bool = True):
+    """The problem a command works on.
+
+    A file, a ready problem's name, or one built from flags (without ``--direction`` when not
+    required: the volume objective, no arrow to draw).
+    """
+    from problems import load_robot
+    from problems.optimization import PROBLEMS
+
+    from ..optimize.problem import Problem
+
+    if args.problem is None:  # built from flags, through the same schema as problem files
+        if (
+            (args.robot is None and args.urdf is None and args.mjcf is None)
+            or args.point is None
+            or (args.direction is None and direction_required)
+        ):
+            raise DynmanipError(
+                "give a problem file or name, or --robot (or --urdf, --mjcf), --point and "
+                "--direction"
+            )
+        robot, entry = robot_from_flags(args)
+        document: dict = {
+            "robot": entry if isinstance(entry, str) else entry.model_dump(exclude_none=True),
+            "point": {"frame": args.point, "axes": "xyz" if args.axes is None else args.axes},
+            "weighting": _weighting_document(args),
+            "objective": (
+                {"type": "volume"}
+                if args.direction is None
+                else {"type": "length", "directions": [args.direction]}
+            ),
+        }
+        if args.q is not None:
+            document["reference"] = args.q
+        if args.target is not None:
+            document["position"] = {"target": args.target}
+        return Problem.from_dict(document, lambda _: robot)
+    given = [f for f in _FLAGS if f not in _VARIED and getattr(args, f) is not None] + [
+        flag
+        for flag, on in (
+            ("unit-normalization", args.unit_normalization),
+            ("floating", args.floating),
+            ("contact", args.contact),
+            ("torque-limits", args.torque_limits),
+            ("lock", args.lock),
+        )
+        if on
+    ]
+    if given:
+        raise DynmanipError(
+            f"--{given[0]}: a problem's robot, point and weighting are its own; with "
+            f"{args.problem!r} give only --direction, --target or --q (or drop PROBLEM and build "
+            "one with --robot, --point and --direction)"
+        )
+    if args.problem in PROBLEMS:
+        problem = PROBLEMS[args.problem]()
+    else:
+        problem = Problem.load(args.problem, load_robot)
+    return _varied(problem, args)
+
+
+#: Flags that vary a given problem: its direction, its target, its reference.
+_VARIED = ("direction", "target", "q")
+
+
+def _varied(problem, args):
+    """``problem`` with ``--direction``, ``--target`` and ``--q`` in place of its own."""
+    kind = problem.objective.kind
+    if args.direction is not None:
+        if kind == "volume" or len(problem.objective.directions) != 1:
+            raise DynmanipError(
+                f"--direction: the problem's {kind} objective "
+                + ("takes no direction" if kind == "volume" else "has several directions")
+            )
+        vary = problem.maximize_projection if kind == "projection" else problem.maximize_length
+        problem = vary(args.direction)
+    if args.target is not None:
+        problem = problem.reach(args.target)
+    if args.q is not None:
+        problem = problem.start_from(args.q)
+    return problem
