@@ -1,0 +1,67 @@
+"""Every README snippet runs as written (issue 17, item 2), and says what it computes."""
+
+import pathlib
+import re
+import tomllib
+
+import numpy as np
+import pytest
+
+from optimizer import Problem, optimize_configuration
+from problems import ROBOTS
+from problems.optimization import example2
+
+README = (pathlib.Path(__file__).parent.parent / "README.md").read_text()
+
+
+def _blocks(language: str) -> list[str]:
+    return re.findall(rf"```{language}\n(.*?)```", README, flags=re.S)
+
+
+def test_the_python_snippet_runs_and_gives_the_numbers_it_states():
+    (snippet,) = [b for b in _blocks("python") if "dynamic_manipulability(" in b]
+    namespace: dict = {}
+    exec(compile(snippet, "README.md", "exec"), namespace)
+    e, result = namespace["e"], namespace["result"]
+    assert e.length([0.5, np.sqrt(3) / 2]) == pytest.approx(3.1755, abs=1e-4)  # "d = 3.1755"
+    assert result.success and result.value == pytest.approx(1.7778, abs=1e-4)
+
+
+def test_the_toml_document_is_example_ii():
+    (document,) = [b for b in _blocks("toml") if "[objective]" in b]
+    problem = Problem.from_dict(tomllib.loads(document), ROBOTS)
+    reference = example2("d1")  # the document writes its angles to 8 digits
+    assert problem.structure_key()[:9] == reference.structure_key()[:9]
+    for mine, theirs in ((problem.lower, reference.lower), (problem.upper, reference.upper),
+                         (problem.reference, reference.reference)):  # fmt: skip
+        np.testing.assert_allclose(mine, theirs, atol=1e-7)
+    np.testing.assert_allclose(problem.parameters().target, reference.parameters().target)
+    np.testing.assert_allclose(problem.parameters().directions, reference.parameters().directions)
+    assert optimize_configuration(problem, starts=8).value == pytest.approx(
+        optimize_configuration(reference, starts=8).value, rel=1e-6
+    )
+
+
+@pytest.mark.slow
+def test_the_client_snippet_runs_against_a_server():
+    """The snippet called ``resolver.step(target)`` with ``target`` undefined (a NameError)."""
+    import sys
+
+    sys.path.insert(0, str(pathlib.Path(__file__).parent / "app"))
+    from service_helpers import free_port, start, stop, wait_healthy
+
+    (snippet,) = [b for b in _blocks("python") if "Client(" in b]
+    assert "http://127.0.0.1:8750" in snippet
+    port = free_port()
+    process = start("--port", str(port))
+    try:
+        wait_healthy(f"http://127.0.0.1:{port}", process)
+        namespace: dict = {}
+        code = snippet.replace("http://127.0.0.1:8750", f"http://127.0.0.1:{port}")
+        exec(compile(code, "README.md", "exec"), namespace)
+    finally:
+        stop(process)
+    assert namespace["result"].value == pytest.approx(1.7778, abs=1e-4)  # "value 1.7778"
+    assert [r.success for r in namespace["path"]] == [True, True]
+    ticks = namespace["ticks"]
+    assert ticks[-1].task_error < 1e-6 < ticks[0].task_error  # the hand reached the new target
