@@ -5,8 +5,13 @@ A 3-D scene in the browser (viser), for a problem's reference, a result or a tra
 The scene holds the robot (its meshes when the robot comes with a visual model, else its
 skeleton) under ``/dynmanip-robot``, the ellipsoid (``/dynmanip-ellipsoid``), the exact polytope
 (``/dynmanip-polytope``) and the direction arrow (``/dynmanip-direction``), from
-:func:`~optimizer.scene.build_scene`; the side panel gives the scale and the metrics, and a
-slider steps through a path. viser is an optional extra: ``pip install 'dynmanip[view]'``.
+:func:`~optimizer.scene.build_scene`, over a ground grid (``/dynmanip-grid``) with the world frame
+(``/dynmanip-world``) and the point of interest's frame (``/dynmanip-point``). The camera frames
+the robot and the ellipsoid; a planar robot is seen face-on in its plane. An arrow shorter than
+:data:`MIN_ARROW` of the largest radius is drawn at that length and labelled with d. The side panel
+gives the scale and the metrics, a toggle hides the robot (an ellipsoid inside a torso), and a
+slider steps through a path (step 1 … n, as the panel says). viser is an optional extra:
+``pip install 'dynmanip[view]'``.
 """
 
 from __future__ import annotations
@@ -26,6 +31,10 @@ ROBOT, ELLIPSOID, POLYTOPE, DIRECTION = (
     "/dynmanip-polytope",
     "/dynmanip-direction",
 )
+GRID, WORLD, POINT = "/dynmanip-grid", "/dynmanip-world", "/dynmanip-point"
+#: The arrow is drawn at least this fraction of the ellipsoid's largest drawn radius long (with a
+#: label giving its true length), so a small d next to a large radius stays visible.
+MIN_ARROW = 0.25
 
 
 def _viser():
@@ -79,17 +88,44 @@ class View:
         )
         low, high = points.min(axis=0), points.max(axis=0)
         middle, size = (low + high) / 2, max(np.linalg.norm(high - low), 0.2)
-        self.server.initial_camera.look_at = tuple(middle)
-        planar = high[2] - low[2] < 1e-9  # a robot in the xy plane: seen from above
-        view = [0.1, -0.5, 1.4] if planar else [0.9, -1.3, 0.6]
-        self.server.initial_camera.position = tuple(middle + size * np.array(view))
+        camera = self.server.initial_camera
+        camera.look_at = tuple(middle)
+        flat = np.flatnonzero(high - low < 1e-9)  # a planar robot: seen face-on in its plane
+        if flat.size:
+            normal = np.eye(3)[flat[0]]
+            camera.up = (0.0, 1.0, 0.0) if flat[0] == 2 else (0.0, 0.0, 1.0)
+            camera.position = tuple(middle + 1.6 * size * normal)
+        else:
+            camera.position = tuple(middle + size * np.array([0.9, -1.3, 0.6]))
+        extent = float(max(high[:2].max() - low[:2].min(), 1.0))
+        ground = (0.0, 0.0, float(min(low[2], 0.0)) - 0.02 * extent)  # under the robot, or behind
+        # a planar one
+        self.server.scene.add_grid(
+            GRID, width=2 * extent, height=2 * extent, cell_size=0.1, position=ground
+        )
+        self.server.scene.add_frame(WORLD, axes_length=0.2 * extent, axes_radius=0.005 * extent)
         self._text = self.server.gui.add_markdown(title)
+        shown = self.server.gui.add_checkbox("show the robot", initial_value=True)
+        shown.on_update(lambda event: self._show_robot(bool(event.target.value)))
         if len(self.frames) > 1:
             slider = self.server.gui.add_slider(
-                "step", min=0, max=len(self.frames) - 1, step=1, initial_value=0
+                "step", min=1, max=len(self.frames), step=1, initial_value=1
             )
-            slider.on_update(lambda event: self.show(int(event.target.value)))
+            slider.on_update(lambda event: self.show(int(event.target.value) - 1))
+        self._robot_shown = True
         self.show(0)
+
+    def _show_robot(self, visible: bool) -> None:
+        """Show or hide the robot (its meshes or skeleton), to see an ellipsoid inside it."""
+        self._robot_shown = visible
+        if self._visualizer is not None:
+            for handle in getattr(self._visualizer, "frames", {}).values():
+                handle.visible = visible
+            for handle in getattr(self._visualizer, "_viewer_handles", []):
+                handle.visible = visible
+        for handle in self._handles:
+            if handle.name.startswith(ROBOT):
+                handle.visible = visible
 
     @property
     def port(self) -> int:
@@ -141,9 +177,23 @@ class View:
                     wireframe=True,
                 )
             )
+        largest = float(np.max(scene.radii)) * scene.scale if len(scene.radii) else 0.0
+        handles.append(
+            add.add_frame(
+                POINT,
+                axes_length=0.6 * largest if largest else 0.1,
+                axes_radius=0.02 * largest if largest else 0.003,
+                position=tuple(scene.point),
+            )
+        )
         if scene.arrow is not None and np.linalg.norm(scene.arrow[1] - scene.arrow[0]) > 1e-9:
             start, end = scene.arrow
             size = np.linalg.norm(end - start)
+            if size < MIN_ARROW * largest:  # drawn longer, and labelled with its true length
+                end = start + (end - start) * (MIN_ARROW * largest / size)
+                size = MIN_ARROW * largest
+                label = f"d = {scene.length:.3g} m/s² (not to scale)"
+                handles.append(add.add_label(f"{DIRECTION}/label", label, position=tuple(end)))
             head = end - 0.2 * (end - start)
             handles.append(
                 add.add_line_segments(
@@ -158,6 +208,7 @@ class View:
                 add.add_mesh_simple(f"{DIRECTION}/head", vertices, faces, color=(220, 30, 30))
             )
         self._handles = handles
+        self._show_robot(self._robot_shown)
         radii = ", ".join(f"{r:.4g}" for r in scene.radii)
         along = (
             "" if scene.length is None else f"d along the arrow: **{scene.length:.4g} m/s²**  \n"

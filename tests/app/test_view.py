@@ -16,7 +16,8 @@ from matplotlib.image import imread
 from optimizer.viz.scene import build_scene
 from problems.optimization import PANDA_READY, example2, panda_problem
 
-NODES = ("dynmanip-robot", "dynmanip-ellipsoid", "dynmanip-polytope", "dynmanip-direction")
+NODES = ("dynmanip-robot", "dynmanip-ellipsoid", "dynmanip-polytope", "dynmanip-direction",
+         "dynmanip-grid", "dynmanip-world", "dynmanip-point")  # fmt: skip
 
 
 DYNMANIP = [sys.executable, "-m", "optimizer.app.cli"]
