@@ -105,16 +105,18 @@ def _quadruped_panel(ax, robot, q, colored: bool, intersect: bool) -> None:
                 norm=c,
                 directions=120,
             )
-            draw_region(ax, region, color=color, alpha=0.45, zorder=1)
-            if intersect:
+            if intersect:  # Fig 3: the approximation (filled) against the exact region (dashed)
                 inside = convex_intersection(e.boundary(120)[:-1], black.boundary(120)[:-1])
                 if inside.size:
-                    ax.plot(*np.vstack([inside, inside[:1]]).T, color=color, lw=1.2)
-            else:
+                    draw_region(ax, inside, color=color, alpha=0.35, zorder=1)
+                    ax.plot(*np.vstack([inside, inside[:1]]).T, color=color, lw=1.0, zorder=2)
+                ax.plot(*np.vstack([region, region[:1]]).T, color=color, lw=1.1, ls="--", zorder=3)
+            else:  # Fig 2: the exact region (filled) and the whole colored ellipse
+                draw_region(ax, region, color=color, alpha=0.45, zorder=1)
                 draw_ellipse(ax, e, color=color, lw=1.0)
-    inset = ax.inset_axes([0.0, 0.0, 0.3, 0.3])
+    inset = ax.inset_axes([0.0, 0.0, 0.36, 0.36])
     draw_robot(inset, robot, q, marker="middle")
-    inset.margins(0.15)
+    inset.margins(0.1)
     inset.axis("off")
 
 
@@ -129,8 +131,8 @@ def _legend(fig, entries) -> None:
     from matplotlib.patches import Patch
 
     handles = [
-        Line2D([], [], color=color, lw=1.5, label=label)
-        if kind == "line"
+        Line2D([], [], color=color, lw=1.5, ls="--" if kind == "dashed" else "-", label=label)
+        if kind in ("line", "dashed")
         else Patch(color=color, alpha=0.6, label=label)
         for label, color, kind in entries
     ]
@@ -156,7 +158,12 @@ def figure_quadruped(path, colored: bool = False, intersect: bool = False) -> pa
     entries = [(BLACK, "k", "line"), ("feasible under the torque limits", "0.8", "patch")]
     if colored:
         for c, color in zip((1, 2, 3), ("royalblue", "gold", "red"), strict=True):
-            entries.append((f"Wq = M/c², c = {c}: ellipse and feasible region", color, "line"))
+            entries.append((f"Wq = M/c², c = {c}", color, "patch"))
+        if intersect:  # what Fig 3 shows against Fig 2
+            entries.append(("filled: colored ellipse ∩ black ellipse", "0.45", "patch"))
+            entries.append(("dashed: the exact feasible region", "0.2", "dashed"))
+        else:
+            entries.append(("filled: the exact feasible region", "0.45", "patch"))
     _legend(fig, entries)
     fig.subplots_adjust(bottom=0.12)
     return _save(fig, path, legend=True)
@@ -176,9 +183,9 @@ def figure5(path) -> pathlib.Path:
         ax.set_xlim(-5, 5)
         ax.set_ylim(-5, 5)
         ax.set_aspect("equal")
-        inset = ax.inset_axes([0.0, 0.0, 0.3, 0.3])
+        inset = ax.inset_axes([0.0, 0.0, 0.36, 0.36])
         draw_robot(inset, robot, q, marker="tip")
-        inset.margins(0.15)
+        inset.margins(0.1)
         inset.axis("off")
     _acceleration_axes(axes)
     _legend(fig, [(BLACK, "k", "line"), (GRAY, "0.55", "line"),
@@ -219,18 +226,18 @@ def _save(fig, path, legend: bool = False) -> pathlib.Path:
     path = pathlib.Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout(rect=(0, 0.05, 1, 1) if legend else None)
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=200)
     plt.close(fig)
     return path
 
 
-def reproduce_figures(folder) -> list[pathlib.Path]:
-    """Figs 1, 2, 3, 5 and 6 as PNG files in ``folder``."""
+def reproduce_figures(folder, suffix: str = "png") -> list[pathlib.Path]:
+    """Figs 1, 2, 3, 5 and 6 in ``folder``, as PNG (200 dpi) or ``suffix`` ``"svg"``."""
     folder = pathlib.Path(folder)
     return [
-        figure_quadruped(folder / "fig1.png"),
-        figure_quadruped(folder / "fig2.png", colored=True),
-        figure_quadruped(folder / "fig3.png", colored=True, intersect=True),
-        figure5(folder / "fig5.png"),
-        figure6(folder / "fig6.png"),
+        figure_quadruped(folder / f"fig1.{suffix}"),
+        figure_quadruped(folder / f"fig2.{suffix}", colored=True),
+        figure_quadruped(folder / f"fig3.{suffix}", colored=True, intersect=True),
+        figure5(folder / f"fig5.{suffix}"),
+        figure6(folder / f"fig6.{suffix}"),
     ]

@@ -184,7 +184,8 @@ def parser() -> argparse.ArgumentParser:
     p.set_defaults(run=cmd_serve)
 
     p = sub.add_parser("reproduce", help="the paper's Tables 1-3 as text and Figs 1-3, 5, 6")
-    p.add_argument("--out", default="figures", help="folder for the PNG files")
+    p.add_argument("--out", default="figures", help="folder for the figures")
+    p.add_argument("--format", choices=["png", "svg"], default="png", help="png (200 dpi) or svg")
     p.set_defaults(run=cmd_reproduce)
     for name, command in sub.choices.items():
         if name not in ("schema", "serve", "sweep"):

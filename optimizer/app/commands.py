@@ -188,7 +188,7 @@ def cmd_reproduce(args) -> int:
           f"cell: Table {w['table']}, {w['row']}, {NAMES.get(w['column'], w['column'])} "
           f"{w['relative']:+.1%}")  # fmt: skip
     try:
-        paths = write(out) + paper.reproduce_figures(out)
+        paths = write(out) + paper.reproduce_figures(out, args.format)
     except OSError as error:
         raise DynmanipError(f"--out: cannot write into {args.out!r}: {error.strerror}") from None
     print("\nWritten: " + ", ".join(str(p) for p in paths))

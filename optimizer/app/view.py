@@ -262,7 +262,7 @@ def _configurations(problem, path: str | None) -> list[np.ndarray]:
 def cmd_view(args) -> int:
     """``dynmanip view``: serve the scene until interrupted, or write it with ``--png``."""
     from ..validate import integer
-    from ..viz.pictures import plot_result
+    from ..viz.pictures import plot_path, plot_result
     from .commands import PICTURES, _output_path
     from .flags import problem_from_flags as _problem
     from .robots import is_loopback
@@ -285,7 +285,10 @@ def cmd_view(args) -> int:
         configurations = [problem.robot.check_configuration(shown, field="--q")[0]]
     if png is not None:
         try:
-            plot_result(problem, configurations[0], png)
+            if len(configurations) > 1:  # a tracked path: the path, not one optimum
+                plot_path(problem, configurations, png)
+            else:
+                plot_result(problem, configurations[0], png)
         except OSError as error:
             raise DynmanipError(f"--png: cannot write {str(png)!r}: {error.strerror}") from None
         return 0

@@ -99,6 +99,26 @@ def draw_robot(ax, robot: Robot, q: Sequence[float], axes: str = "xy", marker=No
     ax.set_aspect("equal")
 
 
+def facet_edges(vertices: np.ndarray, triangles: np.ndarray) -> list[tuple[int, int]]:
+    """The polytope's edges: triangle edges between two triangles of different facets.
+
+    A facet triangulated for drawing has diagonals between coplanar triangles; they are left out.
+    """
+    normals = np.cross(vertices[triangles[:, 1]] - vertices[triangles[:, 0]],
+                       vertices[triangles[:, 2]] - vertices[triangles[:, 0]])  # fmt: skip
+    normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-300)
+    sides: dict[tuple[int, int], list[int]] = {}
+    for t, triangle in enumerate(triangles):
+        for k in range(3):
+            edge = tuple(sorted((int(triangle[k]), int(triangle[(k + 1) % 3]))))
+            sides.setdefault(edge, []).append(t)
+    return [
+        edge
+        for edge, faces in sides.items()
+        if len(faces) != 2 or abs(float(normals[faces[0]] @ normals[faces[1]])) < 1 - 1e-9
+    ]
+
+
 def draw_scene(ax, scene) -> None:
     """A :class:`~optimizer.scene.Scene` on a matplotlib 3-D axis.
 
@@ -110,12 +130,11 @@ def draw_scene(ax, scene) -> None:
     joints = scene.segments.reshape(-1, 3)
     ax.scatter(*joints.T, s=14, color="white", edgecolors="k", depthshade=False, zorder=3)
     v, f = scene.ellipsoid_vertices, scene.ellipsoid_faces
-    ax.plot_trisurf(*v.T, triangles=f, color="tab:orange", alpha=0.35, linewidth=0, shade=True)
+    ax.plot_trisurf(*v.T, triangles=f, color="tab:orange", alpha=0.25, linewidth=0, shade=True)
     if scene.polytope_vertices is not None:
         pv, pf = scene.polytope_vertices, scene.polytope_faces
-        edges = {tuple(sorted((t[i], t[(i + 1) % 3]))) for t in pf for i in range(3)}
-        for i, j in edges:
-            ax.plot(*pv[[i, j]].T, color="tab:blue", lw=0.6, alpha=0.6)
+        for i, j in facet_edges(pv, pf):
+            ax.plot(*pv[[i, j]].T, color="#1f4fd0", lw=0.9, zorder=5)
     if scene.arrow is not None:
         start, end = scene.arrow
         ax.quiver(*start, *(end - start), color="tab:red", lw=2, arrow_length_ratio=0.15)
