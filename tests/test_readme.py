@@ -1,5 +1,6 @@
 """Every README snippet runs as written (issue 17, item 2), and says what it computes."""
 
+import json
 import pathlib
 import re
 import tomllib
@@ -65,3 +66,19 @@ def test_the_client_snippet_runs_against_a_server():
     assert [r.success for r in namespace["path"]] == [True, True]
     ticks = namespace["ticks"]
     assert ticks[-1].task_error < 1e-6 < ticks[0].task_error  # the hand reached the new target
+
+
+@pytest.mark.slow
+def test_the_sweep_spec_runs_as_the_readme_says(tmp_path, capsys):
+    from helpers import run
+
+    (spec,) = [b for b in _blocks("toml") if "factory" in b]
+    path = tmp_path / "sweep.toml"
+    path.write_text(spec)
+    code, out, err = run(capsys, "sweep", path, "--out", tmp_path / "sweep.nc", "--png",
+                         tmp_path / "sweep.png", "--var", "length_max", "--quiet")  # fmt: skip
+    assert code == 0, err
+    summary = json.loads(out)
+    assert summary["points"] == 25 and summary["failed"] == 0
+    assert (tmp_path / "sweep.png").read_bytes()[:4] == b"\x89PNG"
+    assert (tmp_path / "sweep.parquet").exists()

@@ -160,7 +160,8 @@ def parser() -> argparse.ArgumentParser:
         metavar="MODULE",
         help="also allow factories from this module (besides problems); repeatable",
     )
-    p.add_argument("--png", help="summary plot")
+    p.add_argument("--png", help="a plot of one variable over the parameters (.png/.svg/.pdf)")
+    p.add_argument("--var", help="the variable --png draws (default the first output)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(run=cmd_sweep)
 

@@ -197,26 +197,30 @@ def cmd_reproduce(args) -> int:
 
 def cmd_sweep(args) -> int:
     """``dynmanip sweep``: run (or resume) a sweep spec and write its dataset."""
-    from ..sweep.run import SweepSpec, run_sweep
+    from ..sweep.run import SweepSpec, plotted, run_sweep
     from ..validate import integer
 
     png = _output_path(args.png, "--png", PICTURES)
     out = _output_path(args.out, "--out", (".nc", ".zarr"))
     workers = None if args.workers is None else integer(args.workers, "--workers", low=1, high=256)
     spec = SweepSpec.load(args.spec, allow=args.allow_module or ())
+    if args.var is not None and args.var not in plotted(spec):  # before any point runs
+        raise DynmanipError(f"--var: give one of {plotted(spec)}, got {args.var!r}")
+    if args.var is not None and png is None:
+        raise DynmanipError("--var: it names the variable --png draws; give --png too")
     dataset = run_sweep(
         spec, out, scheduler=args.scheduler, workers=workers, progress=not args.quiet
     )
     summary = {
         "output": str(out),
-        "points": int(np.prod(list(dataset.sizes.values()))),
+        "points": int(dataset["error"].size),
         "failed": int((dataset["error"] != "").sum()),
         "variables": [v for v in dataset.data_vars if v != "error"],
     }
     if png is not None:
         from ..sweep.run import plot_sweep
 
-        plot_sweep(dataset, png)
+        plot_sweep(dataset, png, args.var)
         summary["png"] = str(png)
     _print(summary)
     if summary["points"] and summary["failed"] == summary["points"]:

@@ -70,8 +70,15 @@ def _compute(spec: SweepSpec, point: dict) -> dict:
 
     problem = Problem.from_document(compute.problem, robot)
     result = optimize_configuration(problem, starts=compute.starts, seed=compute.seed)
-    value = result.value if result.success else float("nan")  # infeasible: no value, not 0
-    return {"value": value, "success": float(result.success), "status": str(result.status)}
+    metrics = result.metrics if result.success else {}
+    return {  # infeasible: NaN values, not 0
+        "value": result.value if result.success else float("nan"),
+        "success": float(result.success),
+        "d1": metrics.get("d1"),
+        "d2": metrics.get("d2"),
+        "status": str(result.status),
+        "q": np.asarray(result.q).tolist() if result.success else None,
+    }
 
 
 def compute_point(spec_data: dict, point: dict) -> dict:
@@ -179,6 +186,8 @@ def assemble(spec: SweepSpec, parts: pathlib.Path):
     shape = [len(v) for v in spec.axes.values()]
     arrays = {name: np.full(shape, np.nan) for name in spec.outputs}
     errors = np.full(shape, "", dtype=object)
+    statuses = np.full(shape, "", dtype=object)
+    configurations: dict[tuple, list] = {}
     for index in range(len(spec.points)):
         path = _part_path(parts, index)
         if not path.exists():
@@ -189,11 +198,20 @@ def assemble(spec: SweepSpec, parts: pathlib.Path):
             errors[position] = values["error"]
             continue
         for name in spec.outputs:
-            arrays[name][position] = np.nan if values[name] is None else values[name]
+            arrays[name][position] = np.nan if values.get(name) is None else values[name]
+        statuses[position] = values.get("status", "")
+        if values.get("q") is not None:
+            configurations[position] = values["q"]
     dims = list(spec.axes)
     variables = {name: (dims, a) for name, a in arrays.items()}
-    width = max(1, max((len(e) for e in errors.ravel()), default=1))
-    variables["error"] = (dims, errors.astype(f"U{width}"))
+    variables["error"] = (dims, _text(errors))
+    if spec.doc.compute.kind != "metrics":  # an optimisation: its status and optimum q too
+        variables["status"] = (dims, _text(statuses))
+        width = max((len(q) for q in configurations.values()), default=0)
+        q = np.full([*shape, width], np.nan)
+        for position, values in configurations.items():
+            q[position][: len(values)] = values
+        variables["q"] = ([*dims, "coordinate"], q)
     return xr.Dataset(
         variables,
         coords={name: list(values) for name, values in spec.axes.items()},
@@ -205,20 +223,64 @@ def assemble(spec: SweepSpec, parts: pathlib.Path):
     )
 
 
-def plot_sweep(dataset, path) -> None:
-    """A summary plot of the sweep's first output over its first one or two parameters."""
+def _text(array: np.ndarray) -> np.ndarray:
+    """An object array of strings as a fixed-width unicode array (NetCDF stores those)."""
+    width = max(1, max((len(e) for e in array.ravel()), default=1))
+    return array.astype(f"U{width}")
+
+
+#: Units of the stored variables, by name or by the metric before ``_max``/``_mean``/``_min``.
+UNITS = {
+    "length": "m/s²",
+    "projection": "m/s²",
+    "volume": "(m/s²)^m",
+    "value": "the objective's metric",
+    "d1": "m/s²",
+    "d2": "m/s²",
+    "success": "1: optimal, 0: not",
+}
+
+
+def plotted(spec_or_dataset) -> list[str]:
+    """The variables ``plot_sweep`` can draw: one number per design point."""
+    names = spec_or_dataset.outputs if hasattr(spec_or_dataset, "outputs") else [
+        v for v in spec_or_dataset.data_vars if v not in ("error", "status", "q")
+    ]  # fmt: skip
+    return list(names)
+
+
+def plot_sweep(dataset, path, var: str | None = None) -> None:
+    """``var`` (default the first output) over the sweep's first one or two parameters.
+
+    The axes are named after the parameters and the colour bar or ordinate after ``var`` with its
+    unit; further parameters are reduced by their maximum (the title says so).
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    name = next(v for v in dataset.data_vars if v != "error")
+    names = plotted(dataset)
+    name = names[0] if var is None else var
+    if name not in names:
+        raise SweepError(f"--var: give one of {names}, got {name!r}")
     array = dataset[name]
+    reduced = []
     while array.ndim > 2:
+        reduced.append(array.dims[-1])
         array = array.max(dim=array.dims[-1])
+    unit = UNITS.get(name, UNITS.get(name.rsplit("_", 1)[0], ""))
+    label = f"{name} ({unit})" if unit else name
     fig, ax = plt.subplots(figsize=(6, 4.5))
-    array.plot(ax=ax)
-    ax.set_title(f"{name} ({dataset.attrs.get('factory', '')})")
+    if array.ndim == 2:
+        array.plot(ax=ax, cbar_kwargs={"label": label})
+    else:
+        array.plot(ax=ax, marker="o")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    note = f", max over {', '.join(reduced)}" if reduced else ""
+    ax.set_title(f"{name} over {', '.join(array.dims)} ({dataset.attrs.get('factory', '')}{note})",
+                 fontsize=9)  # fmt: skip
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    fig.savefig(path, dpi=200)
     plt.close(fig)

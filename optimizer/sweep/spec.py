@@ -138,7 +138,7 @@ class SweepSpec:
         """The variables each point stores."""
         if self.doc.compute.kind == "metrics":
             return [f"{m}_{s}" for m in ("length", "projection", "volume") for s in STATISTICS]
-        return ["value", "success"]
+        return ["value", "success", "d1", "d2"]
 
     def robot(self, point: dict):
         """The factory's robot at one design point."""

@@ -17,7 +17,7 @@ import pytest
 import xarray as xr
 from helpers import run
 
-from optimizer.app.cli import EXIT_ERROR
+from optimizer.app.cli import EXIT_ERROR, main
 from optimizer.sweep.run import SweepError, SweepSpec, run_sweep
 
 SPEC = {
@@ -110,6 +110,19 @@ def test_optimize_sweep_over_torque_limits(tmp_path):
     values = ds["value"].values
     assert values[0] == pytest.approx(3.1755, abs=1e-3)  # Table 3, d1
     assert values[1] == pytest.approx(2 * values[0], rel=1e-6)  # d1 scales with τmax
+    # issue 17: the optimum's q, d1, d2 and status are stored too, and they agree
+    assert ds["q"].shape == (2, 3) and list(ds["status"].values) == ["optimal", "optimal"]
+    from optimizer import AccelerationBounds, TorqueBounds, dynamic_manipulability
+    from problems import planar_rrr_design
+
+    u = [0.5, 0.8660254037844386]
+    for i, tau in enumerate([0.5, 1.0]):
+        robot = planar_rrr_design(torque_limit=tau)
+        tip, q = robot.point("tip", "xy"), ds["q"].values[i]
+        d1 = dynamic_manipulability(robot, tip, q, weighting=TorqueBounds()).length(u)
+        d2 = dynamic_manipulability(robot, tip, q, weighting=AccelerationBounds()).length(u)
+        assert ds["d1"].values[i] == pytest.approx(d1, rel=1e-9) == pytest.approx(values[i])
+        assert ds["d2"].values[i] == pytest.approx(d2, rel=1e-9)
 
 
 def test_bad_specs(tmp_path):
@@ -169,3 +182,23 @@ def test_14_sweep_factories_come_from_an_allow_list(tmp_path, capsys):
         code, _, err = run(capsys, "sweep", spec, "--out", tmp_path / "o.nc", "--quiet")
         assert code == EXIT_ERROR and "not allowed" in err
         assert not marker.exists()
+
+
+def test_the_sweep_picture_draws_the_variable_asked_for(tmp_path, capsys):
+    spec = tmp_path / "spec.json"
+    spec.write_text(json.dumps({
+        "factory": "problems:planar_rrr_design",
+        "parameters": {"l1": [0.8, 1.0, 1.2]},
+        "compute": {"kind": "metrics", "point": "tip", "axes": "xy", "direction": [1, 0],
+                    "configurations": 500},
+    }))  # fmt: skip
+    out, png = tmp_path / "s.nc", tmp_path / "s.png"
+    code = main(["sweep", str(spec), "--out", str(out), "--png", str(png), "--var", "volume_mean",
+                 "--quiet"])  # fmt: skip
+    assert code == 0 and png.read_bytes()[:4] == b"\x89PNG"
+    capsys.readouterr()
+    code = main(["sweep", str(spec), "--out", str(tmp_path / "t.nc"), "--png", str(png),
+                 "--var", "speed", "--quiet"])  # fmt: skip
+    err = capsys.readouterr().err
+    assert code == EXIT_ERROR and "--var: give one of" in err and "length_max" in err
+    assert not (tmp_path / "t.nc.parts").exists()  # refused before any point ran
