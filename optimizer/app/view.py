@@ -100,10 +100,12 @@ class View:
         extent = float(max(high[:2].max() - low[:2].min(), 1.0))
         ground = (0.0, 0.0, float(min(low[2], 0.0)) - 0.02 * extent)  # under the robot, or behind
         # a planar one
-        self.server.scene.add_grid(
+        self.grid = self.server.scene.add_grid(
             GRID, width=2 * extent, height=2 * extent, cell_size=0.1, position=ground
         )
-        self.server.scene.add_frame(WORLD, axes_length=0.2 * extent, axes_radius=0.005 * extent)
+        self.world = self.server.scene.add_frame(
+            WORLD, axes_length=0.2 * extent, axes_radius=0.005 * extent
+        )
         self._text = self.server.gui.add_markdown(title)
         shown = self.server.gui.add_checkbox("show the robot", initial_value=True)
         shown.on_update(lambda event: self._show_robot(bool(event.target.value)))
@@ -118,11 +120,8 @@ class View:
     def _show_robot(self, visible: bool) -> None:
         """Show or hide the robot (its meshes or skeleton), to see an ellipsoid inside it."""
         self._robot_shown = visible
-        if self._visualizer is not None:
-            for handle in getattr(self._visualizer, "frames", {}).values():
-                handle.visible = visible
-            for handle in getattr(self._visualizer, "_viewer_handles", []):
-                handle.visible = visible
+        if self._visualizer is not None:  # its meshes hang under one root frame
+            self._visualizer.visualRootFrame.visible = visible
         for handle in self._handles:
             if handle.name.startswith(ROBOT):
                 handle.visible = visible

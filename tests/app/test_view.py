@@ -203,3 +203,38 @@ def test_meshes_only_for_example_robot_data_models():
     changed.inertias[3].mass += 1.0
     assert visual_model_of(Robot(changed, name="panda")) is None
     assert visual_model_of(planar_rrr()) is None
+
+
+def test_the_view_s_grid_frames_camera_arrow_and_robot_toggle():
+    """Issue 17: the scene's ground, frames, face-on camera, short arrow and robot toggle.
+
+    There was no ground and no frame, a planar robot was seen obliquely, a short arrow was
+    invisible and an ellipsoid inside the robot hidden.
+    """
+    from optimizer.app.view import GRID, MIN_ARROW, POINT, ROBOT, WORLD, View, frames_of
+
+    problem = example2("d1")
+    q = [2.3, -0.9, -1.5]
+    e = __import__("optimizer").dynamic_manipulability(problem.robot, problem.point, q)
+    short = e.axes[:, -1]  # the minor axis: d there is the smallest radius
+    frames = frames_of(problem.robot, problem.point, [q, q], problem.weighting, short)
+    view = View(problem.robot, frames, port=free_port())
+    try:
+        assert view.grid.name == GRID and view.world.name == WORLD
+        assert view.grid.position[2] < 0  # under (behind) the robot's plane
+        names = {h.name: h for h in view._handles}
+        assert POINT in names and np.allclose(names[POINT].position, frames[0].point)
+        camera = view.server.initial_camera
+        assert np.allclose(np.asarray(camera.position)[:2], np.asarray(camera.look_at)[:2])
+        assert tuple(camera.up) == (0.0, 1.0, 0.0)  # face-on, y up: the robot's own plane
+        scene = frames[0]
+        largest = scene.radii.max() * scene.scale
+        drawn = np.linalg.norm(scene.arrow[1] - scene.arrow[0])
+        assert drawn < MIN_ARROW * largest  # too short to see: drawn longer, and labelled
+        assert "d = " in names["/dynmanip-direction/label"].text
+        view._show_robot(False)
+        assert all(not h.visible for h in view._handles if h.name.startswith(ROBOT))
+        view._show_robot(True)
+        assert all(h.visible for h in view._handles if h.name.startswith(ROBOT))
+    finally:
+        view.server.stop()

@@ -56,3 +56,29 @@ def test_the_planar_picture_draws_the_exact_polytope_at_200_dpi(capsys, tmp_path
     edge = (np.abs(left - [0.122, 0.467, 0.706]) < 0.08).all(axis=2)  # the polytope's outline
     orange = (left[..., 0] > 0.9) & (np.abs(left[..., 1] - 0.5) < 0.1) & (left[..., 2] < 0.2)
     assert edge.mean() > 1e-4 and orange.mean() > 1e-4
+
+
+def test_fig_3_shows_something_else_than_fig_2(tmp_path):
+    """Fig 3 was nearly indistinguishable from Fig 2 (0.6 % of the pixels differed).
+
+    Fig 3 fills each colored ellipse's intersection with the black one and draws the exact region
+    dashed; Fig 2 fills the exact region and draws the whole ellipse.
+    """
+    import problems.paper as paper
+
+    fig2 = imread(paper.figure_quadruped(tmp_path / "fig2.png", colored=True))[..., :3]
+    fig3 = imread(paper.figure_quadruped(tmp_path / "fig3.png", colored=True, intersect=True))
+    differing = (np.abs(fig2 - fig3[..., :3]).max(axis=2) > 0.1).mean()
+    assert differing > 0.03
+
+
+def test_the_command_line_s_defaults_are_the_library_s():
+    import inspect
+
+    from optimizer import optimize_configuration, track
+    from optimizer.app.cli import parser
+
+    commands = parser()._subparsers._group_actions[0].choices
+    for name, function in (("optimize", optimize_configuration), ("track", track)):
+        default = inspect.signature(function).parameters["starts"].default
+        assert commands[name].get_default("starts") == default, name
