@@ -116,7 +116,7 @@ def _quadruped_panel(ax, robot, q, colored: bool, intersect: bool) -> None:
                 draw_ellipse(ax, e, color=color, lw=1.0)
     inset = ax.inset_axes([0.0, 0.0, 0.36, 0.36])
     draw_robot(inset, robot, q, marker="middle")
-    inset.margins(0.1)
+    inset.margins(0.25)
     inset.axis("off")
 
 
@@ -185,7 +185,7 @@ def figure5(path) -> pathlib.Path:
         ax.set_aspect("equal")
         inset = ax.inset_axes([0.0, 0.0, 0.36, 0.36])
         draw_robot(inset, robot, q, marker="tip")
-        inset.margins(0.1)
+        inset.margins(0.25)
         inset.axis("off")
     _acceleration_axes(axes)
     _legend(fig, [(BLACK, "k", "line"), (GRAY, "0.55", "line"),
