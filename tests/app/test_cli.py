@@ -133,6 +133,7 @@ def test_sweep(capsys, tmp_path):
     assert (tmp_path / "s.png").exists() and (tmp_path / "s.parquet").exists()
 
 
+@pytest.mark.slow  # figures at 200 dpi, a subprocess or a large robot
 def test_reproduce(capsys, tmp_path):
     code, out, _ = run(capsys, "reproduce", "--out", str(tmp_path))
     assert code == 0
@@ -152,6 +153,7 @@ def test_reproduce(capsys, tmp_path):
         assert (tmp_path / f"{name}.png").stat().st_size > 20_000
 
 
+@pytest.mark.slow  # figures at 200 dpi, a subprocess or a large robot
 def test_console_script_help():
     beside = pathlib.Path(sys.executable).parent / "dynmanip"  # the venv running the tests
     exe = str(beside) if beside.exists() else shutil.which("dynmanip")

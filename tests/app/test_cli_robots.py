@@ -18,6 +18,7 @@ from optimizer.model.loader import _example_model
 FEET = ["FL_foot", "FR_foot", "RL_foot", "RR_foot"]
 
 
+@pytest.mark.slow  # figures at 200 dpi, a subprocess or a large robot
 def test_contacts_on_a_named_robot_give_the_library_s_numbers(capsys):
     """``--contact`` was refused without ``--urdf``; go1 with its four feet held, at a given q."""
     model = _example_model("go1")

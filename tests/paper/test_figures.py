@@ -44,6 +44,7 @@ def test_table3_function():
     assert table["top"]["d2"] > table["bottom"]["d2"]
 
 
+@pytest.mark.slow  # figures at 200 dpi, a subprocess or a large robot
 def test_figures_are_written(tmp_path):
     paths = paper.reproduce_figures(tmp_path)
     assert [p.name for p in paths] == ["fig1.png", "fig2.png", "fig3.png", "fig5.png", "fig6.png"]

@@ -7,6 +7,7 @@ polytope's edges come without facet diagonals.
 import json
 
 import numpy as np
+import pytest
 from helpers import run
 from matplotlib.image import imread
 from scipy.spatial import ConvexHull
@@ -58,6 +59,7 @@ def test_the_planar_picture_draws_the_exact_polytope_at_200_dpi(capsys, tmp_path
     assert edge.mean() > 1e-4 and orange.mean() > 1e-4
 
 
+@pytest.mark.slow  # figures at 200 dpi, a subprocess or a large robot
 def test_fig_3_shows_something_else_than_fig_2(tmp_path):
     """Fig 3 was nearly indistinguishable from Fig 2 (0.6 % of the pixels differed).
 
