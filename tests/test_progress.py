@@ -90,10 +90,13 @@ def test_a_first_call_says_it_compiles_and_a_second_reuses_the_cache(tmp_path):
     first = subprocess.run(command, env=env, capture_output=True, text=True, timeout=600)
     assert first.returncode == 0, first.stderr
     assert "dynmanip: building the symbolic quantities" in first.stderr
-    compiling = [line for line in first.stderr.splitlines() if "compiling" in line]
+    lines = first.stderr.splitlines()
+    compiling = [line for line in lines if line.startswith("dynmanip: compiling")]
     assert compiling and all("MB of C, about" in line for line in compiling)
     assert all(str(tmp_path) in line for line in compiling)
     assert "later calls and processes reuse" in compiling[0]
+    assert "dynmanip: a first call on planar_rrr: building and compiling" in first.stderr
     second = subprocess.run(command, env=env, capture_output=True, text=True, timeout=600)
-    assert second.returncode == 0 and "compiling" not in second.stderr
+    assert second.returncode == 0 and "dynmanip: compiling" not in second.stderr
+    assert "a first call" not in second.stderr
     assert json.loads(second.stdout)["value"] == pytest.approx(json.loads(first.stdout)["value"])

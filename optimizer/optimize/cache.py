@@ -44,6 +44,15 @@ CACHE_MEMORY = 4096
 T = TypeVar("T")
 
 
+def first_call_estimate(nv: int) -> float:
+    """About how long a first solve on a robot of ``nv`` dofs builds and compiles (seconds).
+
+    Fitted on 2 cores to Example II (3 dofs, 6 s), Panda (7, 10 s), Solo12 (18, about 40 s) and
+    Talos (38, 141 s).
+    """
+    return 5.0 + 0.1 * nv**2
+
+
 class CompiledProblem:
     """The compiled work of one problem structure.
 
@@ -55,8 +64,14 @@ class CompiledProblem:
         self.problem = problem
         self.key = problem.structure_key()
         before = resident_bytes()
-        report("build", f"building the NLP of {problem.robot.name}'s {problem.objective.kind} "
-               f"objective at {problem.point.frame} ({problem.robot.nv} dofs)")  # fmt: skip
+        robot = problem.robot
+        report("build", f"building the NLP of {robot.name}'s {problem.objective.kind} objective "
+               f"at {problem.point.frame} ({robot.nv} dofs)")  # fmt: skip
+        folder = robot.symbolic.directory
+        if not any(folder.glob("*.so")):  # nothing of this robot is compiled yet
+            report("build", f"a first call on {robot.name}: building and compiling its solvers "
+                   f"takes about {first_call_estimate(robot.nv):.0f} s on 2 cores; later calls "
+                   f"and processes reuse the cache in {folder.parent}")  # fmt: skip
         self.nlp = ConfigurationNLP(problem)
         self._bytes = max(0, resident_bytes() - before)
         #: Serialises IPOPT calls on this entry.

@@ -6,6 +6,7 @@ import pytest
 import problems.paper as paper
 
 
+@pytest.mark.slow  # an IPOPT fit from a grid of starts for each of six plots
 def test_fig5_configurations_are_recovered_from_the_tables():
     """The fit over each plot's 12 published numbers finds the stored configuration again.
 
