@@ -51,9 +51,6 @@ _FIELD_FLAGS = {
 _ADVICE = {
     "give torque_limits=": "give --torque-limits",
     "lock = [...] in a robot document": "--lock JOINT, a shell pattern such as 'LFinger*'",
-    "drop floating, or give its URDF text with floating = true": (
-        "drop --floating, or give its URDF file: --urdf FILE --floating"
-    ),
 }
 
 

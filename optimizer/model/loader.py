@@ -79,16 +79,13 @@ def load_robot(entry: str | RobotDoc, ready: Registry | None = None) -> Robot:
     elif entry.mjcf is not None:
         model = model_from_mjcf(entry.mjcf, entry.floating)
         name = model.name or "mjcf"
-    elif entry.name in registry and entry.floating:
-        raise ModelError(
-            f"floating: the ready robot {entry.name!r} comes with its own base; drop floating, or "
-            "give its URDF text with floating = true"
-        )
-    elif entry.name in registry and not overrides:
+    elif entry.name in registry and not overrides and not entry.floating:
         return registry[entry.name]()
     elif entry.name in registry:
         ready_robot = registry[entry.name]()
         model, name = ready_robot.model, entry.name
+        if entry.floating and not ready_robot.has_floating_base:
+            model = on_free_flyer(model)
         contacts = contacts or list(ready_robot.contacts)
         if torque_limits is None and not entry.lock:  # the ready robot's own (e.g. datasheet)
             torque_limits = ready_robot.torque_limits.tolist()
@@ -105,6 +102,15 @@ def load_robot(entry: str | RobotDoc, ready: Registry | None = None) -> Robot:
     if entry.lock:
         model = _locked(model, entry.lock)
     return Robot(model, torque_limits=torque_limits, contacts=contacts, name=name)
+
+
+def on_free_flyer(model: pin.Model) -> pin.Model:
+    """``model`` on a free-flyer root joint (Pinocchio's ``appendModel``: its base body moves)."""
+    base = pin.Model()
+    joint = base.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "root_joint")
+    base.addJointFrame(joint, -1)
+    base.addBodyFrame("floating_base", joint, pin.SE3.Identity(), -1)
+    return pin.appendModel(base, model, base.getFrameId("floating_base"), pin.SE3.Identity())
 
 
 def _locked(model: pin.Model, patterns: list[str]) -> pin.Model:

@@ -44,8 +44,17 @@ def test_a_floating_base_on_a_named_fixed_base_robot(capsys):
     fixed = json.loads(out)[0]
     model = _example_model("ur5", floating=True)
     assert model.joints[1].shortname() == "JointModelFreeFlyer" and model.nq == fixed["nq"] + 7
-    code, out, err = run(capsys, "metrics", "--robot", "panda", "--floating", "--point", "com")
-    assert code == EXIT_ERROR and "--floating" in err and "--urdf FILE --floating" in err
+    from optimizer.model.loader import on_free_flyer
+    from problems import panda
+
+    code, out, err = run(capsys, "metrics", "--robot", "panda", "--floating", "--point",
+                         "panda_hand", "--direction", 0, 0, 1)  # fmt: skip
+    assert code == 0, err
+    report, ready = json.loads(out), panda()
+    robot = Robot(on_free_flyer(ready.model), torque_limits=ready.torque_limits, name="panda")
+    assert robot.has_floating_base and len(report["q"]) == ready.nq + 7
+    expected = ellipsoid(state(robot, robot.point("panda_hand"), report["q"]), TorqueBounds())
+    assert report["length"] == pytest.approx(expected.length([0, 0, 1]), rel=1e-9)
 
 
 def test_messages_name_the_command_line_flags(capsys):
