@@ -24,7 +24,7 @@ import xml.etree.ElementTree as ET
 import pinocchio as pin
 
 from ..exceptions import ModelError
-from .urdf import MAX_DEPTH, MAX_JOINTS, MAX_LINKS
+from .urdf import MAX_DEPTH, MAX_JOINTS, MAX_LINKS, parse_xml
 
 __all__ = ["check_mjcf", "model_from_mjcf"]
 
@@ -43,12 +43,7 @@ def _depth(body: ET.Element) -> int:
 
 def check_mjcf(text: str) -> None:
     """Refuse MJCF ``text`` beyond the rules of the module docstring, naming what to change."""
-    if "<!DOCTYPE" in text or "<!ENTITY" in text:
-        raise ModelError("mjcf: a document type or entity declaration is not allowed in MJCF")
-    try:
-        root = ET.fromstring(text)
-    except ET.ParseError as error:
-        raise ModelError(f"mjcf: cannot parse the MJCF text: {error}") from None
+    root = parse_xml(text, "mjcf", "MJCF")
     if root.tag != "mujoco":
         raise ModelError(f"mjcf: the root element is <{root.tag}>; an MJCF model is <mujoco>")
     for element in root.iter():

@@ -17,7 +17,7 @@ import xml.etree.ElementTree as ET
 
 from ..exceptions import ModelError
 
-__all__ = ["MAX_DEPTH", "MAX_DOFS", "MAX_JOINTS", "MAX_LINKS", "check_urdf"]
+__all__ = ["MAX_DEPTH", "MAX_DOFS", "MAX_JOINTS", "MAX_LINKS", "check_urdf", "parse_xml"]
 
 #: Limits of a URDF given as text (example-robot-data's own robots have at most 102 joints).
 MAX_LINKS = 256
@@ -41,17 +41,25 @@ def _number(element: ET.Element | None, attribute: str, where: str) -> float:
     return value
 
 
+def parse_xml(text: str, field: str, kind: str) -> ET.Element:
+    """The root of XML ``text`` parsed by expat, without a DTD or entities (no expansion bombs).
+
+    :class:`ModelError` naming ``field`` otherwise; ``kind`` names the format in the message.
+    """
+    if "<!DOCTYPE" in text or "<!ENTITY" in text:
+        raise ModelError(f"{field}: a document type or entity declaration is not allowed in {kind}")
+    try:
+        return ET.fromstring(text)
+    except ET.ParseError as error:
+        raise ModelError(f"{field}: cannot parse the {kind} text: {error}") from None
+
+
 def check_urdf(text: str) -> None:
     """Refuse URDF ``text`` beyond the limits of the module docstring.
 
     Or with an unparsable inertial; the message names the limit, or the link and the attribute.
     """
-    if "<!DOCTYPE" in text or "<!ENTITY" in text:
-        raise ModelError("urdf: a document type or entity declaration is not allowed in a URDF")
-    try:
-        root = ET.fromstring(text)
-    except ET.ParseError as error:
-        raise ModelError(f"urdf: cannot parse the URDF text: {error}") from None
+    root = parse_xml(text, "urdf", "URDF")
     links, joints = root.findall("link"), root.findall("joint")
     if len(links) > MAX_LINKS or len(joints) > MAX_JOINTS:
         raise ModelError(
