@@ -25,14 +25,18 @@ from .urdf import check_urdf
 Registry = Mapping[str, Callable[[], Robot]]
 
 
-@functools.cache
 def _example_model(name: str, floating: bool = False) -> pin.Model:
-    """example-robot-data's model of ``name``, loaded once per process (loading reads meshes).
+    """example-robot-data's model of ``name``, loaded once per process.
 
     ``floating``: on a free-flyer root joint (a model that has one already is returned as it is).
     """
+    return _loaded(name, bool(floating))
+
+
+@functools.cache
+def _loaded(name: str, floating: bool) -> pin.Model:
     import example_robot_data
-    from example_robot_data.robots_loader import ROBOTS
+    from example_robot_data.robots_loader import ROBOTS, RobotLoader
 
     loader = ROBOTS[name]
     if getattr(loader, "sdf_filename", "") and not hasattr(pin, "buildModelFromSdf"):
@@ -41,9 +45,39 @@ def _example_model(name: str, floating: bool = False) -> pin.Model:
             f"name: {name!r} is an SDF model, and this pinocchio {pin.__version__} was built "
             "without SDF support; give the robot as URDF text (--urdf) instead"
         )
+    if loader.__init__ is RobotLoader.__init__ and loader.urdf_filename:
+        return _model_only(loader, floating or loader.free_flyer)
     if floating and not loader.free_flyer:
         return type(loader.__name__, (loader,), {"free_flyer": True})().robot.model
     return example_robot_data.load(name).model
+
+
+def _model_only(loader, free_flyer: bool) -> pin.Model:
+    """What example-robot-data's own loader builds of the model, without reading its meshes.
+
+    The URDF on an optional free-flyer root (its position limits ±1, as the loader sets them),
+    then the SRDF's parameters (rotor inertias and gear ratios where the loader reads them).
+    Loading the meshes took most of the 56 s of ``dynmanip robots --all``.
+    """
+    from os.path import join
+
+    from example_robot_data.robots_loader import getModelPath, readParamsFromSrdf
+
+    relative = join(loader.path, loader.urdf_subpath, loader.urdf_filename)
+    folder = loader.model_path or getModelPath(relative)
+    path = join(folder, relative)
+    if free_flyer:
+        model = pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer())
+    else:
+        model = pin.buildModelFromUrdf(path)
+    if loader.srdf_filename:
+        srdf = join(folder, loader.path, loader.srdf_subpath, loader.srdf_filename)
+        readParamsFromSrdf(model, srdf, False, loader.has_rotor_parameters, loader.ref_posture)
+    if free_flyer:
+        lower, upper = model.lowerPositionLimit, model.upperPositionLimit
+        lower[:7], upper[:7] = -1.0, 1.0
+        model.lowerPositionLimit, model.upperPositionLimit = lower, upper
+    return model
 
 
 def example_robot_names() -> list[str]:

@@ -125,3 +125,26 @@ def test_every_example_robot_data_robot():
             refused[name] = str(error)
     assert len(finite) >= 50, refused
     assert {"ur5", "panda", "talos", "go1"} <= set(finite)
+
+
+@pytest.mark.parametrize("name", ["ur5", "solo12", "go1", "talos"])
+def test_the_model_without_meshes_equals_example_robot_data_s(name):
+    """The model read without meshes is example-robot-data's model to the bit.
+
+    ``robots --all`` took 56 s, mostly reading meshes; the model alone takes 1.7 s for all 71.
+    Limits, efforts, rotor parameters from the SRDF, inertias, placements and frames must agree.
+    """
+    import example_robot_data
+
+    from optimizer.model.loader import _loaded
+
+    fast, full = _loaded.__wrapped__(name, False), example_robot_data.load(name).model
+    assert (fast.nq, fast.nv, list(fast.names)) == (full.nq, full.nv, list(full.names))
+    for field in ("lowerPositionLimit", "upperPositionLimit", "effortLimit", "velocityLimit",
+                  "rotorInertia", "rotorGearRatio", "armature"):  # fmt: skip
+        np.testing.assert_array_equal(getattr(fast, field), getattr(full, field), err_msg=field)
+    for a, b in zip(fast.inertias, full.inertias, strict=True):
+        np.testing.assert_array_equal(a.toDynamicParameters(), b.toDynamicParameters())
+    for a, b in zip(fast.jointPlacements, full.jointPlacements, strict=True):
+        np.testing.assert_array_equal(a.homogeneous, b.homogeneous)
+    assert [f.name for f in fast.frames] == [f.name for f in full.frames]
