@@ -45,9 +45,10 @@ class Feedback:
                 self._line(f"{event.message} [{event.elapsed:.1f} s]")
                 return
             now = time.perf_counter()
-            start, last, bar = self._counted.get(event.stage, (now, 0.0, None))
-            if event.done <= 1 or event.stage not in self._counted:
-                start, last, bar = now, 0.0, self._close(event.stage)
+            if event.done <= 1 or event.stage not in self._counted:  # a new piece of work
+                self._close(event.stage)
+                self._counted[event.stage] = (now, 0.0, None)
+            start, last, bar = self._counted[event.stage]
             rate = (now - start) / max(event.done, 1)
             left = rate * (event.total - event.done)
             finished = event.done >= event.total
@@ -76,4 +77,3 @@ class Feedback:
         entry = self._counted.get(stage)
         if entry is not None and entry[2] is not None:
             entry[2].close()
-        return None

@@ -71,15 +71,28 @@ def robot_from_flags(args):
     Either takes ``--floating``, ``--torque-limits``, ``--contact FRAME:AXES`` and ``--lock JOINT``;
     a message names the flag to change, not the document's field.
     """
+    sources = [f for f in ("robot", "urdf", "mjcf") if getattr(args, f) is not None]
+    if len(sources) != 1:
+        raise DynmanipError("--robot, --urdf and --mjcf: give one of them")
+    try:
+        return _robot(args)
+    except DynmanipError as error:
+        raise _in_flags(error) from None
+
+
+def _robot(args):
     from problems import load_robot
 
     from ..io.documents import read_text
     from ..io.schema import RobotDoc, parse
     from ..validate import MAX_URDF_BYTES
 
-    sources = [f for f in ("robot", "urdf", "mjcf") if getattr(args, f) is not None]
-    if len(sources) != 1:
-        raise DynmanipError("--robot, --urdf and --mjcf: give one of them")
+    if args.robot is not None and not (
+        args.floating or args.contact or args.lock or args.torque_limits
+    ):  # a robot by its name alone
+        from .robots import find_robot
+
+        return find_robot(args.robot, "--robot"), args.robot
     contacts = []
     for spec in args.contact or []:
         frame, _, axes = spec.partition(":")
@@ -93,16 +106,8 @@ def robot_from_flags(args):
         entry["mjcf"] = read_text(args.mjcf, "--mjcf", MAX_URDF_BYTES)
     else:
         entry["name"] = args.robot
-    try:
-        doc = parse(RobotDoc, entry, "robot flags")
-        if args.robot is not None and entry == {"name": args.robot, "floating": False,
-                                                "contacts": [], "lock": []}:  # fmt: skip
-            from .robots import find_robot
-
-            return find_robot(args.robot, "--robot"), args.robot
-        return load_robot(doc), doc
-    except DynmanipError as error:
-        raise _in_flags(error) from None
+    doc = parse(RobotDoc, entry, "robot flags")
+    return load_robot(doc), doc
 
 
 _FLAGS = ("robot", "urdf", "mjcf", "point", "axes", "direction", "target", "q", "weighting", "norm")

@@ -93,11 +93,11 @@ def load_robot(entry: str | RobotDoc, ready: Registry | None = None) -> Robot:
     ``ready`` is the application's registry of ready robots (names to factories).
     """
     registry = {} if ready is None else ready
-    torque_limits = None if isinstance(entry, str) else entry.torque_limits
     if isinstance(entry, str):
         entry = RobotDoc(name=entry)
+    torque_limits = entry.torque_limits
     contacts = [Contact(c.frame, c.axes) for c in entry.contacts]
-    overrides = entry.torque_limits is not None or bool(contacts) or bool(entry.lock)
+    overrides = entry.torque_limits is not None or bool(contacts or entry.lock) or entry.floating
     if entry.urdf is not None:
         check_urdf(entry.urdf)  # limits and inertials, before urdfdom sees the text
         root = pin.JointModelFreeFlyer() if entry.floating else None
@@ -113,7 +113,7 @@ def load_robot(entry: str | RobotDoc, ready: Registry | None = None) -> Robot:
     elif entry.mjcf is not None:
         model = model_from_mjcf(entry.mjcf, entry.floating)
         name = model.name or "mjcf"
-    elif entry.name in registry and not overrides and not entry.floating:
+    elif entry.name in registry and not overrides:
         return registry[entry.name]()
     elif entry.name in registry:
         ready_robot = registry[entry.name]()

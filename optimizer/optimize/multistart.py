@@ -71,7 +71,7 @@ def _solve_all(name: str, compiled: CompiledProblem, chosen, parameters: Paramet
             out[i] = solve(compiled, chosen[i], parameters)
             with counting:
                 count[0] += 1
-                count[1] += out[i].failure is None
+                count[1] += out[i].converged
                 done, converged = count
             report("solve", f"start {done} of {len(chosen)} solved ({converged} converged, "
                    f"{name.upper()})", done, len(chosen))  # fmt: skip

@@ -135,8 +135,9 @@ def plot_path(problem, configurations, path) -> None:
     axes = "".join("xyz"[i] for i in plane)
     fig, (left, right) = plt.subplots(1, 2, figsize=(10, 4.5))
     for q, shade in ((configurations[0], "0.75"), (configurations[-1], "0.35")):
+        drawn = len(left.lines)
         draw_robot(left, problem.robot, q, axes=axes)
-        for line in left.lines[-len(problem.robot.model.joints) * 2 :]:
+        for line in left.lines[drawn:]:  # this configuration's links and joints
             line.set_color(shade)
     picks = np.unique(np.linspace(0, len(scenes) - 1, PATH_ELLIPSOIDS).round().astype(int))
     for i in picks:
