@@ -2,9 +2,11 @@
 
 The rigid-body quantities (eq 1–2), the torque-to-acceleration mapping (eqs 3–13), the weightings
 and metrics (eqs 14–35), the ellipsoid and the minimum torques in numbers, the exact polytope, the
-report in one call, and the compiled batch metric.
+feasible accelerations and capability under friction cones, the report in one call, and the
+compiled batch metric.
 """
 
+from .capability import Capability, FeasibleAccelerations, capability, feasible_accelerations
 from .ellipsoid import (
     Ellipsoid,
     MinimumTorques,
@@ -26,7 +28,9 @@ from .weighting import (
 
 __all__ = [
     "AccelerationBounds",
+    "Capability",
     "Ellipsoid",
+    "FeasibleAccelerations",
     "MinimumTorques",
     "Polytope",
     "State",
@@ -34,8 +38,10 @@ __all__ = [
     "TorqueWeighting",
     "Weighting",
     "acceleration_polytope",
+    "capability",
     "dynamic_manipulability",
     "ellipsoid",
+    "feasible_accelerations",
     "identity_weighting",
     "manipulability_function",
     "minimum_torques",

@@ -25,6 +25,7 @@ from ..validate import (
 from .bounds import bounded
 from .bridge import SymbolicModel, model_key, symbolic_model
 from .efforts import placeholders
+from .inertia import check_inertias
 from .points import COM, Contact, PointOfInterest
 
 _FLOATING = {"JointModelFreeFlyer", "JointModelPlanar"}
@@ -34,7 +35,13 @@ def _robot_key(robot: Robot) -> str:
     parts = [
         robot.model_key,
         repr(robot.actuated),
-        repr([(c.frame, c.axes) for c in robot.contacts]),
+        repr(
+            [
+                (c.frame, c.axes)
+                + ((c.mu, c.normal, c.fmin, c.sole, c.edges) if c.friction else ())
+                for c in robot.contacts
+            ]
+        ),
     ]
     parts += [a.tobytes().hex() for a in (robot.torque_limits, robot.lower, robot.upper)]
     return hashlib.sha256("|".join(parts).encode()).hexdigest()[:32]
@@ -75,7 +82,7 @@ class Robot:
         self.model = pin.Model(model)
         self.name = name if isinstance(name, str) and name else model.name
         self._set_gravity(gravity)
-        _check_inertias(self.model)
+        check_inertias(self.model)
         self.actuated = self._actuated_joints(actuated)
         self.B = self._selection_matrix()
         self.k = self.B.shape[1]
@@ -334,6 +341,17 @@ class Robot:
                 Q[:, a], Q[:, a + 1] = np.cos(theta), np.sin(theta)
         return Q
 
+    def with_contacts(self, contacts: Sequence[Contact]) -> Robot:
+        """This robot with other contacts (e.g. friction ones): same model, actuation and limits."""
+        return Robot(
+            self.model,
+            actuated=self.actuated,
+            torque_limits=self.torque_limits,
+            position_limits=(self.lower, self.upper),
+            contacts=contacts,
+            name=self.name,
+        )
+
     def random_configuration(self, rng: np.random.Generator) -> np.ndarray:
         """One configuration as :meth:`random_configurations` draws them."""
         return self.random_configurations(rng, 1)[0]
@@ -354,41 +372,3 @@ def check_limits(lower: np.ndarray, upper: np.ndarray, field: str):
             "lower ≤ upper (use ±inf for an unbounded side)"
         )
     return lower, upper
-
-
-def _check_inertias(model: pin.Model) -> None:
-    """Every body's inertia is physical and the joint-space inertia matrix is positive definite.
-
-    Every body has a finite, non-negative mass and a positive semi-definite rotational inertia, and
-    the joint-space inertia matrix is positive definite at the neutral configuration (a massless
-    link at a chain's end leaves it singular).
-    """
-    for jid, inertia in enumerate(model.inertias):
-        if jid == 0:
-            continue
-        I3 = np.asarray(inertia.inertia)
-        name = model.names[jid]
-        if not (np.isfinite(inertia.mass) and np.all(np.isfinite(I3))) or inertia.mass < 0:
-            raise ModelError(f"the body on joint {name!r} has mass {inertia.mass}: give m ≥ 0")
-        if np.linalg.eigvalsh(0.5 * (I3 + I3.T)).min() < -1e-9 * max(1.0, np.abs(I3).max()):
-            raise ModelError(
-                f"the body on joint {name!r} has a rotational inertia that is not positive "
-                "semi-definite"
-            )
-    if model.nv == 0:
-        raise ModelError("the model has no joints")
-    M = pin.crba(model, model.createData(), pin.neutral(model))
-    M = 0.5 * (M + M.T)
-    if not np.all(np.isfinite(M)):
-        raise ModelError(
-            "the joint-space inertia matrix M overflows: masses or lengths out of scale"
-        )
-    eig, vectors = np.linalg.eigh(M)
-    if not eig[0] > 1e-12 * max(eig[-1], 1e-300):
-        index = int(np.argmax(np.abs(vectors[:, 0])))
-        joint = next(j for j in model.joints[1:] if j.idx_v <= index < j.idx_v + j.nv)
-        raise ModelError(
-            f"the joint-space inertia matrix M is singular: joint {model.names[joint.id]!r} moves "
-            "no mass or inertia (a massless link at a chain's end?): give its links a mass, or "
-            "lock the joint at its neutral position (lock = [...] in a robot document)"
-        )

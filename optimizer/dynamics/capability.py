@@ -1,0 +1,209 @@
+"""The exact feasible accelerations under the torque box and the friction cones, and the capability.
+
+With the torque box ``τ_min ≤ τ ≤ τ_max`` and the cones of eq F1 (``G τ ≤ h``,
+:mod:`optimizer.dynamics.friction`), the point's feasible accelerations are the polytope
+
+    ``P = {Jp τ + p̈vg : τ_min ≤ τ ≤ τ_max, G τ ≤ h}``                               (F2)
+
+(eq 11's image of a polytope), computed exactly by projection
+(:mod:`optimizer.dynamics.projection`): :func:`feasible_accelerations`. Without friction
+contacts ``G`` is empty and ``P`` is the torque box's zonotope of
+:func:`~optimizer.dynamics.polytope.acceleration_polytope`. The capability along a unit
+direction ``u`` is the largest acceleration along it that ``P`` holds,
+
+    ``c(q, u) = max {α : α u ∈ P}``,                                                (F3)
+
+one LP in ``(τ, α)``: :func:`capability`. ``P`` is empty when no torque in the box holds every
+contact in its cone: the stance cannot be held within the limits.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..exceptions import DimensionError, NumericalError
+from .ellipsoid import State, unit_direction
+from .friction import contact_cones, reaction_constraints
+from .lp import DenseLP, solve_lp
+from .polytope import Polytope
+from .projection import project
+from .quantities import to_numpy
+from .weighting import Weighting, torque_box
+
+__all__ = [
+    "TOLERANCE",
+    "Capability",
+    "FeasibleAccelerations",
+    "TorqueSet",
+    "capability",
+    "feasible_accelerations",
+    "torque_set",
+]
+
+#: The projection's tolerance, relative to the polytope's size (max(1, its largest support value)).
+TOLERANCE = 1e-9
+
+
+@dataclass(frozen=True)
+class TorqueSet:
+    """Eq F2's data at a state: the box, ``G τ ≤ h``, and the map ``p̈ = Jp τ + p̈vg``.
+
+    ``Jf`` and ``fvg`` give the contact forces (eq 3); the reactions are their negatives.
+    """
+
+    lower: np.ndarray
+    upper: np.ndarray
+    G: np.ndarray
+    h: np.ndarray
+    Jp: np.ndarray
+    center: np.ndarray
+    Jf: np.ndarray
+    fvg: np.ndarray
+
+    def support(
+        self, w: np.ndarray, lp: DenseLP | None = None
+    ) -> tuple[np.ndarray, np.ndarray] | None:
+        """``(p̈, τ)`` maximising ``wᵀ p̈`` over eq F2, or ``None`` when the set is empty.
+
+        ``lp``: this set's :class:`~optimizer.dynamics.lp.DenseLP`, for a caller that asks many.
+        """
+        lp = DenseLP(self.lower, self.upper, self.G, self.h) if lp is None else lp
+        solution = lp.maximize(self.Jp.T @ w)
+        if solution.status == "infeasible":
+            return None
+        if not solution.optimal:
+            raise NumericalError(f"the support LP failed ({solution.status})")
+        return self.Jp @ solution.x + self.center, solution.x
+
+    def reactions(self, tau: np.ndarray) -> np.ndarray:
+        """The ground's reactions ``−(Jf τ + fvg)`` (eq 3), one row per held contact coordinate."""
+        return -(self.Jf @ tau + self.fvg)
+
+
+def torque_set(s: State, weighting: Weighting | None = None) -> TorqueSet:
+    """Eq F2's data at the state ``s``: the torque box of ``weighting`` (default the robot's)."""
+    tau = torque_box(s.robot, weighting)
+    m = s.mapping
+    k = tau.size
+    Jf, fvg = to_numpy(m.Jf).reshape(-1, k), to_numpy(m.fvg).ravel()
+    C, d = contact_cones(s.robot, s.q)
+    G, h = reaction_constraints(C, d, Jf, fvg)
+    return TorqueSet(
+        lower=-tau,
+        upper=tau,
+        G=G.reshape(-1, k),
+        h=h,
+        Jp=to_numpy(m.Jp),
+        center=to_numpy(m.pdd_vg).ravel(),
+        Jf=Jf,
+        fvg=fvg,
+    )
+
+
+@dataclass(frozen=True)
+class FeasibleAccelerations(Polytope):
+    """Eq F2 as vertices and half-spaces, with how exact it is and whether it is empty.
+
+    ``status``: ``"exact"`` (every facet a supporting plane of the set to ``tolerance``, every
+    vertex in it: the two are within ``tolerance`` of each other) or ``"empty"`` (no torque in
+    the box holds the contacts in their cones; ``vertices`` and ``normals`` have no rows).
+    ``queries``: the support LPs solved.
+    """
+
+    status: str = "exact"
+    tolerance: float = 0.0
+    queries: int = 0
+
+    @property
+    def empty(self) -> bool:
+        """Whether the stance cannot be held within the limits (the set is empty)."""
+        return self.status == "empty"
+
+
+def feasible_accelerations(
+    s: State, weighting: Weighting | None = None, tolerance: float = TOLERANCE
+) -> FeasibleAccelerations:
+    """The exact polytope of eq F2 for a 2-D or 3-D point, by LP projection.
+
+    ``tolerance`` is relative to the polytope's size; the result's is absolute. A flat set raises
+    :class:`~optimizer.exceptions.DimensionError`.
+    """
+    m = s.mapping.Jp.shape[0]
+    if m not in (2, 3):
+        raise DimensionError(
+            f"point: polytopes are computed for 2-D and 3-D task spaces, not {m}-D "
+            f"({''.join(s.point.axes)}): give two or three task axes"
+        )
+    if not 0 < tolerance <= 1e-3:
+        raise DimensionError(f"tolerance: give a number in (0, 1e-3], got {tolerance!r}")
+    data = torque_set(s, weighting)
+    lp = DenseLP(data.lower, data.upper, data.G, data.h)  # one warm-started LP for every query
+    first = data.support(np.eye(m)[0], lp)
+    if first is None:
+        return FeasibleAccelerations(
+            np.zeros((0, m)), np.zeros((0, m)), np.zeros(0), "empty", 0.0, 1
+        )
+    scale = max(1.0, np.abs(first[0]).max(), np.abs(data.center).max())
+    tol = tolerance * scale
+
+    def support(w: np.ndarray) -> np.ndarray:
+        found = data.support(w, lp)
+        if found is None:  # the set was not empty a moment ago: the LP is ill-posed here
+            raise NumericalError("a support LP of a non-empty set found it empty")
+        return found[0]
+
+    vertices, normals, offsets, queries = project(support, m, tol)
+    return FeasibleAccelerations(vertices, normals, offsets, "exact", tol, queries + 1)
+
+
+@dataclass(frozen=True)
+class Capability:
+    """Eq F3 at a state: ``value`` = c(q, u) with the torques and reactions that achieve it.
+
+    ``status``: ``"optimal"``; ``"empty"`` (the stance cannot be held within the limits) or
+    ``"unreachable"`` (no acceleration along ``u``, not even a negative one, is feasible: the
+    line through the origin along ``u`` misses the set); then ``value`` and the rest are
+    ``None``. ``reactions``: the ground's reaction on the robot at each held contact coordinate
+    (eq 2's rows, world axes).
+    """
+
+    direction: np.ndarray
+    status: str
+    value: float | None = None
+    torques: np.ndarray | None = None
+    reactions: np.ndarray | None = None
+    acceleration: np.ndarray | None = None
+
+
+def capability(
+    s: State, direction: Sequence[float], weighting: Weighting | None = None
+) -> Capability:
+    """Eq F3: ``max α`` s.t. ``α u = Jp τ + p̈vg``, the torque box and the cones (one LP)."""
+    m = s.mapping.Jp.shape[0]
+    u = unit_direction(direction, m)
+    data = torque_set(s, weighting)
+    k = data.lower.size
+    c = np.zeros(k + 1)
+    c[-1] = 1.0
+    lower = np.append(data.lower, -np.inf)
+    upper = np.append(data.upper, np.inf)
+    A = np.hstack([data.G, np.zeros((data.G.shape[0], 1))])
+    E = np.hstack([data.Jp, -u[:, None]])
+    solution = solve_lp(c, lower, upper, A, data.h, E, -data.center)
+    if solution.status == "infeasible":
+        empty = data.support(np.eye(m)[0]) is None
+        return Capability(u, "empty" if empty else "unreachable")
+    if not solution.optimal:
+        raise NumericalError(f"the capability LP failed ({solution.status})")
+    tau, alpha = solution.x[:k], float(solution.x[k])
+    return Capability(
+        direction=u,
+        status="optimal",
+        value=alpha,
+        torques=tau,
+        reactions=data.reactions(tau),
+        acceleration=data.Jp @ tau + data.center,
+    )
