@@ -6,10 +6,13 @@ and Talos: the CoM with the feet held).
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pinocchio as pin
 
-from optimizer import AccelerationBounds, Problem, ProblemError, TorqueBounds
+from optimizer import AccelerationBounds, Contact, Problem, ProblemError, TorqueBounds
+from optimizer.io.schema import RobotDoc
 
 from .paper import EXAMPLE2_DIRECTION, EXAMPLE2_POSITION
 from .robots import SOLO12_TORQUE, _load, panda, planar_rrr, solo12, talos
@@ -77,6 +80,22 @@ def solo12_problem(direction=(1.0, 0.0, 0.0)) -> Problem:
     return problem.hold_contacts().maximize_length(direction).reach(com)
 
 
+def solo12_friction_problem(mu: float = 0.5, direction=(1.0, 0.0, 0.0)) -> Problem:
+    """:func:`solo12_problem` on feet that push but cannot pull (friction ``mu``, 4-edge pyramids).
+
+    Maximise the CoM's capability c(q, u) along ``direction`` (the largest acceleration the torque
+    box and the friction cones allow), the feet and the CoM held as in :func:`solo12_problem`.
+    """
+    problem = solo12_problem(direction)
+    robot = problem.robot.with_contacts(
+        [Contact.point(c.frame, mu=mu) for c in problem.robot.contacts]
+    )
+    contacts = [{"frame": c.frame, "mu": mu} for c in robot.contacts]
+    document = RobotDoc(name="solo12", contacts=contacts)
+    problem = replace(problem, robot=robot, robot_name=None, robot_document=document)
+    return problem.maximize_capability(direction)
+
+
 def talos_problem(direction=(1.0, 0.0, 0.0)) -> Problem:
     """Talos standing on both soles (example-robot-data's half-sitting pose).
 
@@ -101,4 +120,5 @@ PROBLEMS = {
     "panda": panda_problem,
     "solo12": solo12_problem,
     "talos": talos_problem,
+    "solo12_friction": solo12_friction_problem,
 }

@@ -110,12 +110,15 @@ def sole_cone(contact: Contact) -> tuple[np.ndarray, np.ndarray]:
     return H, d
 
 
-def contact_cones(robot: Robot, q: Matrix) -> tuple[Matrix, np.ndarray]:
+def contact_cones(
+    robot: Robot, q: Matrix, rotations: dict[str, np.ndarray] | None = None
+) -> tuple[Matrix, np.ndarray]:
     """``(C, d)`` on the stacked reactions of all contacts (``l`` columns, eq 2's row order).
 
     One block of rows per friction contact (module docstring); bilateral contacts have none.
     ``C`` depends on ``q`` only through the soles' rotations: numbers at a numeric ``q`` (a numpy
-    array), an expression at a symbolic one.
+    array), an expression at a symbolic one. ``rotations``: the soles' rotations by frame, when
+    the caller has them from elsewhere (the independent check's numeric pinocchio).
     """
     symbolic = isinstance(q, ca.SX | ca.MX)
     blocks, offsets, column = [], [], 0
@@ -124,8 +127,11 @@ def contact_cones(robot: Robot, q: Matrix) -> tuple[Matrix, np.ndarray]:
         if contact.friction:
             if contact.kind == "surface":
                 H, d = sole_cone(contact)
-                R = robot.symbolic.frame(contact.frame)(q, ca.DM.zeros(robot.nv))[1]
-                R = R if symbolic else R.full()
+                if rotations is not None:
+                    R = np.asarray(rotations[contact.frame])
+                else:
+                    R = robot.symbolic.frame(contact.frame)(q, ca.DM.zeros(robot.nv))[1]
+                    R = R if symbolic else R.full()
                 block = ca.horzcat(ca.mtimes(H[:, :3], R.T), ca.mtimes(H[:, 3:], R.T)) if symbolic \
                     else np.hstack([H[:, :3] @ R.T, H[:, 3:] @ R.T])  # fmt: skip
             else:

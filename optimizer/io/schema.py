@@ -80,19 +80,21 @@ WeightingDoc = Annotated[TorqueBoundsDoc | AccelerationBoundsDoc, Field(discrimi
 class ObjectiveDoc(Document):
     """What to maximise.
 
-    ``length`` d (eq 33; several directions: the smallest), ``projection`` s (eq 35, one direction)
-    or ``volume`` (no direction).
+    ``length`` d (eq 33; several directions: the smallest), ``projection`` s (eq 35, one direction),
+    ``volume`` (no direction) or ``capability``, the largest acceleration along the direction under
+    the torque box and the contacts' friction cones (several directions: the smallest).
     """
 
-    type: Literal["length", "projection", "volume"] = "length"
+    type: Literal["length", "projection", "volume", "capability"] = "length"
     directions: Annotated[list[Vector], Field(max_length=MAX_DIRECTIONS)] = []
 
     @model_validator(mode="after")
     def _directions_fit(self) -> ObjectiveDoc:
-        count = {"length": "at least one", "projection": "exactly one", "volume": "no"}[self.type]
+        count = {"length": "at least one", "projection": "exactly one", "volume": "no",
+                 "capability": "at least one"}[self.type]  # fmt: skip
         n = len(self.directions)
         if (
-            (self.type == "length" and n == 0)
+            (self.type in ("length", "capability") and n == 0)
             or (self.type == "projection" and n != 1)
             or (self.type == "volume" and n != 0)
         ):
@@ -151,11 +153,26 @@ class ProblemBodyDoc(Document):
         return value
 
 
+#: A side of a rectangular sole (m).
+SoleSide = Annotated[float, Field(gt=0, le=10, allow_inf_nan=False)]
+
+
 class ContactDoc(Document):
-    """A bilateral contact at a frame: the coordinates it holds."""
+    """A contact at a frame: the coordinates it holds and, with ``mu``, its friction model.
+
+    Without ``mu`` the contact is bilateral (eq 2). With it the ground's reaction lies in a
+    friction pyramid (``edges`` edges) about ``normal`` (world axes; default up) with at least
+    ``fmin`` newtons along it; a surface contact (all six axes) takes its ``sole`` size
+    ``[lx, ly]`` (m) instead of a normal (:class:`optimizer.model.points.Contact`).
+    """
 
     frame: Name
     axes: Axes = "xyz"
+    mu: Annotated[float, Field(gt=0, le=10, allow_inf_nan=False)] | None = None
+    normal: Annotated[list[Number], Field(min_length=2, max_length=3)] | None = None
+    fmin: Annotated[float, Field(ge=0, le=1e6, allow_inf_nan=False)] = 0.0
+    sole: Annotated[list[SoleSide], Field(min_length=2, max_length=2)] | None = None
+    edges: Annotated[int, Field(ge=3, le=64)] = 4
 
 
 class RobotDoc(Document):

@@ -96,7 +96,10 @@ def load_robot(entry: str | RobotDoc, ready: Registry | None = None) -> Robot:
     if isinstance(entry, str):
         entry = RobotDoc(name=entry)
     torque_limits = entry.torque_limits
-    contacts = [Contact(c.frame, c.axes) for c in entry.contacts]
+    contacts = [
+        Contact(c.frame, c.axes, mu=c.mu, normal=c.normal, fmin=c.fmin, sole=c.sole, edges=c.edges)
+        for c in entry.contacts
+    ]
     overrides = entry.torque_limits is not None or bool(contacts or entry.lock) or entry.floating
     if entry.urdf is not None:
         check_urdf(entry.urdf)  # limits and inertials, before urdfdom sees the text

@@ -30,6 +30,7 @@ import numpy as np
 from ..caching import LRU, cache_size, resident_bytes
 from ..exceptions import ProblemError
 from ..progress import report
+from .capability import CapabilityNLP
 from .ipopt import IpoptSolvers
 from .local import SQPEngine
 from .nlp import ConfigurationNLP
@@ -72,7 +73,8 @@ class CompiledProblem:
             report("build", f"a first call on {robot.name}: building and compiling its solvers "
                    f"takes about {first_call_estimate(robot.nv):.0f} s on 2 cores; later calls "
                    f"and processes reuse the cache in {folder.parent}")  # fmt: skip
-        self.nlp = ConfigurationNLP(problem)
+        capability = problem.objective.kind == "capability"
+        self.nlp = CapabilityNLP(problem) if capability else ConfigurationNLP(problem)
         self._bytes = max(0, resident_bytes() - before)
         #: Serialises IPOPT calls on this entry.
         self.ipopt_lock = threading.Lock()

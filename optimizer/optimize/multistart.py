@@ -20,6 +20,7 @@ from ..exceptions import CancelledError, ProblemError
 from ..progress import carry, report
 from ..validate import MAX_SCREEN, MAX_SEED, MAX_STARTS, integer
 from .cache import CompiledProblem, compiled_problem
+from .capability_starts import optimize_capability
 from .local import LOCAL_SOLVERS, Outcome
 from .objective import configuration_metrics, objective_value
 from .parameters import Parameters
@@ -172,6 +173,8 @@ def optimize_configuration(
         target, directions = _given(problem, parameters)
     parameters = problem.parameters(target, directions)  # checked against this problem
     compiled.check_objective(parameters.columns)
+    if problem.objective.kind == "capability":
+        return optimize_capability(problem, compiled, parameters, starts, seed, cancel)
     t0 = time.perf_counter()
     names = METHODS[method]
     if method == "auto" and compiled.nlp.symbols["f"] is None:

@@ -44,6 +44,42 @@ def _not_half_turn(R: ca.SX) -> ca.SX:
     return -(R[0, 0] + R[1, 1] + R[2, 2])
 
 
+def task_constraints(p: Problem, q: ca.SX, target: ca.SX) -> tuple[list, list]:
+    """The task as expressions of ``q``: equalities ``g = 0`` and inequalities ``branch ≤ 0``.
+
+    The position (``target`` a symbol), the orientation and the held contacts; ``branch`` keeps
+    orientation errors off the half-turn solutions.
+    """
+    robot, nv = p.robot, p.robot.nv
+    g, branch = [], []
+    if p.target is not None:
+        position, _, _ = (
+            robot.symbolic.com(q, ca.DM.zeros(nv))
+            if p.point.frame == "com"
+            else robot.symbolic.frame(p.point.frame)(q, ca.DM.zeros(nv))[:3]
+        )
+        rows = ["xyz".index(a) for a in p.target_axes]
+        g.append(position[rows] - target)
+    if p.orientation is not None:
+        _, R, _, _ = robot.symbolic.frame(p.point.frame)(q, ca.DM.zeros(nv))
+        error = ca.mtimes(ca.DM(p.orientation).T, R)
+        g.append(_vee_skew(error))
+        branch.append(_not_half_turn(error))
+    if p.hold is not None:
+        for contact in robot.contacts:
+            frame = robot.symbolic.frame(contact.frame)
+            pos, R, _, _ = frame(q, ca.DM.zeros(nv))
+            pos0, R0, _, _ = frame(p.hold, np.zeros(nv))
+            rows = [r for r in contact.rows if r < 3]
+            g.append(pos[rows] - pos0[rows])
+            rot_rows = [r - 3 for r in contact.rows if r >= 3]
+            if rot_rows:
+                error = ca.mtimes(R0.T, R)
+                g.append(_vee_skew(error)[rot_rows])
+                branch.append(_not_half_turn(error))
+    return g, branch
+
+
 class ConfigurationNLP:
     """The symbolic NLP of a :class:`Problem`'s structure.
 
@@ -67,37 +103,10 @@ class ConfigurationNLP:
         q = robot.symbolic.integrate(q_ref, x)
         self.configuration = ca.Function("configuration", [q_ref, x], [q])
 
-        # Task position, orientation and held contacts: equalities ``g``, plus inequalities
-        # ``branch`` that keep orientation errors off the half-turn solutions.
-        g, branch = [], []
-        if p.target is not None:
-            position, _, _ = (
-                robot.symbolic.com(q, ca.DM.zeros(nv))
-                if p.point.frame == "com"
-                else robot.symbolic.frame(p.point.frame)(q, ca.DM.zeros(nv))[:3]
-            )
-            rows = ["xyz".index(a) for a in p.target_axes]
-            g.append(position[rows] - target)
-        if p.orientation is not None:
-            _, R, _, _ = robot.symbolic.frame(p.point.frame)(q, ca.DM.zeros(nv))
-            error = ca.mtimes(ca.DM(p.orientation).T, R)
-            g.append(_vee_skew(error))
-            branch.append(_not_half_turn(error))
-        if p.hold is not None:
-            for contact in robot.contacts:
-                frame = robot.symbolic.frame(contact.frame)
-                pos, R, _, _ = frame(q, ca.DM.zeros(nv))
-                pos0, R0, _, _ = frame(p.hold, np.zeros(nv))
-                rows = [r for r in contact.rows if r < 3]
-                g.append(pos[rows] - pos0[rows])
-                rot_rows = [r - 3 for r in contact.rows if r >= 3]
-                if rot_rows:
-                    error = ca.mtimes(R0.T, R)
-                    g.append(_vee_skew(error)[rot_rows])
-                    branch.append(_not_half_turn(error))
+        g, branch = task_constraints(p, q, target)
         self.equalities = ca.vertcat(*g) if g else ca.SX(0, 1)
         n_eq = self.equalities.shape[0]
-        task_constraints = ca.vertcat(self.equalities, *branch)
+        task = ca.vertcat(self.equalities, *branch)
 
         # The objective on A(q) (v = 0: the ellipsoid's shape does not depend on the velocity).
         xq = evaluate(robot, p.point, q, ca.DM.zeros(nv))
@@ -137,8 +146,8 @@ class ConfigurationNLP:
         self.variables = ca.vertcat(x, t)
         self.parameter_symbols = ca.vertcat(q_ref, ca.vec(U), target)
         self.objective = f
-        self.constraints = ca.vertcat(task_constraints, *inequalities)
-        self.task_constraints = task_constraints
+        self.constraints = ca.vertcat(task, *inequalities)
+        self.task_constraints = task
         self.nv = nv
         self.n_t = t.shape[0]
         self.limits = tangent_limits(robot.model, p.lower, p.upper)

@@ -67,6 +67,8 @@ def check_objective(
             "contacts, cannot be accelerated by its joint torques (only external forces move it):"
             " give the robot contacts, or choose a frame as the point of interest"
         )
+    if problem.objective.kind == "capability":  # an LP at each q: defined wherever P is
+        return
     for i, q in enumerate(starts()):
         try:
             e = numeric_ellipsoid(state(problem.robot, problem.point, q), problem.weighting)

@@ -44,7 +44,8 @@ class Objective:
     """What to maximise.
 
     ``length`` d (eq 33) along the direction — the worst case, in epigraph form, when several
-    directions are given — ``projection`` s (eq 35), or ``volume`` √det A.
+    directions are given — ``projection`` s (eq 35), ``volume`` √det A, or ``capability``
+    c(q, u) under the friction cones (its worst case over several directions).
     """
 
     kind: str = "length"
@@ -174,6 +175,23 @@ class Problem:
             for i, u in enumerate(directions)
         )
         return replace(self, objective=Objective("length", units))
+
+    def maximize_capability(self, *directions: Sequence[float]) -> Problem:
+        """Maximise the capability c(q, u) along a direction, or the smallest over several.
+
+        The largest acceleration along ``u`` that the torque box and the contacts' friction cones
+        allow (:mod:`optimizer.dynamics.capability`), as one NLP in the configuration, the
+        torques and α (:mod:`optimizer.optimize.capability`).
+        """
+        if not 1 <= len(directions) <= MAX_DIRECTIONS:
+            raise ProblemError(
+                f"directions: give 1 to {MAX_DIRECTIONS} directions, got {len(directions)}"
+            )
+        units = tuple(
+            tuple(unit_vector(u, f"directions[{i}]", self.task_dimension))
+            for i, u in enumerate(directions)
+        )
+        return replace(self, objective=Objective("capability", units))
 
     def maximize_projection(self, direction: Sequence[float]) -> Problem:
         """Maximise s along ``direction`` (eq 35)."""
@@ -320,6 +338,8 @@ class Problem:
         with _field("objective"):
             if objective.type == "length":
                 problem = problem.maximize_length(*objective.directions)
+            elif objective.type == "capability":
+                problem = problem.maximize_capability(*objective.directions)
             elif objective.type == "projection":
                 problem = problem.maximize_projection(objective.directions[0])
             else:

@@ -1,0 +1,104 @@
+"""The multi-start of a capability objective (:meth:`Problem.maximize_capability`).
+
+The same starts as :func:`~optimizer.optimize.multistart.optimize_configuration` (the reference,
+then seeded draws), IPOPT on the capability NLP from each (:mod:`optimizer.optimize.capability`),
+the distinct optima ranked, and the best checked twice before it is called optimal: the task
+residuals by numeric pinocchio (:func:`~optimizer.optimize.verification.verify`) and the
+capability by the independent LP (:func:`~optimizer.optimize.capability.check_capability`).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..exceptions import CancelledError
+from ..progress import report
+from .cache import CompiledProblem
+from .capability import capability_value, check_capability
+from .parameters import Parameters
+from .problem import Problem
+from .result import LocalOptimum, Result, StartFailure, Status
+from .sampling import starts as draw_starts
+from .screening import apart
+from .verification import verify
+
+__all__ = ["optimize_capability"]
+
+
+def optimize_capability(
+    problem: Problem,
+    compiled: CompiledProblem,
+    parameters: Parameters,
+    starts: int,
+    seed: int,
+    cancel=None,
+) -> Result:
+    """The best capability optimum over ``starts`` starts, checked (module docstring)."""
+    t0 = time.perf_counter()
+    nlp = compiled.nlp
+    chosen = list(draw_starts(problem, starts, np.random.default_rng(seed)))
+    found, failures, iterations = [], [], 0
+    for i, q0 in enumerate(chosen):
+        if cancel is not None and cancel.is_set():
+            raise CancelledError("cancelled: the caller's time is up")
+        solved = nlp.solve(q0, parameters)
+        iterations += solved.iterations
+        if solved.converged:
+            found.append(solved)
+        else:
+            failures.append(StartFailure(i, solved.status, solved.violation))
+        report("solve", f"start {i + 1} of {len(chosen)} solved ({len(found)} converged, "
+               "IPOPT on the capability NLP)", i + 1, len(chosen))  # fmt: skip
+    if not found:
+        best_q = problem.reference.copy()
+        check = verify(problem, best_q, None, target=parameters.target)
+        return Result.failed(
+            Status.NOT_CONVERGED if not failures or check.violation <= 1e-7 else Status.INFEASIBLE,
+            f"no start converged ({len(chosen)} tried)",
+            best_q,
+            check,
+            iterations=iterations,
+            wall_time=time.perf_counter() - t0,
+            starts=len(chosen),
+            warnings=failures,
+            parameters=parameters,
+        )
+    found.sort(key=lambda s: -s.value)
+    model = problem.robot.model
+    kept = []
+    for s in found:
+        if apart(model, s.q, [k.q for k in kept], 1e-4):
+            kept.append(s)
+    best = kept[0]
+    U = parameters.columns
+    numeric = capability_value(problem, best.q, U)
+    check = verify(problem, best.q, best.value, None, parameters.target, recomputed=None)
+    rejected, measured = check_capability(problem, best.q, best.torques, best.alphas, U)
+    if numeric is None or abs(numeric - best.value) > 1e-6 * max(1.0, abs(best.value)):
+        rejected.append(f"the capability at q is {numeric}, the solver's {best.value:.10g}")
+    metrics = {
+        "capability": best.value,
+        "capabilities": best.alphas.tolist(),
+        "torques": best.torques.T.tolist(),
+        **measured,
+    }
+    if rejected:
+        check = type(check)(check.residuals, (*check.failures, *rejected))
+    result = Result.checked(
+        best.q,
+        best.value,
+        metrics,
+        check,
+        Status.OPTIMAL if best.status == "optimal" else Status.OPTIMAL_ACCEPTABLE,
+        optima=[LocalOptimum(s.q, s.value) for s in kept],
+        parameters=parameters,
+    )
+    result.message = (
+        f"{len(found)} of {len(chosen)} starts converged (IPOPT, capability NLP); "
+        f"{len(kept)} distinct local optima"
+    )
+    result.iterations, result.wall_time = iterations, time.perf_counter() - t0
+    result.starts, result.converged, result.warnings = len(chosen), len(found), failures
+    return result

@@ -1,0 +1,132 @@
+"""Maximising the capability c(q, u) under friction cones (Problem.maximize_capability).
+
+Every optimal result is rechecked here by an LP of its own (scipy's HiGHS on the numeric state),
+its torques in the box and its reactions in their cones; the optimum beats the d optimum when
+both are scored by c; a tampered result is rejected; track and the resolver refuse the objective.
+"""
+
+import numpy as np
+import pytest
+from scipy.optimize import linprog
+
+import problems
+from optimizer import (
+    Contact,
+    Problem,
+    ProblemError,
+    Resolver,
+    TorqueBounds,
+    capability,
+    optimize_configuration,
+    state,
+    track,
+)
+from optimizer.dynamics.capability import torque_set
+from optimizer.optimize.capability import check_capability
+from optimizer.optimize.verification import residuals
+from problems.optimization import solo12_friction_problem, solo12_problem
+
+
+def quadruped_problem(mu=0.6, directions=((0.0, 1.0),)):
+    robot = problems.planar_quadruped(torque_limit=30.0, gravity=True)
+    robot = robot.with_contacts([Contact.planar(f"foot_{s}", mu=mu) for s in ("left", "right")])
+    problem = Problem(robot, robot.point("middle", "xy"), TorqueBounds())
+    problem = problem.start_from(problems.quadruped_configuration(120.0, 150.0)).hold_contacts()
+    return problem.maximize_capability(*directions)
+
+
+def independent_lp(problem, q, u):
+    data = torque_set(state(problem.robot, problem.point, q), problem.weighting)
+    k = data.lower.size
+    lp = linprog(
+        np.r_[np.zeros(k), -1.0],
+        A_ub=np.hstack([data.G, np.zeros((len(data.G), 1))]),
+        b_ub=data.h,
+        A_eq=np.hstack([data.Jp, -np.asarray(u)[:, None]]),
+        b_eq=-data.center,
+        bounds=[*zip(data.lower, data.upper, strict=True), (None, None)],
+        method="highs",
+    )
+    assert lp.status == 0
+    return -lp.fun, data
+
+
+def assert_verified(problem, result):
+    assert result.status == "optimal", (result.message, result.rejections)
+    U = result.parameters.columns
+    torques = np.array(result.metrics["torques"]).T
+    values = []
+    for i in range(U.shape[1]):
+        best, data = independent_lp(problem, result.q, U[:, i])
+        tau = torques[:, i]
+        assert np.all(np.abs(tau) <= data.upper * (1 + 1e-9))
+        assert np.all(data.G @ tau - data.h <= 1e-7 * max(1.0, np.abs(data.h).max()))
+        np.testing.assert_allclose(
+            data.Jp @ tau + data.center, result.metrics["capabilities"][i] * U[:, i], atol=1e-7
+        )
+        assert result.metrics["capabilities"][i] == pytest.approx(best, rel=1e-6, abs=1e-9)
+        values.append(best)
+    assert result.value == pytest.approx(min(values), rel=1e-6)
+    assert max(residuals(problem, result.q, result.parameters.target).values()) <= 1e-7
+
+
+def test_quadruped_capability_optimum_is_verified_and_beats_the_start():
+    problem = quadruped_problem()
+    result = optimize_configuration(problem, starts=6)
+    assert_verified(problem, result)
+    start = capability(state(problem.robot, problem.point, problem.reference), [0.0, 1.0])
+    assert result.value > start.value + 1e-3
+
+
+def test_quadruped_worst_case_over_two_directions():
+    problem = quadruped_problem(directions=((0.0, 1.0), (1.0, 0.0)))
+    result = optimize_configuration(problem, starts=4)
+    assert_verified(problem, result)
+    assert len(result.metrics["capabilities"]) == 2
+    assert result.value == pytest.approx(min(result.metrics["capabilities"]), rel=1e-6)
+
+
+def test_a_tampered_capability_result_is_rejected():
+    problem = quadruped_problem()
+    result = optimize_configuration(problem, starts=2)
+    torques = np.array(result.metrics["torques"]).T
+    alphas = np.array(result.metrics["capabilities"])
+    U = result.parameters.columns
+    assert check_capability(problem, result.q, torques, alphas, U)[0] == []
+    assert check_capability(problem, result.q, torques, alphas + 1e-3, U)[0]  # α not the LP's
+    assert check_capability(problem, result.q, 1.2 * torques, alphas, U)[0]  # off eq 11 / box
+
+
+def test_track_and_resolver_say_they_do_not_take_the_capability_objective():
+    problem = quadruped_problem()
+    with pytest.raises(ProblemError, match="capability"):
+        track(problem, targets=[[0.0, 0.0]])
+    with pytest.raises(ProblemError, match="capability"):
+        Resolver(problem)
+
+
+def test_capability_problem_documents_round_trip(tmp_path):
+    problem = solo12_friction_problem(0.5, (0.0, 0.0, 1.0))
+    path = problem.save(tmp_path / "capability.toml")
+    text = path.read_text()
+    assert 'type = "capability"' in text and "mu = 0.5" in text
+    again = Problem.load(path, problems.load_robot)
+    assert again.structure_key() == problem.structure_key()
+    assert all(c.mu == 0.5 for c in again.robot.contacts)
+
+
+@pytest.mark.slow
+def test_solo12_capability_optimum_beats_the_d_optimum_scored_by_c():
+    """Solo12's CoM, μ = 0.5, along z: the posture maximising c against the one maximising d.
+
+    Along x every posture tried reaches c = μ g (the theorem: friction binds before the torques),
+    so the comparison is made where the torques bind.
+    """
+    u = (0.0, 0.0, 1.0)
+    problem = solo12_friction_problem(0.5, u)
+    result = optimize_configuration(problem, starts=8)
+    assert_verified(problem, result)
+    by_d = optimize_configuration(solo12_problem(u), starts=8)
+    assert by_d.status == "optimal"
+    c_of_d = capability(state(problem.robot, problem.point, by_d.q), u).value
+    assert result.value > 1.05 * c_of_d
