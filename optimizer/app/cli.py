@@ -64,7 +64,15 @@ def _robot_flags(p: argparse.ArgumentParser) -> None:
     p.add_argument("--mjcf", help="a MuJoCo MJCF file instead of --robot (no file references)")
     p.add_argument("--floating", action="store_true", help="on a free-flyer root joint")
     p.add_argument(
-        "--contact", action="append", metavar="FRAME:AXES", help="a held contact, repeatable"
+        "--contact",
+        action="append",
+        metavar="FRAME:AXES[:mu=M,...]",
+        help="a held contact, repeatable; friction keys mu, fmin, edges, normal=x/y/z, sole=lx/ly",
+    )
+    p.add_argument(
+        "--mu",
+        type=_finite_float,
+        help="friction coefficient of every contact (the robot's own, or --contact's without one)",
     )
     p.add_argument(
         "--lock",
@@ -143,6 +151,11 @@ def parser() -> argparse.ArgumentParser:
                 help="samples screened per start, 1 to 64 (default 4; 1: raw random starts)",
             )
             p.add_argument("--png", help="write a picture of the optimum here (.png/.svg/.pdf)")
+            p.add_argument(
+                "--objective",
+                choices=["length", "capability"],
+                help="with --robot: maximise d (default) or the capability under friction cones",
+            )
         else:
             _numbers(p, "--start", "first target (default the problem's)")
             _numbers(p, "--end", "last target", required=True)

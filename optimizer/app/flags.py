@@ -86,17 +86,22 @@ def _robot(args):
     from ..io.documents import read_text
     from ..io.schema import RobotDoc, parse
     from ..validate import MAX_URDF_BYTES
+    from .robots import find_robot
 
+    mu = getattr(args, "mu", None)
     if args.robot is not None and not (
-        args.floating or args.contact or args.lock or args.torque_limits
+        args.floating or args.contact or args.lock or args.torque_limits or mu is not None
     ):  # a robot by its name alone
-        from .robots import find_robot
-
         return find_robot(args.robot, "--robot"), args.robot
-    contacts = []
-    for spec in args.contact or []:
-        frame, _, axes = spec.partition(":")
-        contacts.append({"frame": frame, "axes": axes or "xyz"})
+    contacts = [contact_of(spec) for spec in args.contact or []]
+    if mu is not None:
+        if not contacts and args.robot is not None:  # the named robot's own contacts
+            own = find_robot(args.robot, "--robot").contacts
+            contacts = [{"frame": c.frame, "axes": list(c.axes)} for c in own]
+        if not contacts:
+            raise DynmanipError("--mu: the robot has no contacts; give them with --contact")
+        for contact in contacts:
+            contact.setdefault("mu", mu)
     entry: dict = {"floating": args.floating, "contacts": contacts, "lock": args.lock or []}
     if args.torque_limits:
         entry["torque_limits"] = args.torque_limits
@@ -108,6 +113,32 @@ def _robot(args):
         entry["name"] = args.robot
     doc = parse(RobotDoc, entry, "robot flags")
     return load_robot(doc), doc
+
+
+def contact_of(spec: str) -> dict:
+    """A ``--contact`` value as a document entry.
+
+    ``FRAME[:AXES[:KEY=VALUE,...]]``: the friction keys are ``mu``, ``fmin``, ``edges``,
+    ``normal`` (``x/y/z``) and ``sole`` (``lx/ly``), e.g. ``FL_FOOT:xyz:mu=0.6,fmin=1``.
+    """
+    frame, _, rest = spec.partition(":")
+    axes, _, friction = rest.partition(":")
+    entry: dict = {"frame": frame, "axes": axes or "xyz"}
+    for item in filter(None, friction.split(",")):
+        key, eq, value = item.partition("=")
+        if not eq or key not in ("mu", "fmin", "edges", "normal", "sole"):
+            raise DynmanipError(
+                f"--contact: {item!r} is not KEY=VALUE with KEY one of mu, fmin, edges, normal, "
+                "sole (e.g. FL_FOOT:xyz:mu=0.6,fmin=1)"
+            )
+        try:
+            numbers = [float(x) for x in value.split("/")]
+        except ValueError:
+            raise DynmanipError(f"--contact: {key}={value!r} is not a number") from None
+        entry[key] = numbers if key in ("normal", "sole") else numbers[0]
+        if key == "edges":
+            entry[key] = int(numbers[0]) if numbers[0].is_integer() else numbers[0]
+    return entry
 
 
 _FLAGS = ("robot", "urdf", "mjcf", "point", "axes", "direction", "target", "q", "weighting", "norm")
@@ -142,7 +173,8 @@ def problem_from_flags(args, direction_required: bool = True):
             "objective": (
                 {"type": "volume"}
                 if args.direction is None
-                else {"type": "length", "directions": [args.direction]}
+                else {"type": getattr(args, "objective", None) or "length",
+                      "directions": [args.direction]}  # fmt: skip
             ),
         }
         if args.q is not None:
@@ -158,6 +190,7 @@ def problem_from_flags(args, direction_required: bool = True):
             ("contact", args.contact),
             ("torque-limits", args.torque_limits),
             ("lock", args.lock),
+            ("mu", getattr(args, "mu", None) is not None),
         )
         if on
     ]
@@ -187,7 +220,8 @@ def _varied(problem, args):
                 f"--direction: the problem's {kind} objective "
                 + ("takes no direction" if kind == "volume" else "has several directions")
             )
-        vary = problem.maximize_projection if kind == "projection" else problem.maximize_length
+        vary = {"projection": problem.maximize_projection,
+                "capability": problem.maximize_capability}.get(kind, problem.maximize_length)  # fmt: skip
         problem = vary(args.direction)
     if args.target is not None:
         problem = problem.reach(args.target)

@@ -1,7 +1,8 @@
 """The metrics report at one configuration, as plain data (numpy arrays and numbers).
 
 The ellipsoid (eq 31), its radii, axes and volume, and along a direction d (eq 33), s (eq 35), the
-minimum torques (eqs 15–16) and the exact polytope. Shared by the CLI and the service.
+minimum torques (eqs 15–16), the capability c(q, u) (eq F3) and the exact polytope (the torque box's
+zonotope, or with friction contacts eq F2's polytope). Shared by the CLI and the service.
 
 A quantity that is not defined at this state (a direction off a flat ellipsoid, a flat polytope)
 is ``None`` beside ``<name>_status`` saying why: never NaN.
@@ -14,6 +15,9 @@ from collections.abc import Callable, Sequence
 from ..exceptions import DimensionError, DynmanipError
 from ..model.points import PointOfInterest
 from ..model.robot import Robot
+from .capability import capability, feasible_accelerations
+from .ellipsoid import state
+from .friction import has_friction
 from .polytope import acceleration_polytope
 from .snapshot import numbers
 from .weighting import Weighting, torque_box
@@ -54,9 +58,38 @@ def metrics_report(
                 "qdd": n.qdd,
                 "norm_Minv": n.tau_norm_Minv,
             }
+        _defined(out, "capability", lambda: _capability(robot, point, q, v, weighting, direction))
     if polytope:
-        _polytope(out, robot, point, n.Jp, e.center, torque_box(robot, weighting))
+        if has_friction(robot):
+            _friction_polytope(out, robot, point, q, v, weighting)
+        else:
+            _polytope(out, robot, point, n.Jp, e.center, torque_box(robot, weighting))
     return out
+
+
+def _capability(robot, point, q, v, weighting, direction) -> dict:
+    c = capability(state(robot, point, q, v), direction, weighting)
+    if c.status != "optimal":
+        raise DimensionError(
+            "the stance cannot be held within the limits (the feasible set is empty)"
+            if c.status == "empty"
+            else "no acceleration along the direction is feasible (the line misses the set)"
+        )
+    return {"value": c.value, "torques": c.torques, "reactions": c.reactions}
+
+
+def _friction_polytope(out: dict, robot, point, q, v, weighting) -> None:
+    if len(point.axes) not in (2, 3):
+        raise DimensionError("polytope: give a point with 2 or 3 task axes (e.g. 'xy')")
+
+    def exact() -> dict:
+        P = feasible_accelerations(state(robot, point, q, v), weighting)
+        if P.empty:
+            raise DimensionError("the stance cannot be held within the limits (the set is empty)")
+        return {"vertices": P.vertices, "normals": P.normals, "offsets": P.offsets,
+                "tolerance": P.tolerance, "friction": True}  # fmt: skip
+
+    _defined(out, "polytope", exact)
 
 
 def _ellipsoid_fields(q, e) -> dict:

@@ -10,12 +10,12 @@ from __future__ import annotations
 
 import fnmatch
 import functools
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 
 import pinocchio as pin
 
-from ..exceptions import ModelError
-from ..io.schema import RobotDoc
+from ..exceptions import InputError, ModelError
+from ..io.schema import ContactDoc, RobotDoc
 from .mjcf import model_from_mjcf
 from .points import Contact
 from .robot import Robot
@@ -87,6 +87,20 @@ def example_robot_names() -> list[str]:
     return sorted(example_robot_data.ROBOTS)
 
 
+def contacts_from(documents: Sequence[ContactDoc], field: str = "contacts") -> list[Contact]:
+    """The contacts of a document's ``contacts`` entries; an error names ``contacts[i].<key>``."""
+    contacts = []
+    for i, c in enumerate(documents):
+        try:
+            contacts.append(
+                Contact(c.frame, c.axes, mu=c.mu, normal=c.normal, fmin=c.fmin, sole=c.sole,
+                        edges=c.edges)  # fmt: skip
+            )
+        except InputError as error:
+            raise type(error)(f"{field}[{i}].{error}") from None
+    return contacts
+
+
 def load_robot(entry: str | RobotDoc, ready: Registry | None = None) -> Robot:
     """The robot an entry names or describes (see the module docstring).
 
@@ -96,10 +110,7 @@ def load_robot(entry: str | RobotDoc, ready: Registry | None = None) -> Robot:
     if isinstance(entry, str):
         entry = RobotDoc(name=entry)
     torque_limits = entry.torque_limits
-    contacts = [
-        Contact(c.frame, c.axes, mu=c.mu, normal=c.normal, fmin=c.fmin, sole=c.sole, edges=c.edges)
-        for c in entry.contacts
-    ]
+    contacts = contacts_from(entry.contacts)
     overrides = entry.torque_limits is not None or bool(contacts or entry.lock) or entry.floating
     if entry.urdf is not None:
         check_urdf(entry.urdf)  # limits and inertials, before urdfdom sees the text

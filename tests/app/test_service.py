@@ -17,6 +17,8 @@ from optimizer.app.service import Client
 from optimizer.app.service.client import ServiceError
 from problems.optimization import example2
 
+SOLO_STANDING = [0, 0, 0.24, 0, 0, 0, 1] + [0.0, 0.8, -1.6] * 4
+SOLO_METRICS = {"robot": "solo12", "point": {"frame": "com", "axes": "xyz"}, "q": SOLO_STANDING}
 #: Service subprocesses: the slow lane.
 pytestmark = pytest.mark.slow
 
@@ -81,6 +83,11 @@ def test_plain_http(server):
          "unknown frame"),
         ("/v1/metrics", {"robot": "planar_rrr", "point": {"frame": "tip"}, "q": [0, 0]}, "q"),
         ("/v1/optimize", {"problem": example2("d1").to_dict(), "starts": 10**9}, "starts"),
+        ("/v1/metrics", {**SOLO_METRICS, "contacts": [{"frame": "FL_FOOT", "mu": -1}]}, "mu"),
+        ("/v1/metrics", {**SOLO_METRICS, "contacts": [{"frame": "FL_FOOT", "normal": [0, 0, 1]}]},
+         "bilateral"),
+        ("/v1/metrics", {**SOLO_METRICS, "contacts": [{"frame": "FL_FOOT", "mu": 0.5,
+                                                       "normal": [0, 0, 0]}]}, "normal"),
     ],
 )  # fmt: skip
 def test_bad_input_is_a_4xx_naming_the_field(server, path, body, words):
@@ -88,6 +95,31 @@ def test_bad_input_is_a_4xx_naming_the_field(server, path, body, words):
     r = httpx.post(url + path, json=body, timeout=60)
     assert r.status_code == 422, r.text
     assert words in r.text
+
+
+def test_friction_contacts_capability_and_polytope(server):
+    url, _ = server
+    feet = [{"frame": f, "mu": 0.5} for f in ("FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT")]
+    body = {**SOLO_METRICS, "contacts": feet, "direction": [1, 0, 0], "polytope": True}
+    r = httpx.post(url + "/v1/metrics", json=body, timeout=120)
+    assert r.status_code == 200, r.text
+    data = r.json()
+    assert data["capability"]["value"] == pytest.approx(0.5 * 9.81, rel=1e-6)  # c = μ g
+    reactions = np.array(data["capability"]["reactions"]).reshape(4, 3)
+    assert np.all(reactions[:, 2] >= -1e-9)
+    assert data["polytope"]["friction"] is True
+    bilateral = httpx.post(url + "/v1/metrics", json={**body, "contacts": None}, timeout=120).json()
+    assert bilateral["polytope"].get("friction") is None
+    assert bilateral["capability"]["value"] > data["capability"]["value"] + 1.0
+    from problems.optimization import solo12_friction_problem
+
+    document = solo12_friction_problem(0.5, (0.0, 0.0, 1.0)).to_dict()
+    r = httpx.post(url + "/v1/optimize", json={"problem": document, "starts": 2}, timeout=300)
+    assert r.status_code == 200, r.text
+    out = r.json()
+    assert out["status"] == "optimal" and out["metrics"]["capability_lp"][0] == pytest.approx(
+        out["value"], rel=1e-6
+    )
 
 
 def test_malformed_bodies(server):

@@ -35,6 +35,7 @@ from prometheus_client import CollectorRegistry, Counter, Gauge, Histogram, gene
 from optimizer import DynmanipError, InputError, ModelError, Problem, SingularError
 from optimizer.io.plain import plain
 from optimizer.io.schema import ProblemDoc
+from optimizer.model.loader import contacts_from
 from optimizer.optimize.cache import problem_cache
 from optimizer.optimize.problem import weighting_of
 from problems import load_robot
@@ -256,6 +257,8 @@ def create_app(
 
         def run(cancel):
             r = robot(body.robot)
+            if body.contacts is not None:
+                r = r.with_contacts(contacts_from(body.contacts))
             point = r.point(body.point.frame, body.point.axes)
             report = metrics_report(r, point, body.q, body.v, weighting, body.direction,
                                     body.polytope)  # fmt: skip

@@ -11,6 +11,7 @@ from typing import Annotated
 from pydantic import BaseModel, Field, model_validator
 
 from optimizer.io.schema import (
+    ContactDoc,
     Document,
     Name,
     PointDoc,
@@ -35,6 +36,8 @@ class MetricsRequest(Document):
     weighting: WeightingDoc = TorqueBoundsDoc(type="torque_bounds")
     direction: Vector | None = None
     polytope: bool = False
+    #: The robot's contacts in place of its own, e.g. friction ones (``ContactDoc``).
+    contacts: Annotated[list[ContactDoc], Field(max_length=64)] | None = None
 
 
 def _rows_of_one_length(rows: list[list[float]] | None, field: str) -> None:
@@ -148,7 +151,8 @@ class MetricsOut(BaseModel):
 
     The ellipsoid (eq 31: centre and A), its radii, axes, volume, and along ``direction`` its length
     d (eq 33), projection s (eq 35) and the minimum torques (eqs 15–16; ``None`` with a reason where
-    not defined), and the exact polytope when asked for.
+    not defined), the capability c(q, u) with its torques and reactions, and the exact polytope when
+    asked for (under the friction cones when the contacts have them).
     """
 
     A: list[list[float]]
@@ -161,6 +165,8 @@ class MetricsOut(BaseModel):
     projection: float | None = None
     minimum_torques: dict | None = None
     minimum_torques_status: str | None = None
+    capability: dict | None = None
+    capability_status: str | None = None
     polytope: dict | None = None
     polytope_status: str | None = None
 
