@@ -173,8 +173,10 @@ def problem_from_flags(args, direction_required: bool = True):
             "objective": (
                 {"type": "volume"}
                 if args.direction is None
-                else {"type": getattr(args, "objective", None) or "length",
-                      "directions": [args.direction]}  # fmt: skip
+                else {
+                    "type": getattr(args, "objective", None) or "length",
+                    "directions": [args.direction],
+                }
             ),
         }
         if args.q is not None:
@@ -220,8 +222,11 @@ def _varied(problem, args):
                 f"--direction: the problem's {kind} objective "
                 + ("takes no direction" if kind == "volume" else "has several directions")
             )
-        vary = {"projection": problem.maximize_projection,
-                "capability": problem.maximize_capability}.get(kind, problem.maximize_length)  # fmt: skip
+        builders = {
+            "projection": problem.maximize_projection,
+            "capability": problem.maximize_capability,
+        }
+        vary = builders.get(kind, problem.maximize_length)
         problem = vary(args.direction)
     if args.target is not None:
         problem = problem.reach(args.target)

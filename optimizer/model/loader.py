@@ -92,10 +92,8 @@ def contacts_from(documents: Sequence[ContactDoc], field: str = "contacts") -> l
     contacts = []
     for i, c in enumerate(documents):
         try:
-            contacts.append(
-                Contact(c.frame, c.axes, mu=c.mu, normal=c.normal, fmin=c.fmin, sole=c.sole,
-                        edges=c.edges)  # fmt: skip
-            )
+            friction = {"mu": c.mu, "normal": c.normal, "fmin": c.fmin, "sole": c.sole}
+            contacts.append(Contact(c.frame, c.axes, **friction, edges=c.edges))
         except InputError as error:
             raise type(error)(f"{field}[{i}].{error}") from None
     return contacts

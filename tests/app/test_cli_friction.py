@@ -15,7 +15,8 @@ def test_mu_gives_the_named_robot_friction_feet(capsys):
     assert friction["capability"]["value"] == pytest.approx(0.5 * 9.81, rel=1e-6)
     code, out, _ = run(capsys, "metrics", *SOLO, "--direction", 1, 0, 0, "--polytope")
     bilateral = strict_json(out)
-    inside = np.array(friction["polytope"]["vertices"]) @ np.array(bilateral["polytope"]["normals"]).T
+    normals = np.array(bilateral["polytope"]["normals"])
+    inside = np.array(friction["polytope"]["vertices"]) @ normals.T
     assert np.all(inside <= np.array(bilateral["polytope"]["offsets"]) + 1e-7)
 
 
