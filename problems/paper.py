@@ -33,6 +33,7 @@ from optimizer.viz.plotting import (
 )
 
 from .example1 import RECOVERED
+from .friction_figure import figure_friction
 from .robots import FIG1_CONFIGURATIONS, planar_quadruped, planar_rrr, quadruped_configuration
 
 #: Example II: the task (tip position, direction 60°) and the optima of Table 3.
@@ -232,7 +233,10 @@ def _save(fig, path, legend: bool = False) -> pathlib.Path:
 
 
 def reproduce_figures(folder, suffix: str = "png") -> list[pathlib.Path]:
-    """Figs 1, 2, 3, 5 and 6 in ``folder``, as PNG (200 dpi) or ``suffix`` ``"svg"``."""
+    """Figs 1, 2, 3, 5 and 6 in ``folder``, and Fig 1 with friction cones (an extension).
+
+    As PNG (200 dpi) or ``suffix`` ``"svg"``.
+    """
     folder = pathlib.Path(folder)
     return [
         figure_quadruped(folder / f"fig1.{suffix}"),
@@ -240,4 +244,5 @@ def reproduce_figures(folder, suffix: str = "png") -> list[pathlib.Path]:
         figure_quadruped(folder / f"fig3.{suffix}", colored=True, intersect=True),
         figure5(folder / f"fig5.{suffix}"),
         figure6(folder / f"fig6.{suffix}"),
+        figure_friction(folder / f"fig1_friction.{suffix}"),
     ]

@@ -69,14 +69,26 @@ def plot_result(problem, q, path) -> None:
 
 def _polygon(problem, q, rows, center) -> np.ndarray | None:
     """The exact polytope's vertices in the drawing plane (``None`` where it is flat)."""
+    from scipy.spatial import ConvexHull
+
+    from ..dynamics.capability import feasible_accelerations
     from ..dynamics.ellipsoid import state
+    from ..dynamics.friction import has_friction
     from ..dynamics.polytope import acceleration_polytope
     from ..dynamics.quantities import to_numpy
     from ..dynamics.weighting import torque_box
     from ..exceptions import DynmanipError
 
-    Jp = to_numpy(state(problem.robot, problem.point, q).mapping.Jp)[rows]
+    s = state(problem.robot, problem.point, q)
     try:
+        if has_friction(problem.robot):  # eq F2's polytope, its shadow on the drawing plane
+            P = feasible_accelerations(s, problem.weighting)
+            if P.empty:
+                return None
+            shadow = P.vertices[:, rows]
+            flat = len(rows) < P.vertices.shape[1]
+            return shadow[ConvexHull(shadow).vertices] if flat else shadow
+        Jp = to_numpy(s.mapping.Jp)[rows]
         limits = torque_box(problem.robot, problem.weighting)
         return acceleration_polytope(Jp, limits, center).vertices
     except DynmanipError:

@@ -48,7 +48,30 @@ def test_table3_function():
 @pytest.mark.slow  # figures at 200 dpi, a subprocess or a large robot
 def test_figures_are_written(tmp_path):
     paths = paper.reproduce_figures(tmp_path)
-    assert [p.name for p in paths] == ["fig1.png", "fig2.png", "fig3.png", "fig5.png", "fig6.png"]
+    names = ["fig1.png", "fig2.png", "fig3.png", "fig5.png", "fig6.png", "fig1_friction.png"]
+    assert [p.name for p in paths] == names
     for p in paths:
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         assert p.stat().st_size > 20_000
+
+
+def test_friction_figure_nests_its_polytopes_and_is_drawn(tmp_path):
+    """The extension of Fig 1: μ = 1.0 ⊃ 0.6 ⊃ 0.3 inside the bilateral region, for each panel."""
+    from optimizer import Contact, acceleration_polytope, feasible_accelerations, state
+    from problems import FIG1_CONFIGURATIONS, planar_quadruped, quadruped_configuration
+    from problems.friction_figure import FRICTION_COEFFICIENTS, figure_friction
+
+    robot = planar_quadruped()
+    for hip, knee, knees in FIG1_CONFIGURATIONS:
+        q = quadruped_configuration(hip, knee, knees)
+        s = state(robot, robot.point("middle", "xy"), q)
+        outer = acceleration_polytope(s.mapping.Jp.full(), robot.torque_limits)
+        for mu in FRICTION_COEFFICIENTS:
+            feet = [Contact.planar(f"foot_{side}", mu=mu) for side in ("left", "right")]
+            r = robot.with_contacts(feet)
+            P = feasible_accelerations(state(r, r.point("middle", "xy"), q))
+            assert P.status == "exact" and outer.contains(P.vertices).all()
+            outer = P
+    path = figure_friction(tmp_path / "fig1_friction.svg")
+    text = path.read_text()
+    assert "μ = 0.3" in text or "0.3" in text
