@@ -28,6 +28,18 @@ def test_the_python_snippet_runs_and_gives_the_numbers_it_states():
     assert result.success and result.value == pytest.approx(1.7778, abs=1e-4)
 
 
+def test_the_friction_snippet_runs_and_gives_the_numbers_it_states():
+    (snippet,) = [b for b in _blocks("python") if "feasible_accelerations(" in b]
+    namespace: dict = {}
+    exec(compile(snippet, "README.md", "exec"), namespace)
+    c, P, result = namespace["c"], namespace["P"], namespace["result"]
+    assert c.value == pytest.approx(0.6 * 9.81, rel=1e-9)  # "μ g here (c.value = 5.886)"
+    assert f"{c.value:.3f}" == "5.886"
+    assert P.status == "exact" and P.contains(c.acceleration[None, :], 1e-7).all()
+    assert result.success
+    assert result.value == pytest.approx(result.metrics["capability_lp"][0], rel=1e-6)
+
+
 def test_the_toml_document_is_example_ii():
     (document,) = [b for b in _blocks("toml") if "[objective]" in b]
     problem = Problem.from_dict(tomllib.loads(document), ROBOTS)

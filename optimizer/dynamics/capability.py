@@ -78,6 +78,31 @@ class TorqueSet:
             raise NumericalError(f"the support LP failed ({solution.status})")
         return self.Jp @ solution.x + self.center, solution.x
 
+    def capability(self, u: np.ndarray) -> Capability:
+        """Eq F3 along the unit direction ``u`` (see :func:`capability`)."""
+        k, m = self.lower.size, self.Jp.shape[0]
+        c = np.zeros(k + 1)
+        c[-1] = 1.0
+        lower = np.append(self.lower, -np.inf)
+        upper = np.append(self.upper, np.inf)
+        A = np.hstack([self.G, np.zeros((self.G.shape[0], 1))])
+        E = np.hstack([self.Jp, -u[:, None]])
+        solution = solve_lp(c, lower, upper, A, self.h, E, -self.center)
+        if solution.status == "infeasible":
+            empty = self.support(np.eye(m)[0]) is None
+            return Capability(u, "empty" if empty else "unreachable")
+        if not solution.optimal:
+            raise NumericalError(f"the capability LP failed ({solution.status})")
+        tau, alpha = solution.x[:k], float(solution.x[k])
+        return Capability(
+            direction=u,
+            status="optimal",
+            value=alpha,
+            torques=tau,
+            reactions=self.reactions(tau),
+            acceleration=self.Jp @ tau + self.center,
+        )
+
     def reactions(self, tau: np.ndarray) -> np.ndarray:
         """The ground's reactions ``−(Jf τ + fvg)`` (eq 3), one row per held contact coordinate."""
         return -(self.Jf @ tau + self.fvg)
@@ -181,29 +206,9 @@ class Capability:
 def capability(
     s: State, direction: Sequence[float], weighting: Weighting | None = None
 ) -> Capability:
-    """Eq F3: ``max α`` s.t. ``α u = Jp τ + p̈vg``, the torque box and the cones (one LP)."""
-    m = s.mapping.Jp.shape[0]
-    u = unit_direction(direction, m)
-    data = torque_set(s, weighting)
-    k = data.lower.size
-    c = np.zeros(k + 1)
-    c[-1] = 1.0
-    lower = np.append(data.lower, -np.inf)
-    upper = np.append(data.upper, np.inf)
-    A = np.hstack([data.G, np.zeros((data.G.shape[0], 1))])
-    E = np.hstack([data.Jp, -u[:, None]])
-    solution = solve_lp(c, lower, upper, A, data.h, E, -data.center)
-    if solution.status == "infeasible":
-        empty = data.support(np.eye(m)[0]) is None
-        return Capability(u, "empty" if empty else "unreachable")
-    if not solution.optimal:
-        raise NumericalError(f"the capability LP failed ({solution.status})")
-    tau, alpha = solution.x[:k], float(solution.x[k])
-    return Capability(
-        direction=u,
-        status="optimal",
-        value=alpha,
-        torques=tau,
-        reactions=data.reactions(tau),
-        acceleration=data.Jp @ tau + data.center,
-    )
+    """Eq F3: ``max α`` s.t. ``α u = Jp τ + p̈vg``, the torque box and the cones (one LP).
+
+    For many directions at one state, :meth:`TorqueSet.capability` on :func:`torque_set`'s data.
+    """
+    u = unit_direction(direction, s.mapping.Jp.shape[0])
+    return torque_set(s, weighting).capability(u)

@@ -101,24 +101,29 @@ class DenseLP:
         self.bl = np.concatenate([np.maximum(lower, -_FREE), np.full(len(b), -_FREE), e])
         self.sense = np.zeros(n + M.shape[0], dtype=np.int32)
         self.sense[n + A.shape[0] :] = _EQUALITY
-        self.K = np.vstack([np.eye(n), M])
         self.M, self.n = M, n
+        self.K = np.vstack([np.eye(n), M])  # the bounds' rows, then the constraints'
+        self.H = np.zeros((n, n))  # an LP: no curvature (DAQP leaves it as it is)
         self.scale = max(1.0, np.abs(b).max(initial=0.0), np.abs(e).max(initial=0.0))
 
     def _daqp(self, c: np.ndarray):
-        n = self.n
-        return daqp.solve(np.zeros((n, n)), -c, self.M, self.bu, self.bl, self.sense, **_SETTINGS)
+        return daqp.solve(self.H, -c, self.M, self.bu, self.bl, self.sense, **_SETTINGS)
+
+    def _slack(self, x: np.ndarray) -> float:
+        """The largest violation of any bound or row at ``x``."""
+        Kx = self.K @ x
+        return float(np.maximum(self.bl - Kx, Kx - self.bu).max())
 
     def maximize(self, c: np.ndarray) -> LPSolution:
         """``max cᵀx`` over the set (see :func:`solve_lp`)."""
         c = np.ascontiguousarray(c, dtype=float)
         x, _, flag, info = self._daqp(c)
         if flag == 1:
-            Kx = self.K @ x
-            if np.maximum(self.bl - Kx, Kx - self.bu).max() > _CLEAN * self.scale:
+            slack = self._slack(x)
+            if slack > _CLEAN * self.scale:
                 x = _polish(x, np.asarray(info["lam"]), self.K, self.bl, self.bu)
-                Kx = self.K @ x
-            if np.maximum(self.bl - Kx, Kx - self.bu).max() <= FEASIBILITY * self.scale:
+                slack = self._slack(x)
+            if slack <= FEASIBILITY * self.scale:
                 return LPSolution("optimal", x, float(c @ x))
         return _scipy(c, *self.data)
 
