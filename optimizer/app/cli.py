@@ -75,6 +75,13 @@ def _robot_flags(p: argparse.ArgumentParser) -> None:
         help="friction coefficient of every contact (the robot's own, or --contact's without one)",
     )
     p.add_argument(
+        "--sole",
+        type=_finite_float,
+        nargs=2,
+        metavar=("LX", "LY"),
+        help="with --mu: the size (m) of the soles of surface contacts (e.g. Talos' feet)",
+    )
+    p.add_argument(
         "--lock",
         action="append",
         metavar="JOINT",

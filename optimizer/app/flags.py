@@ -51,6 +51,8 @@ _FIELD_FLAGS = {
 _ADVICE = {
     "give torque_limits=": "give --torque-limits",
     "lock = [...] in a robot document": "--lock JOINT, a shell pattern such as 'LFinger*'",
+    "give the sole's size (lx, ly) in m, e.g. (0.2, 0.1)": "give --sole LX LY (m), e.g. --sole 0.2 "
+    "0.1, or sole=lx/ly in --contact",
 }
 
 
@@ -100,8 +102,11 @@ def _robot(args):
             contacts = [{"frame": c.frame, "axes": list(c.axes)} for c in own]
         if not contacts:
             raise DynmanipError("--mu: the robot has no contacts; give them with --contact")
+        sole = getattr(args, "sole", None)
         for contact in contacts:
             contact.setdefault("mu", mu)
+            if len(contact["axes"]) == 6 and sole is not None:
+                contact.setdefault("sole", sole)
     entry: dict = {"floating": args.floating, "contacts": contacts, "lock": args.lock or []}
     if args.torque_limits:
         entry["torque_limits"] = args.torque_limits

@@ -62,3 +62,15 @@ def test_schema_documents_the_friction_model(capsys):
     contact = schema["$defs"]["ContactDoc"]["properties"]
     assert {"mu", "normal", "fmin", "sole", "edges"} <= set(contact)
     assert "capability" in str(schema["$defs"]["ObjectiveDoc"])
+
+
+def test_surface_contacts_take_their_sole_from_the_flags(capsys):
+    from problems.robots import _load
+
+    q = _load("talos").q0
+    talos = ["--robot", "talos", "--point", "com", "--q", *q, "--direction", 1, 0, 0]
+    code, _, err = run(capsys, "metrics", *talos, "--mu", 0.5)
+    assert code == 1 and "--sole LX LY" in err
+    code, out, _ = run(capsys, "metrics", *talos, "--mu", 0.5, "--sole", 0.2, 0.1)
+    assert code == 0
+    assert strict_json(out)["capability"]["value"] <= 0.5 * 9.81 * (1 + 1e-5)
