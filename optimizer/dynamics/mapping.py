@@ -61,6 +61,22 @@ def task_acceleration_bias(J: Matrix, qdd_vg: Matrix, J_bias: Matrix) -> Matrix:
     return ca.mtimes(J, qdd_vg) + J_bias
 
 
+def equation_of_motion(x: Quantities, qdd: Matrix, tau: Matrix, fc: Matrix) -> Matrix:
+    """Eq 1 as a residual: ``M q̈ + h − B τ + Jcᵀ fc`` (zero on the robot's motions)."""
+    residual = ca.mtimes(x.M, qdd) + x.h - ca.mtimes(x.B, tau)
+    return residual if x.l == 0 else residual + ca.mtimes(x.Jc.T, fc)
+
+
+def contact_acceleration(x: Quantities, qdd: Matrix) -> Matrix:
+    """Eq 2 as a residual: ``Jc q̈ + J̇c q̇`` (zero while the contacts hold)."""
+    return ca.mtimes(x.Jc, qdd) + x.Jc_bias
+
+
+def point_acceleration(x: Quantities, qdd: Matrix) -> Matrix:
+    """The point's acceleration ``p̈ = J q̈ + J̇ q̇`` (eqs 11–13 before ``q̈`` is eliminated)."""
+    return ca.mtimes(x.J, qdd) + x.J_bias
+
+
 @dataclass(frozen=True)
 class Mapping:
     """Eqs 7 and 11: ``q̈ = Jq τ + q̈vg`` and ``p̈ = Jp τ + p̈vg``; ``fc = Jf τ + fvg`` (eq 3)."""

@@ -8,6 +8,12 @@ the acceleration ``α`` as variables beside the tangent vector ``x`` (``q = q_re
     ``G(q) τ ≤ h(q)``  (eq F1),  the task constraints and the joint limits,
 
 smooth in ``(x, τ, α)``: at the optimum, ``α`` is c at ``q`` and ``q`` a local maximiser of c.
+The NLP keeps eqs 1 and 2 as they stand, with the joint accelerations ``q̈`` and the contact
+forces ``fc`` as variables too (at ``q̇ = 0``): ``M(q) q̈ + h(q) = B τ − Jc(q)ᵀ fc``,
+``Jc(q) q̈ = 0``, ``α u = J(q) q̈`` and ``C(q)(−fc) ≤ d``. Eqs 3–13 are exactly their solution for
+``q̈`` and ``fc`` (``Jc`` of full rank), so the feasible ``(q, τ, α)`` are the same, while the
+expressions hold no symbolic ``M⁻¹`` or ``(Jc M⁻¹ Jcᵀ)⁻¹``: on Solo12 they are far smaller and
+cheaper to differentiate.
 For several directions each gets its own ``τ_i`` and ``α_i``, and the objective is the worst
 case in epigraph form: ``max t`` s.t. ``t ≤ α_i``. IPOPT solves it from each start (the compiled
 SQP engine is specific to the configuration-only NLPs of :mod:`optimizer.optimize.nlp`), each
@@ -33,7 +39,12 @@ from scipy.optimize import linprog
 from ..dynamics.capability import capability as numeric_capability
 from ..dynamics.ellipsoid import state
 from ..dynamics.friction import contact_cones, reaction_constraints
-from ..dynamics.mapping import torque_mapping
+from ..dynamics.mapping import (
+    contact_acceleration,
+    equation_of_motion,
+    point_acceleration,
+    torque_mapping,
+)
 from ..dynamics.quantities import Quantities, evaluate, is_free_com
 from ..dynamics.weighting import torque_box
 from ..model.limits import tangent_limits
@@ -53,10 +64,12 @@ __all__ = [
     "check_capability",
 ]
 
-#: IPOPT's options beyond :data:`~optimizer.optimize.ipopt.IPOPT_OPTIONS`: a limited-memory
-#: Hessian. Exact Hessians of ``Jp(q) τ`` cost 26 ms an iteration on Solo12 (8 starts along z:
-#: 7.2 s, best c 77.3 m/s²); L-BFGS costs 7 ms (8 starts: 2.5 s, best c 88.5 m/s²).
-CAPABILITY_IPOPT = {"hessian_approximation": "limited-memory", "max_iter": 1000}
+#: IPOPT's options beyond :data:`~optimizer.optimize.ipopt.IPOPT_OPTIONS`, measured on Solo12
+#: (16 starts along z): the exact Hessian with an adaptive barrier and a 1e-8 optimality
+#: tolerance took 1.0 s (587 iterations, best c 89.38 m/s²); L-BFGS 1.8 s (1018 iterations,
+#: 77.29); the fixed barrier and 1e-10, 2.1 s (911, 77.29). The constraint tolerance stays 1e-10
+#: and every result is rechecked (:func:`check_capability`).
+CAPABILITY_IPOPT = {"tol": 1e-8, "mu_strategy": "adaptive", "max_iter": 1000}
 #: Largest violation of a cone or the torque box (relative to the forces' and torques' size).
 CONE_TOLERANCE = 1e-7
 #: Largest relative difference between the solver's α and the independent LP's.
@@ -93,6 +106,9 @@ class CapabilityNLP:
         x = ca.SX.sym("x", nv)
         tau = ca.SX.sym("tau", k, n_dir)
         alpha = ca.SX.sym("alpha", n_dir)
+        qdd = ca.SX.sym("qdd", nv, n_dir)  # eq 1's joint accelerations, one set per direction
+        self.l = l = sum(len(c.axes) for c in robot.contacts)
+        f = ca.SX.sym("f", l, n_dir)  # eq 1's contact forces
         t = ca.SX.sym("t", 1 if n_dir > 1 else 0)
         q_ref = ca.SX.sym("q_ref", robot.nq)
         U = ca.SX.sym("U", m, n_dir)
@@ -100,21 +116,23 @@ class CapabilityNLP:
         q = robot.symbolic.integrate(q_ref, x)
         self.configuration = ca.Function("configuration", [q_ref, x], [q])
         g, branch = task_constraints(p, q, target)
-        xq = evaluate(robot, p.point, q, ca.DM.zeros(nv))
-        mp = torque_mapping(xq)
+        xq = evaluate(robot, p.point, q, ca.DM.zeros(nv))  # v = 0: the biases J̇ q̇ vanish
         C, d = contact_cones(robot, q)
-        G, h = reaction_constraints(C, d, mp.Jf, mp.fvg)
-        motion = [
-            ca.mtimes(mp.Jp, tau[:, i]) + mp.pdd_vg - alpha[i] * U[:, i] for i in range(n_dir)
-        ]
-        cones = [ca.mtimes(G, tau[:, i]) - h for i in range(n_dir)] if G.shape[0] else []
+        motion, cones = [], []
+        for i in range(n_dir):
+            motion.append(equation_of_motion(xq, qdd[:, i], tau[:, i], f[:, i]))
+            if l:
+                motion.append(contact_acceleration(xq, qdd[:, i]))
+            motion.append(point_acceleration(xq, qdd[:, i]) - alpha[i] * U[:, i])
+            if C.shape[0]:
+                cones.append(ca.mtimes(C, -f[:, i]) - ca.DM(d))  # the reactions in their cones
         worst = [t - alpha[i] for i in range(n_dir)] if n_dir > 1 else []
         equalities = ca.vertcat(*g, *motion)
         inequalities = ca.vertcat(*branch, *cones, *worst)
         self.n_eq, self.n_ineq = equalities.shape[0], inequalities.shape[0]
         self.n_task = sum(e.shape[0] for e in g)
         self.nv, self.k, self.n_t = nv, k, t.shape[0]
-        self.variables = ca.vertcat(x, ca.vec(tau), alpha, t)
+        self.variables = ca.vertcat(x, ca.vec(tau), alpha, t, ca.vec(qdd), ca.vec(f))
         self.parameter_symbols = ca.vertcat(q_ref, ca.vec(U), target)
         self.objective = -(t if n_dir > 1 else alpha[0])
         self.constraints = ca.vertcat(equalities, inequalities)
@@ -133,24 +151,32 @@ class CapabilityNLP:
         return self._solver
 
     def bounds(self, q_ref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The joint limits in the tangent space at ``q_ref``, the torque box; α and t free."""
+        """The joint limits in the tangent space at ``q_ref``, the torque box; the rest free."""
         lbx, ubx = self.limits.at(q_ref)
         box = np.tile(self.torque_max, self.n_dir)
-        free = np.full(self.n_dir + self.n_t, np.inf)
+        free = np.full(self.n_dir * (1 + self.nv + self.l) + self.n_t, np.inf)
         return np.concatenate([lbx, -box, -free]), np.concatenate([ubx, box, free])
 
     def initial(self, q: np.ndarray, parameters: Parameters) -> np.ndarray:
-        """``(0, τ, α, t)`` at ``q``: each direction's LP (:func:`capability_value`), else zeros."""
-        taus, alphas = [], []
+        """``(0, τ, α, t, q̈, f)`` at ``q``: each direction's LP and eqs 3–7 there, else zeros."""
+        taus, alphas, qdds, forces = [], [], [], []
         s = _state_or_none(self.problem, q)
         for i in range(self.n_dir):
             c = None if s is None else numeric_capability(s, parameters.columns[:, i],
                                                           self.problem.weighting)  # fmt: skip
             ok = c is not None and c.status == "optimal"
-            taus.append(c.torques if ok else np.zeros(self.k))
+            tau = c.torques if ok else np.zeros(self.k)
+            taus.append(tau)
             alphas.append(c.value if ok else 0.0)
+            if s is None:
+                qdds.append(np.zeros(self.nv))
+                forces.append(np.zeros(self.l))
+            else:
+                m = s.mapping
+                qdds.append(m.Jq.full() @ tau + m.qdd_vg.full().ravel())
+                forces.append(m.Jf.full().reshape(self.l, -1) @ tau + m.fvg.full().ravel())
         t = [min(alphas)] if self.n_t else []
-        return np.concatenate([np.zeros(self.nv), *taus, alphas, t])
+        return np.concatenate([np.zeros(self.nv), *taus, alphas, t, *qdds, *forces])
 
     def solve(self, q_ref: np.ndarray, parameters: Parameters) -> CapabilitySolved:
         """IPOPT from ``q_ref`` (the tangent origin), its τ and α from the LP there."""
