@@ -107,7 +107,7 @@ class CapabilityNLP:
         tau = ca.SX.sym("tau", k, n_dir)
         alpha = ca.SX.sym("alpha", n_dir)
         qdd = ca.SX.sym("qdd", nv, n_dir)  # eq 1's joint accelerations, one set per direction
-        self.l = l = sum(len(c.axes) for c in robot.contacts)
+        self.l = l = sum(len(c.axes) for c in robot.contacts)  # noqa: E741 - the paper's name
         f = ca.SX.sym("f", l, n_dir)  # eq 1's contact forces
         t = ca.SX.sym("t", 1 if n_dir > 1 else 0)
         q_ref = ca.SX.sym("q_ref", robot.nq)
