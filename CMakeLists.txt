@@ -52,3 +52,10 @@ set_target_properties(_bridge PROPERTIES
   BUILD_RPATH "${CASADI_DIR};${PINOCCHIO_PREFIX}/lib"
   INSTALL_RPATH "$ORIGIN/../../casadi;$ORIGIN/../../cmeel.prefix/lib")
 install(TARGETS _bridge LIBRARY DESTINATION optimizer/model)
+
+# Small dense LPs (DAQP, the static library casadi ships) and the 2-D projection: one light module.
+nanobind_add_module(_lp NB_STATIC src/lp/module.cpp)
+target_include_directories(_lp SYSTEM PRIVATE "${CASADI_DIR}/include")
+target_link_libraries(_lp PRIVATE "${CASADI_DIR}/libdaqpstat.a")
+set_target_properties(_lp PROPERTIES JOB_POOL_COMPILE "")
+install(TARGETS _lp LIBRARY DESTINATION optimizer/dynamics)

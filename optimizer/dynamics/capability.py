@@ -25,11 +25,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..exceptions import DimensionError, NumericalError
+from . import _lp
 from .ellipsoid import State, unit_direction
 from .friction import contact_cones, reaction_constraints
 from .lp import DenseLP, solve_lp
 from .polytope import Polytope
-from .projection import project
+from .projection import _ANGLE as ANGLE
+from .projection import MAX_QUERIES, finish_polygon, project
 from .quantities import to_numpy
 from .weighting import Weighting, torque_box
 
@@ -173,12 +175,18 @@ def feasible_accelerations(
         )
     scale = max(1.0, np.abs(first[0]).max(), np.abs(data.center).max())
     tol = tolerance * scale
+    if m == 2:  # the whole Bretl-Lall loop in one compiled call, when every LP in it was clean
+        ring, queries, flag = _lp.polygon(data.Jp, data.center, data.lower, data.upper,
+                                          data.G, data.h, tol, MAX_QUERIES, ANGLE)  # fmt: skip
+        if flag == 1 and len(ring) >= 3:
+            vertices, normals, offsets = finish_polygon(ring, tol)
+            return FeasibleAccelerations(vertices, normals, offsets, "exact", tol, queries + 1)
 
-    def support(w: np.ndarray) -> np.ndarray:
-        found = data.support(w, lp)
-        if found is None:  # the set was not empty a moment ago: the LP is ill-posed here
+    def support(W: np.ndarray) -> np.ndarray:
+        solutions = lp.maximize_many(W @ data.Jp)
+        if not all(s.optimal for s in solutions):  # the set was not empty a moment ago
             raise NumericalError("a support LP of a non-empty set found it empty")
-        return found[0]
+        return np.array([s.x for s in solutions]) @ data.Jp.T + data.center
 
     vertices, normals, offsets, queries = project(support, m, tol)
     return FeasibleAccelerations(vertices, normals, offsets, "exact", tol, queries + 1)

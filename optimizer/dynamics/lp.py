@@ -3,11 +3,13 @@
 The capability LP and the projection's support queries are dense and small (tens of variables
 and rows) and solved thousands of times, so the solver is chosen by its cost per call. Measured
 on Solo12's capability LP (13 variables, 20 cone rows, 3 equalities, one core): DAQP's dual
-active-set method 33 µs a solve, HiGHS through ``highspy`` 885 µs, scipy's ``linprog`` (HiGHS)
-2.9 ms; all three agree to 1e-14. DAQP solves an LP by proximal-point iterations on a regularised
-QP; its answer is then polished onto its active set (a vertex of the feasible set, solved to
-rounding) and checked. Should DAQP fail to settle, or find the LP infeasible, scipy's HiGHS
-solves it (it confirms an infeasibility before any caller reports an empty set).
+active-set method 33 µs a solve through its Python package, HiGHS through ``highspy`` 885 µs,
+scipy's ``linprog`` (HiGHS) 2.9 ms; all three agree to 1e-14. (The 2-D projection runs its whole
+loop in C, ``optimizer.dynamics._lp``, on the DAQP that casadi ships.) DAQP solves an LP by
+proximal-point iterations on a regularised QP; each answer is checked here (every bound and row
+to 1e-9 of the data's size), polished onto its active set where it is not clean to 1e-10. Should
+DAQP fail to settle, or find the LP infeasible, scipy's HiGHS solves it (it confirms an
+infeasibility before any caller reports an empty set).
 
 Thread safe: each call owns its workspace.
 """
@@ -25,12 +27,14 @@ __all__ = ["DenseLP", "LPSolution", "solve_lp"]
 #: Feasibility tolerance of a solution, relative to the size of the data.
 FEASIBILITY = 1e-9
 _EQUALITY, _FREE = 5, 1e30
-#: DAQP's proximal-point LP: a regularisation of 1e-2 and an outer tolerance of 1e-12. With its
-#: default tolerances it stops up to 6e-6 short of the optimum when some costs are tiny (measured
-#: on Solo12's support queries); with these it is exact to rounding.
+#: DAQP's proximal-point LP (the same in ``src/lp/module.cpp``): a regularisation of 1e-2 and an
+#: outer tolerance of 1e-12. With its default tolerances it stops up to 6e-6 short of the optimum
+#: when some costs are tiny (measured on Solo12's support queries); with these it is exact to
+#: rounding. The DAQP casadi ships (0.5) gives up on a third of the queries along a facet's normal
+#: (a face of maximisers), which the Python package's (0.11) settles in ~30 iterations.
 _SETTINGS = {"eps_prox": 1e-2, "eta_prox": 1e-12}
 #: A solution violating no row by more than this (relative) is taken as it is, unpolished.
-_CLEAN = 1e-12
+_CLEAN = 1e-10
 
 
 @dataclass(frozen=True)
@@ -87,45 +91,53 @@ def _scipy(c, lower, upper, A, b, E, e) -> LPSolution:
 class DenseLP:
     """The feasible set ``lower ≤ x ≤ upper``, ``A x ≤ b``, ``E x = e``, for many objectives.
 
-    :meth:`maximize` solves ``max cᵀx`` over it; the set's arrays are built once.
+    :meth:`maximize` solves ``max cᵀx`` over it, :meth:`maximize_many` one LP per row of ``C``;
+    the set's arrays are built once.
     """
 
     def __init__(self, lower, upper, A, b, E=None, e=None) -> None:
         n = len(lower)
         E = np.zeros((0, n)) if E is None else E
         e = np.zeros(0) if e is None else e
-        self.data = (np.asarray(lower), np.asarray(upper), A, b, E, e)
+        arrays = (lower, upper, A, b, E, e)
+        lower, upper, A, b, E, e = (np.ascontiguousarray(x, dtype=float) for x in arrays)
+        self.data = (lower, upper, A.reshape(-1, n), b, E.reshape(-1, n), e)
         lower, upper, A, b, E, e = self.data
-        M = np.vstack([A, E])
         self.bu = np.concatenate([np.minimum(upper, _FREE), b, e])
         self.bl = np.concatenate([np.maximum(lower, -_FREE), np.full(len(b), -_FREE), e])
-        self.sense = np.zeros(n + M.shape[0], dtype=np.int32)
-        self.sense[n + A.shape[0] :] = _EQUALITY
-        self.M, self.n = M, n
-        self.K = np.vstack([np.eye(n), M])  # the bounds' rows, then the constraints'
+        self.n = n
+        self.sense = np.zeros(len(self.bu), dtype=np.int32)
+        self.sense[n + len(b) :] = _EQUALITY
+        self.K = np.vstack([np.eye(n), A, E])  # the bounds' rows, then the constraints'
         self.H = np.zeros((n, n))  # an LP: no curvature (DAQP leaves it as it is)
         self.scale = max(1.0, np.abs(b).max(initial=0.0), np.abs(e).max(initial=0.0))
 
-    def _daqp(self, c: np.ndarray):
-        return daqp.solve(self.H, -c, self.M, self.bu, self.bl, self.sense, **_SETTINGS)
+    def maximize_many(self, C: np.ndarray) -> list[LPSolution]:
+        """``max cᵀx`` over the set for each row ``c`` of ``C`` (see :func:`solve_lp`)."""
+        out = []
+        for c in np.ascontiguousarray(np.atleast_2d(C), dtype=float):
+            x, _, flag, info = daqp.solve(self.H, -c, self.K[self.n :], self.bu, self.bl,
+                                          self.sense, **_SETTINGS)  # fmt: skip
+            solution = self._checked(c, x, np.asarray(info["lam"]), flag, None)
+            out.append(_scipy(c, *self.data) if solution is None else solution)
+        return out
 
-    def _slack(self, x: np.ndarray) -> float:
-        """The largest violation of any bound or row at ``x``."""
-        Kx = self.K @ x
-        return float(np.maximum(self.bl - Kx, Kx - self.bu).max())
+    def _checked(self, c, x, lam, flag, slack) -> LPSolution | None:
+        """The solution ``x`` if DAQP settled (``flag`` 1) and it holds, polished where needed."""
+        if flag != 1:
+            return None
+        if slack is None:
+            Kx = self.K @ x
+            slack = np.maximum(self.bl - Kx, Kx - self.bu).max()
+        if slack > _CLEAN * self.scale:
+            x = _polish(x, lam, self.K, self.bl, self.bu)
+            Kx = self.K @ x
+            slack = np.maximum(self.bl - Kx, Kx - self.bu).max()
+        return LPSolution("optimal", x, float(c @ x)) if slack <= FEASIBILITY * self.scale else None
 
     def maximize(self, c: np.ndarray) -> LPSolution:
         """``max cᵀx`` over the set (see :func:`solve_lp`)."""
-        c = np.ascontiguousarray(c, dtype=float)
-        x, _, flag, info = self._daqp(c)
-        if flag == 1:
-            slack = self._slack(x)
-            if slack > _CLEAN * self.scale:
-                x = _polish(x, np.asarray(info["lam"]), self.K, self.bl, self.bu)
-                slack = self._slack(x)
-            if slack <= FEASIBILITY * self.scale:
-                return LPSolution("optimal", x, float(c @ x))
-        return _scipy(c, *self.data)
+        return self.maximize_many(c)[0]
 
 
 def solve_lp(

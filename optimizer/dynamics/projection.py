@@ -8,7 +8,10 @@ from support points alone the projection is built exactly:
   robots", IEEE T-RO 2008): keep the polygon of the support points found so far (inside ``P``);
   for each of its edges not yet confirmed, query the support along the edge's outward normal. A
   support value beyond the edge adds that point between the edge's ends; one on the edge (to the
-  tolerance) confirms the edge as a facet of ``P``.
+  tolerance) confirms the edge as a facet of ``P``. The same loop runs in C
+  (``optimizer.dynamics._lp``, used by :func:`~optimizer.dynamics.capability.feasible_accelerations`;
+  its ring is finished by :func:`finish_polygon`); where one of its LPs is not clean it hands the
+  polygon back to this module's loop.
 - **3-D**, its counterpart by incremental convex hull: the hull of the support points, each of
   its facets queried along its outward normal; points beyond a facet join the hull, which is
   rebuilt, until every facet is confirmed.
@@ -33,6 +36,7 @@ __all__ = ["MAX_QUERIES", "project"]
 #: Support queries allowed for one projection (a 3-D Solo12 polytope takes a few hundred).
 MAX_QUERIES = 20_000
 
+#: ``support(W)``: the support points (rows) of the unit directions ``W`` (rows).
 Support = Callable[[np.ndarray], np.ndarray]
 #: The first queries' directions are turned off the axes by these (any generic turn will do).
 _ANGLE = 0.3141592653589793 / 3
@@ -53,14 +57,18 @@ class _Counter:
     def __init__(self, support: Support) -> None:
         self.support, self.queries = support, 0
 
-    def __call__(self, w: np.ndarray) -> np.ndarray:
-        self.queries += 1
+    def many(self, W: np.ndarray) -> np.ndarray:
+        """The support points of the rows of ``W`` (normalised here), one per row."""
+        self.queries += len(W)
         if self.queries > MAX_QUERIES:
             raise NumericalError(
                 f"the projection did not close within {MAX_QUERIES} support queries: the "
                 "polytope is badly scaled; loosen the tolerance"
             )
-        return self.support(w / np.linalg.norm(w))
+        return self.support(W / np.linalg.norm(W, axis=1, keepdims=True))
+
+    def __call__(self, w: np.ndarray) -> np.ndarray:
+        return self.many(np.atleast_2d(w))[0]
 
 
 def _polygon(support: _Counter, tol: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -93,7 +101,14 @@ def _polygon(support: _Counter, tol: float) -> tuple[np.ndarray, np.ndarray, np.
             confirmed.insert(i + 1, False)
         else:
             confirmed[i] = True
-    vertices = np.array(ring)
+    return finish_polygon(np.array(ring), tol)
+
+
+def finish_polygon(vertices: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(vertices, normals, offsets)`` of a counter-clockwise ring of confirmed support points.
+
+    Points in the middle of an edge (to ``tol``) are dropped; fewer than three corners is flat.
+    """
     keep = []
     for j in range(len(vertices)):  # drop points in the middle of an edge
         prev, nxt = vertices[j - 1], vertices[(j + 1) % len(vertices)]
@@ -131,34 +146,34 @@ def _grow(hull: ConvexHull, new: np.ndarray, tol: float) -> ConvexHull:
 
 
 def _polyhedron(support: _Counter, tol: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The 3-D loop; ``support`` answers a batch of directions (rows) with a batch of points."""
     # Six directions off the axes, where a robot's symmetry puts facets (a support query along a
     # facet's normal may return any point of it, not a vertex).
     directions = np.vstack([_TURN, -_TURN])
-    points = np.array([support(w) for w in directions])
+    points = support.many(directions)
     spread = points - points.mean(axis=0)
     if np.linalg.matrix_rank(spread, tol=tol) < 3:
         # The six supports can lie in a plane of a thin set: ask along that plane's normal.
         normal = np.linalg.svd(spread)[2][-1]
-        points = np.vstack([points, support(normal), support(-normal)])
+        points = np.vstack([points, support.many(np.array([normal, -normal]))])
     hull = _hull(points)
     #: Each triangle normal queried, with the support value found along it: a valid half-space of
     #: the set whatever the triangle's shape (its plane need not be accurate, its support is).
     confirmed: dict[tuple, float] = {}
     while True:
-        new = []
-        keys = map(tuple, np.round(hull.equations[:, :3], 12))
-        for equation, key in zip(hull.equations, keys, strict=True):
-            if key in confirmed:
-                continue
-            normal, offset = equation[:3], -equation[3]
-            p = support(normal)
-            if normal @ p - offset > tol:
-                new.append(p)
-            else:
-                confirmed[key] = max(float(normal @ p), offset)
-        if not new:
+        keys = [tuple(k) for k in np.round(hull.equations[:, :3], 12)]
+        open_ = [i for i, key in enumerate(keys) if key not in confirmed]
+        if not open_:
             break
-        hull = _grow(hull, np.array(new), tol)
+        equations = hull.equations[open_]
+        found = support.many(equations[:, :3])  # one compiled call for the round's facets
+        beyond = np.einsum("ij,ij->i", equations[:, :3], found) + equations[:, 3] > tol
+        for i, far, p in zip(open_, beyond, found, strict=True):
+            if not far:
+                confirmed[keys[i]] = max(float(hull.equations[i, :3] @ p), -hull.equations[i, 3])
+        if not beyond.any():
+            continue
+        hull = _grow(hull, found[beyond], tol)
     hull.close()
     keys = list(map(tuple, np.round(hull.equations[:, :3], 12)))
     unique = {k: confirmed[k] for k in keys}  # this hull's facets only (all confirmed)
@@ -182,8 +197,8 @@ def _polyhedron(support: _Counter, tol: float) -> tuple[np.ndarray, np.ndarray, 
 def project(support: Support, dimension: int, tolerance: float) -> tuple[np.ndarray, ...]:
     """``(vertices, normals, offsets, queries)`` of the polytope ``support`` describes.
 
-    ``support(w)`` returns a point of the polytope maximising ``wᵀp`` (``w`` a unit vector);
-    ``tolerance`` is absolute. Raises :class:`DimensionError` when the polytope is flat.
+    ``support(W)`` returns, for each unit row ``w`` of ``W``, a point of the polytope maximising
+    ``wᵀp``; ``tolerance`` is absolute. Raises :class:`DimensionError` when the polytope is flat.
     """
     counter = _Counter(support)
     if dimension == 2:

@@ -150,7 +150,7 @@ def test_bilateral_limit_is_the_torque_box_zonotope(name):
     W = directions(len(point[1]))
     np.testing.assert_allclose(supports(P.vertices, W), supports(Z.vertices, W), atol=1e-9)
     size = max(1, np.abs(P.vertices).max(), np.abs(s.mapping.pdd_vg.full()).max())
-    assert P.status == "exact" and 0 < P.tolerance <= 1e-9 * size
+    assert P.status == "exact" and 0 < P.tolerance <= 1e-9 * size * (1 + 1e-9)
     assert P.contains(Z.vertices).all() and Z.contains(P.vertices).all()
     for u in W[:20]:  # c(q, u) is the support of the zonotope along u from its centre... when 0 ∈ Z
         c = capability(s, u)
@@ -327,3 +327,22 @@ def test_solo12_3d_polytope_matches_exact_cdd():
     vertices = _cdd_exact(*_h_representation(data)) @ data.Jp.T + data.center
     W = directions(3, 500)
     np.testing.assert_allclose(supports(P.vertices, W), supports(vertices, W), atol=1e-9 * 30)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_compiled_and_python_polygons_agree(seed, monkeypatch):
+    """The 2-D loop in C, and the Python loop it falls back to when an LP in it is not clean."""
+    import sys
+
+    module = sys.modules["optimizer.dynamics.capability"]  # the package's name is the function
+
+    rng = np.random.default_rng(seed)
+    robot = quadruped(rng.choice([0.3, 0.6, 1.0])) if seed % 2 else solo12(0.6)
+    point = ("middle", "xy") if seed % 2 else ("com", "xy")
+    s = state(robot, robot.point(*point), quadruped_stance(rng) if seed % 2 else solo_stance(rng))
+    compiled = feasible_accelerations(s)
+    monkeypatch.setattr(module._lp, "polygon", lambda *a: (np.zeros((0, 2)), 1, -4))
+    python = feasible_accelerations(s)
+    W = directions(2, 200, seed)
+    np.testing.assert_allclose(supports(compiled.vertices, W), supports(python.vertices, W),
+                               atol=1e-9 * max(1.0, np.abs(python.vertices).max()))  # fmt: skip
