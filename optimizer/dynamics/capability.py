@@ -45,7 +45,8 @@ __all__ = [
     "torque_set",
 ]
 
-#: The projection's tolerance, relative to the polytope's size (max(1, its largest support value)).
+#: The projection's tolerance, relative to the polytope's size (at least 1, and at least a bound on
+#: its extent: the zonotope's, ``max_i Σ_j |Jp_ij| τ_max,j``, or the centre's size).
 TOLERANCE = 1e-9
 
 
@@ -167,20 +168,20 @@ def feasible_accelerations(
     if not 0 < tolerance <= 1e-3:
         raise DimensionError(f"tolerance: give a number in (0, 1e-3], got {tolerance!r}")
     data = torque_set(s, weighting)
-    lp = DenseLP(data.lower, data.upper, data.G, data.h)  # one warm-started LP for every query
-    first = data.support(np.eye(m)[0], lp)
-    if first is None:
-        return FeasibleAccelerations(
-            np.zeros((0, m)), np.zeros((0, m)), np.zeros(0), "empty", 0.0, 1
-        )
-    scale = max(1.0, np.abs(first[0]).max(), np.abs(data.center).max())
+    # the size the tolerance is relative to: a bound on the set's extent (the zonotope's)
+    scale = max(1.0, np.abs(data.center).max(), (np.abs(data.Jp) @ data.upper).max())
     tol = tolerance * scale
     if m == 2:  # the whole Bretl-Lall loop in one compiled call, when every LP in it was clean
         ring, queries, flag = _lp.polygon(data.Jp, data.center, data.lower, data.upper,
                                           data.G, data.h, tol, MAX_QUERIES, ANGLE)  # fmt: skip
         if flag == 1 and len(ring) >= 3:
             vertices, normals, offsets = finish_polygon(ring, tol)
-            return FeasibleAccelerations(vertices, normals, offsets, "exact", tol, queries + 1)
+            return FeasibleAccelerations(vertices, normals, offsets, "exact", tol, queries)
+    lp = DenseLP(data.lower, data.upper, data.G, data.h)  # one set for every query
+    if data.support(np.eye(m)[0], lp) is None:
+        return FeasibleAccelerations(
+            np.zeros((0, m)), np.zeros((0, m)), np.zeros(0), "empty", 0.0, 1
+        )
 
     def support(W: np.ndarray) -> np.ndarray:
         solutions = lp.maximize_many(W @ data.Jp)

@@ -9,9 +9,9 @@ from support points alone the projection is built exactly:
   for each of its edges not yet confirmed, query the support along the edge's outward normal. A
   support value beyond the edge adds that point between the edge's ends; one on the edge (to the
   tolerance) confirms the edge as a facet of ``P``. The same loop runs in C
-  (``optimizer.dynamics._lp``, used by :func:`~optimizer.dynamics.capability.feasible_accelerations`;
-  its ring is finished by :func:`finish_polygon`); where one of its LPs is not clean it hands the
-  polygon back to this module's loop.
+  (``optimizer.dynamics._lp``, for
+  :func:`~optimizer.dynamics.capability.feasible_accelerations`; :func:`finish_polygon` finishes
+  its ring); where one of its LPs is not clean it hands the polygon back to this module's loop.
 - **3-D**, its counterpart by incremental convex hull: the hull of the support points, each of
   its facets queried along its outward normal; points beyond a facet join the hull, which is
   rebuilt, until every facet is confirmed.

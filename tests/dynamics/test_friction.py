@@ -149,7 +149,8 @@ def test_bilateral_limit_is_the_torque_box_zonotope(name):
     )
     W = directions(len(point[1]))
     np.testing.assert_allclose(supports(P.vertices, W), supports(Z.vertices, W), atol=1e-9)
-    size = max(1, np.abs(P.vertices).max(), np.abs(s.mapping.pdd_vg.full()).max())
+    bound = (np.abs(s.mapping.Jp.full()) @ robot.torque_limits).max()  # the zonotope's extent
+    size = max(1, bound, np.abs(s.mapping.pdd_vg.full()).max())
     assert P.status == "exact" and 0 < P.tolerance <= 1e-9 * size * (1 + 1e-9)
     assert P.contains(Z.vertices).all() and Z.contains(P.vertices).all()
     for u in W[:20]:  # c(q, u) is the support of the zonotope along u from its centre... when 0 ∈ Z
