@@ -28,7 +28,7 @@ from ..exceptions import DimensionError, NumericalError
 from . import _lp
 from .ellipsoid import State, unit_direction
 from .friction import contact_cones, reaction_constraints
-from .lp import DenseLP, solve_lp
+from .lp import FEASIBILITY, DenseLP, LPSolution, solve_lp
 from .polytope import Polytope
 from .projection import _ANGLE as ANGLE
 from .projection import MAX_QUERIES, finish_polygon, project
@@ -81,16 +81,35 @@ class TorqueSet:
             raise NumericalError(f"the support LP failed ({solution.status})")
         return self.Jp @ solution.x + self.center, solution.x
 
+    def _compiled(self, u: np.ndarray) -> np.ndarray | None:
+        """Eq F3's LP by the compiled DAQP: ``(τ, α)`` if it settled and holds to 1e-9, or None."""
+        x, _, flag = _lp.capability(self.Jp, self.center, u, self.lower, self.upper, self.G, self.h)
+        if flag != 1:
+            return None
+        tau, alpha = x[:-1], x[-1]
+        size = max(1.0, np.abs(self.h).max(initial=0.0), np.abs(self.center).max(initial=0.0),
+                   np.abs(self.upper).max())  # fmt: skip
+        worst = max(
+            float(np.max(np.abs(tau) - self.upper, initial=0.0)),
+            float(np.max(self.G @ tau - self.h, initial=0.0)),
+            float(np.abs(self.Jp @ tau + self.center - alpha * u).max()),
+        )
+        return x if worst <= FEASIBILITY * size else None
+
     def capability(self, u: np.ndarray) -> Capability:
         """Eq F3 along the unit direction ``u`` (see :func:`capability`)."""
         k, m = self.lower.size, self.Jp.shape[0]
-        c = np.zeros(k + 1)
-        c[-1] = 1.0
-        lower = np.append(self.lower, -np.inf)
-        upper = np.append(self.upper, np.inf)
-        A = np.hstack([self.G, np.zeros((self.G.shape[0], 1))])
-        E = np.hstack([self.Jp, -u[:, None]])
-        solution = solve_lp(c, lower, upper, A, self.h, E, -self.center)
+        x = self._compiled(u)
+        if x is not None:
+            solution = LPSolution("optimal", x, float(x[-1]))
+        else:  # the checked Python path (DAQP's package, then HiGHS)
+            c = np.zeros(k + 1)
+            c[-1] = 1.0
+            lower = np.append(self.lower, -np.inf)
+            upper = np.append(self.upper, np.inf)
+            A = np.hstack([self.G, np.zeros((self.G.shape[0], 1))])
+            E = np.hstack([self.Jp, -u[:, None]])
+            solution = solve_lp(c, lower, upper, A, self.h, E, -self.center)
         if solution.status == "infeasible":
             empty = self.support(np.eye(m)[0]) is None
             return Capability(u, "empty" if empty else "unreachable")
@@ -122,9 +141,9 @@ def torque_set(s: State, weighting: Weighting | None = None) -> TorqueSet:
     return TorqueSet(
         lower=-tau,
         upper=tau,
-        G=G.reshape(-1, k),
-        h=h,
-        Jp=to_numpy(m.Jp),
+        G=np.ascontiguousarray(G.reshape(-1, k)),
+        h=np.ascontiguousarray(h, dtype=float),
+        Jp=np.ascontiguousarray(to_numpy(m.Jp)),
         center=to_numpy(m.pdd_vg).ravel(),
         Jf=Jf,
         fvg=fvg,

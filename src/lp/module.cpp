@@ -177,10 +177,48 @@ nb::tuple polygon(const Matrix & Jp, const Vector & center, const Vector & lower
   return nb::make_tuple(Out2(ring, {v, 2}, owner), queries, flag);
 }
 
+// Eq F3's LP, max alpha s.t. Jp tau + c = alpha u, the box and G tau <= h, over (tau, alpha):
+// (x, multipliers, flag); the Python side checks x and takes over when the flag is not 1.
+nb::tuple capability(const Matrix & Jp, const Vector & center, const Vector & u,
+                     const Vector & lower, const Vector & upper, const Matrix & G,
+                     const Vector & h) {
+  const std::size_t m = Jp.shape(0), k = Jp.shape(1), r = G.shape(0), n = k + 1;
+  if (center.shape(0) != m || u.shape(0) != m || lower.shape(0) != k || upper.shape(0) != k ||
+      (r && G.shape(1) != k) || h.shape(0) != r)
+    throw std::invalid_argument("inconsistent LP dimensions");
+  std::vector<double> lo(n), up(n), A(r * n, 0.0), E(m * n), e(m);
+  for (std::size_t j = 0; j < k; ++j) {
+    lo[j] = lower(j);
+    up[j] = upper(j);
+  }
+  lo[k] = -kFree;
+  up[k] = kFree;
+  for (std::size_t i = 0; i < r; ++i)
+    for (std::size_t j = 0; j < k; ++j) A[i * n + j] = G(i, j);
+  for (std::size_t i = 0; i < m; ++i) {
+    for (std::size_t j = 0; j < k; ++j) E[i * n + j] = Jp(i, j);
+    E[i * n + k] = -u(i);
+    e[i] = -center(i);
+  }
+  Set set(static_cast<int>(n), lo.data(), up.data(), static_cast<int>(r), A.data(), h.data(),
+          static_cast<int>(m), E.data(), e.data());
+  std::vector<double> c(n, 0.0);
+  c[k] = 1.0;
+  auto * x = new double[n];
+  auto * lam = new double[n + r + m];
+  const int flag = set.maximize(c.data(), x, lam);
+  nb::capsule fx(x, [](void * p) noexcept { delete[] static_cast<double *>(p); });
+  nb::capsule fl(lam, [](void * p) noexcept { delete[] static_cast<double *>(p); });
+  using Out1 = nb::ndarray<nb::numpy, double, nb::ndim<1>>;
+  return nb::make_tuple(Out1(x, {n}, fx), Out1(lam, {n + r + m}, fl), flag);
+}
+
 }  // namespace
 
 NB_MODULE(_lp, m) {
-  m.doc() = "The 2-D projection of Bretl and Lall, its LPs by DAQP.";
+  m.doc() = "The 2-D projection of Bretl and Lall and the capability LP, by DAQP.";
   m.def("polygon", &polygon, "Jp"_a, "center"_a, "lower"_a, "upper"_a, "G"_a, "h"_a, "tol"_a,
         "max_queries"_a, "angle"_a);
+  m.def("capability", &capability, "Jp"_a, "center"_a, "u"_a, "lower"_a, "upper"_a, "G"_a,
+        "h"_a);
 }

@@ -347,3 +347,21 @@ def test_compiled_and_python_polygons_agree(seed, monkeypatch):
     W = directions(2, 200, seed)
     np.testing.assert_allclose(supports(compiled.vertices, W), supports(python.vertices, W),
                                atol=1e-9 * max(1.0, np.abs(python.vertices).max()))  # fmt: skip
+
+
+def test_compiled_and_python_capability_agree(monkeypatch):
+    """The capability LP in C, and the checked Python path it falls back to."""
+    import sys
+
+    module = sys.modules["optimizer.dynamics.capability"]
+    rng = np.random.default_rng(7)
+    robot = solo12(0.6)
+    data = torque_set(state(robot, robot.point("com", "xyz"), solo_stance(rng)))
+    U = directions(3, 20, 7)
+    compiled = [data.capability(u) for u in U]
+    monkeypatch.setattr(module._lp, "capability", lambda *a: (np.zeros(13), np.zeros(1), -4))
+    python = [data.capability(u) for u in U]
+    for a, b in zip(compiled, python, strict=True):
+        assert a.status == b.status
+        if a.status == "optimal":
+            assert a.value == pytest.approx(b.value, rel=1e-9, abs=1e-9)
