@@ -85,7 +85,14 @@ def main() -> None:
     ours = best(lambda: data.capability(u), 10 * n)
     theirs = best(lambda: scipy_capability(data, u), 10 * n)
     assert abs(data.capability(u).value + scipy_capability(data, u).fun) < 1e-9
-    row("c(q, u), Solo12 CoM, 4 feet: the LP", ours, theirs, "scipy HiGHS, same LP")
+    row("c(q, u), Solo12 CoM, 4 feet: the LP, standing", ours, theirs, "scipy HiGHS, same LP")
+    legs = np.random.default_rng(3).uniform(-0.3, 0.3, 12)
+    moved = SOLO12_STANDING + np.r_[[0] * 7, legs]
+    generic = torque_set(state(solo, solo.point("com", "xyz"), moved))
+    ours = best(lambda: generic.capability(u), 10 * n)
+    theirs = best(lambda: scipy_capability(generic, u), 10 * n)
+    assert abs(generic.capability(u).value + scipy_capability(generic, u).fun) < 1e-9
+    row("c(q, u), Solo12 CoM, 4 feet: the LP, legs moved", ours, theirs, "scipy HiGHS, same LP")
     ours = best(lambda: capability(s, u), 10 * n)
     row("c(q, u), Solo12 CoM, 4 feet: from the state", ours, theirs, "scipy HiGHS, same LP")
 

@@ -202,6 +202,7 @@ nb::tuple capability(const Matrix & Jp, const Vector & center, const Vector & u,
   }
   Set set(static_cast<int>(n), lo.data(), up.data(), static_cast<int>(r), A.data(), h.data(),
           static_cast<int>(m), E.data(), e.data());
+  set.settings.iter_limit = 60;  // those it settles take 10 to 40: give up early, Python takes over
   std::vector<double> c(n, 0.0);
   c[k] = 1.0;
   auto * x = new double[n];
