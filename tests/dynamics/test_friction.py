@@ -365,3 +365,22 @@ def test_compiled_and_python_capability_agree(monkeypatch):
         assert a.status == b.status
         if a.status == "optimal":
             assert a.value == pytest.approx(b.value, rel=1e-9, abs=1e-9)
+
+
+def test_polytopes_and_capabilities_from_many_threads_match_one():
+    from concurrent.futures import ThreadPoolExecutor
+
+    robot = solo12(0.6)
+    states = [state(robot, robot.point("com", "xyz"), solo_stance(np.random.default_rng(i)))
+              for i in range(6)]  # fmt: skip
+
+    def work(s):
+        P = feasible_accelerations(s)
+        return P.vertices, capability(s, [0.0, 0.0, 1.0]).value
+
+    alone = [work(s) for s in states]
+    with ThreadPoolExecutor(4) as pool:
+        together = list(pool.map(work, states * 2))
+    for (v, c), (v0, c0) in zip(together, alone * 2, strict=True):
+        np.testing.assert_array_equal(v, v0)
+        assert c == c0

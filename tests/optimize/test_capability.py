@@ -130,3 +130,17 @@ def test_solo12_capability_optimum_beats_the_d_optimum_scored_by_c():
     assert by_d.status == "optimal"
     c_of_d = capability(state(problem.robot, problem.point, by_d.q), u).value
     assert result.value > 1.05 * c_of_d
+
+
+def test_concurrent_capability_solves_of_one_structure_agree():
+    """Four threads on one compiled capability NLP (its IPOPT calls are serialised)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    problem = quadruped_problem()
+    alone = optimize_configuration(problem, starts=2)
+    with ThreadPoolExecutor(4) as pool:
+        results = list(pool.map(lambda _: optimize_configuration(problem, starts=2), range(4)))
+    for r in results:
+        assert r.status == "optimal"
+        np.testing.assert_allclose(r.q, alone.q, atol=1e-9)
+        assert r.value == pytest.approx(alone.value, rel=1e-12)
