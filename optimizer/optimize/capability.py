@@ -174,7 +174,7 @@ class CapabilityNLP:
             else:
                 m = s.mapping
                 qdds.append(m.Jq.full() @ tau + m.qdd_vg.full().ravel())
-                forces.append(m.Jf.full().reshape(self.l, -1) @ tau + m.fvg.full().ravel())
+                forces.append(m.Jf.full().reshape(self.l, self.k) @ tau + m.fvg.full().ravel())
         t = [min(alphas)] if self.n_t else []
         return np.concatenate([np.zeros(self.nv), *taus, alphas, t, *qdds, *forces])
 

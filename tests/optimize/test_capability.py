@@ -60,7 +60,7 @@ def assert_verified(problem, result):
         best, data = independent_lp(problem, result.q, U[:, i])
         tau = torques[:, i]
         assert np.all(np.abs(tau) <= data.upper * (1 + 1e-9))
-        assert np.all(data.G @ tau - data.h <= 1e-7 * max(1.0, np.abs(data.h).max()))
+        assert np.all(data.G @ tau - data.h <= 1e-7 * max(1.0, np.abs(data.h).max(initial=0.0)))
         np.testing.assert_allclose(
             data.Jp @ tau + data.center, result.metrics["capabilities"][i] * U[:, i], atol=1e-7
         )
@@ -144,3 +144,11 @@ def test_concurrent_capability_solves_of_one_structure_agree():
         assert r.status == "optimal"
         np.testing.assert_allclose(r.q, alone.q, atol=1e-9)
         assert r.value == pytest.approx(alone.value, rel=1e-12)
+
+
+def test_a_robot_without_contacts_has_a_verified_capability_optimum():
+    """A fixed base: no contact forces at all (regression: the start's guess failed to reshape)."""
+    robot = problems.planar_rrr()
+    problem = Problem(robot, robot.point("tip", "xy")).maximize_capability([0.5, np.sqrt(3) / 2])
+    result = optimize_configuration(problem, starts=4)
+    assert_verified(problem, result)
