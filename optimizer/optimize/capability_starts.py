@@ -39,7 +39,7 @@ def optimize_capability(
     t0 = time.perf_counter()
     nlp = compiled.nlp
     chosen = list(draw_starts(problem, starts, np.random.default_rng(seed)))
-    found, failures, iterations = [], [], 0
+    found, failures, closest, iterations = [], [], [], 0
     for i, q0 in enumerate(chosen):
         if cancel is not None and cancel.is_set():
             raise CancelledError("cancelled: the caller's time is up")
@@ -49,14 +49,17 @@ def optimize_capability(
             found.append(solved)
         else:
             failures.append(StartFailure(i, solved.status, solved.violation))
+            closest.append((solved.violation, solved.q))
         report("solve", f"start {i + 1} of {len(chosen)} solved ({len(found)} converged, "
                "IPOPT on the capability NLP)", i + 1, len(chosen))  # fmt: skip
-    if not found:
-        best_q = problem.reference.copy()
+    if not found:  # where the starts ended, the closest to the task first
+        _, best_q = min(closest, key=lambda c: c[0])
         check = verify(problem, best_q, None, target=parameters.target)
+        reached = check.violation <= 1e-7
         return Result.failed(
-            Status.NOT_CONVERGED if not failures or check.violation <= 1e-7 else Status.INFEASIBLE,
-            f"no start converged ({len(chosen)} tried)",
+            Status.NOT_CONVERGED if reached else Status.INFEASIBLE,
+            f"no start converged ({len(chosen)} tried; smallest task residual "
+            f"{check.violation:.3g}" + ("" if reached else ": no start met the task") + ")",
             best_q,
             check,
             iterations=iterations,

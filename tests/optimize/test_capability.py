@@ -152,3 +152,26 @@ def test_a_robot_without_contacts_has_a_verified_capability_optimum():
     problem = Problem(robot, robot.point("tip", "xy")).maximize_capability([0.5, np.sqrt(3) / 2])
     result = optimize_configuration(problem, starts=4)
     assert_verified(problem, result)
+
+
+def test_no_converged_start_is_judged_where_the_starts_ended(monkeypatch):
+    """Starts that reached the task but did not converge are not called infeasible.
+
+    Regression: the status was decided by the reference's residual, which misses the target
+    here, though the starts ended on it.
+    """
+    from optimizer.optimize.cache import compiled_problem
+
+    problem = quadruped_problem().reach([0.1], "x")  # the reference's middle is at x = 0
+    nlp = compiled_problem(problem).nlp
+    solve = type(nlp).solve
+
+    def unconverged(self, q_ref, parameters):
+        solved = solve(self, q_ref, parameters)
+        return type(solved)(**{**solved.__dict__, "converged": False, "status": "stalled"})
+
+    monkeypatch.setattr(type(nlp), "solve", unconverged)
+    result = optimize_configuration(problem, starts=2)
+    assert result.status == "failed: no start converged", result.message
+    assert result.constraint_violation <= 1e-7
+    assert max(residuals(problem, result.q, result.parameters.target).values()) <= 1e-7
