@@ -164,17 +164,20 @@ class Problem:
         return parameters_of(self, target, directions)
 
     # -- objectives -----------------------------------------------------------------------------
-    def maximize_length(self, *directions: Sequence[float]) -> Problem:
-        """Maximise d along a direction (eq 33), or the smallest d over several (max-min)."""
+    def _units(self, directions: Sequence[Sequence[float]]) -> tuple[tuple[float, ...], ...]:
+        """1 to :data:`MAX_DIRECTIONS` task directions as unit vectors, each checked."""
         if not 1 <= len(directions) <= MAX_DIRECTIONS:
             raise ProblemError(
                 f"directions: give 1 to {MAX_DIRECTIONS} directions, got {len(directions)}"
             )
-        units = tuple(
+        return tuple(
             tuple(unit_vector(u, f"directions[{i}]", self.task_dimension))
             for i, u in enumerate(directions)
         )
-        return replace(self, objective=Objective("length", units))
+
+    def maximize_length(self, *directions: Sequence[float]) -> Problem:
+        """Maximise d along a direction (eq 33), or the smallest d over several (max-min)."""
+        return replace(self, objective=Objective("length", self._units(directions)))
 
     def maximize_capability(self, *directions: Sequence[float]) -> Problem:
         """Maximise the capability c(q, u) along a direction, or the smallest over several.
@@ -183,15 +186,7 @@ class Problem:
         allow (:mod:`optimizer.dynamics.capability`), as one NLP in the configuration, the
         torques and α (:mod:`optimizer.optimize.capability`).
         """
-        if not 1 <= len(directions) <= MAX_DIRECTIONS:
-            raise ProblemError(
-                f"directions: give 1 to {MAX_DIRECTIONS} directions, got {len(directions)}"
-            )
-        units = tuple(
-            tuple(unit_vector(u, f"directions[{i}]", self.task_dimension))
-            for i, u in enumerate(directions)
-        )
-        return replace(self, objective=Objective("capability", units))
+        return replace(self, objective=Objective("capability", self._units(directions)))
 
     def maximize_projection(self, direction: Sequence[float]) -> Problem:
         """Maximise s along ``direction`` (eq 35)."""
