@@ -21,7 +21,7 @@ from .parameters import Parameters
 from .problem import Problem
 from .result import LocalOptimum, Result, StartFailure, Status
 from .sampling import starts as draw_starts
-from .screening import apart
+from .screening import distinct
 from .verification import verify
 
 __all__ = ["optimize_capability"]
@@ -68,12 +68,7 @@ def optimize_capability(
             warnings=failures,
             parameters=parameters,
         )
-    found.sort(key=lambda s: -s.value)
-    model = problem.robot.model
-    kept = []
-    for s in found:
-        if apart(model, s.q, [k.q for k in kept], 1e-4):
-            kept.append(s)
+    kept = distinct(problem, found)
     best = kept[0]
     U = parameters.columns
     numeric = capability_value(problem, best.q, U)

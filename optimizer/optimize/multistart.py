@@ -27,7 +27,7 @@ from .parameters import Parameters
 from .problem import Problem
 from .result import LocalOptimum, Result, StartFailure, Status
 from .sampling import starts as draw_starts
-from .screening import REACHED, apart, probe, screened_starts
+from .screening import REACHED, distinct, probe, screened_starts
 from .verification import residuals, verify
 
 __all__ = ["METHODS", "optimize_configuration"]
@@ -90,16 +90,6 @@ def _solve_all(name: str, compiled: CompiledProblem, chosen, parameters: Paramet
         halt.set()  # the helpers stop at their next start
         raise
     return out
-
-
-def distinct(problem: Problem, candidates: list[LocalOptimum], tol: float = 1e-4):
-    """The candidates farther than ``tol`` apart, best first."""
-    model = problem.robot.model
-    kept: list[LocalOptimum] = []
-    for c in sorted(candidates, key=lambda c: -c.value):
-        if apart(model, c.q, [k.q for k in kept], tol):
-            kept.append(c)
-    return kept
 
 
 #: Configurations projected onto the task before a solve with no feasible start is called

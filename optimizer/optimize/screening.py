@@ -115,6 +115,16 @@ def probe(screen: Screen, samples: np.ndarray, parameters: Parameters) -> float:
     return float(residuals.min())
 
 
+def distinct(problem, candidates: list, tol: float = 1e-4) -> list:
+    """The candidates (anything with ``q`` and ``value``) farther than ``tol`` apart, best first."""
+    model = problem.robot.model
+    kept: list = []
+    for c in sorted(candidates, key=lambda c: -c.value):
+        if apart(model, c.q, [k.q for k in kept], tol):
+            kept.append(c)
+    return kept
+
+
 def apart(model: pin.Model, q: np.ndarray, kept, distance: float) -> bool:
     """Whether ``q`` lies farther than ``distance`` from every configuration in ``kept``.
 
