@@ -152,3 +152,22 @@ def tip_position(problem, q):
     model, data = problem.robot.model, problem.robot.model.createData()
     pin.framesForwardKinematics(model, data, q)
     return data.oMf[model.getFrameId("tip")].translation[:2]
+
+
+def scipy_capability(data, u):
+    """Eq F3's LP on a ``TorqueSet``, solved by scipy's HiGHS: the independent oracle.
+
+    ``max α`` over ``(τ, α)`` s.t. ``Jp τ + p̈vg = α u``, the torque box and ``G τ ≤ h``.
+    """
+    from scipy.optimize import linprog
+
+    k = data.lower.size
+    return linprog(
+        np.r_[np.zeros(k), -1.0],
+        A_ub=np.hstack([data.G, np.zeros((len(data.G), 1))]),
+        b_ub=data.h,
+        A_eq=np.hstack([data.Jp, -np.asarray(u)[:, None]]),
+        b_eq=-data.center,
+        bounds=[*zip(data.lower, data.upper, strict=True), (None, None)],
+        method="highs",
+    )

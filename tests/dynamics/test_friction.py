@@ -12,7 +12,7 @@ import numpy as np
 import pinocchio as pin
 import pypoman
 import pytest
-from helpers import ready_robot
+from helpers import ready_robot, scipy_capability
 from scipy.optimize import linprog
 
 import problems
@@ -303,16 +303,7 @@ def test_solo12_polytope_matches_pypoman(seed):
     np.testing.assert_allclose(supports(P.vertices, W), supports(theirs, W), atol=1e-6 * scale)
     for u in W[:5]:  # and the capability against scipy's HiGHS on the same LP
         c = capability(s, u)
-        k = data.lower.size
-        lp = linprog(
-            np.r_[np.zeros(k), -1.0],
-            A_ub=np.hstack([data.G, np.zeros((len(data.G), 1))]),
-            b_ub=data.h,
-            A_eq=np.hstack([data.Jp, -u[:, None]]),
-            b_eq=-data.center,
-            bounds=[*zip(data.lower, data.upper, strict=True), (None, None)],
-            method="highs",
-        )
+        lp = scipy_capability(data, u)
         assert (c.status == "optimal") == (lp.status == 0)
         if lp.status == 0:
             assert c.value == pytest.approx(-lp.fun, rel=1e-6, abs=1e-9)

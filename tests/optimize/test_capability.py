@@ -7,7 +7,7 @@ both are scored by c; a tampered result is rejected; track and the resolver refu
 
 import numpy as np
 import pytest
-from scipy.optimize import linprog
+from helpers import scipy_capability
 
 import problems
 from optimizer import (
@@ -37,16 +37,7 @@ def quadruped_problem(mu=0.6, directions=((0.0, 1.0),)):
 
 def independent_lp(problem, q, u):
     data = torque_set(state(problem.robot, problem.point, q), problem.weighting)
-    k = data.lower.size
-    lp = linprog(
-        np.r_[np.zeros(k), -1.0],
-        A_ub=np.hstack([data.G, np.zeros((len(data.G), 1))]),
-        b_ub=data.h,
-        A_eq=np.hstack([data.Jp, -np.asarray(u)[:, None]]),
-        b_eq=-data.center,
-        bounds=[*zip(data.lower, data.upper, strict=True), (None, None)],
-        method="highs",
-    )
+    lp = scipy_capability(data, u)
     assert lp.status == 0
     return -lp.fun, data
 
