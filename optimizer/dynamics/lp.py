@@ -99,16 +99,16 @@ class DenseLP:
         n = len(lower)
         E = np.zeros((0, n)) if E is None else E
         e = np.zeros(0) if e is None else e
-        arrays = (lower, upper, A, b, E, e)
-        lower, upper, A, b, E, e = (np.ascontiguousarray(x, dtype=float) for x in arrays)
-        self.data = (lower, upper, A.reshape(-1, n), b, E.reshape(-1, n), e)
-        lower, upper, A, b, E, e = self.data
+        lower, upper, A, b, E, e = (np.ascontiguousarray(x, dtype=float)
+                                    for x in (lower, upper, A, b, E, e))  # fmt: skip
+        A, E = A.reshape(-1, n), E.reshape(-1, n)
+        self.data = (lower, upper, A, b, E, e)
         self.bu = np.concatenate([np.minimum(upper, _FREE), b, e])
         self.bl = np.concatenate([np.maximum(lower, -_FREE), np.full(len(b), -_FREE), e])
-        self.n = n
         self.sense = np.zeros(len(self.bu), dtype=np.int32)
         self.sense[n + len(b) :] = _EQUALITY
-        self.K = np.vstack([np.eye(n), A, E])  # the bounds' rows, then the constraints'
+        self.M = np.vstack([A, E])  # the constraints' rows
+        self.K = np.vstack([np.eye(n), self.M])  # the bounds' rows, then the constraints'
         self.H = np.zeros((n, n))  # an LP: no curvature (DAQP leaves it as it is)
         self.scale = max(1.0, np.abs(b).max(initial=0.0), np.abs(e).max(initial=0.0))
 
@@ -116,23 +116,23 @@ class DenseLP:
         """``max cᵀx`` over the set for each row ``c`` of ``C`` (see :func:`solve_lp`)."""
         out = []
         for c in np.ascontiguousarray(np.atleast_2d(C), dtype=float):
-            x, _, flag, info = daqp.solve(self.H, -c, self.K[self.n :], self.bu, self.bl,
-                                          self.sense, **_SETTINGS)  # fmt: skip
-            solution = self._checked(c, x, np.asarray(info["lam"]), flag, None)
+            x, _, flag, info = daqp.solve(self.H, -c, self.M, self.bu, self.bl, self.sense,
+                                          **_SETTINGS)  # fmt: skip
+            solution = self._checked(c, x, np.asarray(info["lam"])) if flag == 1 else None
             out.append(_scipy(c, *self.data) if solution is None else solution)
         return out
 
-    def _checked(self, c, x, lam, flag, slack) -> LPSolution | None:
-        """The solution ``x`` if DAQP settled (``flag`` 1) and it holds, polished where needed."""
-        if flag != 1:
-            return None
-        if slack is None:
-            Kx = self.K @ x
-            slack = np.maximum(self.bl - Kx, Kx - self.bu).max()
+    def _slack(self, x: np.ndarray) -> float:
+        """The largest violation of any bound or row at ``x``."""
+        Kx = self.K @ x
+        return float(np.maximum(self.bl - Kx, Kx - self.bu).max())
+
+    def _checked(self, c: np.ndarray, x: np.ndarray, lam: np.ndarray) -> LPSolution | None:
+        """DAQP's solution ``x`` if it holds (polished onto its active set where needed)."""
+        slack = self._slack(x)
         if slack > _CLEAN * self.scale:
             x = _polish(x, lam, self.K, self.bl, self.bu)
-            Kx = self.K @ x
-            slack = np.maximum(self.bl - Kx, Kx - self.bu).max()
+            slack = self._slack(x)
         return LPSolution("optimal", x, float(c @ x)) if slack <= FEASIBILITY * self.scale else None
 
     def maximize(self, c: np.ndarray) -> LPSolution:
