@@ -26,10 +26,10 @@ import numpy as np
 
 from ..exceptions import DimensionError, NumericalError
 from . import _lp
-from .ellipsoid import State, unit_direction
-from .friction import contact_cones, reaction_constraints
+from .ellipsoid import State, state, unit_direction
+from .friction import contact_cones, has_friction, reaction_constraints
 from .lp import FEASIBILITY, DenseLP, LPSolution, solve_lp
-from .polytope import Polytope
+from .polytope import Polytope, acceleration_polytope
 from .projection import _ANGLE as ANGLE
 from .projection import MAX_QUERIES, finish_polygon, project
 from .quantities import to_numpy
@@ -41,6 +41,7 @@ __all__ = [
     "FeasibleAccelerations",
     "TorqueSet",
     "capability",
+    "exact_polytope",
     "feasible_accelerations",
     "torque_set",
 ]
@@ -210,6 +211,23 @@ def feasible_accelerations(
 
     vertices, normals, offsets, queries = project(support, m, tol)
     return FeasibleAccelerations(vertices, normals, offsets, "exact", tol, queries + 1)
+
+
+def exact_polytope(
+    robot, point, q, weighting: Weighting | None, Jp: np.ndarray, center: np.ndarray, v=None
+) -> Polytope:
+    """The exact feasible accelerations of ``point`` at ``(q, v)``, for reports and pictures.
+
+    Under friction cones eq F2's polytope (:func:`feasible_accelerations`, in the point's task
+    space); otherwise the torque box's zonotope of the given ``Jp`` and ``center`` (any rows of
+    the point's). :class:`DimensionError` when the set is empty or flat.
+    """
+    if has_friction(robot):
+        P = feasible_accelerations(state(robot, point, q, v), weighting)
+        if P.empty:
+            raise DimensionError("the stance cannot be held within the limits (the set is empty)")
+        return P
+    return acceleration_polytope(Jp, torque_box(robot, weighting), center)
 
 
 @dataclass(frozen=True)

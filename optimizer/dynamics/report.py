@@ -15,12 +15,10 @@ from collections.abc import Callable, Sequence
 from ..exceptions import DimensionError, DynmanipError
 from ..model.points import PointOfInterest
 from ..model.robot import Robot
-from .capability import capability, feasible_accelerations
+from .capability import FeasibleAccelerations, capability, exact_polytope
 from .ellipsoid import state
-from .friction import has_friction
-from .polytope import acceleration_polytope
 from .snapshot import numbers
-from .weighting import Weighting, torque_box
+from .weighting import Weighting
 
 __all__ = ["metrics_report"]
 
@@ -60,10 +58,7 @@ def metrics_report(
             }
         _defined(out, "capability", lambda: _capability(robot, point, q, v, weighting, direction))
     if polytope:
-        if has_friction(robot):
-            _friction_polytope(out, robot, point, q, v, weighting)
-        else:
-            _polytope(out, robot, point, n.Jp, e.center, torque_box(robot, weighting))
+        _polytope(out, robot, point, q, v, weighting, n.Jp, e.center)
     return out
 
 
@@ -78,20 +73,6 @@ def _capability(robot, point, q, v, weighting, direction) -> dict:
     return {"value": c.value, "torques": c.torques, "reactions": c.reactions}
 
 
-def _friction_polytope(out: dict, robot, point, q, v, weighting) -> None:
-    if len(point.axes) not in (2, 3):
-        raise DimensionError("polytope: give a point with 2 or 3 task axes (e.g. 'xy')")
-
-    def exact() -> dict:
-        P = feasible_accelerations(state(robot, point, q, v), weighting)
-        if P.empty:
-            raise DimensionError("the stance cannot be held within the limits (the set is empty)")
-        return {"vertices": P.vertices, "normals": P.normals, "offsets": P.offsets,
-                "tolerance": P.tolerance, "friction": True}  # fmt: skip
-
-    _defined(out, "polytope", exact)
-
-
 def _ellipsoid_fields(q, e) -> dict:
     return {
         "q": q,
@@ -104,12 +85,15 @@ def _ellipsoid_fields(q, e) -> dict:
     }
 
 
-def _polytope(out: dict, robot: Robot, point: PointOfInterest, Jp, center, limits) -> None:
+def _polytope(out: dict, robot: Robot, point: PointOfInterest, q, v, weighting, Jp, center) -> None:
     if len(point.axes) not in (2, 3):
         raise DimensionError("polytope: give a point with 2 or 3 task axes (e.g. 'xy')")
 
-    def zonotope() -> dict:
-        poly = acceleration_polytope(Jp, limits, center)
-        return {"vertices": poly.vertices, "normals": poly.normals, "offsets": poly.offsets}
+    def exact() -> dict:
+        P = exact_polytope(robot, point, q, weighting, Jp, center, v)
+        fields = {"vertices": P.vertices, "normals": P.normals, "offsets": P.offsets}
+        if isinstance(P, FeasibleAccelerations):  # under friction cones, exact to its tolerance
+            fields.update(tolerance=P.tolerance, friction=True)
+        return fields
 
-    _defined(out, "polytope", zonotope)
+    _defined(out, "polytope", exact)

@@ -71,28 +71,21 @@ def _polygon(problem, q, rows, center) -> np.ndarray | None:
     """The exact polytope's vertices in the drawing plane (``None`` where it is flat)."""
     from scipy.spatial import ConvexHull
 
-    from ..dynamics.capability import feasible_accelerations
+    from ..dynamics.capability import exact_polytope
     from ..dynamics.ellipsoid import state
-    from ..dynamics.friction import has_friction
-    from ..dynamics.polytope import acceleration_polytope
     from ..dynamics.quantities import to_numpy
-    from ..dynamics.weighting import torque_box
     from ..exceptions import DynmanipError
 
-    s = state(problem.robot, problem.point, q)
+    Jp = to_numpy(state(problem.robot, problem.point, q).mapping.Jp)[rows]
     try:
-        if has_friction(problem.robot):  # eq F2's polytope, its shadow on the drawing plane
-            P = feasible_accelerations(s, problem.weighting)
-            if P.empty:
-                return None
-            shadow = P.vertices[:, rows]
-            flat = len(rows) < P.vertices.shape[1]
-            return shadow[ConvexHull(shadow).vertices] if flat else shadow
-        Jp = to_numpy(s.mapping.Jp)[rows]
-        limits = torque_box(problem.robot, problem.weighting)
-        return acceleration_polytope(Jp, limits, center).vertices
+        vertices = exact_polytope(problem.robot, problem.point, q, problem.weighting, Jp,
+                                  center).vertices  # fmt: skip
     except DynmanipError:
         return None
+    if vertices.shape[1] != len(rows):  # eq F2's polytope of the point: its shadow on the plane
+        vertices = vertices[:, rows]
+        vertices = vertices[ConvexHull(vertices).vertices]
+    return vertices
 
 
 def _plot_spatial(problem, q, path, plt) -> None:

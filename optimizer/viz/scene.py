@@ -17,12 +17,9 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ..dynamics.capability import feasible_accelerations
-from ..dynamics.ellipsoid import state
-from ..dynamics.friction import has_friction
-from ..dynamics.polytope import acceleration_polytope
+from ..dynamics.capability import exact_polytope
 from ..dynamics.snapshot import numbers
-from ..dynamics.weighting import Weighting, torque_box
+from ..dynamics.weighting import Weighting
 from ..exceptions import DimensionError, DynmanipError
 from ..model.points import AXES, COM, PointOfInterest
 from ..model.robot import Robot
@@ -104,16 +101,6 @@ def _embed(rows: list[int], values: np.ndarray) -> np.ndarray:
     return out
 
 
-def _polytope(robot, point, q, weighting, n, e) -> np.ndarray:
-    """The exact polytope's vertices: eq F2's under friction cones, else the torque box's."""
-    if has_friction(robot):
-        P = feasible_accelerations(state(robot, point, q), weighting)
-        if P.empty:
-            raise DimensionError("the stance cannot be held within the limits: nothing to draw")
-        return P.vertices
-    return acceleration_polytope(n.Jp, torque_box(robot, weighting), e.center).vertices
-
-
 def build_scene(
     robot: Robot,
     point: PointOfInterest,
@@ -163,7 +150,8 @@ def build_scene(
     poly_vertices = poly_faces = None
     if len(point.axes) in (2, 3) and len(translational) == len(point.axes):
         try:
-            drawn = origin + scale * _embed(world_rows, _polytope(robot, point, q, weighting, n, e))
+            poly = exact_polytope(robot, point, q, weighting, n.Jp, e.center)
+            drawn = origin + scale * _embed(world_rows, poly.vertices)
             if len(translational) == 2:
                 n = len(drawn)
                 poly_vertices, poly_faces = (
