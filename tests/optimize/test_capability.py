@@ -166,3 +166,14 @@ def test_no_converged_start_is_judged_where_the_starts_ended(monkeypatch):
     assert result.status == "failed: no start converged", result.message
     assert result.constraint_violation <= 1e-7
     assert max(residuals(problem, result.q, result.parameters.target).values()) <= 1e-7
+
+
+def test_a_capability_solve_stops_when_its_caller_cancels():
+    import threading
+
+    from optimizer import CancelledError
+
+    cancel = threading.Event()
+    cancel.set()
+    with pytest.raises(CancelledError):
+        optimize_configuration(quadruped_problem(), starts=4, cancel=cancel)
