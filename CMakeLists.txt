@@ -53,9 +53,14 @@ set_target_properties(_bridge PROPERTIES
   INSTALL_RPATH "$ORIGIN/../../casadi;$ORIGIN/../../cmeel.prefix/lib")
 install(TARGETS _bridge LIBRARY DESTINATION optimizer/model)
 
-# Small dense LPs (DAQP, the static library casadi ships) and the 2-D projection: one light module.
+# The friction polytopes' LPs and projections (a certified dense simplex): one light module.
 nanobind_add_module(_lp NB_STATIC src/lp/module.cpp)
-target_include_directories(_lp SYSTEM PRIVATE "${CASADI_DIR}/include")
-target_link_libraries(_lp PRIVATE "${CASADI_DIR}/libdaqpstat.a")
+# reentrant qhull, from the cmeel wheel that pin brings (through coal), found as the bridge's libs
+find_library(QHULL_R_SHARED qhull_r PATHS "${PINOCCHIO_PREFIX}/lib" NO_DEFAULT_PATH REQUIRED)
+target_include_directories(_lp SYSTEM PRIVATE "${PINOCCHIO_PREFIX}/include")
+target_link_libraries(_lp PRIVATE "${QHULL_R_SHARED}")
+target_compile_options(_lp PRIVATE -O3)  # small and hot: unlike the bridge, worth optimising
+set_target_properties(_lp PROPERTIES
+  BUILD_RPATH "${PINOCCHIO_PREFIX}/lib" INSTALL_RPATH "$ORIGIN/../../cmeel.prefix/lib")
 set_target_properties(_lp PROPERTIES JOB_POOL_COMPILE "")
 install(TARGETS _lp LIBRARY DESTINATION optimizer/dynamics)

@@ -28,10 +28,10 @@ from ..exceptions import DimensionError, NumericalError
 from . import _lp
 from .ellipsoid import State, state, unit_direction
 from .friction import contact_cones, has_friction, reaction_constraints
-from .lp import FEASIBILITY, DenseLP, LPSolution, solve_lp
+from .lp import DenseLP, LPSolution, solve_lp
 from .polytope import Polytope, acceleration_polytope
 from .projection import _ANGLE as ANGLE
-from .projection import MAX_QUERIES, finish_polygon, project
+from .projection import _TURN, MAX_QUERIES, project
 from .quantities import to_numpy
 from .weighting import Weighting, torque_box
 
@@ -49,6 +49,8 @@ __all__ = [
 #: The projection's tolerance, relative to the polytope's size (at least 1, and at least a bound on
 #: its extent: the zonotope's, ``max_i Σ_j |Jp_ij| τ_max,j``, or the centre's size).
 TOLERANCE = 1e-9
+#: The 3-D loop's first queries: six directions off the axes (as the Python loop's).
+FIRST = np.ascontiguousarray(np.vstack([_TURN, -_TURN]))
 
 
 @dataclass(frozen=True)
@@ -83,19 +85,13 @@ class TorqueSet:
         return self.Jp @ solution.x + self.center, solution.x
 
     def _compiled(self, u: np.ndarray) -> np.ndarray | None:
-        """Eq F3's LP by the compiled DAQP: ``(τ, α)`` if it settled and holds to 1e-9, or None."""
-        x, _, flag = _lp.capability(self.Jp, self.center, u, self.lower, self.upper, self.G, self.h)
-        if flag != 1:
-            return None
-        tau, alpha = x[:-1], x[-1]
-        size = max(1.0, np.abs(self.h).max(initial=0.0), np.abs(self.center).max(initial=0.0),
-                   np.abs(self.upper).max())  # fmt: skip
-        worst = max(
-            float(np.max(np.abs(tau) - self.upper, initial=0.0)),
-            float(np.max(self.G @ tau - self.h, initial=0.0)),
-            float(np.abs(self.Jp @ tau + self.center - alpha * u).max()),
-        )
-        return x if worst <= FEASIBILITY * size else None
+        """Eq F3's LP by the compiled simplex: ``(τ, α)``, or None when it could not certify it.
+
+        Certified means: every bound and row holds to 1e-9 of the data's size, and a dual point
+        bounds the optimum within 1e-10 of the set's extent (``src/lp/simplex.hpp``).
+        """
+        x, flag = _lp.capability(self.Jp, self.center, u, self.lower, self.upper, self.G, self.h)
+        return x if flag == 1 else None
 
     def capability(self, u: np.ndarray) -> Capability:
         """Eq F3 along the unit direction ``u`` (see :func:`capability`)."""
@@ -158,7 +154,8 @@ class FeasibleAccelerations(Polytope):
     ``status``: ``"exact"`` (every facet a supporting plane of the set to ``tolerance``, every
     vertex in it: the two are within ``tolerance`` of each other) or ``"empty"`` (no torque in
     the box holds the contacts in their cones; ``vertices`` and ``normals`` have no rows).
-    ``queries``: the support LPs solved.
+    ``queries``: the support LPs solved. ``vertices`` are the final hull's: every corner, and
+    possibly a support point in the middle of an edge (harmless, and never one outside the set).
     """
 
     status: str = "exact"
@@ -191,19 +188,33 @@ def feasible_accelerations(
     # the size the tolerance is relative to: a bound on the set's extent (the zonotope's)
     scale = max(1.0, np.abs(data.center).max(), (np.abs(data.Jp) @ data.upper).max())
     tol = tolerance * scale
-    if m == 2:  # the whole Bretl-Lall loop in one compiled call, when every LP in it was clean
-        ring, queries, flag = _lp.polygon(data.Jp, data.center, data.lower, data.upper,
-                                          data.G, data.h, tol, MAX_QUERIES, ANGLE)  # fmt: skip
-        if flag == 1 and len(ring) >= 3:
-            vertices, normals, offsets = finish_polygon(ring, tol)
-            return FeasibleAccelerations(vertices, normals, offsets, "exact", tol, queries)
-    lp = DenseLP(data.lower, data.upper, data.G, data.h)  # one set for every query
-    if data.support(np.eye(m)[0], lp) is None:
+    if m == 2:  # the whole Bretl-Lall loop in one compiled call, when every LP in it is certified
+        corners, normals, offsets, queries, flag = _lp.polygon(
+            data.Jp, data.center, data.lower, data.upper, data.G, data.h, tol, MAX_QUERIES, ANGLE
+        )
+        if flag == 1:
+            return FeasibleAccelerations(corners, normals, offsets.ravel(), "exact", tol, queries)
+    if m == 3:  # the whole incremental-hull loop in one compiled call (qhull keeps the hull)
+        corners, normals, offsets, queries, flag = _lp.polyhedron(
+            data.Jp, data.center, data.lower, data.upper, data.G, data.h, FIRST, tol, MAX_QUERIES
+        )
+        if flag == 1:
+            return FeasibleAccelerations(corners, normals, offsets.ravel(), "exact", tol, queries)
+    # The loop in Python: one compiled simplex for every query, warm-started from the last
+    # answer; a batch it cannot certify goes to the checked Python LPs (and so does an apparently
+    # empty set, which HiGHS confirms).
+    oracle = _lp.Support(data.Jp, data.center, data.lower, data.upper, data.G, data.h, 0.01 * tol)
+    lp = DenseLP(data.lower, data.upper, data.G, data.h)  # built once, used only if needed
+    _, flag = oracle(np.eye(m)[:1])
+    if flag != 1 and data.support(np.eye(m)[0], lp) is None:
         return FeasibleAccelerations(
             np.zeros((0, m)), np.zeros((0, m)), np.zeros(0), "empty", 0.0, 1
         )
 
     def support(W: np.ndarray) -> np.ndarray:
+        points, flag = oracle(np.ascontiguousarray(W))
+        if flag == 1:
+            return points
         solutions = lp.maximize_many(W @ data.Jp)
         if not all(s.optimal for s in solutions):  # the set was not empty a moment ago
             raise NumericalError("a support LP of a non-empty set found it empty")

@@ -1,15 +1,18 @@
 """Small dense linear programs: ``max cᵀx`` s.t. ``lower ≤ x ≤ upper``, ``A x ≤ b``, ``E x = e``.
 
-The capability LP and the projection's support queries are dense and small (tens of variables
-and rows) and solved thousands of times, so the solver is chosen by its cost per call. Measured
-on Solo12's capability LP (13 variables, 20 cone rows, 3 equalities, one core): DAQP's dual
-active-set method 33 µs a solve through its Python package, HiGHS through ``highspy`` 885 µs,
-scipy's ``linprog`` (HiGHS) 2.9 ms; all three agree to 1e-14. (The 2-D projection runs its whole
-loop in C, ``optimizer.dynamics._lp``, on the DAQP that casadi ships.) DAQP solves an LP by
-proximal-point iterations on a regularised QP; each answer is checked here (every bound and row
-to 1e-9 of the data's size), polished onto its active set where it is not clean to 1e-10. Should
-DAQP fail to settle, or find the LP infeasible, scipy's HiGHS solves it (it confirms an
-infeasibility before any caller reports an empty set).
+The capability LP and the projections' support queries are dense and small (tens of variables
+and rows) and solved thousands of times, so the solver is chosen by its cost per call. The hot
+paths run in C (``optimizer.dynamics._lp``): a dense bounded-variable simplex
+(``src/lp/simplex.hpp``), warm-started from query to query, each answer certified by weak
+duality on the original data (feasible to 1e-9 of the data's size, and a dual bound within a
+stated gap of its value). This module is the checked path they fall back to when an answer
+cannot be certified. Measured on Solo12's capability LP (13 variables, 20 cone rows, 3
+equalities, one core): the compiled simplex 20 µs cold; DAQP's dual active-set method 33 µs a
+solve through its Python package, HiGHS through ``highspy`` 885 µs, scipy's ``linprog`` (HiGHS)
+2.9 ms; all agree to 1e-14. DAQP solves an LP by proximal-point iterations on a regularised QP;
+each answer is checked here (every bound and row to 1e-9 of the data's size), polished onto its
+active set where it is not clean to 1e-10. Should DAQP fail to settle, or find the LP infeasible,
+scipy's HiGHS solves it (it confirms an infeasibility before any caller reports an empty set).
 
 Thread safe: each call owns its workspace.
 """
@@ -27,11 +30,9 @@ __all__ = ["DenseLP", "LPSolution", "solve_lp"]
 #: Feasibility tolerance of a solution, relative to the size of the data.
 FEASIBILITY = 1e-9
 _EQUALITY, _FREE = 5, 1e30
-#: DAQP's proximal-point LP (the same in ``src/lp/module.cpp``): a regularisation of 1e-2 and an
-#: outer tolerance of 1e-12. With its default tolerances it stops up to 6e-6 short of the optimum
-#: when some costs are tiny (measured on Solo12's support queries); with these it is exact to
-#: rounding. The DAQP casadi ships (0.5) gives up on a third of the queries along a facet's normal
-#: (a face of maximisers), which the Python package's (0.11) settles in ~30 iterations.
+#: DAQP's proximal-point LP: a regularisation of 1e-2 and an outer tolerance of 1e-12. With its
+#: default tolerances it stops up to 6e-6 short of the optimum when some costs are tiny (measured
+#: on Solo12's support queries); with these it is exact to rounding.
 _SETTINGS = {"eps_prox": 1e-2, "eta_prox": 1e-12}
 #: A solution violating no row by more than this (relative) is taken as it is, unpolished.
 _CLEAN = 1e-10

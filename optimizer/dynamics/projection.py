@@ -8,13 +8,15 @@ from support points alone the projection is built exactly:
   robots", IEEE T-RO 2008): keep the polygon of the support points found so far (inside ``P``);
   for each of its edges not yet confirmed, query the support along the edge's outward normal. A
   support value beyond the edge adds that point between the edge's ends; one on the edge (to the
-  tolerance) confirms the edge as a facet of ``P``. The same loop runs in C
-  (``optimizer.dynamics._lp``, for
-  :func:`~optimizer.dynamics.capability.feasible_accelerations`; :func:`finish_polygon` finishes
-  its ring); where one of its LPs is not clean it hands the polygon back to this module's loop.
+  tolerance) confirms the edge as a facet of ``P``.
 - **3-D**, its counterpart by incremental convex hull: the hull of the support points, each of
-  its facets queried along its outward normal; points beyond a facet join the hull, which is
-  rebuilt, until every facet is confirmed.
+  its facets queried along its outward normal; points beyond a facet join the hull, until every
+  facet is confirmed.
+
+Both loops run in C (``optimizer.dynamics._lp``, for
+:func:`~optimizer.dynamics.capability.feasible_accelerations`): the 3-D one keeps its hull in
+qhull's incremental mode, and every support LP is the compiled simplex's, certified. This module's
+loops are where they hand over when an LP in them cannot be certified, or the set is flat.
 
 At the end every facet of the inner hull (whose points lie in ``P``) is a supporting plane of ``P``
 to the tolerance ``ε``, so the hull and ``P`` are within ``ε`` of each other (Hausdorff): the
@@ -101,22 +103,19 @@ def _polygon(support: _Counter, tol: float) -> tuple[np.ndarray, np.ndarray, np.
             confirmed.insert(i + 1, False)
         else:
             confirmed[i] = True
-    return finish_polygon(np.array(ring), tol)
+    return _finish_polygon(np.array(ring), tol)
 
 
-def finish_polygon(vertices: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _finish_polygon(vertices: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(vertices, normals, offsets)`` of a counter-clockwise ring of confirmed support points.
 
     Points in the middle of an edge (to ``tol``) are dropped; fewer than three corners is flat.
     """
-    keep = []
-    for j in range(len(vertices)):  # drop points in the middle of an edge
-        prev, nxt = vertices[j - 1], vertices[(j + 1) % len(vertices)]
-        edge = nxt - prev
-        cross = edge[0] * (vertices[j] - prev)[1] - edge[1] * (vertices[j] - prev)[0]
-        if abs(cross) > tol * np.linalg.norm(edge):
-            keep.append(j)
-    vertices = vertices[keep]
+    # drop points in the middle of an edge: within tol of the line through their neighbours
+    prev, nxt = np.roll(vertices, 1, axis=0), np.roll(vertices, -1, axis=0)
+    edge, arm = nxt - prev, vertices - prev
+    cross = edge[:, 0] * arm[:, 1] - edge[:, 1] * arm[:, 0]
+    vertices = vertices[np.abs(cross) > tol * np.hypot(edge[:, 0], edge[:, 1])]
     if len(vertices) < 3:
         raise _flat()
     edges = np.roll(vertices, -1, axis=0) - vertices
@@ -145,6 +144,28 @@ def _grow(hull: ConvexHull, new: np.ndarray, tol: float) -> ConvexHull:
         return _hull(np.vstack([hull.points, new]))
 
 
+def _keys(normals: np.ndarray) -> np.ndarray:
+    """One hashable key a row: the unit normal rounded to 12 digits (``-0.0`` made ``0.0``)."""
+    rounded = np.ascontiguousarray(np.round(normals, 12) + 0.0)
+    return rounded.view(np.dtype((np.void, rounded.itemsize * 3))).ravel()
+
+
+def _corners(points: np.ndarray, simplices: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    """The hull points that are corners: the triangles around them face three independent ways.
+
+    A point inside a facet or an edge (a support query along a facet's normal can return one) is
+    not. The smallest singular value of a point's incident normals is that of their Gram matrix.
+    """
+    gram = np.zeros((len(points), 3, 3))
+    count = np.zeros(len(points), dtype=int)
+    outer = normals[:, :, None] * normals[:, None, :]
+    for column in simplices.T:
+        np.add.at(gram, column, outer)
+        np.add.at(count, column, 1)
+    smallest = np.sqrt(np.maximum(np.linalg.eigvalsh(gram)[:, 0], 0.0))
+    return points[(count >= 3) & (smallest > 1e-9)]
+
+
 def _polyhedron(support: _Counter, tol: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The 3-D loop; ``support`` answers a batch of directions (rows) with a batch of points."""
     # Six directions off the axes, where a robot's symmetry puts facets (a support query along a
@@ -157,41 +178,33 @@ def _polyhedron(support: _Counter, tol: float) -> tuple[np.ndarray, np.ndarray, 
         normal = np.linalg.svd(spread)[2][-1]
         points = np.vstack([points, support.many(np.array([normal, -normal]))])
     hull = _hull(points)
-    #: Each triangle normal queried, with the support value found along it: a valid half-space of
-    #: the set whatever the triangle's shape (its plane need not be accurate, its support is).
-    confirmed: dict[tuple, float] = {}
+    # Each triangle normal queried (by key), with the support value found along it: a valid
+    # half-space of the set whatever the triangle's shape (its plane need not be accurate, its
+    # support is).
+    known = np.zeros(0, dtype=_keys(np.zeros((1, 3))).dtype)
+    values = np.zeros(0)
     while True:
-        keys = [tuple(k) for k in np.round(hull.equations[:, :3], 12)]
-        open_ = [i for i, key in enumerate(keys) if key not in confirmed]
-        if not open_:
+        keys = _keys(hull.equations[:, :3])
+        open_ = ~np.isin(keys, known)
+        if not open_.any():
             break
         equations = hull.equations[open_]
         found = support.many(equations[:, :3])  # one compiled call for the round's facets
-        beyond = np.einsum("ij,ij->i", equations[:, :3], found) + equations[:, 3] > tol
-        for i, far, p in zip(open_, beyond, found, strict=True):
-            if not far:
-                confirmed[keys[i]] = max(float(hull.equations[i, :3] @ p), -hull.equations[i, 3])
-        if not beyond.any():
-            continue
-        hull = _grow(hull, found[beyond], tol)
+        along = np.einsum("ij,ij->i", equations[:, :3], found)
+        beyond = along + equations[:, 3] > tol
+        known = np.concatenate([known, keys[open_][~beyond]])
+        values = np.concatenate([values, np.maximum(along, -equations[:, 3])[~beyond]])
+        if beyond.any():
+            hull = _grow(hull, found[beyond], tol)
     hull.close()
-    keys = list(map(tuple, np.round(hull.equations[:, :3], 12)))
-    unique = {k: confirmed[k] for k in keys}  # this hull's facets only (all confirmed)
-    normals = np.array(list(unique))
-    offsets = np.array(list(unique.values()))
-    # A hull point is a corner when the triangles around it face three independent ways; a point
-    # inside a facet or an edge (a support query along a facet's normal can return one) is not.
-    incident: dict[int, list[int]] = {}
-    for t, simplex in enumerate(hull.simplices):
-        for i in simplex:
-            incident.setdefault(int(i), []).append(t)
-    vertices = [
-        hull.points[i]
-        for i, triangles in sorted(incident.items())
-        if np.linalg.svd(hull.equations[triangles, :3], compute_uv=False)[-1] > 1e-9
-        and len(triangles) >= 3
-    ]
-    return np.array(vertices).reshape(-1, 3), normals, offsets
+    # this hull's facets only (all confirmed), each with the largest support value found
+    unique, first = np.unique(keys, return_index=True)
+    normals = hull.equations[first, :3]
+    offsets = np.full(len(unique), -np.inf)
+    np.maximum.at(offsets, np.searchsorted(unique, known[np.isin(known, unique)]),
+                  values[np.isin(known, unique)])  # fmt: skip
+    vertices = _corners(hull.points, hull.simplices, hull.equations[:, :3])
+    return vertices.reshape(-1, 3), normals, offsets
 
 
 def project(support: Support, dimension: int, tolerance: float) -> tuple[np.ndarray, ...]:

@@ -1,19 +1,27 @@
-// The 2-D iterative projection of Bretl and Lall at C speed, its support LPs solved by the DAQP
-// that casadi ships. Every LP's answer is checked (bounds and rows to 1e-9 of their size); when
-// one is not, or DAQP gives up (it does on some queries along a face's normal), the ring is
-// returned empty with the flag and the Python side (optimizer/dynamics/projection.py) projects
-// with its own checked LPs instead.
+// The friction polytopes' LP work at C speed, on the dense simplex of simplex.hpp (each answer
+// certified by weak duality there): the 2-D iterative projection of Bretl and Lall, its 3-D
+// counterpart by incremental convex hull, and the capability LP. Wherever an LP is not certified,
+// or the hull cannot be kept consistent, a call returns a failing flag and the Python side
+// (optimizer/dynamics/projection.py, optimizer/dynamics/lp.py) works it out on its checked path.
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 #include <nanobind/stl/tuple.h>
 
+#include <array>
 #include <cmath>
+#include <csetjmp>
 #include <cstddef>
+#include <cstdint>
+#include <cstdio>
+#include <deque>
 #include <stdexcept>
+#include <unordered_map>
 #include <vector>
 
+#include "simplex.hpp"
+
 extern "C" {
-#include <daqp/api.h>
+#include <libqhull_r/qhull_ra.h>
 }
 
 namespace nb = nanobind;
@@ -23,122 +31,81 @@ namespace {
 
 using Matrix = nb::ndarray<const double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
 using Vector = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
-using Out2 = nb::ndarray<nb::numpy, double, nb::ndim<2>>;
+using Out1 = nb::ndarray<nb::numpy, double, nb::ndim<1>>;
 
-constexpr double kFree = 1e30;
-constexpr int kEquality = 5;
+constexpr int kFlat = -6, kHull = -7, kQueries = -8;
 
-// The feasible set lower <= x <= upper, A x <= b, E x = e, as DAQP wants it (bounds first).
-struct Set {
-  int n = 0, rows = 0;  // rows: the general rows of A and E
-  std::vector<double> H, A, bu, bl;
-  std::vector<int> sense;
-  DAQPSettings settings{};
+template <class T>
+nb::ndarray<nb::numpy, T, nb::ndim<2>> matrix(const std::vector<T> & data, std::size_t cols) {
+  const std::size_t rows = cols ? data.size() / cols : 0;
+  auto * out = new T[data.size() + 1];
+  std::copy(data.begin(), data.end(), out);
+  nb::capsule owner(out, [](void * p) noexcept { delete[] static_cast<T *>(p); });
+  return nb::ndarray<nb::numpy, T, nb::ndim<2>>(out, {rows, cols}, owner);
+}
 
-  Set(int n_, const double * lower, const double * upper, int ra, const double * Ain,
-      const double * b, int re, const double * Ein, const double * e) {
-    n = n_;
-    rows = ra + re;
-    H.assign(static_cast<std::size_t>(n) * n, 0.0);
-    A.resize(static_cast<std::size_t>(rows) * n);
-    for (int i = 0; i < ra; ++i)
-      for (int j = 0; j < n; ++j) A[i * n + j] = Ain[i * n + j];
-    for (int i = 0; i < re; ++i)
-      for (int j = 0; j < n; ++j) A[(ra + i) * n + j] = Ein[i * n + j];
-    bu.resize(n + rows);
-    bl.resize(n + rows);
-    sense.assign(n + rows, 0);
-    for (int j = 0; j < n; ++j) {
-      bu[j] = std::fmin(upper[j], kFree);
-      bl[j] = std::fmax(lower[j], -kFree);
-    }
-    for (int i = 0; i < ra; ++i) {
-      bu[n + i] = b[i];
-      bl[n + i] = -kFree;
-    }
-    for (int i = 0; i < re; ++i) {
-      bu[n + ra + i] = bl[n + ra + i] = e[i];
-      sense[n + ra + i] = kEquality;
-    }
-    daqp_default_settings(&settings);
-    settings.eps_prox = 1e-2;  // an LP: proximal-point iterations on a regularised QP
-    settings.eta_prox = 1e-12;
-    settings.iter_limit = 200;  // those it settles take 10 to 40; beyond, Python takes over
+// The support oracle of {Jp tau + center : lower <= tau <= upper, G tau <= h}: one simplex,
+// warm-started from query to query.
+struct Oracle {
+  const Matrix & Jp;
+  const Vector & center;
+  std::size_t m, k;
+  lp::Simplex simplex;
+  double gap;
+  int queries = 0, flag = lp::kSolved;
+  std::vector<double> c;
+
+  Oracle(const Matrix & Jp_, const Vector & center_, const Vector & lower, const Vector & upper,
+         const Matrix & G, const Vector & h, double gap_)
+      : Jp(Jp_), center(center_), m(Jp_.shape(0)), k(Jp_.shape(1)),
+        simplex(static_cast<int>(k), lower.data(), upper.data(), static_cast<int>(G.shape(0)),
+                G.data(), h.data(), 0, nullptr, nullptr),
+        gap(gap_), c(k) {
+    if (lower.shape(0) != k || upper.shape(0) != k || center.shape(0) != m ||
+        (G.shape(0) && G.shape(1) != k) || h.shape(0) != G.shape(0))
+      throw std::invalid_argument("inconsistent LP dimensions");
   }
 
-  // max c'x: the flag (1 solved), x and the multipliers in `x`, `lam`.
-  int maximize(const double * c, double * x, double * lam) {
-    std::vector<double> f(c, c + n);
-    for (double & v : f) v = -v;
-    std::vector<int> s = sense;  // DAQP marks the active set in it
-    DAQPProblem qp{n, n + rows, n, H.data(), f.data(), A.data(), bu.data(), bl.data(), s.data()};
-    DAQPResult result{};
-    result.x = x;
-    result.lam = lam;
-    DAQPSettings local = settings;
-    daqp_quadprog(&result, &qp, &local);
-    return result.exitflag;
+  // The support point along the unit w (m entries) in p; false when the LP was not certified.
+  bool operator()(const double * w, double * p) {
+    for (std::size_t j = 0; j < k; ++j) {
+      c[j] = 0.0;
+      for (std::size_t i = 0; i < m; ++i) c[j] += Jp(i, j) * w[i];
+    }
+    ++queries;
+    flag = simplex.maximize(c.data(), gap);
+    if (flag != lp::kSolved) return false;
+    const auto & x = simplex.x();
+    for (std::size_t i = 0; i < m; ++i) {
+      p[i] = center(i);
+      for (std::size_t j = 0; j < k; ++j) p[i] += Jp(i, j) * x[j];
+    }
+    return true;
   }
 };
 
-// Bretl and Lall's projection of {Jp tau + c : box, G tau <= h} onto the plane (Jp is 2 x k):
-// the ring of support points (counter-clockwise) and the queries, or an empty ring with the
-// failing flag (the Python side then works it out with its own checked path).
+// Bretl and Lall's projection onto the plane (Jp is 2 x k): (corners, normals, offsets, queries,
+// flag), the corners counter-clockwise, edge r from corner r to the next; the arrays are empty
+// unless the flag is 1 (kFlat: fewer than three corners).
 nb::tuple polygon(const Matrix & Jp, const Vector & center, const Vector & lower,
                   const Vector & upper, const Matrix & G, const Vector & h, double tol,
                   int max_queries, double angle) {
-  const std::size_t k = lower.shape(0);
-  if (Jp.shape(0) != 2 || Jp.shape(1) != k) throw std::invalid_argument("Jp: 2 x k");
-  if (upper.shape(0) != k || center.shape(0) != 2 || (G.shape(0) && G.shape(1) != k) ||
-      h.shape(0) != G.shape(0))
-    throw std::invalid_argument("inconsistent LP dimensions");
-  Set set(static_cast<int>(k), lower.data(), upper.data(), static_cast<int>(G.shape(0)), G.data(),
-          h.data(), 0, nullptr, nullptr);
-  std::vector<double> x(k), lam(k + set.rows), c(k);
-  int queries = 0, flag = 1;
-  auto support = [&](double wx, double wy, double & px, double & py) {
-    const double norm = std::hypot(wx, wy);
-    wx /= norm;
-    wy /= norm;
-    for (std::size_t j = 0; j < k; ++j) c[j] = Jp(0, j) * wx + Jp(1, j) * wy;
-    ++queries;
-    flag = set.maximize(c.data(), x.data(), lam.data());
-    if (flag != 1) return false;
-    // the bounds and rows hold to 1e-9 of their size, else the Python path decides
-    double worst = 0.0, size = 1.0;
-    for (std::size_t j = 0; j < k; ++j) {
-      worst = std::fmax(worst, std::fmax(set.bl[j] - x[j], x[j] - set.bu[j]));
-    }
-    for (int i = 0; i < set.rows; ++i) {
-      double r = 0.0;
-      for (std::size_t j = 0; j < k; ++j) r += set.A[i * k + j] * x[j];
-      worst = std::fmax(worst, r - set.bu[k + i]);
-      size = std::fmax(size, std::fabs(set.bu[k + i]));
-    }
-    if (worst > 1e-9 * size) {
-      flag = -100;
-      return false;
-    }
-    px = center(0);
-    py = center(1);
-    for (std::size_t j = 0; j < k; ++j) {
-      px += Jp(0, j) * x[j];
-      py += Jp(1, j) * x[j];
-    }
-    return true;
-  };
+  if (Jp.shape(0) != 2) throw std::invalid_argument("Jp: 2 x k");
+  Oracle support(Jp, center, lower, upper, G, h, 0.01 * tol);
   std::vector<double> rx, ry;
   std::vector<char> confirmed;
-  for (int i = 0; i < 3; ++i) {
-    const double a = 2.0 * M_PI * i / 3.0 + angle;
-    double px, py;
-    if (!support(std::cos(a), std::sin(a), px, py)) break;
-    rx.push_back(px);
-    ry.push_back(py);
+  bool ok = true;
+  for (int i = 0; i < 3 && ok; ++i) {
+    const double a = 2.0 * M_PI * i / 3.0 + angle, w[2] = {std::cos(a), std::sin(a)};
+    double p[2];
+    ok = support(w, p);
+    if (!ok) break;
+    rx.push_back(p[0]);
+    ry.push_back(p[1]);
     confirmed.push_back(0);
   }
   std::size_t i = 0;
-  while (flag == 1 && rx.size() >= 2 && queries < max_queries) {
+  while (ok && rx.size() >= 2 && support.queries < max_queries) {
     std::size_t open = 0;
     for (char v : confirmed) open += !v;
     if (!open) break;
@@ -155,30 +122,227 @@ nb::tuple polygon(const Matrix & Jp, const Vector & center, const Vector & lower
       confirmed.erase(confirmed.begin() + j);
       continue;
     }
-    const double nx = ey / len, ny = -ex / len;
-    double px, py;
-    if (!support(nx, ny, px, py)) break;
-    if (nx * (px - rx[i]) + ny * (py - ry[i]) > tol) {
-      rx.insert(rx.begin() + i + 1, px);
-      ry.insert(ry.begin() + i + 1, py);
+    const double w[2] = {ey / len, -ex / len};
+    double p[2];
+    ok = support(w, p);
+    if (!ok) break;
+    if (w[0] * (p[0] - rx[i]) + w[1] * (p[1] - ry[i]) > tol) {
+      rx.insert(rx.begin() + i + 1, p[0]);
+      ry.insert(ry.begin() + i + 1, p[1]);
       confirmed.insert(confirmed.begin() + i + 1, 0);
     } else {
       confirmed[i] = 1;
     }
   }
-  if (flag != 1 || queries >= max_queries) rx.clear();
-  const std::size_t v = rx.size();
-  auto * ring = new double[2 * v + 1];
-  for (std::size_t r = 0; r < v; ++r) {
-    ring[2 * r] = rx[r];
-    ring[2 * r + 1] = ry[r];
+  int flag = ok ? lp::kSolved : support.flag;
+  if (ok && support.queries >= max_queries) flag = kQueries;
+  // the corners: the ring's points off the line through their neighbours (by more than tol),
+  // each with the outward normal of the edge it starts and that edge's offset
+  std::vector<double> corners, normals, offsets;
+  if (flag == lp::kSolved) {
+    const std::size_t v = rx.size();
+    for (std::size_t r = 0; r < v; ++r) {
+      const std::size_t a = (r + v - 1) % v, b = (r + 1) % v;
+      const double ex = rx[b] - rx[a], ey = ry[b] - ry[a];
+      const double cross = ex * (ry[r] - ry[a]) - ey * (rx[r] - rx[a]);
+      if (std::fabs(cross) > tol * std::hypot(ex, ey)) corners.insert(corners.end(), {rx[r], ry[r]});
+    }
+    const std::size_t c = corners.size() / 2;
+    if (c < 3) flag = kFlat;
+    for (std::size_t r = 0; r < c && flag == lp::kSolved; ++r) {
+      const std::size_t b = (r + 1) % c;
+      const double ex = corners[2 * b] - corners[2 * r], ey = corners[2 * b + 1] - corners[2 * r + 1];
+      const double len = std::hypot(ex, ey);
+      normals.insert(normals.end(), {ey / len, -ex / len});
+      offsets.push_back((ey * corners[2 * r] - ex * corners[2 * r + 1]) / len);
+    }
+    if (flag != lp::kSolved) corners.clear();
   }
-  nb::capsule owner(ring, [](void * p) noexcept { delete[] static_cast<double *>(p); });
-  return nb::make_tuple(Out2(ring, {v, 2}, owner), queries, flag);
+  return nb::make_tuple(matrix(corners, 2), matrix(normals, 2), matrix(offsets, 1),
+                        support.queries, flag);
+}
+
+// A projection's support oracle, kept across calls (its simplex warm-starts from the last
+// answer): support(W) gives the support points of the unit rows of W, and the flag (1, or the
+// LP of some row was not certified: the points are then empty).
+class Support {
+ public:
+  Support(const Matrix & Jp, const Vector & center, const Vector & lower, const Vector & upper,
+          const Matrix & G, const Vector & h, double gap)
+      : m_(Jp.shape(0)), k_(Jp.shape(1)), Jp_(Jp.data(), Jp.data() + m_ * k_),
+        center_(center.data(), center.data() + center.shape(0)),
+        simplex_(static_cast<int>(k_), lower.data(), upper.data(), static_cast<int>(G.shape(0)),
+                 G.data(), h.data(), 0, nullptr, nullptr),
+        gap_(gap), c_(k_) {
+    if (lower.shape(0) != k_ || upper.shape(0) != k_ || center.shape(0) != m_ ||
+        (G.shape(0) && G.shape(1) != k_) || h.shape(0) != G.shape(0))
+      throw std::invalid_argument("inconsistent LP dimensions");
+  }
+
+  nb::tuple operator()(const Matrix & W) {
+    if (W.shape(1) != m_) throw std::invalid_argument("W: one direction a row");
+    std::vector<double> points(W.shape(0) * m_);
+    int flag = lp::kSolved;
+    for (std::size_t r = 0; r < W.shape(0) && flag == lp::kSolved; ++r) {
+      for (std::size_t j = 0; j < k_; ++j) {
+        c_[j] = 0.0;
+        for (std::size_t i = 0; i < m_; ++i) c_[j] += Jp_[i * k_ + j] * W(r, i);
+      }
+      flag = simplex_.maximize(c_.data(), gap_);
+      const auto & x = simplex_.x();
+      for (std::size_t i = 0; i < m_; ++i) {
+        double p = center_[i];
+        for (std::size_t j = 0; j < k_; ++j) p += Jp_[i * k_ + j] * x[j];
+        points[r * m_ + i] = p;
+      }
+    }
+    if (flag != lp::kSolved) points.clear();
+    return nb::make_tuple(matrix(points, m_), flag);
+  }
+
+ private:
+  std::size_t m_, k_;
+  std::vector<double> Jp_, center_;
+  lp::Simplex simplex_;
+  double gap_;
+  std::vector<double> c_;
+};
+
+// The incremental convex hull of the support points, kept by qhull (reentrant, with its default
+// merging of coplanar facets: a facet of the polytope is one facet here, not a fan of triangles).
+// Every qhull call that can fail runs under its setjmp, in a frame with nothing to unwind.
+struct Qhull {
+  qhT context{};
+  qhT * qh = &context;
+  bool alive = false;
+
+  static FILE * sink() {
+    static thread_local FILE * file = std::fopen("/dev/null", "w");
+    return file;
+  }
+
+  // The hull of the first points (kept: qhull refers to them); false when they are flat.
+  bool start(double * points, int n) {
+    qh_zero(qh, sink());
+    char options[] = "qhull";
+    alive = true;
+    return !qh_new_qhull(qh, 3, n, points, False, options, nullptr, sink());
+  }
+
+  // Adds the point (kept by the caller) when it is outside the hull; false on a qhull error.
+  bool add(double * point) {
+    qh->NOerrexit = False;
+    if (setjmp(qh->errexit)) {
+      qh->NOerrexit = True;
+      return false;
+    }
+    boolT outside = False;
+    realT distance = 0.0;
+    facetT * facet = qh_findbestfacet(qh, point, qh_ALL, &distance, &outside);
+    const boolT ok = outside ? qh_addpoint(qh, point, facet, False) : True;
+    qh->NOerrexit = True;
+    return ok;
+  }
+
+  // The facets' outward planes (n'x <= offset inside) with their ids, and the vertices (qhull
+  // keeps a point inside a facet as a coplanar point, not a vertex). Every vertex is kept: a
+  // corner test on merged facets' normals drops real corners where facets meet at tiny angles.
+  void read(std::vector<std::array<double, 4>> & planes, std::vector<unsigned> & ids,
+            std::vector<double> * corners) {
+    planes.clear();
+    ids.clear();
+    facetT * facet;
+    FORALLfacets {
+      planes.push_back({facet->normal[0], facet->normal[1], facet->normal[2], -facet->offset});
+      ids.push_back(facet->id);
+    }
+    if (!corners) return;
+    vertexT * vertex;
+    FORALLvertices corners->insert(corners->end(), vertex->point, vertex->point + 3);
+  }
+
+  ~Qhull() {
+    if (!alive) return;
+    qh_freeqhull(qh, !qh_ALL);
+    int curlong, totlong;
+    qh_memfreeshort(qh, &curlong, &totlong);
+  }
+};
+
+// The 3-D projection, the counterpart of Bretl and Lall's: the hull of the support points found
+// so far (inside the polytope), each facet not yet confirmed queried along its outward normal; a
+// support value beyond the facet (by more than tol) adds that point to the hull, one within tol
+// confirms the facet as a supporting plane. Rounds until every facet is confirmed. Returns
+// (corners, normals, offsets, queries, flag): the offsets are the support values; the arrays
+// are empty unless flag is 1 (kFlat: the first points span no volume; kHull: qhull failed).
+nb::tuple polyhedron(const Matrix & Jp, const Vector & center, const Vector & lower,
+                     const Vector & upper, const Matrix & G, const Vector & h,
+                     const Matrix & first, double tol, int max_queries) {
+  if (Jp.shape(0) != 3 || first.shape(1) != 3) throw std::invalid_argument("Jp: 3 x k");
+  Oracle support(Jp, center, lower, upper, G, h, 0.01 * tol);
+  std::vector<double> initial;
+  std::deque<std::array<double, 3>> added;  // stable addresses: qhull keeps pointers to them
+  std::vector<std::array<double, 4>> planes;
+  std::vector<unsigned> ids;
+  // the facets confirmed, by id, with the plane they had and the support value along it
+  std::unordered_map<unsigned, std::array<double, 5>> confirmed;
+  Qhull hull;
+  auto finish = [&](int flag) {
+    std::vector<double> corners, normals, offsets;
+    if (flag == lp::kSolved) {
+      hull.read(planes, ids, &corners);
+      for (std::size_t f = 0; f < planes.size(); ++f) {
+        normals.insert(normals.end(), planes[f].begin(), planes[f].begin() + 3);
+        offsets.push_back(confirmed.at(ids[f])[4]);
+      }
+    }
+    return nb::make_tuple(matrix(corners, 3), matrix(normals, 3), matrix(offsets, 1),
+                          support.queries, flag);
+  };
+  for (std::size_t i = 0; i < first.shape(0); ++i) {
+    const double w[3] = {first(i, 0), first(i, 1), first(i, 2)};
+    double p[3];
+    if (!support(w, p)) return finish(support.flag);
+    initial.insert(initial.end(), p, p + 3);
+  }
+  if (!hull.start(initial.data(), static_cast<int>(first.shape(0)))) return finish(kFlat);
+  std::vector<std::array<double, 3>> found;
+  while (true) {
+    hull.read(planes, ids, nullptr);
+    found.clear();
+    for (std::size_t f = 0; f < planes.size(); ++f) {
+      const auto & plane = planes[f];
+      const auto known = confirmed.find(ids[f]);
+      if (known != confirmed.end()) {  // the same plane as when it was confirmed (merges move one)
+        const auto & was = known->second;
+        if (std::fabs(was[0] - plane[0]) + std::fabs(was[1] - plane[1]) +
+                    std::fabs(was[2] - plane[2]) <= 1e-12 &&
+            was[4] <= plane[3] + tol)
+          continue;
+      }
+      if (support.queries >= max_queries) return finish(kQueries);
+      std::array<double, 3> p;
+      if (!support(plane.data(), p.data())) return finish(support.flag);
+      const double along = plane[0] * p[0] + plane[1] * p[1] + plane[2] * p[2];
+      if (along - plane[3] > tol)
+        found.push_back(p);
+      else
+        confirmed[ids[f]] = {plane[0], plane[1], plane[2], plane[3], std::fmax(along, plane[3])};
+    }
+    if (found.empty()) break;
+    for (const auto & p : found) {
+      added.push_back(p);
+      if (!hull.add(added.back().data())) return finish(kHull);
+    }
+  }
+  return finish(lp::kSolved);
 }
 
 // Eq F3's LP, max alpha s.t. Jp tau + c = alpha u, the box and G tau <= h, over (tau, alpha):
-// (x, multipliers, flag); the Python side checks x and takes over when the flag is not 1.
+// (x, flag), x certified (rows and bounds to 1e-9 of the data's size, the duality gap to 1e-10
+// of alpha's bound) when the flag is 1; the Python side takes over otherwise. Alpha is bounded
+// by the set's extent, |alpha| <= |c| + sum_j |Jp_j| max(|lower_j|, |upper_j|) (+1), so that the
+// certificate is finite.
 nb::tuple capability(const Matrix & Jp, const Vector & center, const Vector & u,
                      const Vector & lower, const Vector & upper, const Matrix & G,
                      const Vector & h) {
@@ -186,13 +350,19 @@ nb::tuple capability(const Matrix & Jp, const Vector & center, const Vector & u,
   if (center.shape(0) != m || u.shape(0) != m || lower.shape(0) != k || upper.shape(0) != k ||
       (r && G.shape(1) != k) || h.shape(0) != r)
     throw std::invalid_argument("inconsistent LP dimensions");
-  std::vector<double> lo(n), up(n), A(r * n, 0.0), E(m * n), e(m);
+  std::vector<double> lo(n), up(n), A(r * n, 0.0), E(m * n), e(m), c(n, 0.0);
+  double bound = 1.0, size = 0.0;
+  for (std::size_t i = 0; i < m; ++i) size += center(i) * center(i);
+  bound += std::sqrt(size);
   for (std::size_t j = 0; j < k; ++j) {
     lo[j] = lower(j);
     up[j] = upper(j);
+    double column = 0.0;
+    for (std::size_t i = 0; i < m; ++i) column += Jp(i, j) * Jp(i, j);
+    bound += std::sqrt(column) * std::fmax(std::fabs(lo[j]), std::fabs(up[j]));
   }
-  lo[k] = -kFree;
-  up[k] = kFree;
+  lo[k] = -bound;
+  up[k] = bound;
   for (std::size_t i = 0; i < r; ++i)
     for (std::size_t j = 0; j < k; ++j) A[i * n + j] = G(i, j);
   for (std::size_t i = 0; i < m; ++i) {
@@ -200,26 +370,30 @@ nb::tuple capability(const Matrix & Jp, const Vector & center, const Vector & u,
     E[i * n + k] = -u(i);
     e[i] = -center(i);
   }
-  Set set(static_cast<int>(n), lo.data(), up.data(), static_cast<int>(r), A.data(), h.data(),
-          static_cast<int>(m), E.data(), e.data());
-  set.settings.iter_limit = 60;  // those it settles take 10 to 40: give up early, Python takes over
-  std::vector<double> c(n, 0.0);
+  lp::Simplex simplex(static_cast<int>(n), lo.data(), up.data(), static_cast<int>(r), A.data(),
+                      h.data(), static_cast<int>(m), E.data(), e.data());
   c[k] = 1.0;
-  auto * x = new double[n];
-  auto * lam = new double[n + r + m];
-  const int flag = set.maximize(c.data(), x, lam);
-  nb::capsule fx(x, [](void * p) noexcept { delete[] static_cast<double *>(p); });
-  nb::capsule fl(lam, [](void * p) noexcept { delete[] static_cast<double *>(p); });
-  using Out1 = nb::ndarray<nb::numpy, double, nb::ndim<1>>;
-  return nb::make_tuple(Out1(x, {n}, fx), Out1(lam, {n + r + m}, fl), flag);
+  const int flag = simplex.maximize(c.data(), 1e-10 * bound);
+  std::vector<double> x = simplex.x();
+  auto * out = new double[n];
+  std::copy(x.begin(), x.end(), out);
+  nb::capsule owner(out, [](void * p) noexcept { delete[] static_cast<double *>(p); });
+  return nb::make_tuple(Out1(out, {n}, owner), flag);
 }
 
 }  // namespace
 
 NB_MODULE(_lp, m) {
-  m.doc() = "The 2-D projection of Bretl and Lall and the capability LP, by DAQP.";
+  m.doc() = "The friction polytopes' projections and the capability LP, by a certified simplex.";
   m.def("polygon", &polygon, "Jp"_a, "center"_a, "lower"_a, "upper"_a, "G"_a, "h"_a, "tol"_a,
         "max_queries"_a, "angle"_a);
+  nb::class_<Support>(m, "Support")
+      .def(nb::init<const Matrix &, const Vector &, const Vector &, const Vector &, const Matrix &,
+                    const Vector &, double>(),
+           "Jp"_a, "center"_a, "lower"_a, "upper"_a, "G"_a, "h"_a, "gap"_a)
+      .def("__call__", &Support::operator(), "W"_a);
+  m.def("polyhedron", &polyhedron, "Jp"_a, "center"_a, "lower"_a, "upper"_a, "G"_a, "h"_a,
+        "first"_a, "tol"_a, "max_queries"_a);
   m.def("capability", &capability, "Jp"_a, "center"_a, "u"_a, "lower"_a, "upper"_a, "G"_a,
         "h"_a);
 }

@@ -19,6 +19,7 @@ import problems
 from optimizer import Contact, DimensionError, ModelError, acceleration_polytope, state
 from optimizer.dynamics.capability import capability, feasible_accelerations, torque_set
 from optimizer.dynamics.friction import point_cone, sole_cone
+from problems.optimization import SOLO12_STANDING
 
 FEET = ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"]
 
@@ -333,11 +334,35 @@ def test_compiled_and_python_polygons_agree(seed, monkeypatch):
     point = ("middle", "xy") if seed % 2 else ("com", "xy")
     s = state(robot, robot.point(*point), quadruped_stance(rng) if seed % 2 else solo_stance(rng))
     compiled = feasible_accelerations(s)
-    monkeypatch.setattr(module._lp, "polygon", lambda *a: (np.zeros((0, 2)), 1, -4))
+    monkeypatch.setattr(module._lp, "polygon", lambda *a: (None,) * 4 + (-4,))
     python = feasible_accelerations(s)
     W = directions(2, 200, seed)
     np.testing.assert_allclose(supports(compiled.vertices, W), supports(python.vertices, W),
                                atol=1e-9 * max(1.0, np.abs(python.vertices).max()))  # fmt: skip
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_compiled_and_python_polyhedra_agree(seed, monkeypatch):
+    """The 3-D loop in C (qhull's incremental hull), and the Python loop it falls back to."""
+    import sys
+
+    module = sys.modules["optimizer.dynamics.capability"]
+    rng = np.random.default_rng(seed)
+    robot = solo12(rng.choice([0.3, 0.6, 1.0]))
+    s = state(robot, robot.point("com", "xyz"), solo_stance(rng) if seed else SOLO12_STANDING)
+    compiled = feasible_accelerations(s)
+    calls = []
+    monkeypatch.setattr(module._lp, "polyhedron", lambda *a: calls.append(a) or (None,) * 4 + (-7,))
+    python = feasible_accelerations(s)
+    assert calls and compiled.status == python.status == "exact"
+    W = directions(3, 500, seed)
+    scale = max(1.0, np.abs(python.vertices).max())
+    np.testing.assert_allclose(supports(compiled.vertices, W), supports(python.vertices, W),
+                               atol=1e-9 * scale)  # fmt: skip
+    # every compiled facet touches the polytope and holds every vertex (the H- and V-forms agree)
+    heights = compiled.normals @ compiled.vertices.T - compiled.offsets[:, None]
+    assert heights.max() <= compiled.tolerance
+    assert np.abs(heights.max(axis=1)).max() <= compiled.tolerance
 
 
 def test_compiled_and_python_capability_agree(monkeypatch):
@@ -350,7 +375,7 @@ def test_compiled_and_python_capability_agree(monkeypatch):
     data = torque_set(state(robot, robot.point("com", "xyz"), solo_stance(rng)))
     U = directions(3, 20, 7)
     compiled = [data.capability(u) for u in U]
-    monkeypatch.setattr(module._lp, "capability", lambda *a: (np.zeros(13), np.zeros(1), -4))
+    monkeypatch.setattr(module._lp, "capability", lambda *a: (np.zeros(13), -4))
     python = [data.capability(u) for u in U]
     for a, b in zip(compiled, python, strict=True):
         assert a.status == b.status
