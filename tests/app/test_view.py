@@ -48,6 +48,13 @@ def _pixels(path):
     return image[:, 320:840]
 
 
+def _drawn(pixels):
+    """The fraction of the canvas drawn (not the white background), and its orange pixels."""
+    drawn = np.any(pixels < 0.92, axis=2).mean()
+    orange = (pixels[..., 0] > 0.8) & (pixels[..., 1] > 0.45) & (pixels[..., 1] < 0.8)
+    return drawn, orange & (pixels[..., 2] < 0.6)
+
+
 @pytest.mark.slow
 def test_the_view_in_a_real_browser(tmp_path):
     process, url = _start_view("panda")
@@ -58,17 +65,20 @@ def test_the_view_in_a_real_browser(tmp_path):
             for node in NODES:
                 assert node in text, f"the browser's scene tree has no {node}"
             assert "d along the arrow" in text and "m/s²" in text and "scale: 1 m drawn" in text
-            time.sleep(3)  # let software WebGL draw the meshes
+            # Software WebGL draws the meshes in its own time (slower on a loaded machine): take
+            # screenshots until the ellipsoid shows, for up to 30 s.
             shot = tmp_path / "view.png"
-            browser.screenshot(shot)
+            deadline = time.time() + 30
+            while True:
+                time.sleep(1)
+                browser.screenshot(shot)
+                drawn, orange = _drawn(_pixels(shot))
+                if orange.mean() > 0.002 or time.time() > deadline:
+                    break
     finally:
         process.terminate()
         process.wait(10)
     print(f"screenshot: {shot}")
-    pixels = _pixels(shot)
-    drawn = np.any(pixels < 0.92, axis=2).mean()  # not the white background
-    orange = (pixels[..., 0] > 0.8) & (pixels[..., 1] > 0.45) & (pixels[..., 1] < 0.8)
-    orange &= pixels[..., 2] < 0.6
     assert drawn > 0.01, f"the scene looks blank ({drawn:.2%} of the canvas drawn)"
     assert orange.mean() > 0.002, "no ellipsoid (orange) in the screenshot"
 
