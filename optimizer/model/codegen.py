@@ -38,19 +38,31 @@ def library_path(f: ca.Function, directory: pathlib.Path, tag: str) -> pathlib.P
     return directory / f"{tag}_{key}.so"
 
 
-#: Seconds per megabyte of generated C at ``-O2`` on this project's 2-core machine, and the fixed
-#: cost of one compiler run (measured on Example II, Panda and Talos; see the README).
-COMPILE_SECONDS_PER_MB = 10.0
+#: Generated C above this size (bytes) is compiled at ``-O1``, smaller at ``-O2``. On Talos'
+#: compiled SQP (7.4 MB of C) ``-O1`` takes 54.5 s where ``-O2`` takes 101.9 s, and the library
+#: runs as fast (550 against 556 ms for 200 SQP iterations) with bit-identical results: without
+#: ``-ffast-math`` neither level reorders floating-point arithmetic (x86-64 has no implicit FMA).
+LARGE_SOURCE = 2_000_000
+
+#: Seconds per megabyte of generated C on this project's 2-core machine (``-O2`` below
+#: :data:`LARGE_SOURCE`, ``-O1`` above), and the fixed cost of one compiler run (measured on
+#: Example II, Panda and Talos; see the README).
+COMPILE_SECONDS_PER_MB = {"-O2": 13.8, "-O1": 7.4}
 COMPILE_SECONDS = 0.3
 
 
+def optimisation_level(size: int) -> str:
+    """The compiler's optimisation flag for ``size`` bytes of generated C."""
+    return "-O1" if size > LARGE_SOURCE else "-O2"
+
+
 def compile_estimate(size: int) -> float:
-    """About how long ``cc -O2`` takes on ``size`` bytes of CasADi's C (seconds)."""
-    return COMPILE_SECONDS + COMPILE_SECONDS_PER_MB * size / 1e6
+    """About how long the compiler takes on ``size`` bytes of CasADi's C (seconds)."""
+    return COMPILE_SECONDS + COMPILE_SECONDS_PER_MB[optimisation_level(size)] * size / 1e6
 
 
 def compile_library(f: ca.Function, library: pathlib.Path, extra: str = "") -> None:
-    """Generate C for ``f`` (plus the C source ``extra``) and build ``library`` with ``cc -O2``."""
+    """Generate C for ``f`` (plus the C source ``extra``) and build ``library`` with ``cc``."""
     compiler = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
     if compiler is None:
         raise BridgeError("compiled functions need a C compiler (cc or gcc, or $CC)")
@@ -70,7 +82,8 @@ def compile_library(f: ca.Function, library: pathlib.Path, extra: str = "") -> N
         )
         t0 = time.perf_counter()
         built = pathlib.Path(scratch) / library.name
-        command = [compiler, "-O2", "-shared", "-fPIC", str(source), "-o", str(built)]
+        level = optimisation_level(size)
+        command = [compiler, level, "-shared", "-fPIC", str(source), "-o", str(built)]
         if "daqp/api.h" in code:  # the daqp QP solver: headers and static library in casadi
             home = pathlib.Path(ca.__file__).parent
             command += [f"-I{home / 'include'}", f"-L{home}", "-l:libdaqpstat.a"]

@@ -29,7 +29,7 @@ import numpy as np
 
 from ..caching import LRU, cache_size, resident_bytes
 from ..exceptions import ProblemError
-from ..progress import report
+from ..progress import carry, report
 from .capability import CapabilityNLP
 from .ipopt import IpoptSolvers
 from .local import SQPEngine
@@ -48,10 +48,11 @@ T = TypeVar("T")
 def first_call_estimate(nv: int) -> float:
     """About how long a first solve on a robot of ``nv`` dofs builds and compiles (seconds).
 
-    Fitted on 2 cores to Example II (3 dofs, 6 s), Panda (7, 10 s), Solo12 (18, about 40 s) and
-    Talos (38, 141 s).
+    Fitted on 2 cores to Example II (3 dofs, 6 s), Panda (7, 10 s), Solo12 (18, about 23 s) and
+    Talos (38, 58 s), with the large sources at ``-O1`` and the screening's and the SQP's
+    compilers running side by side.
     """
-    return 5.0 + 0.1 * nv**2
+    return 5.0 + 0.04 * nv**2
 
 
 class CompiledProblem:
@@ -79,16 +80,39 @@ class CompiledProblem:
         #: Serialises IPOPT calls on this entry.
         self.ipopt_lock = threading.Lock()
         self._lock = threading.Lock()
+        self._locks: dict[str, threading.Lock] = {}  # one a part: parts build side by side
         self._parts: dict[str, object] = {}
         self._checked: set[bytes] = set()
 
     def _part(self, name: str, build: Callable[[], T]) -> T:
         with self._lock:
+            lock = self._locks.setdefault(name, threading.Lock())
+        with lock:
             if name not in self._parts:
                 before = resident_bytes()
-                self._parts[name] = build()
-                self._bytes += max(0, resident_bytes() - before)
+                part = build()
+                with self._lock:
+                    self._parts[name] = part
+                    self._bytes += max(0, resident_bytes() - before)
             return self._parts[name]  # type: ignore[return-value]
+
+    def prepare(self, *names: str) -> None:
+        """Start building the named parts (``"sqp"``, ``"screen"``, …) in background threads.
+
+        Their C compilers then run side by side (on Talos the screening's and the SQP's, 10 and
+        52 s, overlap). A part's first user waits for its build; should a background build fail,
+        that user builds it again and sees the error.
+        """
+        for name in names:
+            if name not in self._parts:
+                threading.Thread(target=carry(self._quietly, name), daemon=True,
+                                 name=f"dynmanip-build-{name}").start()  # fmt: skip
+
+    def _quietly(self, name: str) -> None:
+        try:
+            getattr(self, name)
+        except Exception:  # the part's first user builds it again and sees the error
+            pass
 
     @property
     def nbytes(self) -> int:

@@ -101,6 +101,7 @@ def _starts(problem, compiled, name, starts, seed, screen, parameters) -> tuple[
     """The starts of the local solver ``name`` and where they came from."""
     rng = np.random.default_rng(seed)
     if name == "sqp" and screen > 1:
+        compiled.prepare("sqp")  # compiled while the screening is compiled and run
         drawn = draw_starts(problem, screen * starts, rng)
         model = problem.robot.model
         chosen = screened_starts(compiled.screen, model, drawn, starts, parameters)

@@ -205,3 +205,46 @@ def test_the_cache_is_bounded_in_memory_and_gives_it_back(monkeypatch):
     assert len(kept) < 32  # the memory bound, not the count, decided
     assert kept.bytes() <= bound + max(e.nbytes for e in kept._items.values())
     assert grown <= bound + 32 * 2**20, f"{grown / 2**20:.0f} MiB"
+
+
+def test_parts_build_side_by_side_and_once(monkeypatch):
+    """``prepare`` builds a part in the background while another builds in the foreground.
+
+    Per-part locks: the screening and the SQP engine (two C compilers on a first call) overlap in
+    time, each is built once, and a background failure reaches the part's first user.
+    """
+    import time
+
+    import optimizer.optimize.cache as cache
+    import optimizer.optimize.screening as screening
+
+    spans: dict[str, list[float]] = {"sqp": [], "screen": []}
+
+    def slow(name):
+        def build(nlp):
+            start = time.perf_counter()
+            time.sleep(0.5)
+            spans[name].append((start, time.perf_counter()))
+            return name
+
+        return build
+
+    monkeypatch.setattr(cache, "SQPEngine", slow("sqp"))
+    monkeypatch.setattr(screening, "Screen", slow("screen"))
+    compiled = cache.CompiledProblem(example2("d1"))
+    compiled.prepare("sqp")
+    assert compiled.screen == "screen" and compiled.sqp == "sqp"
+    compiled.prepare("sqp")  # built: nothing starts again
+    assert compiled.sqp == "sqp"
+    (a0, a1), (b0, b1) = spans["sqp"][0], spans["screen"][0]
+    assert len(spans["sqp"]) == len(spans["screen"]) == 1
+    assert a0 < b1 and b0 < a1, "the two builds did not overlap"
+
+    def broken(nlp):
+        raise RuntimeError("the compiler failed")
+
+    monkeypatch.setattr(cache, "SQPEngine", broken)
+    fresh = cache.CompiledProblem(example2("d1"))
+    fresh.prepare("sqp")
+    with pytest.raises(RuntimeError, match="the compiler failed"):
+        _ = fresh.sqp
