@@ -188,22 +188,20 @@ def feasible_accelerations(
     # the size the tolerance is relative to: a bound on the set's extent (the zonotope's)
     scale = max(1.0, np.abs(data.center).max(), (np.abs(data.Jp) @ data.upper).max())
     tol = tolerance * scale
-    if m == 2:  # the whole Bretl-Lall loop in one compiled call, when every LP in it is certified
-        corners, normals, offsets, queries, flag = _lp.polygon(
-            data.Jp, data.center, data.lower, data.upper, data.G, data.h, tol, MAX_QUERIES, ANGLE
-        )
-        if flag == 1:
-            return FeasibleAccelerations(corners, normals, offsets.ravel(), "exact", tol, queries)
-    if m == 3:  # the whole incremental-hull loop in one compiled call (qhull keeps the hull)
-        corners, normals, offsets, queries, flag = _lp.polyhedron(
-            data.Jp, data.center, data.lower, data.upper, data.G, data.h, FIRST, tol, MAX_QUERIES
-        )
-        if flag == 1:
-            return FeasibleAccelerations(corners, normals, offsets.ravel(), "exact", tol, queries)
+    # The whole loop in one compiled call (Bretl-Lall in 2-D, qhull's incremental hull in 3-D),
+    # when every LP in it is certified.
+    arrays = (data.Jp, data.center, data.lower, data.upper, data.G, data.h)
+    if m == 2:
+        compiled = _lp.polygon(*arrays, tol, MAX_QUERIES, ANGLE)
+    else:
+        compiled = _lp.polyhedron(*arrays, FIRST, tol, MAX_QUERIES)
+    corners, normals, offsets, queries, flag = compiled
+    if flag == 1:
+        return FeasibleAccelerations(corners, normals, offsets, "exact", tol, queries)
     # The loop in Python: one compiled simplex for every query, warm-started from the last
     # answer; a batch it cannot certify goes to the checked Python LPs (and so does an apparently
     # empty set, which HiGHS confirms).
-    oracle = _lp.Support(data.Jp, data.center, data.lower, data.upper, data.G, data.h, 0.01 * tol)
+    oracle = _lp.Support(*arrays, 0.01 * tol)
     lp = DenseLP(data.lower, data.upper, data.G, data.h)  # built once, used only if needed
     _, flag = oracle(np.eye(m)[:1])
     if flag != 1 and data.support(np.eye(m)[0], lp) is None:

@@ -201,8 +201,8 @@ def _polyhedron(support: _Counter, tol: float) -> tuple[np.ndarray, np.ndarray, 
     unique, first = np.unique(keys, return_index=True)
     normals = hull.equations[first, :3]
     offsets = np.full(len(unique), -np.inf)
-    np.maximum.at(offsets, np.searchsorted(unique, known[np.isin(known, unique)]),
-                  values[np.isin(known, unique)])  # fmt: skip
+    current = np.isin(known, unique)
+    np.maximum.at(offsets, np.searchsorted(unique, known[current]), values[current])
     vertices = _corners(hull.points, hull.simplices, hull.equations[:, :3])
     return vertices.reshape(-1, 3), normals, offsets
 

@@ -31,7 +31,6 @@ namespace {
 
 using Matrix = nb::ndarray<const double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
 using Vector = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
-using Out1 = nb::ndarray<nb::numpy, double, nb::ndim<1>>;
 
 constexpr int kFlat = -6, kHull = -7, kQueries = -8;
 
@@ -44,44 +43,67 @@ nb::ndarray<nb::numpy, T, nb::ndim<2>> matrix(const std::vector<T> & data, std::
   return nb::ndarray<nb::numpy, T, nb::ndim<2>>(out, {rows, cols}, owner);
 }
 
-// The support oracle of {Jp tau + center : lower <= tau <= upper, G tau <= h}: one simplex,
-// warm-started from query to query.
-struct Oracle {
-  const Matrix & Jp;
-  const Vector & center;
-  std::size_t m, k;
-  lp::Simplex simplex;
-  double gap;
-  int queries = 0, flag = lp::kSolved;
-  std::vector<double> c;
+template <class T>
+nb::ndarray<nb::numpy, T, nb::ndim<1>> vector(const std::vector<T> & data) {
+  auto * out = new T[data.size() + 1];
+  std::copy(data.begin(), data.end(), out);
+  nb::capsule owner(out, [](void * p) noexcept { delete[] static_cast<T *>(p); });
+  return nb::ndarray<nb::numpy, T, nb::ndim<1>>(out, {data.size()}, owner);
+}
 
-  Oracle(const Matrix & Jp_, const Vector & center_, const Vector & lower, const Vector & upper,
-         const Matrix & G, const Vector & h, double gap_)
-      : Jp(Jp_), center(center_), m(Jp_.shape(0)), k(Jp_.shape(1)),
-        simplex(static_cast<int>(k), lower.data(), upper.data(), static_cast<int>(G.shape(0)),
-                G.data(), h.data(), 0, nullptr, nullptr),
-        gap(gap_), c(k) {
-    if (lower.shape(0) != k || upper.shape(0) != k || center.shape(0) != m ||
-        (G.shape(0) && G.shape(1) != k) || h.shape(0) != G.shape(0))
+// The support oracle of {Jp tau + center : lower <= tau <= upper, G tau <= h}: one simplex,
+// warm-started from query to query (it keeps its own copy of Jp and center). Python holds one
+// for a projection's batches (support(W): the support points of the unit rows of W, and the flag
+// (1, or the LP of some row was not certified: the points are then empty)); the compiled loops
+// below ask it point by point.
+class Support {
+ public:
+  Support(const Matrix & Jp, const Vector & center, const Vector & lower, const Vector & upper,
+          const Matrix & G, const Vector & h, double gap)
+      : m_(Jp.shape(0)), k_(Jp.shape(1)), Jp_(Jp.data(), Jp.data() + m_ * k_),
+        center_(center.data(), center.data() + center.shape(0)),
+        simplex_(static_cast<int>(k_), lower.data(), upper.data(), static_cast<int>(G.shape(0)),
+                 G.data(), h.data(), 0, nullptr, nullptr),
+        gap_(gap), c_(k_) {
+    if (lower.shape(0) != k_ || upper.shape(0) != k_ || center.shape(0) != m_ ||
+        (G.shape(0) && G.shape(1) != k_) || h.shape(0) != G.shape(0))
       throw std::invalid_argument("inconsistent LP dimensions");
   }
 
+  int queries = 0, flag = lp::kSolved;
+
   // The support point along the unit w (m entries) in p; false when the LP was not certified.
-  bool operator()(const double * w, double * p) {
-    for (std::size_t j = 0; j < k; ++j) {
-      c[j] = 0.0;
-      for (std::size_t i = 0; i < m; ++i) c[j] += Jp(i, j) * w[i];
+  bool point(const double * w, double * p) {
+    for (std::size_t j = 0; j < k_; ++j) {
+      c_[j] = 0.0;
+      for (std::size_t i = 0; i < m_; ++i) c_[j] += Jp_[i * k_ + j] * w[i];
     }
     ++queries;
-    flag = simplex.maximize(c.data(), gap);
+    flag = simplex_.maximize(c_.data(), gap_);
     if (flag != lp::kSolved) return false;
-    const auto & x = simplex.x();
-    for (std::size_t i = 0; i < m; ++i) {
-      p[i] = center(i);
-      for (std::size_t j = 0; j < k; ++j) p[i] += Jp(i, j) * x[j];
+    const auto & x = simplex_.x();
+    for (std::size_t i = 0; i < m_; ++i) {
+      p[i] = center_[i];
+      for (std::size_t j = 0; j < k_; ++j) p[i] += Jp_[i * k_ + j] * x[j];
     }
     return true;
   }
+
+  nb::tuple operator()(const Matrix & W) {
+    if (W.shape(1) != m_) throw std::invalid_argument("W: one direction a row");
+    std::vector<double> points(W.shape(0) * m_);
+    bool ok = true;
+    for (std::size_t r = 0; r < W.shape(0) && ok; ++r) ok = point(&W(r, 0), &points[r * m_]);
+    if (!ok) points.clear();
+    return nb::make_tuple(matrix(points, m_), flag);
+  }
+
+ private:
+  std::size_t m_, k_;
+  std::vector<double> Jp_, center_;
+  lp::Simplex simplex_;
+  double gap_;
+  std::vector<double> c_;
 };
 
 // Bretl and Lall's projection onto the plane (Jp is 2 x k): (corners, normals, offsets, queries,
@@ -91,14 +113,14 @@ nb::tuple polygon(const Matrix & Jp, const Vector & center, const Vector & lower
                   const Vector & upper, const Matrix & G, const Vector & h, double tol,
                   int max_queries, double angle) {
   if (Jp.shape(0) != 2) throw std::invalid_argument("Jp: 2 x k");
-  Oracle support(Jp, center, lower, upper, G, h, 0.01 * tol);
+  Support support(Jp, center, lower, upper, G, h, 0.01 * tol);
   std::vector<double> rx, ry;
   std::vector<char> confirmed;
   bool ok = true;
   for (int i = 0; i < 3 && ok; ++i) {
     const double a = 2.0 * M_PI * i / 3.0 + angle, w[2] = {std::cos(a), std::sin(a)};
     double p[2];
-    ok = support(w, p);
+    ok = support.point(w, p);
     if (!ok) break;
     rx.push_back(p[0]);
     ry.push_back(p[1]);
@@ -124,7 +146,7 @@ nb::tuple polygon(const Matrix & Jp, const Vector & center, const Vector & lower
     }
     const double w[2] = {ey / len, -ex / len};
     double p[2];
-    ok = support(w, p);
+    ok = support.point(w, p);
     if (!ok) break;
     if (w[0] * (p[0] - rx[i]) + w[1] * (p[1] - ry[i]) > tol) {
       rx.insert(rx.begin() + i + 1, p[0]);
@@ -158,55 +180,9 @@ nb::tuple polygon(const Matrix & Jp, const Vector & center, const Vector & lower
     }
     if (flag != lp::kSolved) corners.clear();
   }
-  return nb::make_tuple(matrix(corners, 2), matrix(normals, 2), matrix(offsets, 1),
+  return nb::make_tuple(matrix(corners, 2), matrix(normals, 2), vector(offsets),
                         support.queries, flag);
 }
-
-// A projection's support oracle, kept across calls (its simplex warm-starts from the last
-// answer): support(W) gives the support points of the unit rows of W, and the flag (1, or the
-// LP of some row was not certified: the points are then empty).
-class Support {
- public:
-  Support(const Matrix & Jp, const Vector & center, const Vector & lower, const Vector & upper,
-          const Matrix & G, const Vector & h, double gap)
-      : m_(Jp.shape(0)), k_(Jp.shape(1)), Jp_(Jp.data(), Jp.data() + m_ * k_),
-        center_(center.data(), center.data() + center.shape(0)),
-        simplex_(static_cast<int>(k_), lower.data(), upper.data(), static_cast<int>(G.shape(0)),
-                 G.data(), h.data(), 0, nullptr, nullptr),
-        gap_(gap), c_(k_) {
-    if (lower.shape(0) != k_ || upper.shape(0) != k_ || center.shape(0) != m_ ||
-        (G.shape(0) && G.shape(1) != k_) || h.shape(0) != G.shape(0))
-      throw std::invalid_argument("inconsistent LP dimensions");
-  }
-
-  nb::tuple operator()(const Matrix & W) {
-    if (W.shape(1) != m_) throw std::invalid_argument("W: one direction a row");
-    std::vector<double> points(W.shape(0) * m_);
-    int flag = lp::kSolved;
-    for (std::size_t r = 0; r < W.shape(0) && flag == lp::kSolved; ++r) {
-      for (std::size_t j = 0; j < k_; ++j) {
-        c_[j] = 0.0;
-        for (std::size_t i = 0; i < m_; ++i) c_[j] += Jp_[i * k_ + j] * W(r, i);
-      }
-      flag = simplex_.maximize(c_.data(), gap_);
-      const auto & x = simplex_.x();
-      for (std::size_t i = 0; i < m_; ++i) {
-        double p = center_[i];
-        for (std::size_t j = 0; j < k_; ++j) p += Jp_[i * k_ + j] * x[j];
-        points[r * m_ + i] = p;
-      }
-    }
-    if (flag != lp::kSolved) points.clear();
-    return nb::make_tuple(matrix(points, m_), flag);
-  }
-
- private:
-  std::size_t m_, k_;
-  std::vector<double> Jp_, center_;
-  lp::Simplex simplex_;
-  double gap_;
-  std::vector<double> c_;
-};
 
 // The incremental convex hull of the support points, kept by qhull (reentrant, with its default
 // merging of coplanar facets: a facet of the polytope is one facet here, not a fan of triangles).
@@ -279,13 +255,13 @@ nb::tuple polyhedron(const Matrix & Jp, const Vector & center, const Vector & lo
                      const Vector & upper, const Matrix & G, const Vector & h,
                      const Matrix & first, double tol, int max_queries) {
   if (Jp.shape(0) != 3 || first.shape(1) != 3) throw std::invalid_argument("Jp: 3 x k");
-  Oracle support(Jp, center, lower, upper, G, h, 0.01 * tol);
+  Support support(Jp, center, lower, upper, G, h, 0.01 * tol);
   std::vector<double> initial;
   std::deque<std::array<double, 3>> added;  // stable addresses: qhull keeps pointers to them
   std::vector<std::array<double, 4>> planes;
   std::vector<unsigned> ids;
-  // the facets confirmed, by id, with the plane they had and the support value along it
-  std::unordered_map<unsigned, std::array<double, 5>> confirmed;
+  // the facets confirmed, by id, with the normal they had and the support value along it
+  std::unordered_map<unsigned, std::array<double, 4>> confirmed;
   Qhull hull;
   auto finish = [&](int flag) {
     std::vector<double> corners, normals, offsets;
@@ -293,16 +269,16 @@ nb::tuple polyhedron(const Matrix & Jp, const Vector & center, const Vector & lo
       hull.read(planes, ids, &corners);
       for (std::size_t f = 0; f < planes.size(); ++f) {
         normals.insert(normals.end(), planes[f].begin(), planes[f].begin() + 3);
-        offsets.push_back(confirmed.at(ids[f])[4]);
+        offsets.push_back(confirmed.at(ids[f])[3]);
       }
     }
-    return nb::make_tuple(matrix(corners, 3), matrix(normals, 3), matrix(offsets, 1),
+    return nb::make_tuple(matrix(corners, 3), matrix(normals, 3), vector(offsets),
                           support.queries, flag);
   };
   for (std::size_t i = 0; i < first.shape(0); ++i) {
     const double w[3] = {first(i, 0), first(i, 1), first(i, 2)};
     double p[3];
-    if (!support(w, p)) return finish(support.flag);
+    if (!support.point(w, p)) return finish(support.flag);
     initial.insert(initial.end(), p, p + 3);
   }
   if (!hull.start(initial.data(), static_cast<int>(first.shape(0)))) return finish(kFlat);
@@ -317,17 +293,17 @@ nb::tuple polyhedron(const Matrix & Jp, const Vector & center, const Vector & lo
         const auto & was = known->second;
         if (std::fabs(was[0] - plane[0]) + std::fabs(was[1] - plane[1]) +
                     std::fabs(was[2] - plane[2]) <= 1e-12 &&
-            was[4] <= plane[3] + tol)
+            was[3] <= plane[3] + tol)
           continue;
       }
       if (support.queries >= max_queries) return finish(kQueries);
       std::array<double, 3> p;
-      if (!support(plane.data(), p.data())) return finish(support.flag);
+      if (!support.point(plane.data(), p.data())) return finish(support.flag);
       const double along = plane[0] * p[0] + plane[1] * p[1] + plane[2] * p[2];
       if (along - plane[3] > tol)
         found.push_back(p);
       else
-        confirmed[ids[f]] = {plane[0], plane[1], plane[2], plane[3], std::fmax(along, plane[3])};
+        confirmed[ids[f]] = {plane[0], plane[1], plane[2], std::fmax(along, plane[3])};
     }
     if (found.empty()) break;
     for (const auto & p : found) {
@@ -374,11 +350,7 @@ nb::tuple capability(const Matrix & Jp, const Vector & center, const Vector & u,
                       h.data(), static_cast<int>(m), E.data(), e.data());
   c[k] = 1.0;
   const int flag = simplex.maximize(c.data(), 1e-10 * bound);
-  std::vector<double> x = simplex.x();
-  auto * out = new double[n];
-  std::copy(x.begin(), x.end(), out);
-  nb::capsule owner(out, [](void * p) noexcept { delete[] static_cast<double *>(p); });
-  return nb::make_tuple(Out1(out, {n}, owner), flag);
+  return nb::make_tuple(vector(simplex.x()), flag);
 }
 
 }  // namespace

@@ -113,8 +113,6 @@ class Simplex {
   }
 
   const std::vector<double> & x() const { return x_; }
-  double value() const { return value_; }
-  int pivots() const { return pivots_total_; }
 
  private:
   int n_, ra_, m_, N_;
@@ -122,9 +120,9 @@ class Simplex {
   std::vector<double> scale_, K_, srhs_;            // the scaled columns and right-hand sides
   std::vector<double> lo_, up_, T_, v_, d_, cost_, x_;
   std::vector<int> basis_, where_;
-  double size_ = 1.0, gamma_ = 1.0, value_ = 0.0;
+  double size_ = 1.0, gamma_ = 1.0;
   bool feasible_ = false;
-  int pivots_ = 0, pivots_total_ = 0;
+  int pivots_ = 0;
   int cols_ = 0;  // the columns kept up to date: all in phase 1, then none of the artificials
 
   double & T(int i, int j) { return T_[static_cast<std::size_t>(i) * N_ + j]; }
@@ -287,7 +285,6 @@ class Simplex {
     basis_[r] = q;
     where_[q] = r;
     ++pivots_;
-    ++pivots_total_;
   }
 
   // The tableau and the basic values afresh: B^-1 [K | rhs - K_N v_N] by Gauss-Jordan with
@@ -367,7 +364,6 @@ class Simplex {
       else if (red[j] < 0.0)
         dual += red[j] * lower_[j];
     }
-    value_ = primal;
     return std::isfinite(dual) && dual - primal <= gap;
   }
 };
