@@ -71,19 +71,21 @@ def _bfgs_graph(H, s, y):
     """:func:`damped_bfgs` on CasADi expressions.
 
     No eigenvalue check: a non-finite update or one whose trace exceeds ``MAX_CURVATURE`` restarts
-    at ``HESSIAN_SCALE · I``.
+    at ``HESSIAN_SCALE · I``. The guards are plain ``if_else`` (both sides computed, the other's NaN
+    not passed on): a short-circuit one puts its branch in a Function of its own, which recomputes
+    whatever the branch reads, here the whole tick.
     """
     Hs = ca.mtimes(H, s)
     sHs, sy = ca.dot(s, Hs), ca.dot(s, y)
-    theta = ca.if_else(sy >= 0.2 * sHs, 1.0, 0.8 * sHs / (sHs - sy), True)
+    theta = ca.if_else(sy >= 0.2 * sHs, 1.0, 0.8 * sHs / (sHs - sy))
     r = theta * y + (1 - theta) * Hs
     updated = H + ca.mtimes(r, r.T) / ca.dot(s, r) - ca.mtimes(Hs, Hs.T) / sHs
     trace = ca.trace(updated)
     sane = ca.logic_and(trace <= MAX_CURVATURE, ca.fabs(trace) < 1e300)
     sane = ca.logic_and(sane, ca.logic_and(sHs > 0, ca.dot(s, r) > 0))
     restart = HESSIAN_SCALE * ca.DM.eye(H.shape[0])
-    kept = ca.if_else(sane, updated, restart, True)
-    return ca.if_else(ca.dot(s, s) > 1e-12, kept, H, True)
+    kept = ca.if_else(sane, updated, restart)
+    return ca.if_else(ca.dot(s, s) > 1e-12, kept, H)
 
 
 def step_bounds(lower, upper, step, fmin=np.minimum, fmax=np.maximum):
@@ -124,7 +126,7 @@ def tick_function(nlp: ConfigurationNLP, limits: TangentLimits) -> ca.Function:
     # At a singularity the metric (or its gradient) is NaN or infinite: drop the gradient.
     finite = ca.if_else(ca.fabs(grad) < 1e300, 0, 1)  # comparisons are false for NaN and inf
     broken = ca.sum1(finite) + ca.if_else(ca.fabs(value) < 1e300, 0, 1)
-    grad = ca.if_else(broken == 0, grad, ca.DM.zeros(nv), True)
+    grad = ca.if_else(broken == 0, grad, ca.DM.zeros(nv))  # not short-circuit: see _bfgs_graph
     qv = ca.mtimes(ca.DM(limits.select), q)
     lb, ub = step_bounds(
         ca.DM(np.maximum(limits.lower, -1e20)) - qv,
@@ -190,7 +192,7 @@ def converge_function(nlp: ConfigurationNLP, tick: ca.Function, iterations: int)
     step = ca.MX.sym("step", nv)
     first = ca.MX.sym("first")  # 1 at the first iteration: no curvature pair yet
     x_next, delta, lam_new, A, B_new, value, task, slack = tick(xs, u, goal, Hs, lams, step)
-    H_next = ca.if_else(first > 0, Hs, _bfgs_graph(Hs, ss, A - Bs), True)
+    H_next = ca.if_else(first > 0, Hs, _bfgs_graph(Hs, ss, A - Bs))
     carried = [ca.MX.sym(n) for n in ("f", "task", "slack")]
     state = [xs, Hs, lams, ss, Bs, *carried]
     params = [u, goal, step, first]

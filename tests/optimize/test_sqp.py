@@ -1,0 +1,70 @@
+"""The SQP's graphs: one iteration evaluates the rigid-body quantities once.
+
+A short-circuit ``if_else`` in a CasADi MX graph puts its branches in Functions of their own,
+which recompute whatever the branch reads from the inputs. Guarding the gradient that way made
+every tick evaluate the objective, its gradient and the task Jacobian twice, and guarding the BFGS
+update made every compiled SQP iteration solve its tick (QP included) again: on Talos 2.6 ms an
+iteration where 0.75 ms suffice (issue 19). These tests count the evaluations in the graphs.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from optimizer.optimize.cache import compiled_problem
+from optimizer.optimize.sqp import converge_function, damped_bfgs, tick_function
+from problems.optimization import example2
+
+
+def evaluations(f: ca.Function, name: str) -> int:
+    """At most how many times one call of ``f`` evaluates the Function called ``name``.
+
+    Every call instruction of an MX Function counts with what its callee evaluates; of a switch
+    (a conditional) only one branch runs, so it counts as its costliest branch.
+    """
+    if f.is_a("MXFunction"):
+        total = 0
+        for k in range(f.n_instructions()):
+            if f.instruction_id(k) == ca.OP_CALL:
+                callee = f.instruction_MX(k).which_function()
+                total += 1 if callee.name() == name else evaluations(callee, name)
+        return total
+    return max((evaluations(g, name) for g in f.find_functions(1)), default=0)
+
+
+def test_an_sqp_iteration_evaluates_the_quantities_once():
+    nlp = compiled_problem(example2()).nlp
+    tick = tick_function(nlp, nlp.limits)
+    assert evaluations(tick, "local") == 1  # f, ∇f, the task and its Jacobian: once a tick
+    assert evaluations(tick, "tick_qp") == 1
+    for iterations in (1, 3):
+        converge = converge_function(nlp, tick, iterations)
+        assert evaluations(converge, "resolver_tick") == iterations
+        assert evaluations(converge, "local") == iterations
+
+
+def test_the_graph_bfgs_is_the_numeric_one():
+    """The update in the compiled graph (guards without short-circuits) equals damped_bfgs.
+
+    Both the plain and the damped branch (s·y < 0.2 sᵀHs), and the restart at a non-finite
+    update; the guards must not let a NaN of the branch not taken through.
+    """
+    from optimizer.optimize.sqp import HESSIAN_SCALE, _bfgs_graph
+
+    n = 4
+    H, s, y = ca.MX.sym("H", n, n), ca.MX.sym("s", n), ca.MX.sym("y", n)
+    update = ca.Function("update", [H, s, y], [_bfgs_graph(H, s, y)])
+    rng = np.random.default_rng(3)
+    A = rng.normal(size=(n, n))
+    H0 = A @ A.T + n * np.eye(n)
+    for _ in range(20):
+        step, change = rng.normal(size=n), rng.normal(size=n)
+        expected = damped_bfgs(H0, step, change)
+        got = np.asarray(update(H0, step, change))
+        assert expected is not None
+        np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-12)
+    got = np.asarray(update(H0, np.ones(n), np.full(n, np.nan)))
+    np.testing.assert_array_equal(got, HESSIAN_SCALE * np.eye(n))
+    np.testing.assert_array_equal(np.asarray(update(H0, np.zeros(n), np.ones(n))), H0)
+
