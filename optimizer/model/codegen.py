@@ -32,10 +32,38 @@ from ..progress import report
 _POINTER = ctypes.POINTER(ctypes.c_double)
 
 
-def library_path(f: ca.Function, directory: pathlib.Path, tag: str) -> pathlib.Path:
+def library_path(
+    f: ca.Function, directory: pathlib.Path, tag: str, tolerate: tuple[str, ...] = ()
+) -> pathlib.Path:
     """Where the compiled ``f`` lives in ``directory``: a name from its serialisation."""
-    key = hashlib.sha256((f.serialize() + ca.__version__).encode()).hexdigest()[:24]
+    text = f.serialize() + ca.__version__ + ",".join(tolerate)
+    key = hashlib.sha256(text.encode()).hexdigest()[:24]
     return directory / f"{tag}_{key}.so"
+
+
+#: How CasADi's generated C ends a QP solver's call that did not succeed.
+_QP_FAILURE = "  if (!d_qp.success) {\n    return -1;\n  }\n"
+
+
+def tolerate_failures(code: str, solvers: tuple[str, ...]) -> str:
+    """``code`` with the QP ``solvers`` (conic Functions, by name) returning even when they fail.
+
+    Generated C makes a failed QP fail its whole caller, whatever ``error_on_fail`` says (the VM
+    honours it). A caller that checks the answer itself (:func:`optimizer.optimize.sqp.step_qp`
+    checks the hard QP's and solves the elastic one instead) needs it to return.
+    """
+    for name in solvers:
+        start = code.find(f"/* {name}:(")
+        at = code.find(_QP_FAILURE, start)
+        following = code.find("\n/* ", start + 1)
+        if start < 0 or at < 0 or (0 <= following < at):
+            raise BridgeError(f"generated C: no failure check of the QP {name} to relax")
+        code = (
+            code[:at]
+            + "  /* a failure is checked by the caller */\n"
+            + code[at + len(_QP_FAILURE) :]
+        )
+    return code
 
 
 #: Generated C above this size (bytes) is compiled at ``-O1``, smaller at ``-O2``. On Talos'
@@ -61,8 +89,13 @@ def compile_estimate(size: int) -> float:
     return COMPILE_SECONDS + COMPILE_SECONDS_PER_MB[optimisation_level(size)] * size / 1e6
 
 
-def compile_library(f: ca.Function, library: pathlib.Path, extra: str = "") -> None:
-    """Generate C for ``f`` (plus the C source ``extra``) and build ``library`` with ``cc``."""
+def compile_library(
+    f: ca.Function, library: pathlib.Path, extra: str = "", tolerate: tuple[str, ...] = ()
+) -> None:
+    """Generate C for ``f`` (plus the C source ``extra``) and build ``library`` with ``cc``.
+
+    The QP solvers named in ``tolerate`` return when they fail (:func:`tolerate_failures`).
+    """
     compiler = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
     if compiler is None:
         raise BridgeError("compiled functions need a C compiler (cc or gcc, or $CC)")
@@ -72,7 +105,7 @@ def compile_library(f: ca.Function, library: pathlib.Path, extra: str = "") -> N
         generator = ca.CodeGenerator(source.name, {"with_header": False})
         generator.add(f)
         generator.generate(scratch + "/")
-        code = source.read_text()
+        code = tolerate_failures(source.read_text(), tolerate)
         source.write_text(code + extra)
         size = len(code) + len(extra)
         report(
@@ -211,7 +244,9 @@ class CompiledFunction:
     :class:`_Library`); the compiled call releases the GIL.
     """
 
-    def __init__(self, f: ca.Function, directory: pathlib.Path, tag: str) -> None:
+    def __init__(
+        self, f: ca.Function, directory: pathlib.Path, tag: str, tolerate: tuple[str, ...] = ()
+    ) -> None:
         for i in range(f.n_in()):
             if not f.sparsity_in(i).is_dense():
                 raise BridgeError(f"{f.name()}: input {f.name_in(i)} must be dense")
@@ -223,9 +258,9 @@ class CompiledFunction:
             f.name_out(),
         )
         self.function = dense
-        self.library = library_path(dense, directory, tag)
+        self.library = library_path(dense, directory, tag, tolerate)
         if not self.library.exists():
-            compile_library(dense, self.library)
+            compile_library(dense, self.library, tolerate=tolerate)
         self._library = _library(dense, self.library)
 
     @property

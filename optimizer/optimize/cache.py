@@ -141,11 +141,12 @@ class CompiledProblem:
         """The real-time tick compiled to C (shared: compiled functions are thread-safe)."""
         from ..model.bridge import cache_root
         from ..model.codegen import CompiledFunction
-        from .sqp import tick_function
+        from .sqp import HARD_QP, tick_function
 
         def build():
             directory = cache_root() / self.problem.robot.symbolic.key
-            return CompiledFunction(tick_function(self.nlp, self.nlp.limits), directory, "resolver")
+            tick = tick_function(self.nlp, self.nlp.limits)
+            return CompiledFunction(tick, directory, "resolver", tolerate=(HARD_QP,))
 
         return self._part("tick", build)
 

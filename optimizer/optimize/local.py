@@ -26,7 +26,14 @@ from ..model.codegen import CompiledFunction
 from .nlp import ConfigurationNLP
 from .parameters import Parameters
 from .result import plain_status
-from .sqp import HESSIAN_SCALE, STUCK_STEP, TRUST_REGION, converge_function, tick_function
+from .sqp import (
+    HARD_QP,
+    HESSIAN_SCALE,
+    STUCK_STEP,
+    TRUST_REGION,
+    converge_function,
+    tick_function,
+)
 
 if TYPE_CHECKING:
     from .cache import CompiledProblem
@@ -81,7 +88,10 @@ class SQPEngine:
         tick = tick_function(nlp, nlp.limits)
         directory = cache_root() / nlp.problem.robot.symbolic.key
         self._converge = CompiledFunction(
-            converge_function(nlp, tick, iterations), directory, "resolver_converge"
+            converge_function(nlp, tick, iterations),
+            directory,
+            "resolver_converge",
+            tolerate=(HARD_QP,),
         )
         self._step = np.full(nlp.nv, TRUST_REGION)
 

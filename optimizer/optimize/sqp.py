@@ -13,10 +13,11 @@ the tangent space (DAQP through CasADi, generated as C together with the rigid-b
 
 ``Δ`` is the per-coordinate step bound (a trust region, or velocity × period), and ``f`` the
 objective (``−log d``, ``−log s`` or ``−log √det A``), so a step tracks the task and ascends the
-metric in its null space. ``H`` is a damped BFGS approximation of the Lagrangian's Hessian. The
-task rows are elastic (an exact ℓ1 penalty on slacks): where the linearised task cannot be met
-within the bounds, the step moves as close as they allow instead of failing. Where the metric is
-not defined (an exact singularity) its gradient is dropped for that step.
+metric in its null space. ``H`` is a damped BFGS approximation of the Lagrangian's Hessian. Where
+the linearised task cannot be met within the bounds, the task rows become elastic (an exact ℓ1
+penalty on slacks, :func:`step_qp`): the step moves as close as the bounds allow instead of
+failing. Where the metric is not defined (an exact singularity) its gradient is dropped for that
+step.
 """
 
 from __future__ import annotations
@@ -101,11 +102,77 @@ def step_bounds(lower, upper, step, fmin=np.minimum, fmax=np.maximum):
     return lb, fmax(fmin(upper, step), lb)
 
 
+#: DAQP's tolerances for the step's QPs.
+QP_TOLERANCES = {"primal_tol": 1e-12, "dual_tol": 1e-12, "zero_tol": 1e-14}
+#: The hard QP's step counts as meeting the linearised task and the bounds within this.
+MET = 1e-9
+#: The hard QP's name: its compiled C must return when it fails (``tolerate`` of
+#: :class:`~optimizer.model.codegen.CompiledFunction`), since :func:`step_qp` checks its answer.
+HARD_QP = "tick_qp"
+
+
+def step_qp(nv: int, n_eq: int, jacobian: ca.Sparsity) -> ca.Function:
+    """The step's QP: ``(H, ∇f, J_g, g, lb, ub) -> (δ, λ, largest slack)``.
+
+    First with the task rows as hard equalities (``J_g δ = −g``). Where its answer does not meet
+    them and the bounds within :data:`MET` (the linearised task cannot be met within the bounds,
+    or ``J_g`` is rank deficient), the elastic QP instead, solved only then:
+
+        min  ½ δᵀ H δ + ∇fᵀ δ + PENALTY · Σ (σ⁺ + σ⁻) + ½ SLACK_CURVATURE · |σ|²
+        s.t. J_g δ + σ⁺ − σ⁻ = −g,   lb ≤ δ ≤ ub,   σ⁺, σ⁻ ≥ 0,
+
+    an exact ℓ1 penalty (``PENALTY`` is above the multipliers of a well-posed task), so it moves
+    as close to the task as the bounds allow. Both give the same step where the task can be met:
+    the elastic one has σ = 0 there, but its 2·n_eq slacks at their bounds cost DAQP an active-set
+    change each (on Talos 3-4× the hard QP's time).
+    """
+    options = {"error_on_fail": False, "daqp": QP_TOLERANCES}
+    H, grad = ca.MX.sym("H", nv, nv), ca.MX.sym("grad", nv)
+    J, residual = ca.MX.sym("J", jacobian), ca.MX.sym("g", n_eq)
+    lb, ub = ca.MX.sym("lb", nv), ca.MX.sym("ub", nv)
+    hard_qp = ca.conic(HARD_QP, "daqp", {"h": H.sparsity(), "a": jacobian}, options)
+    hard = hard_qp(h=H, g=grad, a=J, lba=-residual, uba=-residual, lbx=lb, ubx=ub)
+    delta, lam = hard["x"], hard["lam_a"]
+    miss = ca.vertcat(ca.fabs(ca.mtimes(J, delta) + residual), lb - delta, delta - ub)
+    met = ca.sum1(ca.if_else(miss <= MET, 0, 1)) == 0  # comparisons are false for NaN
+    if not n_eq:  # bounds only: it cannot fail; should it, stand still within them, flagged
+        still = ca.fmin(ca.fmax(ca.DM.zeros(nv), lb), ub)
+        out = [ca.if_else(met, delta, still), lam, ca.if_else(met, 0, np.inf)]
+        return ca.Function("step_qp", [H, grad, J, residual, lb, ub], out)
+    eye, zero, inf = ca.DM.eye(n_eq), ca.DM.zeros(2 * n_eq), ca.DM.inf(2 * n_eq)
+    Az = ca.horzcat(J, eye, -eye)
+    elastic_qp = ca.conic(
+        "tick_elastic_qp",
+        "daqp",
+        {"h": ca.Sparsity.dense(nv + 2 * n_eq, nv + 2 * n_eq), "a": Az.sparsity()},
+        options,
+    )
+    elastic = elastic_qp(
+        h=ca.diagcat(H, SLACK_CURVATURE * ca.DM.eye(2 * n_eq)),
+        g=ca.vertcat(grad, PENALTY * ca.DM.ones(2 * n_eq)),
+        a=Az,
+        lba=-residual,
+        uba=-residual,
+        lbx=ca.vertcat(lb, zero),
+        ubx=ca.vertcat(ub, inf),
+    )
+    d0, l0 = ca.MX.sym("delta", nv), ca.MX.sym("lam", n_eq)
+    inputs = [H, grad, J, residual, lb, ub, d0, l0]
+    keep = ca.Function("step_hard", inputs, [d0, l0, ca.MX(0)])
+    relaxed = ca.Function(
+        "step_elastic", inputs, [elastic["x"][:nv], elastic["lam_a"], ca.mmax(elastic["x"][nv:])]
+    )
+    # A conditional on explicit inputs: the elastic QP runs only when the hard one missed.
+    choose = ca.Function.conditional("step_hard_or_elastic", [keep], relaxed)
+    out = choose(ca.if_else(met, 0, 1), H, grad, J, residual, lb, ub, delta, lam)
+    return ca.Function("step_qp", [H, grad, J, residual, lb, ub], out)
+
+
 def tick_function(nlp: ConfigurationNLP, limits: TangentLimits) -> ca.Function:
     """One SQP iteration (a control tick) as one CasADi Function.
 
-    The elastic QP of the module docstring at ``q``, solved by DAQP, and ``q ⊕ δ`` with the
-    multipliers and the Lagrangian gradients the BFGS update needs.
+    The QP of the module docstring at ``q`` (:func:`step_qp`), and ``q ⊕ δ`` with the multipliers
+    and the Lagrangian gradients the BFGS update needs.
     """
     sym, robot = nlp.symbols, nlp.problem.robot
     x, q_ref, U, target = sym["x"], sym["q_ref"], sym["U"], sym["target"]
@@ -135,27 +202,8 @@ def tick_function(nlp: ConfigurationNLP, limits: TangentLimits) -> ca.Function:
         ca.fmin,
         ca.fmax,
     )
-    # Elastic task rows: Jg δ + σ⁺ − σ⁻ = −g with an exact ℓ1 penalty on σ, so the QP is
-    # always feasible and σ = 0 whenever the linearised task can be met within the bounds.
-    eye = ca.DM.eye(n_eq)
-    Hz = ca.diagcat(H + MIN_CURVATURE * ca.DM.eye(nv), SLACK_CURVATURE * ca.DM.eye(2 * n_eq))
-    gz = ca.vertcat(grad, PENALTY * ca.DM.ones(2 * n_eq))
-    Az = ca.horzcat(Jg, eye, -eye)
-    zero, inf = ca.DM.zeros(2 * n_eq), ca.DM.inf(2 * n_eq)
-    sparsity = {"h": ca.Sparsity.dense(nv + 2 * n_eq, nv + 2 * n_eq), "a": Az.sparsity()}
-    tolerances = {"primal_tol": 1e-12, "dual_tol": 1e-12, "zero_tol": 1e-14}
-    qp = ca.conic("tick_qp", "daqp", sparsity, {"error_on_fail": False, "daqp": tolerances})
-    sol = qp(
-        h=Hz,
-        g=gz,
-        a=Az,
-        lba=-residual,
-        uba=-residual,
-        lbx=ca.vertcat(lb, zero),
-        ubx=ca.vertcat(ub, inf),
-    )
-    delta, lam = sol["x"][:nv], sol["lam_a"]
-    slack = ca.mmax(sol["x"][nv:]) if n_eq else ca.MX(0)
+    qp = step_qp(nv, n_eq, Jg.sparsity())
+    delta, lam, slack = qp(H + MIN_CURVATURE * ca.DM.eye(nv), grad, Jg, residual, lb, ub)
     task = ca.mmax(ca.fabs(residual)) if n_eq else ca.MX(0)
     return ca.Function(
         "resolver_tick",

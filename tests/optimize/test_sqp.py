@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import casadi as ca
 import numpy as np
+import pytest
 
 from optimizer.optimize.cache import compiled_problem
 from optimizer.optimize.sqp import converge_function, damped_bfgs, tick_function
@@ -68,3 +69,25 @@ def test_the_graph_bfgs_is_the_numeric_one():
     np.testing.assert_array_equal(got, HESSIAN_SCALE * np.eye(n))
     np.testing.assert_array_equal(np.asarray(update(H0, np.zeros(n), np.ones(n))), H0)
 
+
+def test_the_step_meets_the_task_or_relaxes_it():
+    """Hard rows where the linearised task can be met, the elastic QP where it cannot.
+
+    ``min ½|δ|² + ∇fᵀδ  s.t.  δ₀ + δ₁ = −g,  |δ| ≤ 0.3`` with ∇f = (0.1, −0.2). For g = −0.2 the
+    answer is the projection of −∇f onto the line: δ = (−0.05, 0.25), met exactly. For g = −1
+    the line is out of reach of the box: the step goes to the corner (0.3, 0.3) nearest to it,
+    with slack 0.4.
+    """
+    from optimizer.optimize.sqp import step_qp
+
+    qp = step_qp(2, 1, ca.Sparsity.dense(1, 2))
+    box = np.full(2, 0.3)
+    for g, expected, slack in ((-0.2, [-0.05, 0.25], 0.0), (-1.0, [0.3, 0.3], 0.4)):
+        gradient, jacobian = ca.DM([0.1, -0.2]), ca.DM([[1.0, 1.0]])
+        delta, _, s = qp(np.eye(2), gradient, jacobian, ca.DM([g]), -box, box)
+        np.testing.assert_allclose(np.asarray(delta).ravel(), expected, atol=1e-9)
+        assert float(s) == pytest.approx(slack, abs=1e-9)
+    nothing = step_qp(2, 0, ca.Sparsity(0, 2))  # bounds only
+    delta, _, s = nothing(np.eye(2), ca.DM([1.0, -1.0]), ca.DM(0, 2), ca.DM(0, 1), -box, box)
+    np.testing.assert_allclose(np.asarray(delta).ravel(), [-0.3, 0.3], atol=1e-12)
+    assert float(s) == 0.0

@@ -148,11 +148,13 @@ def test_bad_resolver_input():
 def test_more_rounds_let_a_slow_start_converge():
     """A Solo12 start that needs several compiled calls converges.
 
-    A Solo12 start that needs more than one compiled call of 200 SQP iterations converges when the
-    call goes on from where it stopped, to the same optimum another start reaches in one call, with
-    the feet and the CoM held (numeric pinocchio).
+    A Solo12 start that needs more than one compiled call of 20 SQP iterations (an engine compiled
+    with calls that short) converges when the call goes on from where it stopped, to an optimum
+    the engine of 200-iteration calls reaches from one of the starts, with the feet and the CoM
+    held (numeric pinocchio).
     """
     from optimizer.optimize.cache import compiled_problem
+    from optimizer.optimize.local import SQPEngine
     from optimizer.optimize.sampling import starts as draw_starts
     from optimizer.optimize.screening import screened_starts
     from optimizer.optimize.verification import residuals
@@ -160,10 +162,11 @@ def test_more_rounds_let_a_slow_start_converge():
 
     problem = solo12_problem()
     compiled, parameters = compiled_problem(problem), problem.parameters()
-    engine = compiled.sqp
+    engine = SQPEngine(compiled.nlp, iterations=20)
     drawn = draw_starts(problem, 64, np.random.default_rng(0))
     starts = screened_starts(compiled.screen, problem.robot.model, drawn, 16, parameters)
     one = [engine.converge(q, parameters) for q in starts]
+    full = [compiled.sqp.converge(q, parameters) for q in starts]
     slow = [i for i, found in enumerate(one) if not found.converged]
     assert slow, "every start converged in one call: no slow start to test"
     done = 0
@@ -172,8 +175,8 @@ def test_more_rounds_let_a_slow_start_converge():
         if not found.converged:
             continue
         done += 1
-        assert 200 < found.iterations <= 800
+        assert 20 < found.iterations <= 80
         assert max(residuals(problem, found.q).values()) <= 1e-8
-        values = [f.value for f in one if f.converged]
+        values = [f.value for f in full if f.converged]
         assert min(abs(found.value - v) / v for v in values) <= 1e-6  # an optimum others reach
     assert done >= 1
