@@ -250,10 +250,11 @@ class CompiledFunction:
         for i in range(f.n_in()):
             if not f.sparsity_in(i).is_dense():
                 raise BridgeError(f"{f.name()}: input {f.name_in(i)} must be dense")
+        inputs = f.mx_in()  # once: an SX Function's mx_in() are new symbols at every call
         dense = ca.Function(
             f.name(),
-            f.mx_in(),
-            [ca.densify(y) for y in f.call(f.mx_in())],
+            inputs,
+            [ca.densify(y) for y in f.call(inputs)],
             f.name_in(),
             f.name_out(),
         )

@@ -1,4 +1,4 @@
-"""A compiled QP that may fail: ``tolerate`` lets the caller see and handle the failure."""
+"""CompiledFunction: SX Functions compile; a QP that may fail returns when ``tolerate`` says so."""
 
 from __future__ import annotations
 
@@ -39,3 +39,13 @@ def test_a_failed_qp_fails_its_compiled_caller_unless_tolerated(tmp_path):
 def test_an_unknown_solver_is_an_error():
     with pytest.raises(BridgeError, match="no failure check"):
         tolerate_failures("int main(void) { return 0; }\n", ("missing_qp",))
+
+
+def test_an_sx_function_compiles(tmp_path):
+    """An SX Function compiles and gives the VM's numbers (its inputs were once declared twice)."""
+    x = ca.SX.sym("x", 3)
+    f = ca.Function("sx_function", [x], [ca.sin(x) * ca.sumsqr(x), ca.jacobian(ca.sumsqr(x), x)])
+    compiled = CompiledFunction(f, tmp_path, "sx")
+    point = np.array([0.3, -1.2, 2.0])
+    for got, expected in zip(compiled(point), f(point), strict=True):
+        np.testing.assert_allclose(got, np.asarray(expected), rtol=1e-15, atol=0)
