@@ -45,15 +45,39 @@ def joint_acceleration_map(Minv: Matrix, B: Matrix, Jc: Matrix, Jf: Matrix) -> M
     return ca.mtimes(Minv, B - ca.mtimes(Jc.T, Jf))
 
 
-def task_acceleration_map(J: Matrix, Minv: Matrix, B: Matrix, Jc: Matrix, Jf: Matrix) -> Matrix:
-    """Eq 12 with eq 9.
+def solve_positive_definite(A: Matrix, b: Matrix) -> Matrix:
+    """``A⁻¹ b`` for a symmetric positive definite ``A``, by its sparse LDLᵀ (CasADi's ``ldl``).
 
-    ``Jp = J Jq = (J M⁻¹)(B − Jcᵀ Jf)`` (m×k), from joint torques to the point's acceleration.
-    ``J M⁻¹`` (m×n) is formed first: on symbols this costs m·n² products instead of the n²·k of
-    ``Jq`` (Talos' objective: 82 k operations instead of 121 k).
+    The factor keeps ``A``'s structural zeros: for a joint-space inertia matrix those of the
+    kinematic tree (Talos' M has 682 of 38² entries, its factor 329), so on symbols it costs far
+    fewer operations than a dense inverse. MX (which has no ``ldl``) is solved densely.
     """
-    torques = B if Jc.shape[0] == 0 else B - ca.mtimes(Jc.T, Jf)
-    return ca.mtimes(ca.mtimes(J, Minv), torques)
+    if isinstance(A, ca.MX) or isinstance(b, ca.MX):
+        return ca.solve(A, b)
+    D, LT, p = ca.ldl(ca.sparsify(A), True)
+    return ca.ldl_solve(b, D, LT, p)
+
+
+def task_acceleration_map(J: Matrix, M: Matrix, B: Matrix, Jc: Matrix) -> Matrix:
+    """Eq 12 with eqs 4, 6 and 9: ``Jp = J Jq`` (m×k), torques to the point's acceleration.
+
+    With ``Jq = M⁻¹ (B − Jcᵀ Jf)`` (eq 9), ``Jf = Λ⁻¹ Jc M⁻¹ B`` (eqs 4 and 6) and
+    ``Λ = Jc M⁻¹ Jcᵀ``, and writing ``[X_J  X_c] = M⁻¹ [Jᵀ  Jcᵀ]``:
+
+        Jp = (X_J − X_c Λ⁻¹ (J X_c)ᵀ)ᵀ B,    Λ = Jc X_c.
+
+    ``M⁻¹ [Jᵀ Jcᵀ]`` and ``Λ⁻¹`` come from sparse LDLᵀ factorisations
+    (:func:`solve_positive_definite`), never from a dense ``M⁻¹``: on symbols Talos' objective
+    costs 37 k operations instead of 82 k, and its gradient 111 k instead of 246 k.
+    """
+    m = J.shape[0]
+    X = solve_positive_definite(M, ca.horzcat(J.T, Jc.T))
+    XJ, Xc = X[:, :m], X[:, m:]
+    if Jc.shape[0] == 0:
+        return ca.mtimes(XJ.T, B)
+    Lam = ca.mtimes(Jc, Xc)
+    K = solve_positive_definite(0.5 * (Lam + Lam.T), ca.mtimes(J, Xc).T)  # Λ⁻¹ (J X_c)ᵀ
+    return ca.mtimes((XJ - ca.mtimes(Xc, K)).T, B)
 
 
 def task_acceleration_bias(J: Matrix, qdd_vg: Matrix, J_bias: Matrix) -> Matrix:
@@ -102,7 +126,7 @@ def torque_mapping(x: Quantities) -> Mapping:
         fvg = contact_force_bias(Jc_pinv, x.Jc, x.Minv, x.h, x.Jc_bias)
         Jq = joint_acceleration_map(x.Minv, x.B, x.Jc, Jf)
         qdd_vg = joint_acceleration_bias(x.Minv, x.h, x.Jc, fvg)
-    Jp = task_acceleration_map(x.J, x.Minv, x.B, x.Jc, Jf)
+    Jp = task_acceleration_map(x.J, x.M, x.B, x.Jc)
     if x.free_com:  # no internal torque accelerates a free body's centre of mass
         Jp = ca.DM.zeros(*Jp.shape)
     pdd_vg = task_acceleration_bias(x.J, qdd_vg, x.J_bias)
