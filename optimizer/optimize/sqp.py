@@ -109,6 +109,11 @@ MET = 1e-9
 #: The hard QP's name: its compiled C must return when it fails (``tolerate`` of
 #: :class:`~optimizer.model.codegen.CompiledFunction`), since :func:`step_qp` checks its answer.
 HARD_QP = "tick_qp"
+#: The correction's QP (:func:`correction_qp`), compiled the same way, and how many corrections
+#: a real-time tick makes (each squares the task's error: Talos' soles 3e-3 → 4e-5 → below 1e-9 m
+#: after a 0.2 rad step).
+CORRECTION_QP = "tick_correction_qp"
+CORRECTIONS = 2
 
 
 def step_qp(nv: int, n_eq: int, jacobian: ca.Sparsity) -> ca.Function:
@@ -168,11 +173,38 @@ def step_qp(nv: int, n_eq: int, jacobian: ca.Sparsity) -> ca.Function:
     return ca.Function("step_qp", [H, grad, J, residual, lb, ub], out)
 
 
-def tick_function(nlp: ConfigurationNLP, limits: TangentLimits) -> ca.Function:
+def correction_qp(nv: int, n_eq: int, jacobian: ca.Sparsity) -> ca.Function:
+    """A second-order correction: ``(J_g, g, lb, ub) -> δ₂``, back onto the task within the bounds.
+
+    After a step ``δ`` the task is met only to the linearisation's error (``O(|δ|²)``: on Talos,
+    steps of 0.2 rad leave the soles millimetres off). At ``q ⊕ δ``, the least step back onto the
+    linearised task,
+
+        min ½ |δ₂|²   s.t.   J_g δ₂ = −g,   lb ≤ δ₂ ≤ ub,
+
+    with ``lb, ub`` what the bounds of ``δ`` leave (``δ + δ₂`` stays within them), removes that
+    error to its square. Where it cannot be met within the bounds, ``δ₂ = 0``.
+    """
+    options = {"error_on_fail": False, "daqp": QP_TOLERANCES}
+    J, residual = ca.MX.sym("J", jacobian), ca.MX.sym("g", n_eq)
+    lb, ub = ca.MX.sym("lb", nv), ca.MX.sym("ub", nv)
+    qp = ca.conic(CORRECTION_QP, "daqp", {"h": ca.Sparsity.dense(nv, nv), "a": jacobian}, options)
+    sol = qp(h=ca.DM.eye(nv), g=ca.DM.zeros(nv), a=J, lba=-residual, uba=-residual, lbx=lb, ubx=ub)
+    delta = sol["x"]
+    miss = ca.vertcat(ca.fabs(ca.mtimes(J, delta) + residual), lb - delta, delta - ub)
+    met = ca.sum1(ca.if_else(miss <= MET, 0, 1)) == 0  # comparisons are false for NaN
+    return ca.Function("correction", [J, residual, lb, ub], [ca.if_else(met, delta, 0)])
+
+
+def tick_function(
+    nlp: ConfigurationNLP, limits: TangentLimits, correct: bool = False
+) -> ca.Function:
     """One SQP iteration (a control tick) as one CasADi Function.
 
     The QP of the module docstring at ``q`` (:func:`step_qp`), and ``q ⊕ δ`` with the multipliers
-    and the Lagrangian gradients the BFGS update needs.
+    and the Lagrangian gradients the BFGS update needs. With ``correct`` (the real-time tick), a
+    second-order correction follows (:func:`correction_qp`): ``q ⊕ δ ⊕ δ₂``, and ``δ + δ₂`` as the
+    step.
     """
     sym, robot = nlp.symbols, nlp.problem.robot
     x, q_ref, U, target = sym["x"], sym["q_ref"], sym["U"], sym["target"]
@@ -205,11 +237,19 @@ def tick_function(nlp: ConfigurationNLP, limits: TangentLimits) -> ca.Function:
     qp = step_qp(nv, n_eq, Jg.sparsity())
     delta, lam, slack = qp(H + MIN_CURVATURE * ca.DM.eye(nv), grad, Jg, residual, lb, ub)
     task = ca.mmax(ca.fabs(residual)) if n_eq else ca.MX(0)
+    q_next = robot.symbolic.integrate(q, delta)
+    if correct and n_eq:
+        equalities = ca.Function("task", [q_ref, target, x], [g, ca.jacobian(g, x)])
+        correction = correction_qp(nv, n_eq, Jg.sparsity())
+        for _ in range(CORRECTIONS):
+            g1, J1 = equalities(q_next, goal, ca.DM.zeros(nv))
+            back = correction(J1, g1, lb - delta, ub - delta)
+            q_next, delta = robot.symbolic.integrate(q_next, back), delta + back
     return ca.Function(
         "resolver_tick",
         [q, u, goal, H, lam_prev, step],
         [
-            robot.symbolic.integrate(q, delta),
+            q_next,
             delta,
             lam,
             grad + ca.mtimes(Jg.T, lam_prev),

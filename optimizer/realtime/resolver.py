@@ -2,7 +2,9 @@
 
 Each tick is one step of the compiled SQP (:mod:`optimizer.optimize.sqp`): the elastic QP
 linearised at the current configuration ``q``, with each tangent coordinate's step bounded by
-``Δ = min(trust region, v_max Δt)`` as well as by the joint limits, and ``q ⊕ δ`` returned. The
+``Δ = min(trust region, v_max Δt)`` as well as by the joint limits, then two second-order
+corrections back onto the task within the same bounds (the task, held contacts included, is met
+to the square of the step's linearisation error), and the configuration reached returned. The
 damped BFGS approximation of the Lagrangian's Hessian is carried from tick to tick (its spectrum
 checked, a restart when it degrades), so at a fixed target the ticks converge (superlinearly) to
 a KKT point of the converged NLP: the same local optimum the tracker finds on that branch. Where
@@ -162,9 +164,9 @@ class Resolver:
         # The QP meets its bounds to its tolerance (~1e-12); limits are limits: clip onto them.
         lb, ub = step_bounds(*self._limits.at(self.q), self._step)
         clipped = np.clip(delta, lb, ub)
-        if np.any(clipped != delta):
+        if np.any(clipped != delta):  # by the QP's ~1e-12: move by the difference, not anew
+            q_next = pin.integrate(p.robot.model, q_next, clipped - delta)
             delta = clipped
-            q_next = pin.integrate(p.robot.model, self.q, delta)
         # BFGS on the step that led here: y = ∇L(q, λ_prev) − ∇L(q_prev, λ_prev).
         if self._grad is not None:
             updated = damped_bfgs(self._H, self._s, grad_old.ravel() - self._grad)

@@ -5,6 +5,7 @@ they say (issue 16, item 3).
 """
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from optimizer import DimensionError, Resolver, dynamic_manipulability
@@ -90,3 +91,30 @@ def test_booleans_are_not_coordinates():
         resolver.step(q=[True, False, 0.5])
     with pytest.raises(DimensionError, match="target"):
         resolver.step(target=[True, 1.5])
+
+
+def test_held_contacts_stay_held_at_every_tick():
+    """Solo12 follows its CoM 4 cm sideways and back: the feet stay put to 1e-8 m at every tick.
+
+    A tick's step (up to the 0.2 rad trust region) meets the task only to its linearisation
+    error (about 1e-3 m on the feet without the tick's second-order corrections); the corrections
+    square that error twice. Checked by numeric pinocchio (the verification's residuals), with
+    the joint limits and the step bound.
+    """
+    from optimizer.optimize.verification import residuals
+    from problems.optimization import solo12_problem
+
+    problem = solo12_problem()
+    resolver = Resolver(problem)
+    start = np.asarray(problem.target, dtype=float)
+    path = [start + np.array([0.0, 0.04 * np.sin(np.pi * i / 40), 0.0]) for i in range(81)]
+    q = problem.reference
+    worst = 0.0
+    for target in path:
+        tick = resolver.step(target)
+        found = residuals(problem, tick.q, target)
+        worst = max(worst, found["contacts"])
+        assert found["joint_limits"] <= 1e-12
+        assert np.abs(pin.difference(problem.robot.model, q, tick.q)).max() <= 0.2 + 1e-12
+        q = tick.q
+    assert worst <= 1e-8
