@@ -109,11 +109,12 @@ MET = 1e-9
 #: The hard QP's name: its compiled C must return when it fails (``tolerate`` of
 #: :class:`~optimizer.model.codegen.CompiledFunction`), since :func:`step_qp` checks its answer.
 HARD_QP = "tick_qp"
-#: The correction's QP (:func:`correction_qp`), compiled the same way, and how many corrections
-#: a real-time tick makes (each squares the task's error: Talos' soles 3e-3 → 4e-5 → below 1e-9 m
-#: after a 0.2 rad step).
+#: The correction's QP (:func:`correction_qp`), compiled the same way; how many corrections a
+#: real-time tick makes at most (each squares the task's error: Talos' soles 3e-3 → 4e-5 → 5e-8 →
+#: below 1e-12 m after a 0.2 rad step), and the error below which none is made.
 CORRECTION_QP = "tick_correction_qp"
-CORRECTIONS = 2
+CORRECTIONS = 3
+CORRECTED = 1e-12
 
 
 def step_qp(nv: int, n_eq: int, jacobian: ca.Sparsity) -> ca.Function:
@@ -183,7 +184,8 @@ def correction_qp(nv: int, n_eq: int, jacobian: ca.Sparsity) -> ca.Function:
         min ½ |δ₂|²   s.t.   J_g δ₂ = −g,   lb ≤ δ₂ ≤ ub,
 
     with ``lb, ub`` what the bounds of ``δ`` leave (``δ + δ₂`` stays within them), removes that
-    error to its square. Where it cannot be met within the bounds, ``δ₂ = 0``.
+    error to its square. Where it cannot be met within the bounds, or the task is met within
+    :data:`CORRECTED` already, ``δ₂ = 0``.
     """
     options = {"error_on_fail": False, "daqp": QP_TOLERANCES}
     J, residual = ca.MX.sym("J", jacobian), ca.MX.sym("g", n_eq)
@@ -193,7 +195,12 @@ def correction_qp(nv: int, n_eq: int, jacobian: ca.Sparsity) -> ca.Function:
     delta = sol["x"]
     miss = ca.vertcat(ca.fabs(ca.mtimes(J, delta) + residual), lb - delta, delta - ub)
     met = ca.sum1(ca.if_else(miss <= MET, 0, 1)) == 0  # comparisons are false for NaN
-    return ca.Function("correction", [J, residual, lb, ub], [ca.if_else(met, delta, 0)])
+    correct = ca.Function("correction", [J, residual, lb, ub], [ca.if_else(met, delta, 0)])
+    stay = ca.Function("no_correction", [J, residual, lb, ub], [ca.DM.zeros(nv)])
+    # Solved only where the task is off by more than CORRECTED (a conditional on its inputs).
+    choose = ca.Function.conditional("correct_if_off", [stay], correct)
+    off = ca.if_else(ca.mmax(ca.fabs(residual)) <= CORRECTED, 0, 1)
+    return ca.Function("correction_qp", [J, residual, lb, ub], [choose(off, J, residual, lb, ub)])
 
 
 def tick_function(
