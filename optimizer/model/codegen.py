@@ -70,7 +70,9 @@ def tolerate_failures(code: str, solvers: tuple[str, ...]) -> str:
 #: compiled SQP (7.4 MB of C) ``-O1`` takes 54.5 s where ``-O2`` takes 101.9 s, and the library
 #: runs as fast (550 against 556 ms for 200 SQP iterations) with bit-identical results: without
 #: ``-ffast-math`` neither level reorders floating-point arithmetic (x86-64 has no implicit FMA).
-LARGE_SOURCE = 2_000_000
+#: ``-O2``'s time grows faster than the source: Solo12's compiled SQP (1.86 MB) takes 55.7 s at
+#: ``-O2`` and 14 s at ``-O1``, so the line is at 1 MB.
+LARGE_SOURCE = 1_000_000
 
 #: Seconds per megabyte of generated C on this project's 2-core machine (``-O2`` below
 #: :data:`LARGE_SOURCE`, ``-O1`` above), and the fixed cost of one compiler run (measured on
