@@ -48,11 +48,12 @@ T = TypeVar("T")
 def first_call_estimate(nv: int) -> float:
     """About how long a first solve on a robot of ``nv`` dofs builds and compiles (seconds).
 
-    Fitted on 2 cores to Example II (3 dofs, 6 s), Panda (7, 10 s), Solo12 (18, about 23 s) and
-    Talos (38, 58 s), with the large sources at ``-O1`` and the screening's and the SQP's
-    compilers running side by side.
+    Fitted on 2 cores to Example II (3 dofs, 6 s), Panda (7, 10 s), Solo12 (18, 40 s) and
+    Talos (38, 40 s), with the sources above 1 MB at ``-O1`` and the screening's and the SQP's
+    compilers running side by side (Solo12's SQP, 1.9 MB of C, compiles about as long as
+    Talos').
     """
-    return 5.0 + 0.04 * nv**2
+    return min(45.0, 5.0 + 0.11 * nv**2)
 
 
 class CompiledProblem:
