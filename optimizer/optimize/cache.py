@@ -142,12 +142,12 @@ class CompiledProblem:
         """The real-time tick compiled to C (shared: compiled functions are thread-safe)."""
         from ..model.bridge import cache_root
         from ..model.codegen import CompiledFunction
-        from .sqp import CORRECTION_QP, HARD_QP, tick_function
+        from .sqp import tick_function, tolerated_qps
 
         def build():
             directory = cache_root() / self.problem.robot.symbolic.key
             tick = tick_function(self.nlp, self.nlp.limits, correct=True)
-            tolerate = (HARD_QP, CORRECTION_QP) if self.nlp.n_eq else (HARD_QP,)
+            tolerate = tolerated_qps(self.nlp.n_eq, correct=True)
             return CompiledFunction(tick, directory, "resolver", tolerate=tolerate)
 
         return self._part("tick", build)

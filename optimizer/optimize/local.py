@@ -27,12 +27,12 @@ from .nlp import ConfigurationNLP
 from .parameters import Parameters
 from .result import plain_status
 from .sqp import (
-    HARD_QP,
     HESSIAN_SCALE,
     STUCK_STEP,
     TRUST_REGION,
     converge_function,
     tick_function,
+    tolerated_qps,
 )
 
 if TYPE_CHECKING:
@@ -91,7 +91,7 @@ class SQPEngine:
             converge_function(nlp, tick, iterations),
             directory,
             "resolver_converge",
-            tolerate=(HARD_QP,),
+            tolerate=tolerated_qps(nlp.n_eq, correct=False),
         )
         self._step = np.full(nlp.nv, TRUST_REGION)
 

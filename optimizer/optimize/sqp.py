@@ -115,6 +115,18 @@ HARD_QP = "tick_qp"
 CORRECTION_QP = "tick_correction_qp"
 CORRECTIONS = 3
 CORRECTED = 1e-12
+_QP_OPTIONS = {"error_on_fail": False, "daqp": QP_TOLERANCES}
+
+
+def tolerated_qps(n_eq: int, correct: bool) -> tuple[str, ...]:
+    """The QPs of a tick whose compiled C must return when they fail (its answers are checked)."""
+    return (HARD_QP, CORRECTION_QP) if correct and n_eq else (HARD_QP,)
+
+
+def _meets(J, delta, residual, lb, ub):
+    """``J δ = −g`` and ``lb ≤ δ ≤ ub`` within :data:`MET` (false for NaN)."""
+    miss = ca.vertcat(ca.fabs(ca.mtimes(J, delta) + residual), lb - delta, delta - ub)
+    return ca.sum1(ca.if_else(miss <= MET, 0, 1)) == 0  # comparisons are false for NaN
 
 
 def step_qp(nv: int, n_eq: int, jacobian: ca.Sparsity) -> ca.Function:
@@ -132,15 +144,13 @@ def step_qp(nv: int, n_eq: int, jacobian: ca.Sparsity) -> ca.Function:
     the elastic one has σ = 0 there, but its 2·n_eq slacks at their bounds cost DAQP an active-set
     change each (on Talos 3-4× the hard QP's time).
     """
-    options = {"error_on_fail": False, "daqp": QP_TOLERANCES}
     H, grad = ca.MX.sym("H", nv, nv), ca.MX.sym("grad", nv)
     J, residual = ca.MX.sym("J", jacobian), ca.MX.sym("g", n_eq)
     lb, ub = ca.MX.sym("lb", nv), ca.MX.sym("ub", nv)
-    hard_qp = ca.conic(HARD_QP, "daqp", {"h": H.sparsity(), "a": jacobian}, options)
+    hard_qp = ca.conic(HARD_QP, "daqp", {"h": H.sparsity(), "a": jacobian}, _QP_OPTIONS)
     hard = hard_qp(h=H, g=grad, a=J, lba=-residual, uba=-residual, lbx=lb, ubx=ub)
     delta, lam = hard["x"], hard["lam_a"]
-    miss = ca.vertcat(ca.fabs(ca.mtimes(J, delta) + residual), lb - delta, delta - ub)
-    met = ca.sum1(ca.if_else(miss <= MET, 0, 1)) == 0  # comparisons are false for NaN
+    met = _meets(J, delta, residual, lb, ub)
     if not n_eq:  # bounds only: it cannot fail; should it, stand still within them, flagged
         still = ca.fmin(ca.fmax(ca.DM.zeros(nv), lb), ub)
         out = [ca.if_else(met, delta, still), lam, ca.if_else(met, 0, np.inf)]
@@ -151,7 +161,7 @@ def step_qp(nv: int, n_eq: int, jacobian: ca.Sparsity) -> ca.Function:
         "tick_elastic_qp",
         "daqp",
         {"h": ca.Sparsity.dense(nv + 2 * n_eq, nv + 2 * n_eq), "a": Az.sparsity()},
-        options,
+        _QP_OPTIONS,
     )
     elastic = elastic_qp(
         h=ca.diagcat(H, SLACK_CURVATURE * ca.DM.eye(2 * n_eq)),
@@ -187,14 +197,13 @@ def correction_qp(nv: int, n_eq: int, jacobian: ca.Sparsity) -> ca.Function:
     error to its square. Where it cannot be met within the bounds, or the task is met within
     :data:`CORRECTED` already, ``δ₂ = 0``.
     """
-    options = {"error_on_fail": False, "daqp": QP_TOLERANCES}
     J, residual = ca.MX.sym("J", jacobian), ca.MX.sym("g", n_eq)
     lb, ub = ca.MX.sym("lb", nv), ca.MX.sym("ub", nv)
-    qp = ca.conic(CORRECTION_QP, "daqp", {"h": ca.Sparsity.dense(nv, nv), "a": jacobian}, options)
+    sparsity = {"h": ca.Sparsity.dense(nv, nv), "a": jacobian}
+    qp = ca.conic(CORRECTION_QP, "daqp", sparsity, _QP_OPTIONS)
     sol = qp(h=ca.DM.eye(nv), g=ca.DM.zeros(nv), a=J, lba=-residual, uba=-residual, lbx=lb, ubx=ub)
     delta = sol["x"]
-    miss = ca.vertcat(ca.fabs(ca.mtimes(J, delta) + residual), lb - delta, delta - ub)
-    met = ca.sum1(ca.if_else(miss <= MET, 0, 1)) == 0  # comparisons are false for NaN
+    met = _meets(J, delta, residual, lb, ub)
     correct = ca.Function("correction", [J, residual, lb, ub], [ca.if_else(met, delta, 0)])
     stay = ca.Function("no_correction", [J, residual, lb, ub], [ca.DM.zeros(nv)])
     # Solved only where the task is off by more than CORRECTED (a conditional on its inputs).

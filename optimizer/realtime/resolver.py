@@ -1,10 +1,11 @@
 """The real-time resolver: one SQP iteration per control tick, compiled to C.
 
-Each tick is one step of the compiled SQP (:mod:`optimizer.optimize.sqp`): the elastic QP
-linearised at the current configuration ``q``, with each tangent coordinate's step bounded by
-``Δ = min(trust region, v_max Δt)`` as well as by the joint limits, then two second-order
-corrections back onto the task within the same bounds (the task, held contacts included, is met
-to the square of the step's linearisation error), and the configuration reached returned. The
+Each tick is one step of the compiled SQP (:mod:`optimizer.optimize.sqp`): its QP linearised at
+the current configuration ``q`` (the task rows hard, elastic where they cannot be met), with each
+tangent coordinate's step bounded by ``Δ = min(trust region, v_max Δt)`` as well as by the joint
+limits, then up to three second-order corrections back onto the task within the same bounds
+(the task, held contacts included, is met to the square of the step's linearisation error, each
+time), and the configuration reached returned. The
 damped BFGS approximation of the Lagrangian's Hessian is carried from tick to tick (its spectrum
 checked, a restart when it degrades), so at a fixed target the ticks converge (superlinearly) to
 a KKT point of the converged NLP: the same local optimum the tracker finds on that branch. Where
