@@ -39,7 +39,8 @@ set_property(GLOBAL PROPERTY JOB_POOLS heavy=2)
 set(CMAKE_JOB_POOL_COMPILE heavy)
 
 nanobind_add_module(_bridge NB_STATIC
-  src/bridge/module.cpp src/bridge/dynamics.cpp src/bridge/kinematics.cpp)
+  src/bridge/module.cpp src/bridge/dynamics.cpp src/bridge/kinematics.cpp
+  src/bridge/design.cpp)
 target_include_directories(_bridge SYSTEM PRIVATE
   "${CASADI_DIR}/include" "${CASADI_DIR}/include/eigen3" "${PINOCCHIO_PREFIX}/include")
 target_compile_definitions(_bridge PRIVATE

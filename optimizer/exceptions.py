@@ -52,6 +52,10 @@ class SchemaError(ProblemError):
         self.errors = errors or []
 
 
+class DesignError(ProblemError):
+    """A design (its parameters, bounds, budget or tasks) that cannot be built or solved for."""
+
+
 class SweepError(SchemaError):
     """A sweep spec that cannot be run, or a sweep that could not finish."""
 

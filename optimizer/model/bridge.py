@@ -14,6 +14,10 @@ Every function takes the configuration ``q`` (size ``nq``) and, where relevant, 
   bias ``J̇ v`` (linear then angular);
 - ``com(q, v) -> (position, jacobian, bias)``: centre of mass, its 3×nv Jacobian and ``J̇_com v``;
 - ``integrate(q, dq)`` and ``difference(q0, q1)`` on the configuration manifold.
+
+A model with design *slots* (:mod:`optimizer.model.design_slots`) has the slots' values as one
+more input, ``p``, last, to every function but ``integrate`` and ``difference``: Pinocchio runs
+on a cast of the model whose fields are those symbols.
 """
 
 from __future__ import annotations
@@ -31,6 +35,7 @@ import pinocchio as pin
 from ..caching import LRU, cache_size
 from ..exceptions import BridgeError, FrameError
 from ..progress import report
+from .design_slots import Slots, slots_key
 
 try:
     from . import _bridge
@@ -84,12 +89,20 @@ def model_key(model: pin.Model) -> str:
 
 
 class SymbolicModel:
-    """The CasADi Functions of one pinocchio model; frame functions are built on first use."""
+    """The CasADi Functions of one pinocchio model; frame functions are built on first use.
 
-    def __init__(self, model: pin.Model, key: str | None = None) -> None:
+    ``slots``: design slots whose values every function but ``integrate`` and ``difference``
+    takes as its last input ``p`` (none by default).
+    """
+
+    def __init__(self, model: pin.Model, key: str | None = None, slots: Slots = ()) -> None:
         self.model = model
         self.nq, self.nv = model.nq, model.nv
-        self.key = model_key(model) if key is None else key
+        self.slots = tuple(slots)
+        #: The size of ``p`` (0: the functions take no ``p``).
+        self.np = len(self.slots)
+        key = model_key(model) if key is None else key
+        self.key = key if not self.slots else f"{key}_design_{slots_key(self.slots)}"
         self._serialized = _with_identifier_names(model).saveToString()
         self.directory = cache_root() / self.key
         self._functions: dict[str, ca.Function] = {}
@@ -129,13 +142,16 @@ class SymbolicModel:
         self.directory.mkdir(parents=True, exist_ok=True)
         what = ", ".join(n for n in names if not n.startswith("frame_"))
         parts = ([what] if what else []) + ([f"{len(frames)} frame(s)"] if frames else [])
+        if self.np:
+            parts.append(f"{self.np} design slot(s)")
         report("build", f"building the symbolic quantities ({'; '.join(parts)}) of "
                f"{self.model.name or 'the robot'} ({self.model.nv} dofs) with Pinocchio on "
                "casadi::SX")  # fmt: skip
         with tempfile.TemporaryDirectory(dir=self.directory) as scratch:
             try:
                 core = any(n in _CORE for n in names)
-                _bridge.build(self._serialized, core, frames, scratch)
+                slots = [(s.kind, s.index, list(s.data)) for s in self.slots]
+                _bridge.build(self._serialized, core, frames, scratch, slots)
             except Exception as error:  # the C++ side reports std exceptions as RuntimeError
                 raise BridgeError(f"symbolic build failed: {error}") from error
             _builds += 1
@@ -160,10 +176,12 @@ def _with_identifier_names(model: pin.Model) -> pin.Model:
     return copy
 
 
-def symbolic_model(model: pin.Model, key: str | None = None) -> SymbolicModel:
-    """The (cached) :class:`SymbolicModel` of ``model``.
+def symbolic_model(model: pin.Model, key: str | None = None, slots: Slots = ()) -> SymbolicModel:
+    """The (cached) :class:`SymbolicModel` of ``model``, with design ``slots`` if any.
 
     ``key``: its :func:`model_key`, when the caller has it.
     """
     key = model_key(model) if key is None else key
-    return _memory.get(key, lambda: SymbolicModel(pin.Model(model), key))
+    slots = tuple(slots)
+    name = key if not slots else f"{key}_design_{slots_key(slots)}"
+    return _memory.get(name, lambda: SymbolicModel(pin.Model(model), key, slots))

@@ -44,13 +44,15 @@ def _not_half_turn(R: ca.SX) -> ca.SX:
     return -(R[0, 0] + R[1, 1] + R[2, 2])
 
 
-def task_constraints(p: Problem, q: ca.SX, target: ca.SX) -> tuple[list, list]:
+def task_constraints(p: Problem, q: ca.SX, target: ca.SX, robot=None) -> tuple[list, list]:
     """The task as expressions of ``q``: equalities ``g = 0`` and inequalities ``branch ≤ 0``.
 
     The position (``target`` a symbol), the orientation and the held contacts; ``branch`` keeps
-    orientation errors off the half-turn solutions.
+    orientation errors off the half-turn solutions. ``robot``: what gives the symbolic model
+    instead of the problem's robot (a design's, :mod:`optimizer.design`).
     """
-    robot, nv = p.robot, p.robot.nv
+    robot = p.robot if robot is None else robot
+    nv = robot.nv
     g, branch = [], []
     if p.target is not None:
         position, _, _ = (

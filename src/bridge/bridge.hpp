@@ -6,6 +6,7 @@
 #include <pinocchio/multibody.hpp>
 
 #include <string>
+#include <tuple>
 #include <vector>
 
 namespace dynmanip {
@@ -30,14 +31,27 @@ casadi::SX to_casadi(const Eigen::MatrixBase<Derived> & m) {
 
 casadi::Dict function_options();
 
+// A Function of `inputs` (named `names`), plus the design parameters `p` when there are any.
+casadi::Function make_function(
+  const std::string & name, std::vector<casadi::SX> inputs, std::vector<std::string> names,
+  const casadi::SX & p, const std::vector<casadi::SX> & outputs,
+  const std::vector<std::string> & output_names);
+
+// design.cpp: the model with design parameters p substituted into its fields. A slot is
+// (kind, index, data); see optimizer/model/design_slots.py for the kinds.
+using Slot = std::tuple<int, int, std::vector<double>>;
+ModelSX parametric_model(const Model & model, const std::vector<Slot> & slots, const casadi::SX & p);
+
 // dynamics.cpp: eq 1 quantities.
-casadi::Function mass_matrix(const ModelSX & model);          // M(q), symmetrised (crba)
-casadi::Function inverse_mass_matrix(const ModelSX & model);  // M^-1(q) (computeMinverse)
-casadi::Function nonlinear_effects(const ModelSX & model);    // h(q, v)
+// Each takes the design parameters p as a last input when p has any entries.
+casadi::Function mass_matrix(const ModelSX & model, const casadi::SX & p);  // M(q), crba
+casadi::Function inverse_mass_matrix(const ModelSX & model, const casadi::SX & p);  // M^-1(q)
+casadi::Function nonlinear_effects(const ModelSX & model, const casadi::SX & p);  // h(q, v)
 
 // kinematics.cpp: points of interest and configuration-space operations.
-casadi::Function frame_kinematics(const ModelSX & model, pinocchio::FrameIndex frame);
-casadi::Function com_kinematics(const ModelSX & model);
+casadi::Function frame_kinematics(
+  const ModelSX & model, pinocchio::FrameIndex frame, const casadi::SX & p);
+casadi::Function com_kinematics(const ModelSX & model, const casadi::SX & p);
 casadi::Function integrate(const ModelSX & model);
 casadi::Function difference(const ModelSX & model);
 

@@ -8,7 +8,8 @@
 
 namespace dynmanip {
 
-casadi::Function frame_kinematics(const ModelSX & model, pinocchio::FrameIndex frame) {
+casadi::Function frame_kinematics(
+  const ModelSX & model, pinocchio::FrameIndex frame, const casadi::SX & p) {
   casadi::SX q = casadi::SX::sym("q", model.nq);
   casadi::SX v = casadi::SX::sym("v", model.nv);
   const VectorSX qe = to_eigen(q);
@@ -26,14 +27,14 @@ casadi::Function frame_kinematics(const ModelSX & model, pinocchio::FrameIndex f
   J.setZero();
   pinocchio::computeFrameJacobian(model, data, qe, frame, pinocchio::LOCAL_WORLD_ALIGNED, J);
   const auto & placement = data.oMf[frame];
-  return casadi::Function(
-    "frame_" + model.frames[frame].name, {q, v},
+  return make_function(
+    "frame_" + model.frames[frame].name, {q, v}, {"q", "v"}, p,
     {to_casadi(placement.translation()), to_casadi(placement.rotation()), to_casadi(J),
      to_casadi(bias6)},
-    {"q", "v"}, {"position", "rotation", "jacobian", "bias"}, function_options());
+    {"position", "rotation", "jacobian", "bias"});
 }
 
-casadi::Function com_kinematics(const ModelSX & model) {
+casadi::Function com_kinematics(const ModelSX & model, const casadi::SX & p) {
   casadi::SX q = casadi::SX::sym("q", model.nq);
   casadi::SX v = casadi::SX::sym("v", model.nv);
   const VectorSX qe = to_eigen(q);
@@ -44,9 +45,9 @@ casadi::Function com_kinematics(const ModelSX & model) {
   const casadi::SX bias = to_casadi(data.acom[0]);
   DataSX data_j(model);
   pinocchio::jacobianCenterOfMass(model, data_j, qe);
-  return casadi::Function(
-    "com", {q, v}, {position, to_casadi(data_j.Jcom), bias}, {"q", "v"},
-    {"position", "jacobian", "bias"}, function_options());
+  return make_function(
+    "com", {q, v}, {"q", "v"}, p, {position, to_casadi(data_j.Jcom), bias},
+    {"position", "jacobian", "bias"});
 }
 
 casadi::Function integrate(const ModelSX & model) {

@@ -1,0 +1,222 @@
+"""The symbolic NLP of a design over its tasks.
+
+Every task ``i`` (a :class:`~optimizer.optimize.problem.Problem` maximising d) has its own tangent
+vector ``x_i`` at its reference, ``q_i = q_ref,i ⊕ x_i``; all share the design parameters ``p``.
+The rigid-body quantities are the bridge's functions of ``(q, E p)``
+(:attr:`~optimizer.design.design.Design.selection`), so each task's constraints and
+``log d_ij`` (eq 33, one per direction ``j``) are the configuration NLP's, written once
+(:func:`~optimizer.optimize.nlp.task_constraints`, :mod:`optimizer.dynamics.metrics`). A gear
+factor ``g`` scales the torque limits: ``Wτ⁻¹ → G Wτ⁻¹ G``, ``G = diag(g)`` (eq 18).
+
+The objective, in epigraph form (``t_i ≤ log d_ij`` for every direction of task ``i``):
+
+- ``worst``: ``max t`` with ``t ≤ t_i`` — the smallest d over the tasks;
+- ``mean``: ``max log(Σ exp t_i / n)`` — the log of the tasks' mean d.
+
+Budgets are ``Σ wᵢ pᵢ`` (≤ or =) and, for products, ``Σ log pᵢ`` against the bound's log.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import casadi as ca
+import numpy as np
+
+from ..dynamics import metrics
+from ..dynamics.mapping import torque_mapping
+from ..dynamics.quantities import evaluate
+from ..dynamics.weighting import AccelerationBounds
+from ..exceptions import DesignError
+from ..model.limits import tangent_limits
+from ..optimize.nlp import task_constraints
+from ..optimize.problem import Problem
+from .design import Design
+
+__all__ = ["OBJECTIVES", "DesignNLP", "DesignedRobot"]
+
+OBJECTIVES = ("worst", "mean")
+
+
+class _Bound:
+    """A design's symbolic model with its slots' input bound to ``P`` (an expression or numbers)."""
+
+    def __init__(self, symbolic, P) -> None:
+        self._s, self._P = symbolic, P
+        self.model, self.nq, self.nv = symbolic.model, symbolic.nq, symbolic.nv
+        self.integrate, self.difference = symbolic.integrate, symbolic.difference
+        self.frame_id = symbolic.frame_id
+
+    def M(self, q):
+        return self._s.M(q, self._P)
+
+    def Minv(self, q):
+        return self._s.Minv(q, self._P)
+
+    def h(self, q, v):
+        return self._s.h(q, v, self._P)
+
+    def com(self, q, v):
+        return self._s.com(q, v, self._P)
+
+    def frame(self, name: str):
+        function = self._s.frame(name)
+        return lambda q, v: function(q, v, self._P)
+
+
+class DesignedRobot:
+    """The design's robot whose symbolic model is a function of ``p`` (everything else its own)."""
+
+    def __init__(self, design: Design, p) -> None:
+        self._robot = design.robot
+        self.symbolic = _Bound(design.symbolic, ca.mtimes(ca.DM(design.selection), p))
+
+    def __getattr__(self, name: str):
+        return getattr(self._robot, name)
+
+
+def check_tasks(design: Design, tasks: Sequence[Problem]) -> tuple[Problem, ...]:
+    """The tasks, each a d-maximising problem on the design's robot, or :class:`DesignError`."""
+    if isinstance(tasks, Problem):
+        tasks = [tasks]
+    tasks = tuple(tasks)
+    if not 1 <= len(tasks) <= 16:
+        raise DesignError(f"tasks: give 1 to 16 problems, got {len(tasks)}")
+    gears = any(r.torque_column is not None for r in design.resolved)
+    for i, task in enumerate(tasks):
+        if not isinstance(task, Problem):
+            raise DesignError(f"tasks[{i}]: give a Problem, got {type(task).__name__}")
+        if task.robot.key != design.robot.key:
+            raise DesignError(f"tasks[{i}]: its robot is not the design's ({design.robot.name!r})")
+        if task.objective.kind != "length" or not task.objective.directions:
+            raise DesignError(
+                f"tasks[{i}].objective: a design maximises d; give maximize_length(direction)"
+            )
+        if gears and isinstance(task.weighting, AccelerationBounds):
+            raise DesignError(
+                f"tasks[{i}].weighting: gear(...) scales torque limits, which acceleration "
+                "bounds do not use; give torque bounds or drop the gears"
+            )
+    return tasks
+
+
+def _log_lengths(design: Design, task: Problem, robot: DesignedRobot, q, p) -> list:
+    """``log d_j`` of ``task`` at ``q`` and ``p``, one per direction (eq 33)."""
+    x = evaluate(robot, task.point, q, ca.DM.zeros(robot.nv))
+    m = torque_mapping(x)
+    if isinstance(task.weighting, AccelerationBounds):
+        reduction = task.weighting.reduction_at(task.robot, task.point, task.reference)
+        A = task.weighting.manipulability_matrix(robot, x, m, reduction)
+    else:
+        G = ca.diag(ca.vertcat(*design.gears(p)))
+        winv = task.weighting.torque_weight_inverse(task.robot, x, m)
+        A = metrics.manipulability_matrix(m.Jp, ca.mtimes([G, winv, G]))
+    return [metrics.log_length(A, ca.DM(u)) for u in task.objective.directions]
+
+
+class DesignNLP:
+    """The NLP over ``w = (p, x_1 … x_n, t)`` with parameters ``(q_ref,1 … q_ref,n)``.
+
+    Also, per task, the NLP at fixed ``p`` (:meth:`task_problem`) the sweep, the sensitivities and
+    the polish solve.
+    """
+
+    def __init__(self, design: Design, tasks: Sequence[Problem], objective: str = "worst") -> None:
+        if objective not in OBJECTIVES:
+            raise DesignError(f"objective: give 'worst' or 'mean', got {objective!r}")
+        self.design, self.tasks, self.objective = design, check_tasks(design, tasks), objective
+        n_p = len(design.names)
+        p = ca.SX.sym("p", n_p)
+        robot = DesignedRobot(design, p)
+        nq, nv = design.robot.nq, design.robot.nv
+        self.p, self.n_p, self.nv = p, n_p, nv
+        self.x, self.q_ref, self.t, self.q = [], [], [], []
+        self.equalities, self.branches, self.epigraphs, self.logs = [], [], [], []
+        for i, task in enumerate(self.tasks):
+            x, q_ref, t = ca.SX.sym(f"x{i}", nv), ca.SX.sym(f"q_ref{i}", nq), ca.SX.sym(f"t{i}")
+            q = robot.symbolic.integrate(q_ref, x)
+            target = ca.DM(task.target) if task.target is not None else ca.DM(0, 1)
+            g, branch = task_constraints(task, q, target, robot=robot)
+            logs = _log_lengths(design, task, robot, q, p)
+            self.x.append(x), self.q_ref.append(q_ref), self.t.append(t), self.q.append(q)
+            self.equalities.append(ca.vertcat(*g) if g else ca.SX(0, 1))
+            self.branches.append(ca.vertcat(*branch) if branch else ca.SX(0, 1))
+            self.epigraphs.append(ca.vertcat(*[t - lg for lg in logs]))
+            self.logs.append(logs)
+        self.configuration = ca.Function("q", [q_ref, x], [q])
+        named = {n: p[j] for j, n in enumerate(design.names)}
+        self.budget_eq, self.budget_ineq = [], []
+        for b in design.budgets:
+            if b.kind == "product":
+                value = sum(ca.log(named[n]) for n in b.parameters) - np.log(b.bound)
+            else:
+                value = b.value(named) - b.bound
+            (self.budget_ineq if b.equal is None else self.budget_eq).append(value)
+        self.limits = [tangent_limits(t.robot.model, t.lower, t.upper) for t in self.tasks]
+
+    # -- the joint NLP ----------------------------------------------------------------------------
+    def joint_problem(self) -> tuple[dict, np.ndarray, np.ndarray]:
+        """``(nlp, lbg, ubg)`` of the joint NLP for ``nlpsol`` (variables ``(p, x…, t…, s)``)."""
+        s = ca.SX.sym("s")  # the worst case's t, or unused
+        t = ca.vertcat(*self.t)
+        if self.objective == "worst":
+            f = -s
+            link = [s - t]
+        else:  # s is fixed at 0 by its bounds
+            f = -ca.log(ca.sum1(ca.exp(t)) / len(self.tasks))
+            link = []
+        eq = ca.vertcat(*self.equalities, *self.budget_eq)
+        ineq = ca.vertcat(*self.branches, *self.epigraphs, *self.budget_ineq, *link)
+        nlp = {
+            "x": ca.vertcat(self.p, *self.x, t, s),
+            "p": ca.vertcat(*self.q_ref),
+            "f": f,
+            "g": ca.vertcat(eq, ineq),
+        }
+        lbg = np.concatenate([np.zeros(eq.shape[0]), np.full(ineq.shape[0], -np.inf)])
+        return nlp, lbg, np.zeros(eq.shape[0] + ineq.shape[0])
+
+    def joint_bounds(self, q_refs: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds on ``(p, x…, t…, s)`` at the tasks' references."""
+        lo, hi = [self.design.lower], [self.design.upper]
+        for limits, q_ref in zip(self.limits, q_refs, strict=True):
+            a, b = limits.at(q_ref)
+            lo.append(a), hi.append(b)
+        free = np.full(len(self.tasks) + 1, np.inf)
+        if self.objective == "mean":
+            free[-1] = 0.0
+        return np.concatenate([*lo, -free]), np.concatenate([*hi, free])
+
+    # -- one task at a fixed design -------------------------------------------------------------
+    def task_problem(self, i: int) -> tuple[dict, np.ndarray, np.ndarray]:
+        """``(nlp, lbg, ubg)`` of task ``i`` alone.
+
+        Variables ``(x_i, t_i)``, parameters ``(p, q_ref,i)``, objective
+        ``−t_i = −min_j log d_ij``.
+        """
+        eq = self.equalities[i]
+        ineq = ca.vertcat(self.branches[i], self.epigraphs[i])
+        nlp = {
+            "x": ca.vertcat(self.x[i], self.t[i]),
+            "p": ca.vertcat(self.p, self.q_ref[i]),
+            "f": -self.t[i],
+            "g": ca.vertcat(eq, ineq),
+        }
+        lbg = np.concatenate([np.zeros(eq.shape[0]), np.full(ineq.shape[0], -np.inf)])
+        return nlp, lbg, np.zeros(eq.shape[0] + ineq.shape[0])
+
+    def task_bounds(self, i: int, q_ref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds on ``(x_i, t_i)`` at ``q_ref``."""
+        a, b = self.limits[i].at(q_ref)
+        return np.append(a, -np.inf), np.append(b, np.inf)
+
+    def size(self) -> dict:
+        """The joint NLP's size: variables, constraints, and the expression's operations."""
+        nlp, lbg, _ = self.joint_problem()
+        f = ca.Function("f", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]])
+        return {
+            "variables": int(nlp["x"].shape[0]),
+            "constraints": int(lbg.size),
+            "equalities": int(np.sum(lbg == 0)),
+            "operations": int(f.n_instructions()),
+        }

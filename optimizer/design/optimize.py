@@ -1,0 +1,269 @@
+"""Design by gradient: the design and the tasks' configurations in one NLP, then verified.
+
+:func:`optimize_design` maximises the worst (or mean) d over the tasks jointly in the design
+parameters ``p`` and every task's configuration ``q_i`` (:mod:`optimizer.design.nlp`), from
+several starts over ``p`` and the ``q_i`` (IPOPT on each). The best is then:
+
+1. polished task by task at the fixed design ``p*`` (each task's own NLP, from its ``q_i``): the
+   worst case leaves the tasks that do not bind anywhere above the worst, and this takes each to
+   its own optimum at ``p*``; the multipliers give ``∂d_i/∂p`` (the envelope theorem);
+2. verified: a numeric pinocchio model is rebuilt at ``p*``
+   (:meth:`~optimizer.design.design.Design.robot_at`) and each task re-solved on it by
+   :func:`~optimizer.optimize.multistart.optimize_configuration` (from ``q_i`` and more starts).
+   The result is ``optimal`` only if every re-solve is optimal and matches the design's value to
+   :data:`MATCH` (relative), d at ``q_i`` recomputed on the rebuilt model equals the NLP's to
+   1e-9, and ``p*`` meets its bounds and budgets.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..exceptions import CancelledError, DesignError
+from ..optimize.multistart import optimize_configuration
+from ..optimize.objective import objective_value
+from ..optimize.problem import Problem
+from ..optimize.result import Status
+from ..optimize.sampling import starts as draw_starts
+from ..optimize.verification import verify
+from ..progress import report
+from ..validate import MAX_SEED, integer
+from .design import Design
+from .nlp import OBJECTIVES, check_tasks
+from .result import DesignResult
+from .solvers import CompiledDesign, compiled_design
+
+__all__ = ["MATCH", "optimize_design"]
+
+#: A re-solved task must match the design's value of d to this (relative).
+MATCH = 1e-6
+#: A joint solve counts when IPOPT succeeded and its constraints hold to this.
+FEASIBLE = 1e-8
+MAX_DESIGN_STARTS = 64
+#: Verifications at most: a re-solve that finds a better configuration restarts the joint solve.
+ROUNDS = 3
+#: Starts of each task at the nominal design.
+NOMINAL_STARTS = 8
+
+
+def _check_cancel(cancel) -> None:
+    if cancel is not None and cancel.is_set():
+        raise CancelledError("the design optimisation was cancelled (its time was up)")
+
+
+def _draws(design: Design, tasks, starts: int, seed: int):
+    """``(p starts, q draws per task)``.
+
+    The nominal design, then ``p`` uniform in its box; each task's reference, then
+    configurations drawn as the configuration multi-start draws them.
+    """
+    rng = np.random.default_rng(seed)
+    qs = [list(draw_starts(task, starts, rng)) for task in tasks]
+    ps = [design.nominal] + [rng.uniform(design.lower, design.upper) for _ in range(starts - 1)]
+    return ps, qs
+
+
+def _best_task(compiled: CompiledDesign, i: int, p: np.ndarray, candidates):
+    """Task ``i`` at ``p`` from each candidate configuration: the best solve, or ``None``."""
+    best = None
+    for q in candidates:
+        solved = _solve_task(compiled, i, p, q)
+        if solved is not None and (best is None or solved[0] > best[0]):
+            best = solved
+    return best
+
+
+def _solve_joint(compiled: CompiledDesign, p0: np.ndarray, q_refs: list[np.ndarray]):
+    """One IPOPT solve of the joint NLP from ``p0`` at the tasks' ``q_refs``.
+
+    ``(objective d, p, [q_i], converged)``.
+    """
+    nlp = compiled.nlp
+    x0 = np.concatenate([p0, np.zeros(nlp.nv * len(q_refs))])
+    logs = compiled.read(np.concatenate([x0, np.zeros(len(q_refs) + 1)]), np.concatenate(q_refs))
+    t0 = np.array([float(np.min(np.asarray(lg))) for lg in logs[1:]])
+    t0 = np.where(np.isfinite(t0), t0, -50.0)
+    s0 = float(t0.min()) if nlp.objective == "worst" else 0.0
+    lbx, ubx = nlp.joint_bounds(q_refs)
+    x0 = np.concatenate([x0, t0, [s0]])
+    with compiled.lock:
+        sol = compiled.joint(x0=np.clip(x0, lbx, ubx), p=np.concatenate(q_refs), lbx=lbx, ubx=ubx,
+                             lbg=compiled.lbg, ubg=compiled.ubg)  # fmt: skip
+        stats = compiled.joint.stats()
+    if stats.get("return_status") in ("NonIpopt_Exception_Thrown", "User_Requested_Stop"):
+        raise KeyboardInterrupt
+    w = sol["x"].full().ravel()
+    g = sol["g"].full().ravel()
+    eq = compiled.lbg == 0
+    violation = max(np.abs(g[eq]).max(initial=0.0), np.max(g[~eq], initial=0.0))
+    converged = bool(stats.get("success")) and violation <= FEASIBLE and np.isfinite(w).all()
+    q = compiled.read(w, np.concatenate(q_refs))[0].full().ravel().reshape(len(q_refs), -1)
+    with np.errstate(over="ignore"):
+        value = float(np.exp(-float(sol["f"])))
+    return value, w[: nlp.n_p], list(q), converged
+
+
+def _solve_task(compiled: CompiledDesign, i: int, p: np.ndarray, q: np.ndarray):
+    """Task ``i`` alone at the design ``p`` from ``q``: ``(d, q, ∂d/∂p)`` or ``None``."""
+    nlp = compiled.nlp
+    solver, lbg, ubg = compiled.tasks[i]
+    lbx, ubx = nlp.task_bounds(i, q)
+    logs = compiled.read(np.concatenate([p, np.zeros(nlp.nv * len(nlp.tasks)),
+                                         np.zeros(len(nlp.tasks) + 1)]),
+                         np.concatenate([q] * len(nlp.tasks)))  # fmt: skip
+    t0 = float(np.min(np.asarray(logs[1 + i])))
+    with compiled.lock:
+        sol = solver(x0=np.append(np.zeros(nlp.nv), t0 if np.isfinite(t0) else -50.0),
+                     p=np.concatenate([p, q]), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)  # fmt: skip
+        stats = solver.stats()
+    x = sol["x"].full().ravel()
+    g = sol["g"].full().ravel()
+    eq = lbg == 0
+    violation = max(np.abs(g[eq]).max(initial=0.0), np.max(g[~eq], initial=0.0))
+    if not stats.get("success") or violation > FEASIBLE or not np.isfinite(x).all():
+        return None
+    d = float(np.exp(x[-1]))
+    q_out = nlp.configuration(q, x[:-1]).full().ravel()
+    lam = sol["lam_g"].full().ravel()
+    dL = compiled.sensitivity[i](x, np.concatenate([p, q]), lam).full().ravel()
+    return d, q_out, -d * dL  # f = −log d: ∂d/∂p = −d ∂f*/∂p
+
+
+def _objective(values: Sequence[float], objective: str) -> float:
+    return float(min(values)) if objective == "worst" else float(np.mean(values))
+
+
+def _verify(design, tasks, p, qs, values, seed, starts, cancel):
+    """The independent checks: the re-solves on the rebuilt robot and the failures found."""
+    failures = []
+    robot = design.robot_at(p)
+    for i, budget in enumerate(design.budgets):
+        value = budget.value(dict(zip(design.names, p, strict=True)))
+        if budget.equal is None and value > budget.bound + 1e-9:
+            failures.append(f"budget {i}: {value:.9g} > {budget.bound:.9g}")
+        if budget.equal is not None and abs(value - budget.bound) > 1e-9 * max(1, budget.bound):
+            failures.append(f"budget {i}: {value:.9g} ≠ {budget.bound:.9g}")
+    checks = []
+    for i, (task, q, d) in enumerate(zip(tasks, qs, values, strict=True)):
+        _check_cancel(cancel)
+        rebuilt = dataclasses.replace(task, robot=robot)
+        again = objective_value(rebuilt, q)
+        check = verify(rebuilt, q, d, recomputed=again)
+        failures += [f"task {i}: {f}" for f in check.failures]
+        result = optimize_configuration(
+            rebuilt.start_from(q), starts=starts, seed=seed, method="ipopt", metrics=False,
+            cancel=cancel,
+        )  # fmt: skip
+        checks.append(result)
+        if not result.success:
+            failures.append(f"task {i}: the re-solve on the rebuilt model is {result.status}")
+        elif abs(result.value - d) > MATCH * max(1.0, abs(d)):
+            failures.append(f"task {i}: the re-solve found d = {result.value:.9g}, the design "
+                            f"{d:.9g}")  # fmt: skip
+    return checks, failures
+
+
+def optimize_design(
+    design: Design,
+    tasks: Sequence[Problem],
+    objective: str = "worst",
+    starts: int = 8,
+    seed: int = 0,
+    verify_starts: int = 8,
+    cancel=None,
+) -> DesignResult:
+    """The design within its bounds and budgets that maximises the worst (or mean) d over tasks.
+
+    ``tasks``: problems on ``design.robot`` maximising d (each its point, weighting, direction(s),
+    position target, orientation, held contacts and joint limits); each gets its own
+    configuration, all share the design. ``starts`` joint solves (the nominal design at the
+    tasks' references first, then draws seeded by ``seed``); ``verify_starts`` starts for each
+    independent re-solve. ``cancel`` (a :class:`threading.Event`) stops the work between solves
+    with :class:`~optimizer.exceptions.CancelledError`. See the module's docstring for how the
+    result is checked before it is called optimal.
+    """
+    if not isinstance(design, Design):
+        raise DesignError(f"design: give a Design, got {type(design).__name__}")
+    if objective not in OBJECTIVES:
+        raise DesignError(f"objective: give 'worst' or 'mean', got {objective!r}")
+    tasks = check_tasks(design, tasks)
+    starts = integer(starts, "starts", low=1, high=MAX_DESIGN_STARTS)
+    verify_starts = integer(verify_starts, "verify_starts", low=1, high=MAX_DESIGN_STARTS)
+    seed = integer(seed, "seed", low=0, high=MAX_SEED)
+    t0 = time.perf_counter()
+    compiled = compiled_design(design, tasks, objective)
+    ps, draws = _draws(design, tasks, starts, seed)
+    # The nominal design first, each task from a few draws: its value, and where the joint
+    # solves start their configurations.
+    report("design", f"the nominal design: {len(tasks)} tasks from {NOMINAL_STARTS} starts each")
+    at_nominal = [_best_task(compiled, i, design.nominal, q[:NOMINAL_STARTS])
+                  for i, q in enumerate(draws)]  # fmt: skip
+    nominal = None
+    if all(s is not None for s in at_nominal):
+        nominal = _objective([s[0] for s in at_nominal], objective)
+    best, converged = None, 0
+    for k, p0 in enumerate(ps):
+        _check_cancel(cancel)
+        report("design", f"joint solve {k + 1} of {starts}", k, starts)
+        # Each task alone at p0 first (from its draw, else from its nominal optimum), so the
+        # joint solve starts on the tasks.
+        q_refs = []
+        for i, q in enumerate(draws):
+            solved = _solve_task(compiled, i, p0, q[k])
+            if solved is None and at_nominal[i] is not None:
+                solved = _solve_task(compiled, i, p0, at_nominal[i][1])
+            q_refs.append(q[k] if solved is None else solved[1])
+        value, p, qs, ok = _solve_joint(compiled, p0, q_refs)
+        if ok:
+            converged += 1
+            if best is None or value > best[0]:
+                best = (value, p, qs)
+    size = compiled.size()
+    fields = dict(objective=objective, names=design.names, starts=starts, converged=converged,
+                  nlp=size, nominal_value=nominal)  # fmt: skip
+    empty = np.zeros((len(tasks), len(design.names)))
+    if best is None:
+        return DesignResult(Status.NOT_CONVERGED, f"none of {starts} joint solves converged",
+                            p=design.nominal, q=[t.reference for t in tasks], values=[],
+                            value=None, sensitivities=empty, gradient=empty[0],
+                            wall_time=time.perf_counter() - t0, **fields)  # fmt: skip
+    value, p, qs = best
+    for attempt in range(ROUNDS):
+        p = np.clip(p, design.lower, design.upper)
+        polished = [_solve_task(compiled, i, p, q) for i, q in enumerate(qs)]
+        if any(s is None for s in polished):
+            missing = [i for i, s in enumerate(polished) if s is None]
+            return DesignResult(Status.NOT_CONVERGED, f"tasks {missing} did not converge at p*",
+                                p=p, q=qs, values=[], value=None, sensitivities=empty,
+                                gradient=empty[0], wall_time=time.perf_counter() - t0,
+                                **fields)  # fmt: skip
+        values, qs = [s[0] for s in polished], [s[1] for s in polished]
+        sens = np.array([s[2] for s in polished])
+        report("design", f"verifying p* on a rebuilt model: {len(tasks)} re-solves")
+        checks, failures = _verify(design, tasks, p, qs, values, seed, verify_starts, cancel)
+        better = [c.success and c.value > d + MATCH * max(1.0, d)
+                  for c, d in zip(checks, values, strict=True)]  # fmt: skip
+        if not any(better) or attempt == ROUNDS - 1:
+            break
+        # A re-solve found a better configuration of a task at p*: the joint solve goes on from
+        # there (the joint optimum was local in that task's configuration).
+        restart = [c.q if b else q for c, b, q in zip(checks, better, qs, strict=True)]
+        again, p_next, q_next, ok = _solve_joint(compiled, p, restart)
+        if not ok or again <= _objective(values, objective):
+            break
+        p, qs = p_next, q_next
+    gradient = sens[int(np.argmin(values))] if objective == "worst" else sens.mean(axis=0)
+    value = _objective(values, objective)
+    status = Status.OPTIMAL if not failures else Status.REJECTED
+    message = (f"{converged} of {starts} joint solves converged; {objective} d {value:.6g}"
+               + (f" (nominal {nominal:.6g})" if nominal is not None else "")
+               + ("; verified on a rebuilt model" if not failures else "; the check failed")
+               + (f" after {attempt} restart(s) from the re-solves" if attempt else ""))
+    return DesignResult(status, message, p=p, q=qs, values=values,
+                        value=value if not failures else None, sensitivities=sens,
+                        gradient=gradient, wall_time=time.perf_counter() - t0, checks=checks,
+                        rejections=tuple(failures), **fields)  # fmt: skip
