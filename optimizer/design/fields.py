@@ -144,7 +144,7 @@ def _length(model: pin.Model, field: Field) -> Resolved:
         index = model.getFrameId(field.name)
         frame = model.frames[index]
         children = [
-            f.name for f in model.frames if f.previousFrame == index and f.name != frame.name
+            f.name for f in model.frames if f.parentFrame == index and f.name != frame.name
         ]
         if frame.type == pin.FrameType.JOINT or children:
             raise DesignError(

@@ -81,7 +81,7 @@ InertiaSX changed(const pinocchio::Inertia & nominal, const BodyChange & change)
   }
   if (change.has_mass) {
     if (!(nominal.mass() > 0)) throw std::invalid_argument("a body whose mass is a parameter needs a positive nominal mass");
-    rotational = Symmetric3SX(Y.inertia().data() * (change.mass / nominal.mass()));
+    rotational = Symmetric3SX(rotational.data() * (change.mass / nominal.mass()));
     mass = change.mass;
   }
   for (int c = 0; c < 3; ++c)
