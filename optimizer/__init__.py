@@ -32,6 +32,7 @@ from .dynamics import (
 from .exceptions import (
     BridgeError,
     CancelledError,
+    DesignError,
     DimensionError,
     DynmanipError,
     FrameError,
@@ -69,6 +70,7 @@ __all__ = [
     "CancelledError",
     "Capability",
     "Contact",
+    "DesignError",
     "DimensionError",
     "DynmanipError",
     "Ellipsoid",

@@ -37,7 +37,7 @@ from .nlp import OBJECTIVES, check_tasks
 from .result import DesignResult
 from .solvers import CompiledDesign, compiled_design
 
-__all__ = ["MATCH", "optimize_design"]
+__all__ = ["MATCH", "best_task", "objective_of", "optimize_design"]
 
 #: A re-solved task must match the design's value of d to this (relative).
 MATCH = 1e-6
@@ -47,7 +47,7 @@ MAX_DESIGN_STARTS = 64
 #: Verifications at most: a re-solve that finds a better configuration restarts the joint solve.
 ROUNDS = 3
 #: Starts of each task at the nominal design.
-NOMINAL_STARTS = 8
+NOMINAL_STARTS = 4
 
 
 def _check_cancel(cancel) -> None:
@@ -67,7 +67,7 @@ def _draws(design: Design, tasks, starts: int, seed: int):
     return ps, qs
 
 
-def _best_task(compiled: CompiledDesign, i: int, p: np.ndarray, candidates):
+def best_task(compiled: CompiledDesign, i: int, p: np.ndarray, candidates):
     """Task ``i`` at ``p`` from each candidate configuration: the best solve, or ``None``."""
     best = None
     for q in candidates:
@@ -133,7 +133,7 @@ def _solve_task(compiled: CompiledDesign, i: int, p: np.ndarray, q: np.ndarray):
     return d, q_out, -d * dL  # f = −log d: ∂d/∂p = −d ∂f*/∂p
 
 
-def _objective(values: Sequence[float], objective: str) -> float:
+def objective_of(values: Sequence[float], objective: str) -> float:
     return float(min(values)) if objective == "worst" else float(np.mean(values))
 
 
@@ -173,7 +173,7 @@ def optimize_design(
     objective: str = "worst",
     starts: int = 8,
     seed: int = 0,
-    verify_starts: int = 8,
+    verify_starts: int = 4,
     cancel=None,
 ) -> DesignResult:
     """The design within its bounds and budgets that maximises the worst (or mean) d over tasks.
@@ -197,25 +197,36 @@ def optimize_design(
     t0 = time.perf_counter()
     compiled = compiled_design(design, tasks, objective)
     ps, draws = _draws(design, tasks, starts, seed)
-    # The nominal design first, each task from a few draws: its value, and where the joint
-    # solves start their configurations.
+    # The nominal design first: each task by the configuration multi-start (its value, and
+    # where the joint solves start their configurations).
     report("design", f"the nominal design: {len(tasks)} tasks from {NOMINAL_STARTS} starts each")
-    at_nominal = [_best_task(compiled, i, design.nominal, q[:NOMINAL_STARTS])
-                  for i, q in enumerate(draws)]  # fmt: skip
+    at_nominal = []
+    for task in tasks:
+        _check_cancel(cancel)
+        found = optimize_configuration(task, starts=NOMINAL_STARTS, seed=seed, method="ipopt",
+                                       metrics=False, cancel=cancel)  # fmt: skip
+        at_nominal.append((found.value, found.q) if found.success else None)
     nominal = None
     if all(s is not None for s in at_nominal):
-        nominal = _objective([s[0] for s in at_nominal], objective)
+        nominal = objective_of([s[0] for s in at_nominal], objective)
     best, converged = None, 0
     for k, p0 in enumerate(ps):
         _check_cancel(cancel)
         report("design", f"joint solve {k + 1} of {starts}", k, starts)
-        # Each task alone at p0 first (from its draw, else from its nominal optimum), so the
-        # joint solve starts on the tasks.
+        # Even starts take each task's nominal optimum as it is; odd ones solve each task alone
+        # at p0 from its draw first (else from its nominal optimum), so the joint solve starts
+        # on the tasks.
         q_refs = []
         for i, q in enumerate(draws):
-            solved = _solve_task(compiled, i, p0, q[k])
-            if solved is None and at_nominal[i] is not None:
-                solved = _solve_task(compiled, i, p0, at_nominal[i][1])
+            known = [] if at_nominal[i] is None else [at_nominal[i][1]]
+            if k % 2 == 0 and known:
+                q_refs.append(known[0])
+                continue
+            solved = None
+            for candidate in [q[k], *known]:
+                solved = _solve_task(compiled, i, p0, candidate)
+                if solved is not None:
+                    break
             q_refs.append(q[k] if solved is None else solved[1])
         value, p, qs, ok = _solve_joint(compiled, p0, q_refs)
         if ok:
@@ -253,11 +264,11 @@ def optimize_design(
         # there (the joint optimum was local in that task's configuration).
         restart = [c.q if b else q for c, b, q in zip(checks, better, qs, strict=True)]
         again, p_next, q_next, ok = _solve_joint(compiled, p, restart)
-        if not ok or again <= _objective(values, objective):
+        if not ok or again <= objective_of(values, objective):
             break
         p, qs = p_next, q_next
     gradient = sens[int(np.argmin(values))] if objective == "worst" else sens.mean(axis=0)
-    value = _objective(values, objective)
+    value = objective_of(values, objective)
     status = Status.OPTIMAL if not failures else Status.REJECTED
     message = (f"{converged} of {starts} joint solves converged; {objective} d {value:.6g}"
                + (f" (nominal {nominal:.6g})" if nominal is not None else "")

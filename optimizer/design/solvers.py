@@ -39,7 +39,7 @@ def _options(exact: bool) -> dict:
     ipopt = dict(IPOPT_OPTIONS, max_iter=1000)
     if not exact:
         ipopt.update(hessian_approximation="limited-memory", tol=1e-9, constr_viol_tol=1e-10)
-    return {"ipopt": ipopt, "print_time": 0, "show_eval_warnings": False}
+    return {"ipopt": ipopt, "print_time": 0, "show_eval_warnings": False, "calc_lam_p": False}
 
 
 class CompiledDesign:
