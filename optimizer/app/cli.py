@@ -1,7 +1,7 @@
 """The ``dynmanip`` command line.
 
-``robots``, ``metrics``, ``optimize``, ``track``, ``view``, ``sweep``, ``reproduce``, ``schema`` and
-``serve``. Results go to standard output as JSON; errors to standard error.
+``robots``, ``metrics``, ``optimize``, ``track``, ``view``, ``sweep``, ``design``, ``reproduce``,
+``schema`` and ``serve``. Results go to standard output as JSON; errors to standard error.
 
 Exit codes: 0 success, 1 a library error (bad input: the message says what to fix), 2 a usage
 error, 3 an optimisation that found no feasible optimum (the JSON still says why), 4 an internal
@@ -22,6 +22,7 @@ from .commands import (
     EXIT_INTERNAL,
     EXIT_NO_SOLUTION,
     EXIT_USAGE,
+    cmd_design,
     cmd_metrics,
     cmd_optimize,
     cmd_reproduce,
@@ -104,8 +105,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--all", action="store_true", help="every example-robot-data robot too")
     p.set_defaults(run=cmd_robots)
 
-    p = sub.add_parser("schema", help="print the JSON Schema of problem files or sweep specs")
-    p.add_argument("name", choices=["problem", "sweep"])
+    p = sub.add_parser("schema", help="print the JSON Schema of problem, sweep or design files")
+    p.add_argument("name", choices=["problem", "sweep", "design"])
     p.set_defaults(run=cmd_schema)
 
     p = sub.add_parser("metrics", help="ellipsoid, metrics and polytope at one configuration")
@@ -184,6 +185,12 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--var", help="the variable --png draws (default the first output)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(run=cmd_sweep)
+
+    p = sub.add_parser("design", help="optimise link lengths, masses, gears over tasks")
+    p.add_argument("spec", help="design document (.toml or .json; dynmanip schema design)")
+    p.add_argument("--starts", type=int, help="joint solves, 1 to 64 (default the document's)")
+    p.add_argument("--png", help="d over the two most sensitive parameters (.png/.svg/.pdf)")
+    p.set_defaults(run=cmd_design)
 
     p = sub.add_parser("serve", help="the HTTP/WebSocket service (FastAPI on uvicorn)")
     p.add_argument("--host", default="127.0.0.1", help="default loopback only")

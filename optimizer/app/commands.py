@@ -195,6 +195,29 @@ def cmd_reproduce(args) -> int:
     return 0
 
 
+def cmd_design(args) -> int:
+    """``dynmanip design SPEC``: the design that maximises d over its tasks, verified."""
+    from problems import load_robot
+
+    from ..design.document import read_design
+    from ..design.optimize import optimize_design
+    from ..validate import integer
+
+    png = _output_path(args.png, "--png", PICTURES)
+    spec = read_design(args.spec, load_robot)
+    starts = spec.starts if args.starts is None else integer(args.starts, "--starts", low=1, high=64)
+    result = optimize_design(spec.design, spec.tasks, spec.objective, starts, spec.seed)
+    out = result.to_dict()
+    if png is not None and result.success:
+        from ..viz.design_picture import plot_design
+
+        report("picture", f"drawing {result.objective} d over the two most sensitive parameters")
+        plot_design(spec.design, spec.tasks, result, png)
+        out["png"] = str(png)
+    _print(out)
+    return 0 if result.success else EXIT_NO_SOLUTION
+
+
 def cmd_sweep(args) -> int:
     """``dynmanip sweep``: run (or resume) a sweep spec and write its dataset."""
     from ..sweep.run import SweepSpec, plotted, run_sweep

@@ -134,6 +134,7 @@ def _solve_task(compiled: CompiledDesign, i: int, p: np.ndarray, q: np.ndarray):
 
 
 def objective_of(values: Sequence[float], objective: str) -> float:
+    """The design objective of the tasks' values: their smallest (worst) or their mean."""
     return float(min(values)) if objective == "worst" else float(np.mean(values))
 
 

@@ -292,7 +292,52 @@ class SweepDoc(Document):
         return self
 
 
-SCHEMAS: dict[str, type[Document]] = {"problem": ProblemDoc, "sweep": SweepDoc}
+class DesignParameterDoc(Document):
+    """A design parameter: its field and its bounds.
+
+    The field as ``"length(joint2)"``, ``"mass(link3)"``, ``"com(link3, x)"``, ``"gear(joint1)"``
+    or ``"length(joint2, y, stretch)"`` (:mod:`optimizer.design.fields`).
+    """
+
+    field: Name
+    lower: Number
+    upper: Number
+
+
+class BudgetDoc(Document):
+    """A budget across parameters.
+
+    Their sum (``weights`` default 1) or product, at most ``upper`` or equal to ``equal``.
+    """
+
+    parameters: Annotated[list[Name], Field(min_length=1, max_length=32)]
+    kind: Literal["sum", "product"] = "sum"
+    upper: Number | None = None
+    equal: Number | None = None
+    weights: Annotated[list[Number], Field(max_length=32)] | None = None
+
+
+class DesignDoc(Document):
+    """A design document: a robot, its parameters and budgets, and the tasks to design it for.
+
+    Each task is a problem without its robot (point, weighting, a length objective, position,
+    ...). ``objective`` is ``worst`` (the smallest d over the tasks) or ``mean``.
+    """
+
+    robot: Name | RobotDoc
+    parameters: Annotated[list[DesignParameterDoc], Field(min_length=1, max_length=32)]
+    budgets: Annotated[list[BudgetDoc], Field(max_length=16)] = []
+    tasks: Annotated[list[ProblemBodyDoc], Field(min_length=1, max_length=16)]
+    objective: Literal["worst", "mean"] = "worst"
+    starts: Annotated[int, Field(ge=1, le=64)] = 8
+    seed: Seed = 0
+
+
+SCHEMAS: dict[str, type[Document]] = {
+    "problem": ProblemDoc,
+    "sweep": SweepDoc,
+    "design": DesignDoc,
+}
 T = TypeVar("T", bound=Document)
 
 

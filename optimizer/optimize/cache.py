@@ -43,6 +43,8 @@ __all__ = ["PROBLEM_CACHE", "CompiledProblem", "compiled_problem", "problem_cach
 PROBLEM_CACHE = 32
 CACHE_MEMORY = 4096
 T = TypeVar("T")
+#: The parts compiled to C (the others run in CasADi's virtual machine).
+_COMPILED = ("sqp", "screen", "tick")
 
 
 def first_call_estimate(nv: int) -> float:
@@ -70,11 +72,6 @@ class CompiledProblem:
         robot = problem.robot
         report("build", f"building the NLP of {robot.name}'s {problem.objective.kind} objective "
                f"at {problem.point.frame} ({robot.nv} dofs)")  # fmt: skip
-        folder = robot.symbolic.directory
-        if not any(folder.glob("*.so")):  # nothing of this robot is compiled yet
-            report("build", f"a first call on {robot.name}: building and compiling its solvers "
-                   f"takes about {first_call_estimate(robot.nv):.0f} s on 2 cores; later calls "
-                   f"and processes reuse the cache in {folder.parent}")  # fmt: skip
         capability = problem.objective.kind == "capability"
         self.nlp = CapabilityNLP(problem) if capability else ConfigurationNLP(problem)
         self._bytes = max(0, resident_bytes() - before)
@@ -84,10 +81,20 @@ class CompiledProblem:
         self._locks: dict[str, threading.Lock] = {}  # one a part: parts build side by side
         self._parts: dict[str, object] = {}
         self._checked: set[bytes] = set()
+        self._announced = False
 
     def _part(self, name: str, build: Callable[[], T]) -> T:
         with self._lock:
             lock = self._locks.setdefault(name, threading.Lock())
+            announce = name in _COMPILED and not self._announced
+            self._announced |= announce
+        if announce:
+            robot = self.problem.robot
+            folder = robot.symbolic.directory
+            if not any(folder.glob("*.so")):  # nothing of this robot is compiled yet
+                report("build", f"a first call on {robot.name}: building and compiling its "
+                       f"solvers takes about {first_call_estimate(robot.nv):.0f} s on 2 cores; "
+                       f"later calls and processes reuse the cache in {folder.parent}")  # fmt: skip
         with lock:
             if name not in self._parts:
                 before = resident_bytes()

@@ -16,12 +16,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..design.design import Design
+from ..design.grid import evaluate_points
 from ..design.nlp import OBJECTIVES, check_tasks
-from ..design.optimize import best_task, objective_of
+from ..design.optimize import objective_of
 from ..design.solvers import compiled_design
 from ..exceptions import DesignError
 from ..optimize.problem import Problem
-from ..optimize.sampling import starts as draw_starts
 from ..progress import report
 from .executors import run_on_pool
 
@@ -34,9 +34,12 @@ _state: dict = {}
 
 @dataclass(frozen=True)
 class DesignSweep:
-    """``points`` (N × parameters, by ``names``), each point's objective ``values`` and the
-    tasks' ``task_values`` (N × tasks); ``solved`` says where every task converged (elsewhere the
-    values are NaN, never a silent number)."""
+    """A sweep's designs and values.
+
+    ``points`` (N × parameters, by ``names``), each point's objective ``values`` and the tasks'
+    ``task_values`` (N × tasks); ``solved`` says where every task converged (elsewhere the
+    values are NaN, never a silent number).
+    """
 
     names: tuple[str, ...]
     points: np.ndarray
@@ -53,24 +56,13 @@ class DesignSweep:
 
 
 def _run(rows: Sequence[int]) -> dict:
+    """The task values of a contiguous run of points (the state came with the fork)."""
     design, tasks, objective, points, starts, seed = (
         _state[k] for k in ("design", "tasks", "objective", "points", "starts", "seed")
     )
     compiled = compiled_design(design, tasks, objective)
-    rng = np.random.default_rng(seed + int(rows[0]))
-    draws = [list(draw_starts(t, starts, rng)) for t in tasks]
-    previous: list = [None] * len(tasks)
-    out = {}
-    for row in rows:
-        solved = []
-        for i in range(len(tasks)):
-            candidates = ([] if previous[i] is None else [previous[i]]) + draws[i]
-            solved.append(best_task(compiled, i, points[row], candidates))
-            if solved[-1] is not None:
-                previous[i] = solved[-1][1]
-        values = [np.nan if s is None else s[0] for s in solved]
-        out[int(row)] = values
-    return out
+    values = evaluate_points(compiled, points[list(rows)], starts, seed + int(rows[0]))
+    return {int(row): list(v) for row, v in zip(rows, values, strict=True)}
 
 
 def design_sweep(
@@ -121,5 +113,5 @@ def design_sweep(
 
 
 def _compute(data: dict, rows) -> dict:
-    """One worker's run of points (what the pool calls; the state came with the fork)."""
+    """One worker's run of points (what the pool calls)."""
     return _run(rows)

@@ -74,7 +74,7 @@ def rrr():
 
 
 def test_rrr_example_is_verified_and_beats_the_nominal_design(rrr):
-    design, tasks, result = rrr
+    design, _, result = rrr
     assert result.success, result.rejections
     assert result.nominal_value is not None and result.value > 1.5 * result.nominal_value
     assert result.p.sum() == pytest.approx(3.0, abs=1e-9)
@@ -84,7 +84,7 @@ def test_rrr_example_is_verified_and_beats_the_nominal_design(rrr):
 
 def test_an_optimal_design_survives_an_independent_re_solve(rrr):
     """Rebuilt by the robot's own factory, solved by the compiled SQP (not IPOPT, not the NLP)."""
-    design, tasks, result = rrr
+    _, tasks, result = rrr
     robot = planar_rrr(tuple(result.p))
     for task, value in zip(tasks, result.values, strict=True):
         again = optimize_configuration(
@@ -150,7 +150,7 @@ def test_bad_designs_are_typed_errors_naming_the_field():
             Design(robot, {name: bounds})
     with pytest.raises(DesignError, match="budgets"):
         Design(robot, {"length(joint2)": (0.5, 1.5)}, budgets=[Budget(("mass(joint1)",), upper=2)])
-    with pytest.raises(DesignError, match="budgets.*nominal"):
+    with pytest.raises(DesignError, match=r"budgets.*nominal"):
         Design(robot, {"mass(joint1)": (0.5, 1.5)}, budgets=[Budget(("mass(joint1)",), upper=0.7)])
     design, tasks = rrr_design()
     with pytest.raises(DesignError, match="objective"):

@@ -17,7 +17,6 @@ from optimizer.design import Design
 from problems.robots import SOLO12_TORQUE, planar_rrr
 
 
-
 def _urdf(name: str) -> str:
     import example_robot_data.robots_loader as loaders
 
