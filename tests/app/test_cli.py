@@ -27,6 +27,7 @@ RRR_TIP = ["metrics", "--robot", "planar_rrr", "--point", "tip", "--axes", "xy"]
 SCHEMA_KEYS = [
     ("problem", {"robot", "point", "objective"}),
     ("sweep", {"factory", "parameters", "compute"}),
+    ("design", {"robot", "parameters", "tasks"}),
 ]
 
 

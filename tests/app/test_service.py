@@ -5,6 +5,7 @@ bad input, auth, solvers shared by structure, its OpenAPI document.
 """
 
 import os
+import pathlib
 
 import httpx
 import numpy as np
@@ -278,3 +279,29 @@ def test_documents_of_one_structure_keep_their_own_target_and_direction(server):
     from optimizer import optimize_configuration
 
     assert best["value"] == pytest.approx(optimize_configuration(local, 8).value, rel=1e-9)
+
+
+def test_design_endpoint_gives_the_library_s_design(server):
+    import tomllib
+
+    from optimizer.design import optimize_design
+    from problems.design import rrr_design
+
+    url, _ = server
+    document = tomllib.loads(
+        (pathlib.Path(__file__).parents[2] / "problems" / "designs" / "rrr.toml").read_text()
+    )
+    r = httpx.post(url + "/v1/design", json=document, timeout=120)
+    assert r.status_code == 200, r.text
+    data = r.json()
+    design, tasks = rrr_design()
+    expected = optimize_design(design, tasks)
+    assert data["status"] == "optimal"
+    assert data["value"] == pytest.approx(expected.value, rel=1e-9)
+    np.testing.assert_allclose(list(data["parameters"].values()), expected.p, atol=1e-9)
+    bad = {**document, "parameters": [{"field": "mass(link9)", "lower": 1, "upper": 2}]}
+    r = httpx.post(url + "/v1/design", json=bad, timeout=60)
+    assert r.status_code == 422 and "link9" in r.text
+    r = httpx.post(url + "/v1/design", json={**document, "starts": 10**6}, timeout=60)
+    assert r.status_code == 422 and "starts" in r.text
+    assert "/v1/design" in httpx.get(url + "/openapi.json").json()["paths"]

@@ -34,7 +34,7 @@ from prometheus_client import CollectorRegistry, Counter, Gauge, Histogram, gene
 
 from optimizer import DynmanipError, InputError, ModelError, Problem, SingularError
 from optimizer.io.plain import plain
-from optimizer.io.schema import ProblemDoc
+from optimizer.io.schema import DesignDoc, ProblemDoc
 from optimizer.model.loader import contacts_from
 from optimizer.optimize.cache import problem_cache
 from optimizer.optimize.problem import weighting_of
@@ -43,6 +43,7 @@ from problems import load_robot
 from ..robots import describe, find_robot, robot_names
 from .guard import Guard
 from .models import (
+    DesignOut,
     Health,
     MetricsOut,
     MetricsRequest,
@@ -295,6 +296,20 @@ def create_app(
                 statuses.labels(status=r.status.split(":")[0]).inc()
             count_compiled()
             return [r.to_dict() for r in path]
+
+        return await solve(run)
+
+    @app.post("/v1/design", response_model=DesignOut)
+    async def design(body: DesignDoc):
+        from optimizer.design import optimize_design
+        from optimizer.design.document import read_design
+
+        def run(cancel):
+            spec = read_design(body.model_dump(exclude_none=True), loader)
+            out = optimize_design(spec.design, spec.tasks, spec.objective, spec.starts, spec.seed,
+                                  cancel=cancel)  # fmt: skip
+            statuses.labels(status=out.status.split(":")[0]).inc()
+            return out.to_dict()
 
         return await solve(run)
 

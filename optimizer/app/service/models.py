@@ -171,6 +171,41 @@ class MetricsOut(BaseModel):
     polytope_status: str | None = None
 
 
+class DesignTaskOut(BaseModel):
+    """One task of a design result: its configuration, d, and ∂d/∂p by parameter."""
+
+    q: list[float]
+    value: float
+    sensitivity: dict[str, float]
+
+
+class DesignCheckOut(BaseModel):
+    """One independent re-solve of the verification."""
+
+    status: str
+    value: float | None
+    violation: float
+
+
+class DesignOut(BaseModel):
+    """The fields of :class:`optimizer.design.DesignResult`."""
+
+    status: str
+    message: str
+    objective: str
+    value: float | None
+    nominal_value: float | None
+    parameters: dict[str, float]
+    tasks: list[DesignTaskOut]
+    gradient: dict[str, float]
+    starts: int
+    converged: int
+    wall_time: float
+    nlp: dict
+    rejections: list[str]
+    checks: list[DesignCheckOut]
+
+
 class TickOut(BaseModel):
     """One resolver tick's answer: the next configuration, its metric and status."""
     q: list[float]
