@@ -205,7 +205,9 @@ def cmd_design(args) -> int:
 
     png = _output_path(args.png, "--png", PICTURES)
     spec = read_design(args.spec, load_robot)
-    starts = spec.starts if args.starts is None else integer(args.starts, "--starts", low=1, high=64)
+    starts = spec.starts
+    if args.starts is not None:
+        starts = integer(args.starts, "--starts", low=1, high=64)
     result = optimize_design(spec.design, spec.tasks, spec.objective, starts, spec.seed)
     out = result.to_dict()
     if png is not None and result.success:

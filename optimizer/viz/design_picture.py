@@ -32,7 +32,8 @@ def sensitive_axes(result: DesignResult, design) -> tuple[int, int]:
 def plot_design(design, tasks, result: DesignResult, path, size: int = 13) -> None:
     """Draw the objective over the two most sensitive parameters around ``result.p``.
 
-    ``size × size`` designs, each task from its optimum at the nearest design solved before and two draws.
+    ``size × size`` designs, each task from its optimum at the nearest design solved before and
+    two draws.
     """
     if result.value is None:
         raise DesignError(f"the design result is {result.status}: there is no optimum to draw")
