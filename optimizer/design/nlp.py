@@ -33,9 +33,12 @@ from ..optimize.nlp import task_constraints
 from ..optimize.problem import Problem
 from .design import Design
 
-__all__ = ["OBJECTIVES", "DesignNLP", "DesignedRobot"]
+__all__ = ["MAX_DESIGN_DOFS", "MAX_TASKS", "OBJECTIVES", "DesignNLP", "DesignedRobot"]
 
 OBJECTIVES = ("worst", "mean")
+#: Most tasks a design takes, and most configuration coordinates over all its tasks (the joint
+#: NLP's build grows with both: 6 Talos tasks, 16 Panda tasks).
+MAX_TASKS, MAX_DESIGN_DOFS = 16, 256
 
 
 class _Bound:
@@ -80,8 +83,14 @@ def check_tasks(design: Design, tasks: Sequence[Problem]) -> tuple[Problem, ...]
     if isinstance(tasks, Problem):
         tasks = [tasks]
     tasks = tuple(tasks)
-    if not 1 <= len(tasks) <= 16:
-        raise DesignError(f"tasks: give 1 to 16 problems, got {len(tasks)}")
+    if not 1 <= len(tasks) <= MAX_TASKS:
+        raise DesignError(f"tasks: give 1 to {MAX_TASKS} problems, got {len(tasks)}")
+    if len(tasks) * design.robot.nv > MAX_DESIGN_DOFS:
+        raise DesignError(
+            f"tasks: {len(tasks)} tasks of {design.robot.nv} dofs make {len(tasks) * design.robot.nv}"
+            f" configuration coordinates; a design takes at most {MAX_DESIGN_DOFS}: give at most "
+            f"{MAX_DESIGN_DOFS // design.robot.nv} tasks"
+        )
     gears = any(r.torque_column is not None for r in design.resolved)
     for i, task in enumerate(tasks):
         if not isinstance(task, Problem):

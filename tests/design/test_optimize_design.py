@@ -157,6 +157,8 @@ def test_bad_designs_are_typed_errors_naming_the_field():
         optimize_design(design, tasks, objective="best")
     with pytest.raises(DesignError, match=r"tasks\[0\]"):
         optimize_design(design, [tasks[0].maximize_volume()])
+    with pytest.raises(DesignError, match="1 to 16 problems"):
+        optimize_design(design, [tasks[0]] * 17)
     with pytest.raises(DesignError, match=r"tasks\[0\]"):
         other = planar_rrr((1.0, 1.0, 1.2))
         optimize_design(design, [Problem(other, other.point("tip", "xy")).maximize_length([1, 0])])
@@ -191,3 +193,13 @@ def test_lengths_budget_names_are_the_parsed_fields():
     design, _ = rrr_design()
     assert design.names == RRR_LENGTHS
     assert design.budgets[0].parameters == RRR_LENGTHS
+
+
+def test_a_design_too_large_to_build_is_refused_before_any_build():
+    from problems.robots import solo12
+
+    robot = solo12()
+    design = Design(robot, {"length(FL_KFE, z)": (0.12, 0.2)})
+    task = Problem(robot, robot.point("com", "xyz")).hold_contacts().maximize_length([1, 0, 0])
+    with pytest.raises(DesignError, match="at most 256"):
+        optimize_design(design, [task] * 15)  # 15 × 18 configuration coordinates
