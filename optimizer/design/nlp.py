@@ -85,11 +85,12 @@ def check_tasks(design: Design, tasks: Sequence[Problem]) -> tuple[Problem, ...]
     tasks = tuple(tasks)
     if not 1 <= len(tasks) <= MAX_TASKS:
         raise DesignError(f"tasks: give 1 to {MAX_TASKS} problems, got {len(tasks)}")
-    if len(tasks) * design.robot.nv > MAX_DESIGN_DOFS:
+    nv = design.robot.nv
+    if len(tasks) * nv > MAX_DESIGN_DOFS:
         raise DesignError(
-            f"tasks: {len(tasks)} tasks of {design.robot.nv} dofs make {len(tasks) * design.robot.nv}"
-            f" configuration coordinates; a design takes at most {MAX_DESIGN_DOFS}: give at most "
-            f"{MAX_DESIGN_DOFS // design.robot.nv} tasks"
+            f"tasks: {len(tasks)} tasks of {nv} dofs make {len(tasks) * nv} configuration "
+            f"coordinates; a design takes at most {MAX_DESIGN_DOFS}: give at most "
+            f"{MAX_DESIGN_DOFS // nv} tasks"
         )
     gears = any(r.torque_column is not None for r in design.resolved)
     for i, task in enumerate(tasks):
