@@ -1,8 +1,11 @@
 """Design by gradient: the design and the tasks' configurations in one NLP, then verified.
 
 :func:`optimize_design` maximises the worst (or mean) d over the tasks jointly in the design
-parameters ``p`` and every task's configuration ``q_i`` (:mod:`optimizer.design.nlp`), from
-several starts over ``p`` and the ``q_i`` (IPOPT on each). The best is then:
+parameters ``p`` and every task's configuration ``q_i`` (:mod:`optimizer.design.nlp`). The starts:
+each task of the nominal design is solved by the configuration multi-start (IPOPT from several
+configurations), and the joint NLP is solved by IPOPT from the nominal design and from designs
+drawn in the box, each with the tasks at their nominal optima (a task the nominal design cannot
+solve is solved alone at the drawn design first). The best joint solve is then:
 
 1. polished task by task at the fixed design ``p*`` (each task's own NLP, from its ``q_i``): the
    worst case leaves the tasks that do not bind anywhere above the worst, and this takes each to
@@ -12,7 +15,9 @@ several starts over ``p`` and the ``q_i`` (IPOPT on each). The best is then:
    :func:`~optimizer.optimize.multistart.optimize_configuration` (from ``q_i`` and more starts).
    The result is ``optimal`` only if every re-solve is optimal and matches the design's value to
    :data:`MATCH` (relative), d at ``q_i`` recomputed on the rebuilt model equals the NLP's to
-   1e-9, and ``p*`` meets its bounds and budgets.
+   1e-9, and ``p*`` meets its bounds and budgets;
+3. where a re-solve found a better configuration of a task at ``p*`` (the joint optimum was local
+   in it), the joint NLP is solved again from there, and 1–2 repeat (:data:`ROUNDS` in all).
 """
 
 from __future__ import annotations
@@ -214,20 +219,14 @@ def optimize_design(
     for k, p0 in enumerate(ps):
         _check_cancel(cancel)
         report("design", f"joint solve {k + 1} of {starts}", k, starts)
-        # Even starts take each task's nominal optimum as it is; odd ones solve each task alone
-        # at p0 from its draw first (else from its nominal optimum), so the joint solve starts
-        # on the tasks.
+        # Each task starts at its nominal optimum (the joint solve moves it with the design);
+        # a task the nominal design could not solve is solved alone at p0 from its draw first.
         q_refs = []
         for i, q in enumerate(draws):
-            known = [] if at_nominal[i] is None else [at_nominal[i][1]]
-            if k % 2 == 0 and known:
-                q_refs.append(known[0])
+            if at_nominal[i] is not None:
+                q_refs.append(at_nominal[i][1])
                 continue
-            solved = None
-            for candidate in [q[k], *known]:
-                solved = _solve_task(compiled, i, p0, candidate)
-                if solved is not None:
-                    break
+            solved = _solve_task(compiled, i, p0, q[k])
             q_refs.append(q[k] if solved is None else solved[1])
         value, p, qs, ok = _solve_joint(compiled, p0, q_refs)
         if ok:
