@@ -8,7 +8,8 @@ Each row runs in child processes (a fresh interpreter; the on-disk caches warm):
   (:func:`optimizer.sweep.design.design_sweep`); the ratio of wall times, and whether the design
   is at least the grid's best. Also the sweep as one would write it without design parameters:
   each grid design rebuilt by its factory and each task solved by ``optimize_configuration``
-  (timed on a few designs, then scaled to the grid);
+  (timed on a few designs with an empty compile cache, as every design of a sweep is new, then
+  scaled to the grid on 2 workers);
 - Panda: ``optimize_design`` on the ready Panda design (arm lengths and four gears ±20 %,
   product ≤ 1, four hand targets) against a random sweep of the 6 parameters on 2 workers given
   the same wall time;
@@ -22,8 +23,10 @@ from __future__ import annotations
 import argparse
 import json
 import multiprocessing
+import os
 import subprocess
 import sys
+import tempfile
 import time
 
 import numpy as np
@@ -128,9 +131,10 @@ def row_panda_random(seconds: float) -> dict:
             "designs": sum(f[2] for f in found)}  # fmt: skip
 
 
-def _child(row: str, *extra: str) -> dict:
+def _child(row: str, *extra: str, cache: str | None = None) -> dict:
+    env = dict(os.environ, **({"DYNMANIP_CACHE_DIR": cache} if cache else {}))
     out = subprocess.run([sys.executable, __file__, "--row", row, *extra], capture_output=True,
-                         text=True, check=True)  # fmt: skip
+                         text=True, check=True, env=env)  # fmt: skip
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
@@ -150,7 +154,8 @@ def main() -> None:
         return
     _child("rrr"), _child("panda")  # warm the on-disk caches
     design, sweep = _child("rrr"), _child("rrr-sweep")
-    rebuilt = _child("rrr-rebuilt")
+    with tempfile.TemporaryDirectory() as cache:  # every design is new to a sweep
+        rebuilt = _child("rrr-rebuilt", cache=cache)
     print(f"RRR, 3 lengths (total 3), Example II at 3 targets: optimize_design "
           f"{design['seconds']:.2f} s, worst d {design['value']:.6g} at "
           f"{np.round(design['p'], 4).tolist()} ({design['status']})")  # fmt: skip

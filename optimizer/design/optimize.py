@@ -25,6 +25,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -35,7 +36,7 @@ from ..optimize.problem import Problem
 from ..optimize.result import Status
 from ..optimize.sampling import starts as draw_starts
 from ..optimize.verification import verify
-from ..progress import report
+from ..progress import carry, report
 from ..validate import MAX_SEED, integer
 from .design import Design
 from .nlp import OBJECTIVES, check_tasks
@@ -143,33 +144,44 @@ def objective_of(values: Sequence[float], objective: str) -> float:
     return float(min(values)) if objective == "worst" else float(np.mean(values))
 
 
+def _recheck(i, task, robot, q, d, seed, starts, cancel):
+    """Task ``i`` on the rebuilt robot: its re-solve and what failed."""
+    _check_cancel(cancel)
+    rebuilt = dataclasses.replace(task, robot=robot)
+    check = verify(rebuilt, q, d, recomputed=objective_value(rebuilt, q))
+    failures = [f"task {i}: {f}" for f in check.failures]
+    result = optimize_configuration(rebuilt.start_from(q), starts=starts, seed=seed,
+                                    method="ipopt", metrics=False, cancel=cancel)  # fmt: skip
+    if not result.success:
+        failures.append(f"task {i}: the re-solve on the rebuilt model is {result.status}")
+    elif abs(result.value - d) > MATCH * max(1.0, abs(d)):
+        failures.append(f"task {i}: the re-solve found d = {result.value:.9g}, the design {d:.9g}")
+    return result, failures
+
+
 def _verify(design, tasks, p, qs, values, seed, starts, cancel):
-    """The independent checks: the re-solves on the rebuilt robot and the failures found."""
+    """The independent checks: the re-solves on the rebuilt robot and the failures found.
+
+    The re-solves run on two threads (each task's solvers are its own).
+    """
     failures = []
-    robot = design.robot_at(p)
+    if np.any(p < design.lower) or np.any(p > design.upper):
+        failures.append("p lies outside the design's bounds")
     for i, budget in enumerate(design.budgets):
         value = budget.value(dict(zip(design.names, p, strict=True)))
         if budget.equal is None and value > budget.bound + 1e-9:
             failures.append(f"budget {i}: {value:.9g} > {budget.bound:.9g}")
         if budget.equal is not None and abs(value - budget.bound) > 1e-9 * max(1, budget.bound):
             failures.append(f"budget {i}: {value:.9g} ≠ {budget.bound:.9g}")
-    checks = []
-    for i, (task, q, d) in enumerate(zip(tasks, qs, values, strict=True)):
-        _check_cancel(cancel)
-        rebuilt = dataclasses.replace(task, robot=robot)
-        again = objective_value(rebuilt, q)
-        check = verify(rebuilt, q, d, recomputed=again)
-        failures += [f"task {i}: {f}" for f in check.failures]
-        result = optimize_configuration(
-            rebuilt.start_from(q), starts=starts, seed=seed, method="ipopt", metrics=False,
-            cancel=cancel,
-        )  # fmt: skip
-        checks.append(result)
-        if not result.success:
-            failures.append(f"task {i}: the re-solve on the rebuilt model is {result.status}")
-        elif abs(result.value - d) > MATCH * max(1.0, abs(d)):
-            failures.append(f"task {i}: the re-solve found d = {result.value:.9g}, the design "
-                            f"{d:.9g}")  # fmt: skip
+    robot = design.robot_at(p)
+    robot.symbolic  # built once here, not by two threads in turn  # noqa: B018
+    with ThreadPoolExecutor(min(2, len(tasks))) as pool:
+        runs = [pool.submit(carry(_recheck, i, task, robot, q, d, seed, starts, cancel))
+                for i, (task, q, d) in enumerate(zip(tasks, qs, values, strict=True))]  # fmt: skip
+        done = [run.result() for run in runs]
+    checks = [result for result, _ in done]
+    for _, found in done:
+        failures += found
     return checks, failures
 
 
