@@ -83,31 +83,40 @@ def best_task(compiled: CompiledDesign, i: int, p: np.ndarray, candidates):
     return best
 
 
+def _epigraph_start(compiled: CompiledDesign, i: int, p: np.ndarray, q: np.ndarray) -> float:
+    """``min_j log d_ij`` of task ``i`` at ``(p, q)`` (a finite start for its ``t_i``)."""
+    logs = compiled.logs[i](p, q, np.zeros(compiled.nlp.nv)).full()
+    t = float(np.min(logs))
+    return t if np.isfinite(t) else -50.0
+
+
+def _solved(solver, sol, lbg: np.ndarray) -> tuple[np.ndarray, bool]:
+    """The solution's variables, and whether IPOPT succeeded with the constraints held."""
+    stats = solver.stats()
+    if stats.get("return_status") in ("NonIpopt_Exception_Thrown", "User_Requested_Stop"):
+        raise KeyboardInterrupt  # Ctrl-C inside IPOPT: CasADi returns as if it had finished
+    x, g = sol["x"].full().ravel(), sol["g"].full().ravel()
+    eq = lbg == 0
+    violation = max(np.abs(g[eq]).max(initial=0.0), np.max(g[~eq], initial=0.0))
+    ok = bool(stats.get("success")) and violation <= FEASIBLE and bool(np.isfinite(x).all())
+    return x, ok
+
+
 def _solve_joint(compiled: CompiledDesign, p0: np.ndarray, q_refs: list[np.ndarray]):
     """One IPOPT solve of the joint NLP from ``p0`` at the tasks' ``q_refs``.
 
     ``(objective d, p, [q_i], converged)``.
     """
     nlp = compiled.nlp
-    x0 = np.concatenate([p0, np.zeros(nlp.nv * len(q_refs))])
-    logs = compiled.read(np.concatenate([x0, np.zeros(len(q_refs) + 1)]), np.concatenate(q_refs))
-    t0 = np.array([float(np.min(np.asarray(lg))) for lg in logs[1:]])
-    t0 = np.where(np.isfinite(t0), t0, -50.0)
+    t0 = np.array([_epigraph_start(compiled, i, p0, q) for i, q in enumerate(q_refs)])
     s0 = float(t0.min()) if nlp.objective == "worst" else 0.0
     lbx, ubx = nlp.joint_bounds(q_refs)
-    x0 = np.concatenate([x0, t0, [s0]])
+    x0 = np.concatenate([p0, np.zeros(nlp.nv * len(q_refs)), t0, [s0]])
     with compiled.lock:
         sol = compiled.joint(x0=np.clip(x0, lbx, ubx), p=np.concatenate(q_refs), lbx=lbx, ubx=ubx,
                              lbg=compiled.lbg, ubg=compiled.ubg)  # fmt: skip
-        stats = compiled.joint.stats()
-    if stats.get("return_status") in ("NonIpopt_Exception_Thrown", "User_Requested_Stop"):
-        raise KeyboardInterrupt
-    w = sol["x"].full().ravel()
-    g = sol["g"].full().ravel()
-    eq = compiled.lbg == 0
-    violation = max(np.abs(g[eq]).max(initial=0.0), np.max(g[~eq], initial=0.0))
-    converged = bool(stats.get("success")) and violation <= FEASIBLE and np.isfinite(w).all()
-    q = compiled.read(w, np.concatenate(q_refs))[0].full().ravel().reshape(len(q_refs), -1)
+        w, converged = _solved(compiled.joint, sol, compiled.lbg)
+    q = compiled.configurations(w, np.concatenate(q_refs)).full().reshape(len(q_refs), -1)
     with np.errstate(over="ignore"):
         value = float(np.exp(-float(sol["f"])))
     return value, w[: nlp.n_p], list(q), converged
@@ -118,19 +127,11 @@ def _solve_task(compiled: CompiledDesign, i: int, p: np.ndarray, q: np.ndarray):
     nlp = compiled.nlp
     solver, lbg, ubg = compiled.tasks[i]
     lbx, ubx = nlp.task_bounds(i, q)
-    logs = compiled.read(np.concatenate([p, np.zeros(nlp.nv * len(nlp.tasks)),
-                                         np.zeros(len(nlp.tasks) + 1)]),
-                         np.concatenate([q] * len(nlp.tasks)))  # fmt: skip
-    t0 = float(np.min(np.asarray(logs[1 + i])))
+    x0 = np.append(np.zeros(nlp.nv), _epigraph_start(compiled, i, p, q))
     with compiled.lock:
-        sol = solver(x0=np.append(np.zeros(nlp.nv), t0 if np.isfinite(t0) else -50.0),
-                     p=np.concatenate([p, q]), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)  # fmt: skip
-        stats = solver.stats()
-    x = sol["x"].full().ravel()
-    g = sol["g"].full().ravel()
-    eq = lbg == 0
-    violation = max(np.abs(g[eq]).max(initial=0.0), np.max(g[~eq], initial=0.0))
-    if not stats.get("success") or violation > FEASIBLE or not np.isfinite(x).all():
+        sol = solver(x0=x0, p=np.concatenate([p, q]), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        x, ok = _solved(solver, sol, lbg)
+    if not ok:
         return None
     d = float(np.exp(x[-1]))
     q_out = nlp.configuration(q, x[:-1]).full().ravel()

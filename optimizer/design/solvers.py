@@ -67,9 +67,14 @@ class CompiledDesign:
             sens = ca.Function(f"sens{i}", [task["x"], task["p"], lam], [gradient])
             self.tasks.append((solver, lbg, ubg))
             self.sensitivity.append(sens)
-        q_refs = ca.vertcat(*nlp.q_ref)
-        logs = [ca.vertcat(*lg) for lg in nlp.logs]
-        self.read = ca.Function("read", [self.variables, q_refs], [ca.vertcat(*nlp.q), *logs])
+        #: ``(w, q_refs) -> q``: every task's configuration at the joint NLP's variables.
+        self.configurations = ca.Function("q", [self.variables, ca.vertcat(*nlp.q_ref)],
+                                          [ca.vertcat(*nlp.q)])  # fmt: skip
+        #: Per task ``(p, q) -> log d_ij`` at ``q`` (the epigraph's start).
+        self.logs = [
+            ca.Function(f"logs{i}", [nlp.p, q_ref, x], [ca.vertcat(*lg)])
+            for i, (q_ref, x, lg) in enumerate(zip(nlp.q_ref, nlp.x, nlp.logs, strict=True))
+        ]
         self.build_time = time.perf_counter() - start
         self.nbytes = max(0, resident_bytes() - memory)
         report("design", f"built the design NLP in {self.build_time:.1f} s "
