@@ -203,3 +203,18 @@ def test_a_design_too_large_to_build_is_refused_before_any_build():
     task = Problem(robot, robot.point("com", "xyz")).hold_contacts().maximize_length([1, 0, 0])
     with pytest.raises(DesignError, match="at most 256"):
         optimize_design(design, [task] * 15)  # 15 × 18 configuration coordinates
+
+
+@pytest.mark.slow
+def test_panda_design_is_verified_and_beats_its_nominal_design():
+    from problems.design import panda_design
+
+    design, tasks = panda_design()
+    result = optimize_design(design, tasks)
+    assert result.success, result.rejections
+    assert result.value > 1.3 * result.nominal_value
+    gears = result.p[2:]
+    assert np.prod(gears) <= 1.0 + 1e-9  # the product budget
+    assert len(result.checks) == 4 and all(c.success for c in result.checks)
+    for check, value in zip(result.checks, result.values, strict=True):
+        assert check.value == pytest.approx(value, rel=1e-6)
