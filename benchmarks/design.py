@@ -143,6 +143,7 @@ def main() -> None:
     parser.add_argument("--row", choices=["rrr", "rrr-sweep", "rrr-rebuilt", "panda",
                                           "panda-random"])  # fmt: skip
     parser.add_argument("--seconds", type=float, default=10.0)
+    parser.add_argument("--repeat", type=int, default=3, help="RRR runs of each side")
     args = parser.parse_args()
     rows = {"rrr": row_rrr, "rrr-sweep": row_rrr_sweep, "rrr-rebuilt": row_rrr_rebuilt,
             "panda": row_panda}  # fmt: skip
@@ -153,16 +154,27 @@ def main() -> None:
         print(json.dumps(rows[args.row]()))
         return
     _child("rrr"), _child("panda")  # warm the on-disk caches
-    design, sweep = _child("rrr"), _child("rrr-sweep")
+    designs, sweeps = [], []
+    for _ in range(args.repeat):  # alternated, so both see the same load
+        designs.append(_child("rrr"))
+        sweeps.append(_child("rrr-sweep"))
+    design = sorted(designs, key=lambda r: r["seconds"])[len(designs) // 2]
+    sweep = sorted(sweeps, key=lambda r: r["seconds"])[len(sweeps) // 2]
+    ratios = sorted(s["seconds"] / d["seconds"] for d, s in zip(designs, sweeps, strict=True))
     with tempfile.TemporaryDirectory() as cache:  # every design is new to a sweep
         rebuilt = _child("rrr-rebuilt", cache=cache)
+    design_times = ", ".join(f"{d['seconds']:.2f}" for d in designs)
+    sweep_times = ", ".join(f"{s['seconds']:.2f}" for s in sweeps)
     print(f"RRR, 3 lengths (total 3), Example II at 3 targets: optimize_design "
-          f"{design['seconds']:.2f} s, worst d {design['value']:.6g} at "
+          f"{design['seconds']:.2f} s (median of {args.repeat}; "
+          f"{design_times}), worst d {design['value']:.6g} at "
           f"{np.round(design['p'], 4).tolist()} ({design['status']})")  # fmt: skip
     print(f"  15 x 15 sweep ({sweep['points']} designs in the bounds, {sweep['solved']} solved), "
-          f"pool of 2: {sweep['seconds']:.2f} s, best {sweep['value']:.6g} at "
-          f"{np.round(sweep['p'], 4).tolist()}: ratio {sweep['seconds'] / design['seconds']:.1f}x;"
-          f" design >= grid best: {design['value'] >= sweep['value'] - 1e-9}")  # fmt: skip
+          f"pool of 2: {sweep['seconds']:.2f} s (median; "
+          f"{sweep_times}), best {sweep['value']:.6g} at "
+          f"{np.round(sweep['p'], 4).tolist()}: ratio {ratios[len(ratios) // 2]:.1f}x (pairs "
+          f"{ratios[0]:.1f}-{ratios[-1]:.1f}x); design >= grid best: "
+          f"{design['value'] >= sweep['value'] - 1e-9}")  # fmt: skip
     print(f"  rebuilt robots + optimize_configuration: {rebuilt['seconds_per_point']:.2f} s a "
           f"design, so about {rebuilt['estimate_2_workers']:.0f} s for the grid on 2 workers "
           f"(ratio about {rebuilt['estimate_2_workers'] / design['seconds']:.0f}x)")  # fmt: skip
