@@ -187,6 +187,13 @@ def _body(model: pin.Model, field: Field) -> tuple[int, int, pin.Inertia]:
             identity = np.allclose(frame.placement.homogeneous, np.eye(4))
             if identity and frame.parentJoint > 0:
                 joint = frame.parentJoint
+            elif frame.parentJoint > 0:
+                owner = model.names[frame.parentJoint]
+                raise DesignError(
+                    f"parameters: {field}: the model keeps no inertia of its own for "
+                    f"{field.name!r}: it is merged into the body of joint {owner!r}; give "
+                    f"{field.kind}({owner}{', ' + field.axis if field.axis else ''}) instead"
+                )
     if joint is None or joint == 0:
         bodies = [f.name for f in model.frames if f.type == pin.FrameType.BODY]
         raise _unknown(field, "a moving body or joint", bodies + list(model.names[1:]))

@@ -219,14 +219,3 @@ class DesignNLP:
         """Bounds on ``(x_i, t_i)`` at ``q_ref``."""
         a, b = self.limits[i].at(q_ref)
         return np.append(a, -np.inf), np.append(b, np.inf)
-
-    def size(self) -> dict:
-        """The joint NLP's size: variables, constraints, and the expression's operations."""
-        nlp, lbg, _ = self.joint_problem()
-        f = ca.Function("f", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]])
-        return {
-            "variables": int(nlp["x"].shape[0]),
-            "constraints": int(lbg.size),
-            "equalities": int(np.sum(lbg == 0)),
-            "operations": int(f.n_instructions()),
-        }

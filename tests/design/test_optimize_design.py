@@ -218,3 +218,12 @@ def test_panda_design_is_verified_and_beats_its_nominal_design():
     assert len(result.checks) == 4 and all(c.success for c in result.checks)
     for check, value in zip(result.checks, result.values, strict=True):
         assert check.value == pytest.approx(value, rel=1e-6)
+
+
+def test_a_merged_body_names_the_joint_that_holds_its_inertia():
+    from problems.robots import panda
+
+    with pytest.raises(DesignError, match=r"mass\(panda_joint7\)"):
+        Design(panda(), {"mass(panda_hand)": (0.5, 1.5)})
+    with pytest.raises(DesignError, match="length"):
+        Design(panda(), {"length(panda_joint6)": (0.5, 1.5)})  # its placement has no length
