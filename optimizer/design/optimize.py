@@ -16,8 +16,10 @@ solve is solved alone at the drawn design first). The best joint solve is then:
    The result is ``optimal`` only if every re-solve is optimal and matches the design's value to
    :data:`MATCH` (relative), d at ``q_i`` recomputed on the rebuilt model equals the NLP's to
    1e-9, and ``p*`` meets its bounds and budgets;
-3. where a re-solve found a better configuration of a task at ``p*`` (the joint optimum was local
-   in it), the joint NLP is solved again from there, and 1–2 repeat (:data:`ROUNDS` in all).
+3. where a re-solve found a better configuration of a task at ``p*``, the task takes it; where
+   that raises the objective (the joint optimum was local in that configuration) the joint NLP
+   is solved again from there; then 1–2 repeat (:data:`ROUNDS` in all, after which a mismatch
+   is a rejection).
 """
 
 from __future__ import annotations
@@ -186,6 +188,43 @@ def _verify(design, tasks, p, qs, values, seed, starts, cancel):
     return checks, failures
 
 
+def _nominal_optima(tasks, seed: int, cancel) -> list:
+    """Each task of the nominal design by the configuration multi-start: ``(d, q)`` or ``None``."""
+    report("design", f"the nominal design: {len(tasks)} tasks from {NOMINAL_STARTS} starts each")
+    found = []
+    for task in tasks:
+        _check_cancel(cancel)
+        r = optimize_configuration(task, starts=NOMINAL_STARTS, seed=seed, method="ipopt",
+                                   metrics=False, cancel=cancel)  # fmt: skip
+        found.append((r.value, r.q) if r.success else None)
+    return found
+
+
+def _best_joint(compiled: CompiledDesign, ps, draws, at_nominal, cancel):
+    """The joint solves from each design of ``ps``: the best ``(d, p, qs)`` and how many converged.
+
+    Each task starts at its nominal optimum (the joint solve moves it with the design); a task
+    the nominal design could not solve is solved alone at ``p0`` from its draw first.
+    """
+    best, converged = None, 0
+    for k, p0 in enumerate(ps):
+        _check_cancel(cancel)
+        report("design", f"joint solve {k + 1} of {len(ps)}", k, len(ps))
+        q_refs = []
+        for i, q in enumerate(draws):
+            if at_nominal[i] is not None:
+                q_refs.append(at_nominal[i][1])
+                continue
+            solved = _solve_task(compiled, i, p0, q[k])
+            q_refs.append(q[k] if solved is None else solved[1])
+        value, p, qs, ok = _solve_joint(compiled, p0, q_refs)
+        if ok:
+            converged += 1
+            if best is None or value > best[0]:
+                best = (value, p, qs)
+    return best, converged
+
+
 def optimize_design(
     design: Design,
     tasks: Sequence[Problem],
@@ -199,11 +238,12 @@ def optimize_design(
 
     ``tasks``: problems on ``design.robot`` maximising d (each its point, weighting, direction(s),
     position target, orientation, held contacts and joint limits); each gets its own
-    configuration, all share the design. ``starts`` joint solves (the nominal design at the
-    tasks' references first, then draws seeded by ``seed``); ``verify_starts`` starts for each
-    independent re-solve. ``cancel`` (a :class:`threading.Event`) stops the work between solves
-    with :class:`~optimizer.exceptions.CancelledError`. See the module's docstring for how the
-    result is checked before it is called optimal.
+    configuration, all share the design. ``starts`` joint solves: the nominal design, then
+    designs drawn in the box (seeded by ``seed``), each with the tasks at their nominal optima;
+    ``verify_starts`` starts for each independent re-solve. ``cancel`` (a
+    :class:`threading.Event`) stops the work between solves with
+    :class:`~optimizer.exceptions.CancelledError`. The module's docstring says how the result is
+    checked before it is called optimal.
     """
     if not isinstance(design, Design):
         raise DesignError(f"design: give a Design, got {type(design).__name__}")
@@ -216,55 +256,30 @@ def optimize_design(
     t0 = time.perf_counter()
     compiled = compiled_design(design, tasks, objective)
     ps, draws = _draws(design, tasks, starts, seed)
-    # The nominal design first: each task by the configuration multi-start (its value, and
-    # where the joint solves start their configurations).
-    report("design", f"the nominal design: {len(tasks)} tasks from {NOMINAL_STARTS} starts each")
-    at_nominal = []
-    for task in tasks:
-        _check_cancel(cancel)
-        found = optimize_configuration(task, starts=NOMINAL_STARTS, seed=seed, method="ipopt",
-                                       metrics=False, cancel=cancel)  # fmt: skip
-        at_nominal.append((found.value, found.q) if found.success else None)
+    at_nominal = _nominal_optima(tasks, seed, cancel)
     nominal = None
     if all(s is not None for s in at_nominal):
         nominal = objective_of([s[0] for s in at_nominal], objective)
-    best, converged = None, 0
-    for k, p0 in enumerate(ps):
-        _check_cancel(cancel)
-        report("design", f"joint solve {k + 1} of {starts}", k, starts)
-        # Each task starts at its nominal optimum (the joint solve moves it with the design);
-        # a task the nominal design could not solve is solved alone at p0 from its draw first.
-        q_refs = []
-        for i, q in enumerate(draws):
-            if at_nominal[i] is not None:
-                q_refs.append(at_nominal[i][1])
-                continue
-            solved = _solve_task(compiled, i, p0, q[k])
-            q_refs.append(q[k] if solved is None else solved[1])
-        value, p, qs, ok = _solve_joint(compiled, p0, q_refs)
-        if ok:
-            converged += 1
-            if best is None or value > best[0]:
-                best = (value, p, qs)
-    size = compiled.size()
+    best, converged = _best_joint(compiled, ps, draws, at_nominal, cancel)
     fields = dict(objective=objective, names=design.names, starts=starts, converged=converged,
-                  nlp=size, nominal_value=nominal)  # fmt: skip
+                  nlp=compiled.size(), nominal_value=nominal)  # fmt: skip
     empty = np.zeros((len(tasks), len(design.names)))
-    if best is None:
-        return DesignResult(Status.NOT_CONVERGED, f"none of {starts} joint solves converged",
-                            p=design.nominal, q=[t.reference for t in tasks], values=[],
-                            value=None, sensitivities=empty, gradient=empty[0],
+
+    def failed(message: str, p, qs) -> DesignResult:
+        return DesignResult(Status.NOT_CONVERGED, message, p=p, q=qs, values=[], value=None,
+                            sensitivities=empty, gradient=empty[0],
                             wall_time=time.perf_counter() - t0, **fields)  # fmt: skip
-    value, p, qs = best
+
+    if best is None:
+        return failed(f"none of {starts} joint solves converged", design.nominal,
+                      [t.reference for t in tasks])  # fmt: skip
+    _, p, qs = best
     for attempt in range(ROUNDS):
         p = np.clip(p, design.lower, design.upper)
         polished = [_solve_task(compiled, i, p, q) for i, q in enumerate(qs)]
         if any(s is None for s in polished):
-            missing = [i for i, s in enumerate(polished) if s is None]
-            return DesignResult(Status.NOT_CONVERGED, f"tasks {missing} did not converge at p*",
-                                p=p, q=qs, values=[], value=None, sensitivities=empty,
-                                gradient=empty[0], wall_time=time.perf_counter() - t0,
-                                **fields)  # fmt: skip
+            return failed(f"tasks {[i for i, s in enumerate(polished) if s is None]} did not "
+                          "converge at p*", p, qs)  # fmt: skip
         values, qs = [s[0] for s in polished], [s[1] for s in polished]
         sens = np.array([s[2] for s in polished])
         report("design", f"verifying p* on a rebuilt model: {len(tasks)} re-solves")
@@ -273,20 +288,23 @@ def optimize_design(
                   for c, d in zip(checks, values, strict=True)]  # fmt: skip
         if not any(better) or attempt == ROUNDS - 1:
             break
-        # A re-solve found a better configuration of a task at p*: the joint solve goes on from
-        # there (the joint optimum was local in that task's configuration).
-        restart = [c.q if b else q for c, b, q in zip(checks, better, qs, strict=True)]
-        again, p_next, q_next, ok = _solve_joint(compiled, p, restart)
-        if not ok or again <= objective_of(values, objective):
-            break
-        p, qs = p_next, q_next
+        # A re-solve found a better configuration of a task at p*: the task takes it, and where
+        # that raises the objective the joint solve goes on from there (it was local in that
+        # task's configuration); then polish and verify again.
+        qs = [c.q if b else q for c, b, q in zip(checks, better, qs, strict=True)]
+        raised = objective_of([c.value if b else d for c, b, d in zip(checks, better, values,
+                                                                   strict=True)], objective)
+        if raised > objective_of(values, objective) + MATCH * max(1.0, raised):
+            again, p_next, q_next, ok = _solve_joint(compiled, p, qs)
+            if ok and again >= raised:
+                p, qs = p_next, q_next
     gradient = sens[int(np.argmin(values))] if objective == "worst" else sens.mean(axis=0)
     value = objective_of(values, objective)
     status = Status.OPTIMAL if not failures else Status.REJECTED
     message = (f"{converged} of {starts} joint solves converged; {objective} d {value:.6g}"
                + (f" (nominal {nominal:.6g})" if nominal is not None else "")
                + ("; verified on a rebuilt model" if not failures else "; the check failed")
-               + (f" after {attempt} restart(s) from the re-solves" if attempt else ""))
+               + (f" after {attempt} round(s) from the re-solves" if attempt else ""))
     return DesignResult(status, message, p=p, q=qs, values=values,
                         value=value if not failures else None, sensitivities=sens,
                         gradient=gradient, wall_time=time.perf_counter() - t0, checks=checks,
