@@ -3,8 +3,10 @@
 Owns the design fields (:mod:`~optimizer.design.fields`: lengths, masses, centres of mass, gear
 factors), the :class:`Design` value with its bounds and budgets, the joint NLP over the design
 and every task's configuration (:mod:`~optimizer.design.nlp`), its cached solvers, the
-multi-start with its verification on a rebuilt model (:func:`optimize_design`), the grid sweep
-that checks it (:func:`design_sweep`), and the :class:`DesignResult`. The parametric rigid-body
+multi-start with its verification on a rebuilt model (:func:`optimize_design`), the grid
+evaluation (:mod:`~optimizer.design.grid`: the sweep of :mod:`optimizer.sweep.design` and the
+picture of :mod:`optimizer.viz.design_picture` run it), design documents
+(:mod:`~optimizer.design.document`) and the :class:`DesignResult`. The parametric rigid-body
 quantities come from the bridge (:mod:`optimizer.model.design_slots`).
 """
 
