@@ -7,6 +7,7 @@ checks this): :mod:`~optimizer.app` (CLI, view, service) above :mod:`~optimizer.
 below are the public API.
 """
 
+from .design import Budget, Design, DesignResult, optimize_design
 from .dynamics import (
     AccelerationBounds,
     Capability,
@@ -67,10 +68,13 @@ __all__ = [
     "VERIFY_TOLERANCE",
     "AccelerationBounds",
     "BridgeError",
+    "Budget",
     "CancelledError",
     "Capability",
     "Contact",
+    "Design",
     "DesignError",
+    "DesignResult",
     "DimensionError",
     "DynmanipError",
     "Ellipsoid",
@@ -116,6 +120,7 @@ __all__ = [
     "manipulability_function",
     "minimum_torques",
     "optimize_configuration",
+    "optimize_design",
     "state",
     "symbolic_model",
     "torque_and_acceleration_region",

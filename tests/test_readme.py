@@ -40,6 +40,17 @@ def test_the_friction_snippet_runs_and_gives_the_numbers_it_states():
     assert result.value == pytest.approx(result.metrics["capability_lp"][0], rel=1e-6)
 
 
+def test_the_design_snippet_runs_and_gives_the_numbers_it_states():
+    (snippet,) = [b for b in _blocks("python") if "optimize_design(" in b]
+    namespace: dict = {}
+    exec(compile(snippet, "README.md", "exec"), namespace)
+    result = namespace["result"]
+    assert result.success
+    assert result.value == pytest.approx(1.3958, abs=5e-5)  # "worst 1.3958"
+    np.testing.assert_allclose(result.p, [0.700, 0.800, 1.5], atol=5e-4)
+    assert result.sensitivities.shape == (3, 3) and result.gradient.shape == (3,)
+
+
 def test_the_toml_document_is_example_ii():
     (document,) = [b for b in _blocks("toml") if "[objective]" in b]
     problem = Problem.from_dict(tomllib.loads(document), ROBOTS)
