@@ -133,8 +133,12 @@ def row_panda_random(seconds: float) -> dict:
 
 def _child(row: str, *extra: str, cache: str | None = None) -> dict:
     env = dict(os.environ, **({"DYNMANIP_CACHE_DIR": cache} if cache else {}))
-    out = subprocess.run([sys.executable, __file__, "--row", row, *extra], capture_output=True,
-                         text=True, check=True, env=env)  # fmt: skip
+    out = subprocess.run([sys.executable, "-X", "faulthandler", __file__, "--row", row, *extra],
+                         capture_output=True, text=True, env=env)  # fmt: skip
+    if out.returncode != 0:
+        lines = [line for line in out.stderr.splitlines() if "WARNING" not in line]
+        sys.exit(f"row {row} failed ({out.returncode}); its output:\n{out.stdout[-2000:]}\n"
+                 + "\n".join(lines[-40:]))  # fmt: skip
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
