@@ -23,6 +23,8 @@ MIN_TORQUE, MAX_TORQUE = 1e-9, 1e9
 MIN_NORM, MAX_NORM = 1e-6, 1e6
 #: Upper limits on the work one call may ask for (each is checked before any work starts).
 MAX_STARTS = 1000
+#: Joint solves of a design optimisation, and starts of each of its re-solves.
+MAX_DESIGN_STARTS = 64
 #: Samples screened per start (``optimize_configuration(screen=...)``).
 MAX_SCREEN = 64
 MAX_TRACK_STEPS = 10_000

@@ -201,13 +201,13 @@ def cmd_design(args) -> int:
 
     from ..design.document import read_design
     from ..design.optimize import optimize_design
-    from ..validate import integer
+    from ..validate import MAX_DESIGN_STARTS, integer
 
     png = _output_path(args.png, "--png", PICTURES)
     spec = read_design(args.spec, load_robot)
     starts = spec.starts
     if args.starts is not None:
-        starts = integer(args.starts, "--starts", low=1, high=64)
+        starts = integer(args.starts, "--starts", low=1, high=MAX_DESIGN_STARTS)
     result = optimize_design(spec.design, spec.tasks, spec.objective, starts, spec.seed)
     out = result.to_dict()
     if png is not None and result.success:

@@ -63,6 +63,15 @@ class Budget:
         """The budget's value (its upper bound or its fixed value)."""
         return float(self.upper if self.equal is None else self.equal)
 
+    def holds(self, value: float) -> bool:
+        """Whether the budget's quantity ``value`` meets it.
+
+        At most ``upper`` (+1e-9), or ``equal`` within 1e-9 (relative above 1).
+        """
+        if self.equal is None:
+            return value <= self.bound + 1e-9
+        return abs(value - self.bound) <= 1e-9 * max(1.0, self.bound)
+
     def value(self, p: Mapping[str, float]):
         """The budget's quantity at the named values (numbers or CasADi expressions)."""
         if self.kind == "sum":
@@ -133,8 +142,7 @@ class Design:
                     f"budgets[{i}]: {missing} are not parameters of this design ({list(bounds)})"
                 )
             value = budget.value(dict(zip(self.names, self.nominal, strict=True)))
-            broken = value > budget.bound + 1e-9 if budget.equal is None else False
-            if broken:
+            if budget.equal is None and not budget.holds(value):
                 raise DesignError(
                     f"budgets[{i}]: the nominal design gives {value:g} above {budget.bound:g}"
                 )

@@ -76,12 +76,8 @@ class Plane:
                 for j, budget in absorbers.items():
                     x[j] = _absorb(budget, names, x, j)
                 ok = bool(np.all(x >= lo - 1e-12) and np.all(x <= hi + 1e-12))
-                for budget in design.budgets:
-                    value = budget.value(dict(zip(names, x, strict=True)))
-                    if budget.equal is None:
-                        ok &= value <= budget.bound + 1e-9
-                    else:
-                        ok &= abs(value - budget.bound) <= 1e-9 * max(1.0, abs(budget.bound))
+                named = dict(zip(names, x, strict=True))
+                ok &= all(budget.holds(budget.value(named)) for budget in design.budgets)
                 rows.append(x)
                 inside.append(ok)
         self.points, self.inside = np.array(rows), np.array(inside)

@@ -33,7 +33,15 @@ from ..optimize.nlp import task_constraints
 from ..optimize.problem import Problem
 from .design import Design
 
-__all__ = ["MAX_DESIGN_DOFS", "MAX_TASKS", "OBJECTIVES", "DesignNLP", "DesignedRobot"]
+__all__ = [
+    "MAX_DESIGN_DOFS",
+    "MAX_TASKS",
+    "OBJECTIVES",
+    "DesignNLP",
+    "DesignedRobot",
+    "check_objective",
+    "check_tasks",
+]
 
 OBJECTIVES = ("worst", "mean")
 #: Most tasks a design takes, and most configuration coordinates over all its tasks (the joint
@@ -76,6 +84,13 @@ class DesignedRobot:
 
     def __getattr__(self, name: str):
         return getattr(self._robot, name)
+
+
+def check_objective(objective: str) -> str:
+    """``objective`` when it is one of :data:`OBJECTIVES`, else :class:`DesignError`."""
+    if objective not in OBJECTIVES:
+        raise DesignError(f"objective: give 'worst' or 'mean', got {objective!r}")
+    return objective
 
 
 def check_tasks(design: Design, tasks: Sequence[Problem]) -> tuple[Problem, ...]:
@@ -132,9 +147,8 @@ class DesignNLP:
     """
 
     def __init__(self, design: Design, tasks: Sequence[Problem], objective: str = "worst") -> None:
-        if objective not in OBJECTIVES:
-            raise DesignError(f"objective: give 'worst' or 'mean', got {objective!r}")
-        self.design, self.tasks, self.objective = design, check_tasks(design, tasks), objective
+        self.design, self.tasks = design, check_tasks(design, tasks)
+        self.objective = check_objective(objective)
         n_p = len(design.names)
         p = ca.SX.sym("p", n_p)
         robot = DesignedRobot(design, p)

@@ -39,9 +39,9 @@ from ..optimize.result import Status
 from ..optimize.sampling import starts as draw_starts
 from ..optimize.verification import verify
 from ..progress import carry, report
-from ..validate import MAX_SEED, integer
+from ..validate import MAX_DESIGN_STARTS, MAX_SEED, integer
 from .design import Design
-from .nlp import OBJECTIVES, check_tasks
+from .nlp import check_objective, check_tasks
 from .result import DesignResult
 from .solvers import CompiledDesign, compiled_design
 
@@ -51,7 +51,6 @@ __all__ = ["MATCH", "best_task", "objective_of", "optimize_design"]
 MATCH = 1e-6
 #: A joint solve counts when IPOPT succeeded and its constraints hold to this.
 FEASIBLE = 1e-8
-MAX_DESIGN_STARTS = 64
 #: Verifications at most: a re-solve that finds a better configuration restarts the joint solve.
 ROUNDS = 3
 #: Starts of each task at the nominal design.
@@ -172,10 +171,9 @@ def _verify(design, tasks, p, qs, values, seed, starts, cancel):
         failures.append("p lies outside the design's bounds")
     for i, budget in enumerate(design.budgets):
         value = budget.value(dict(zip(design.names, p, strict=True)))
-        if budget.equal is None and value > budget.bound + 1e-9:
-            failures.append(f"budget {i}: {value:.9g} > {budget.bound:.9g}")
-        if budget.equal is not None and abs(value - budget.bound) > 1e-9 * max(1, budget.bound):
-            failures.append(f"budget {i}: {value:.9g} ≠ {budget.bound:.9g}")
+        if not budget.holds(value):
+            relation = ">" if budget.equal is None else "≠"
+            failures.append(f"budget {i}: {value:.9g} {relation} {budget.bound:.9g}")
     robot = design.robot_at(p)
     robot.symbolic  # built once here, not by two threads in turn  # noqa: B018
     with ThreadPoolExecutor(min(2, len(tasks))) as pool:
@@ -247,8 +245,7 @@ def optimize_design(
     """
     if not isinstance(design, Design):
         raise DesignError(f"design: give a Design, got {type(design).__name__}")
-    if objective not in OBJECTIVES:
-        raise DesignError(f"objective: give 'worst' or 'mean', got {objective!r}")
+    objective = check_objective(objective)
     tasks = check_tasks(design, tasks)
     starts = integer(starts, "starts", low=1, high=MAX_DESIGN_STARTS)
     verify_starts = integer(verify_starts, "verify_starts", low=1, high=MAX_DESIGN_STARTS)

@@ -49,11 +49,6 @@ class DesignResult:
         """Whether the result is a verified optimum."""
         return Status(self.status).success
 
-    def most_sensitive(self, count: int = 2) -> list[str]:
-        """The ``count`` parameters whose change moves the objective most, per unit of range."""
-        order = np.argsort(-np.abs(self.gradient))
-        return [self.names[i] for i in order[:count]]
-
     def to_dict(self) -> dict:
         """JSON-ready: the design, each task's result, the sensitivities, the checks."""
         return plain(

@@ -20,6 +20,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from ..exceptions import SchemaError
 from ..validate import (
     MAX_CONFIGURATIONS,
+    MAX_DESIGN_STARTS,
     MAX_DIRECTIONS,
     MAX_MAGNITUDE,
     MAX_NORM,
@@ -329,7 +330,7 @@ class DesignDoc(Document):
     budgets: Annotated[list[BudgetDoc], Field(max_length=16)] = []
     tasks: Annotated[list[ProblemBodyDoc], Field(min_length=1, max_length=16)]
     objective: Literal["worst", "mean"] = "worst"
-    starts: Annotated[int, Field(ge=1, le=64)] = 8
+    starts: Annotated[int, Field(ge=1, le=MAX_DESIGN_STARTS)] = 8
     seed: Seed = 0
 
 

@@ -101,8 +101,7 @@ class SymbolicModel:
         self.slots = tuple(slots)
         #: The size of ``p`` (0: the functions take no ``p``).
         self.np = len(self.slots)
-        key = model_key(model) if key is None else key
-        self.key = key if not self.slots else f"{key}_design_{slots_key(self.slots)}"
+        self.key = _cache_name(model_key(model) if key is None else key, self.slots)
         self._serialized = _with_identifier_names(model).saveToString()
         self.directory = cache_root() / self.key
         self._functions: dict[str, ca.Function] = {}
@@ -161,6 +160,11 @@ class SymbolicModel:
                     os.replace(path, self.directory / path.name)
 
 
+def _cache_name(key: str, slots: tuple) -> str:
+    """A model's cache name: its key, and with design slots their hash too."""
+    return key if not slots else f"{key}_design_{slots_key(slots)}"
+
+
 def _with_identifier_names(model: pin.Model) -> pin.Model:
     """A copy whose frame names are valid CasADi Function names.
 
@@ -181,7 +185,5 @@ def symbolic_model(model: pin.Model, key: str | None = None, slots: Slots = ()) 
 
     ``key``: its :func:`model_key`, when the caller has it.
     """
-    key = model_key(model) if key is None else key
-    slots = tuple(slots)
-    name = key if not slots else f"{key}_design_{slots_key(slots)}"
-    return _memory.get(name, lambda: SymbolicModel(pin.Model(model), key, slots))
+    key, slots = model_key(model) if key is None else key, tuple(slots)
+    return _memory.get(_cache_name(key, slots), lambda: SymbolicModel(pin.Model(model), key, slots))

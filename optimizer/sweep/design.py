@@ -17,7 +17,7 @@ import numpy as np
 
 from ..design.design import Design
 from ..design.grid import evaluate_points
-from ..design.nlp import OBJECTIVES, check_tasks
+from ..design.nlp import check_objective, check_tasks
 from ..design.optimize import objective_of
 from ..design.solvers import compiled_design
 from ..exceptions import DesignError
@@ -78,8 +78,7 @@ def design_sweep(
 
     ``workers`` processes (default: the CPUs, at most 2 per run of points; 1 runs here).
     """
-    if objective not in OBJECTIVES:
-        raise DesignError(f"objective: give 'worst' or 'mean', got {objective!r}")
+    objective = check_objective(objective)
     tasks = check_tasks(design, tasks)
     points = np.atleast_2d(np.asarray(points, dtype=float))
     if points.shape[1] != len(design.names) or not 1 <= points.shape[0] <= MAX_POINTS:
