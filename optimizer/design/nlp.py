@@ -50,29 +50,33 @@ MAX_TASKS, MAX_DESIGN_DOFS = 16, 256
 
 
 class _Bound:
-    """A design's symbolic model with its slots' input bound to ``P`` (an expression or numbers)."""
+    """A design's symbolic model with its slots' input bound to ``P`` (an expression or numbers).
+
+    A design whose fields set no slot (gears without armature: only the torque limits move)
+    has a model without ``p``: its functions are called as they are.
+    """
 
     def __init__(self, symbolic, P) -> None:
-        self._s, self._P = symbolic, P
+        self._s, self._P = symbolic, (P,) if symbolic.np else ()
         self.model, self.nq, self.nv = symbolic.model, symbolic.nq, symbolic.nv
         self.integrate, self.difference = symbolic.integrate, symbolic.difference
         self.frame_id = symbolic.frame_id
 
     def M(self, q):
-        return self._s.M(q, self._P)
+        return self._s.M(q, *self._P)
 
     def Minv(self, q):
-        return self._s.Minv(q, self._P)
+        return self._s.Minv(q, *self._P)
 
     def h(self, q, v):
-        return self._s.h(q, v, self._P)
+        return self._s.h(q, v, *self._P)
 
     def com(self, q, v):
-        return self._s.com(q, v, self._P)
+        return self._s.com(q, v, *self._P)
 
     def frame(self, name: str):
         function = self._s.frame(name)
-        return lambda q, v: function(q, v, self._P)
+        return lambda q, v: function(q, v, *self._P)
 
 
 class DesignedRobot:

@@ -227,3 +227,17 @@ def test_a_merged_body_names_the_joint_that_holds_its_inertia():
         Design(panda(), {"mass(panda_hand)": (0.5, 1.5)})
     with pytest.raises(DesignError, match="length"):
         Design(panda(), {"length(panda_joint6)": (0.5, 1.5)})  # its placement has no length
+
+
+def test_gears_alone_scale_d_with_the_torque_limits():
+    """A design of gear factors only (no armature: no slot in the model).
+
+    Scaling every torque limit by g scales A (eq 31, Wτ⁻¹ = k diag(τ²)) by g² and so d by g: the
+    optimum takes every gear to its upper bound 2, where each task's d is twice the nominal one.
+    """
+    design, tasks = rrr_design()
+    gears = Design(design.robot, {f"gear(joint{j})": (0.5, 2.0) for j in (1, 2, 3)})
+    result = optimize_design(gears, tasks)
+    assert result.success, result.rejections
+    np.testing.assert_allclose(result.p, [2.0, 2.0, 2.0], atol=1e-8)
+    assert result.value == pytest.approx(2 * result.nominal_value, rel=1e-6)
