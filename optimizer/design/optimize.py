@@ -260,11 +260,10 @@ def optimize_design(
     best, converged = _best_joint(compiled, ps, draws, at_nominal, cancel)
     fields = dict(objective=objective, names=design.names, starts=starts, converged=converged,
                   nlp=compiled.size(), nominal_value=nominal)  # fmt: skip
-    empty = np.zeros((len(tasks), len(design.names)))
 
     def failed(message: str, p, qs) -> DesignResult:
         return DesignResult(Status.NOT_CONVERGED, message, p=p, q=qs, values=[], value=None,
-                            sensitivities=empty, gradient=empty[0],
+                            sensitivities=None, gradient=None,
                             wall_time=time.perf_counter() - t0, **fields)  # fmt: skip
 
     if best is None:

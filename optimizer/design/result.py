@@ -22,7 +22,9 @@ class DesignResult:
     design's value to 1e-6 with its constraints held. ``p`` (by ``names``), each task's ``q`` and
     ``values`` (d), the objective's ``value`` (the smallest or the mean d), and the
     ``sensitivities`` ``∂d_i/∂p`` (tasks × parameters, the envelope theorem) with the objective's
-    own ``gradient`` (the binding task's for the worst case, the tasks' mean for the mean).
+    own ``gradient`` (the binding task's for the worst case, the tasks' mean for the mean). Where
+    no joint solve or no task at ``p`` converged, ``q`` is where they ended and ``values``,
+    ``sensitivities`` and ``gradient`` are empty (``None``): there are no numbers to give.
     """
 
     status: Status
@@ -33,8 +35,8 @@ class DesignResult:
     q: list[np.ndarray]
     values: list[float]
     value: float | None
-    sensitivities: np.ndarray
-    gradient: np.ndarray
+    sensitivities: np.ndarray | None
+    gradient: np.ndarray | None
     starts: int = 0
     converged: int = 0
     wall_time: float = 0.0
@@ -49,8 +51,15 @@ class DesignResult:
         """Whether the result is a verified optimum."""
         return Status(self.status).success
 
+    def _named(self, row) -> dict | None:
+        """A row over the parameters, by name (``None`` stays ``None``)."""
+        return None if row is None else dict(zip(self.names, np.asarray(row).tolist(), strict=True))
+
     def to_dict(self) -> dict:
         """JSON-ready: the design, each task's result, the sensitivities, the checks."""
+        unsolved = [None] * len(self.q)
+        values = self.values or unsolved
+        sensitivities = unsolved if self.sensitivities is None else list(self.sensitivities)
         return plain(
             {
                 "status": str(self.status),
@@ -60,12 +69,10 @@ class DesignResult:
                 "nominal_value": self.nominal_value,
                 "parameters": dict(zip(self.names, self.p.tolist(), strict=True)),
                 "tasks": [
-                    {"q": q, "value": v, "sensitivity": dict(zip(self.names, s, strict=True))}
-                    for q, v, s in zip(
-                        self.q, self.values, self.sensitivities.tolist(), strict=True
-                    )
+                    {"q": q, "value": v, "sensitivity": self._named(s)}
+                    for q, v, s in zip(self.q, values, sensitivities, strict=True)
                 ],
-                "gradient": dict(zip(self.names, self.gradient.tolist(), strict=True)),
+                "gradient": self._named(self.gradient),
                 "starts": self.starts,
                 "converged": self.converged,
                 "wall_time": self.wall_time,

@@ -241,3 +241,17 @@ def test_gears_alone_scale_d_with_the_torque_limits():
     assert result.success, result.rejections
     np.testing.assert_allclose(result.p, [2.0, 2.0, 2.0], atol=1e-8)
     assert result.value == pytest.approx(2 * result.nominal_value, rel=1e-6)
+
+
+def test_a_task_out_of_reach_gives_a_failed_result_with_no_numbers():
+    """Strict JSON, no value, no sensitivity: not zeros standing for numbers that do not exist."""
+    import json
+
+    robot = planar_rrr()
+    design = Design(robot, {"gear(joint1)": (0.5, 2.0)})
+    task = Problem(robot, robot.point("tip", "xy")).maximize_length([1, 0]).reach([9.0, 9.0])
+    result = optimize_design(design, [task], starts=2)
+    assert not result.success and result.value is None
+    assert result.sensitivities is None and result.gradient is None
+    data = json.loads(json.dumps(result.to_dict(), allow_nan=False))
+    assert data["tasks"][0]["value"] is None and data["gradient"] is None

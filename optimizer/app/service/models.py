@@ -175,8 +175,8 @@ class DesignTaskOut(BaseModel):
     """One task of a design result: its configuration, d, and ∂d/∂p by parameter."""
 
     q: list[float]
-    value: float
-    sensitivity: dict[str, float]
+    value: float | None
+    sensitivity: dict[str, float] | None
 
 
 class DesignCheckOut(BaseModel):
@@ -197,7 +197,7 @@ class DesignOut(BaseModel):
     nominal_value: float | None
     parameters: dict[str, float]
     tasks: list[DesignTaskOut]
-    gradient: dict[str, float]
+    gradient: dict[str, float] | None
     starts: int
     converged: int
     wall_time: float
