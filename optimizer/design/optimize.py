@@ -28,6 +28,7 @@ import dataclasses
 import time
 from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
+from typing import NamedTuple
 
 import numpy as np
 
@@ -91,8 +92,11 @@ def _epigraph_start(compiled: CompiledDesign, i: int, p: np.ndarray, q: np.ndarr
     return t if np.isfinite(t) else -50.0
 
 
-def _solved(solver, sol, lbg: np.ndarray) -> tuple[np.ndarray, bool]:
-    """The solution's variables, and whether IPOPT succeeded with the constraints held."""
+def _solved(solver, sol, lbg: np.ndarray) -> tuple[np.ndarray, bool, float]:
+    """The solution's variables, whether IPOPT succeeded, and the constraints' largest violation.
+
+    Success needs the constraints held to :data:`FEASIBLE` and finite variables.
+    """
     stats = solver.stats()
     if stats.get("return_status") in ("NonIpopt_Exception_Thrown", "User_Requested_Stop"):
         raise KeyboardInterrupt  # Ctrl-C inside IPOPT: CasADi returns as if it had finished
@@ -100,14 +104,25 @@ def _solved(solver, sol, lbg: np.ndarray) -> tuple[np.ndarray, bool]:
     eq = lbg == 0
     violation = max(np.abs(g[eq]).max(initial=0.0), np.max(g[~eq], initial=0.0))
     ok = bool(stats.get("success")) and violation <= FEASIBLE and bool(np.isfinite(x).all())
-    return x, ok
+    return x, ok, float(violation)
 
 
-def _solve_joint(compiled: CompiledDesign, p0: np.ndarray, q_refs: list[np.ndarray]):
-    """One IPOPT solve of the joint NLP from ``p0`` at the tasks' ``q_refs``.
+class Joint(NamedTuple):
+    """A joint solve.
 
-    ``(objective d, p, [q_i], converged)``.
+    Its objective's d, the design, the tasks' configurations, whether it converged, and the
+    largest constraint violation where it ended.
     """
+
+    value: float
+    p: np.ndarray
+    qs: list
+    converged: bool
+    violation: float
+
+
+def _solve_joint(compiled: CompiledDesign, p0: np.ndarray, q_refs: list[np.ndarray]) -> Joint:
+    """One IPOPT solve of the joint NLP from ``p0`` at the tasks' ``q_refs``."""
     nlp = compiled.nlp
     t0 = np.array([_epigraph_start(compiled, i, p0, q) for i, q in enumerate(q_refs)])
     s0 = float(t0.min()) if nlp.objective == "worst" else 0.0
@@ -116,11 +131,11 @@ def _solve_joint(compiled: CompiledDesign, p0: np.ndarray, q_refs: list[np.ndarr
     with compiled.lock:
         sol = compiled.joint(x0=np.clip(x0, lbx, ubx), p=np.concatenate(q_refs), lbx=lbx, ubx=ubx,
                              lbg=compiled.lbg, ubg=compiled.ubg)  # fmt: skip
-        w, converged = _solved(compiled.joint, sol, compiled.lbg)
+        w, converged, violation = _solved(compiled.joint, sol, compiled.lbg)
     q = compiled.configurations(w, np.concatenate(q_refs)).full().reshape(len(q_refs), -1)
     with np.errstate(over="ignore"):
         value = float(np.exp(-float(sol["f"])))
-    return value, w[: nlp.n_p], list(q), converged
+    return Joint(value, w[: nlp.n_p], list(q), converged, violation)
 
 
 def _solve_task(compiled: CompiledDesign, i: int, p: np.ndarray, q: np.ndarray):
@@ -131,7 +146,7 @@ def _solve_task(compiled: CompiledDesign, i: int, p: np.ndarray, q: np.ndarray):
     x0 = np.append(np.zeros(nlp.nv), _epigraph_start(compiled, i, p, q))
     with compiled.lock:
         sol = solver(x0=x0, p=np.concatenate([p, q]), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-        x, ok = _solved(solver, sol, lbg)
+        x, ok, _ = _solved(solver, sol, lbg)
     if not ok:
         return None
     d = float(np.exp(x[-1]))
@@ -199,12 +214,15 @@ def _nominal_optima(tasks, seed: int, cancel) -> list:
 
 
 def _best_joint(compiled: CompiledDesign, ps, draws, at_nominal, cancel):
-    """The joint solves from each design of ``ps``: the best ``(d, p, qs)`` and how many converged.
+    """The joint solves from each design of ``ps``.
+
+    The best converged :class:`Joint` (or ``None``), how many converged, and the smallest
+    violation any ended with.
 
     Each task starts at its nominal optimum (the joint solve moves it with the design); a task
     the nominal design could not solve is solved alone at ``p0`` from its draw first.
     """
-    best, converged = None, 0
+    best, converged, closest = None, 0, np.inf
     for k, p0 in enumerate(ps):
         _check_cancel(cancel)
         report("design", f"joint solve {k + 1} of {len(ps)}", k, len(ps))
@@ -215,12 +233,13 @@ def _best_joint(compiled: CompiledDesign, ps, draws, at_nominal, cancel):
                 continue
             solved = _solve_task(compiled, i, p0, q[k])
             q_refs.append(q[k] if solved is None else solved[1])
-        value, p, qs, ok = _solve_joint(compiled, p0, q_refs)
-        if ok:
+        joint = _solve_joint(compiled, p0, q_refs)
+        closest = min(closest, joint.violation)
+        if joint.converged:
             converged += 1
-            if best is None or value > best[0]:
-                best = (value, p, qs)
-    return best, converged
+            if best is None or joint.value > best.value:
+                best = joint
+    return best, converged, closest
 
 
 def optimize_design(
@@ -257,19 +276,23 @@ def optimize_design(
     nominal = None
     if all(s is not None for s in at_nominal):
         nominal = objective_of([s[0] for s in at_nominal], objective)
-    best, converged = _best_joint(compiled, ps, draws, at_nominal, cancel)
+    best, converged, closest = _best_joint(compiled, ps, draws, at_nominal, cancel)
     fields = dict(objective=objective, names=design.names, starts=starts, converged=converged,
                   nlp=compiled.size(), nominal_value=nominal)  # fmt: skip
 
-    def failed(message: str, p, qs) -> DesignResult:
-        return DesignResult(Status.NOT_CONVERGED, message, p=p, q=qs, values=[], value=None,
+    def failed(message: str, p, qs, status=Status.NOT_CONVERGED) -> DesignResult:
+        return DesignResult(status, message, p=p, q=qs, values=[], value=None,
                             sensitivities=None, gradient=None,
                             wall_time=time.perf_counter() - t0, **fields)  # fmt: skip
 
     if best is None:
-        return failed(f"none of {starts} joint solves converged", design.nominal,
-                      [t.reference for t in tasks])  # fmt: skip
-    _, p, qs = best
+        references = [t.reference for t in tasks]
+        if closest > FEASIBLE:  # no start reached the tasks: a target may be out of reach
+            return failed(f"no joint solve of {starts} met the tasks' constraints (smallest "
+                          f"residual {closest:.3g}): a target may be out of reach of every "
+                          "design", design.nominal, references, Status.INFEASIBLE)  # fmt: skip
+        return failed(f"none of {starts} joint solves converged", design.nominal, references)
+    p, qs = best.p, best.qs
     for attempt in range(ROUNDS):
         p = np.clip(p, design.lower, design.upper)
         polished = [_solve_task(compiled, i, p, q) for i, q in enumerate(qs)]
@@ -291,9 +314,9 @@ def optimize_design(
         raised = objective_of([c.value if b else d for c, b, d in zip(checks, better, values,
                                                                    strict=True)], objective)
         if raised > objective_of(values, objective) + MATCH * max(1.0, raised):
-            again, p_next, q_next, ok = _solve_joint(compiled, p, qs)
-            if ok and again >= raised:
-                p, qs = p_next, q_next
+            again = _solve_joint(compiled, p, qs)
+            if again.converged and again.value >= raised:
+                p, qs = again.p, again.qs
     gradient = sens[int(np.argmin(values))] if objective == "worst" else sens.mean(axis=0)
     value = objective_of(values, objective)
     status = Status.OPTIMAL if not failures else Status.REJECTED

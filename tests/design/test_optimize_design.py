@@ -251,7 +251,7 @@ def test_a_task_out_of_reach_gives_a_failed_result_with_no_numbers():
     design = Design(robot, {"gear(joint1)": (0.5, 2.0)})
     task = Problem(robot, robot.point("tip", "xy")).maximize_length([1, 0]).reach([9.0, 9.0])
     result = optimize_design(design, [task], starts=2)
-    assert not result.success and result.value is None
+    assert result.status == "infeasible" and result.value is None
     assert result.sensitivities is None and result.gradient is None
     data = json.loads(json.dumps(result.to_dict(), allow_nan=False))
     assert data["tasks"][0]["value"] is None and data["gradient"] is None
