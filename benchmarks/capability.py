@@ -20,8 +20,12 @@ import argparse
 import time
 
 import numpy as np
-import pypoman
 from scipy.optimize import linprog
+
+try:  # pypoman needs pycddlib, which builds against Debian's cddlib: pip install pypoman
+    import pypoman
+except ImportError:
+    pypoman = None
 
 import problems
 from optimizer import Contact, feasible_accelerations, optimize_configuration, state
@@ -96,6 +100,14 @@ def main() -> None:
     ours = best(lambda: capability(s, u), 10 * n)
     row("c(q, u), Solo12 CoM, 4 feet: from the state", ours, theirs, "scipy HiGHS, same LP")
 
+    if pypoman is None:
+        print("    (the polytope rows need pypoman: pip install pypoman, with Debian's libcdd-dev)")
+    else:
+        polytope_rows(s, data, n)
+    capability_row()
+
+
+def polytope_rows(s, data, n: int) -> None:
     ours = best(lambda: feasible_accelerations(s), n)
     A, b = h_representation(data)
     t = time.perf_counter()
@@ -123,6 +135,8 @@ def main() -> None:
     theirs = best(lambda: pypoman.project_polytope(proj, (pad, b2), eq, method="bretl"), n)
     row("polytope 2-D, planar quadruped", ours, theirs, "pypoman Bretl (cvxopt)")
 
+
+def capability_row() -> None:
     direction = (0.0, 0.0, 1.0)
     capability_problem = solo12_friction_problem(0.5, direction)
     d_problem = solo12_problem(direction)

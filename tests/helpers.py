@@ -171,3 +171,52 @@ def scipy_capability(data, u):
         bounds=[*zip(data.lower, data.upper, strict=True), (None, None)],
         method="highs",
     )
+
+
+def scipy_supports(A, b, Jp, center, W):
+    """``max w·(Jp x + center)`` over ``A x ≤ b`` for each row ``w`` of ``W``, by scipy's HiGHS.
+
+    The support function of the projected polytope, one LP a direction: an oracle independent of
+    the library's simplex and of any vertex enumeration.
+    """
+    from scipy.optimize import linprog
+
+    values = []
+    for w in W:
+        lp = linprog(-(w @ Jp), A_ub=A, b_ub=b, bounds=(None, None), method="highs")
+        assert lp.status == 0, lp.message
+        values.append(-lp.fun + w @ center)
+    return np.array(values)
+
+
+def exact_vertices(A, b):
+    """The vertices of ``{x : A x ≤ b}`` in exact rational arithmetic (cddlib with GMP).
+
+    cddlib's ``scdd_gmp`` from the passagemath-cddlib wheel, run on an H-representation whose
+    entries are the floats' exact rationals; the vertices come back as exact fractions.
+    """
+    import subprocess
+    import tempfile
+    from fractions import Fraction
+    from importlib import metadata
+
+    files = metadata.files("passagemath-cddlib") or []
+    tool = next((f.locate() for f in files if str(f).endswith("bin/scdd_gmp")), None)
+    if tool is None:
+        pytest.skip("passagemath-cddlib (its scdd_gmp) is not installed")
+    if not os.access(tool, os.X_OK):
+        os.chmod(tool, 0o755)
+    rows = np.hstack([np.asarray(b, float)[:, None], -np.asarray(A, float)])
+    text = ["H-representation", "begin", f"{rows.shape[0]} {rows.shape[1]} rational"]
+    text += [" ".join(str(Fraction(x)) for x in row) for row in rows] + ["end", ""]
+    with tempfile.TemporaryDirectory() as folder:
+        path = os.path.join(folder, "set.ine")
+        with open(path, "w") as f:
+            f.write("\n".join(text))
+        subprocess.run([str(tool), path], check=True, capture_output=True, timeout=600)
+        with open(os.path.join(folder, "set.ext")) as f:
+            lines = f.read().splitlines()
+    start = lines.index("begin") + 2
+    stop = lines.index("end")
+    generators = [[Fraction(x) for x in line.split()] for line in lines[start:stop]]
+    return np.array([[float(x) for x in g[1:]] for g in generators if g[0] == 1])

@@ -208,6 +208,12 @@ def cmd_design(args) -> int:
     starts = spec.starts
     if args.starts is not None:
         starts = integer(args.starts, "--starts", low=1, high=MAX_DESIGN_STARTS)
+    if png is not None and len(spec.design.names) < 2:  # before the solve, not after it
+        raise DynmanipError(
+            f"--png: the picture draws d over two parameters and {args.spec!r} has "
+            f"{len(spec.design.names)} ({', '.join(spec.design.names)}); drop --png or add a "
+            "parameter"
+        )
     result = optimize_design(spec.design, spec.tasks, spec.objective, starts, spec.seed)
     out = result.to_dict()
     if png is not None and result.success:

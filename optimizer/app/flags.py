@@ -90,7 +90,12 @@ def _robot(args):
     from ..validate import MAX_URDF_BYTES
     from .robots import find_robot
 
-    mu = getattr(args, "mu", None)
+    mu, sole = getattr(args, "mu", None), getattr(args, "sole", None)
+    if sole is not None and mu is None:
+        raise DynmanipError(
+            "--sole: the sole's size applies to friction contacts only; give --mu too (or drop "
+            "--sole)"
+        )
     if args.robot is not None and not (
         args.floating or args.contact or args.lock or args.torque_limits or mu is not None
     ):  # a robot by its name alone
@@ -102,11 +107,15 @@ def _robot(args):
             contacts = [{"frame": c.frame, "axes": list(c.axes)} for c in own]
         if not contacts:
             raise DynmanipError("--mu: the robot has no contacts; give them with --contact")
-        sole = getattr(args, "sole", None)
         for contact in contacts:
             contact.setdefault("mu", mu)
-            if len(contact["axes"]) == 6 and sole is not None:
+            if _surface(contact["axes"]) and sole is not None:
                 contact.setdefault("sole", sole)
+        if sole is not None and not any(_surface(c["axes"]) for c in contacts):
+            raise DynmanipError(
+                "--sole: no contact holds all six axes (a sole is a surface contact, FRAME:"
+                "xyzrxryrz with --contact); drop --sole for point contacts"
+            )
     entry: dict = {"floating": args.floating, "contacts": contacts, "lock": args.lock or []}
     if args.torque_limits:
         entry["torque_limits"] = args.torque_limits
@@ -118,6 +127,12 @@ def _robot(args):
         entry["name"] = args.robot
     doc = parse(RobotDoc, entry, "robot flags")
     return load_robot(doc), doc
+
+
+def _surface(axes) -> bool:
+    """Whether a contact's axes (``"xyzrxryrz"`` or a list) hold all six."""
+    names = re.findall(r"r?[xyz]", axes) if isinstance(axes, str) else list(axes)
+    return len(set(names)) == 6
 
 
 def contact_of(spec: str) -> dict:
@@ -198,6 +213,8 @@ def problem_from_flags(args, direction_required: bool = True):
             ("torque-limits", args.torque_limits),
             ("lock", args.lock),
             ("mu", getattr(args, "mu", None) is not None),
+            ("sole", getattr(args, "sole", None) is not None),
+            ("objective", getattr(args, "objective", None) is not None),
         )
         if on
     ]

@@ -90,25 +90,53 @@ def gear(joint: str) -> Field:
     return Field("gear", joint)
 
 
-_ENTRY = r"(?:,\s*([^,()]+?)\s*)?"
-_CALL = re.compile(r"^\s*(\w+)\s*\(\s*([^,()]+?)\s*" + _ENTRY + _ENTRY + r"\)\s*$")
+_WORD = re.compile(r"\w+")
+
+
+def _call(text: str) -> list[str] | None:
+    """``"kind(a, b, c)"`` as ``[kind, a, b, c]`` (one to three entries), else None.
+
+    One pass over the text (a regular expression with nested optional groups took cubic time on
+    a malformed field).
+    """
+    head, paren, tail = text.strip().partition("(")
+    kind = head.strip()
+    if not paren or not tail.endswith(")") or not _WORD.fullmatch(kind):
+        return None
+    inner = tail[:-1]
+    if "(" in inner or ")" in inner:
+        return None
+    entries = [entry.strip() for entry in inner.split(",")]
+    if len(entries) > 3 or not all(entries):
+        return None
+    return [kind, *entries]
 
 
 def parse_field(text: str | Field) -> Field:
     """A :class:`Field` from text: ``"length(joint2)"``, ``"com(link3, x)"``, ...
 
-    Or ``"length(joint2, y, stretch)"``; a :class:`Field` is returned as it is.
+    Or ``"length(joint2, y, stretch)"``; a :class:`Field` is returned as it is. Linear in the
+    text's length.
+
+    Args:
+        text: the field's text, or a :class:`Field`.
+
+    Returns:
+        The field.
+
+    Raises:
+        DesignError: the text is not of the form ``kind(name[, entry[, entry]])``.
     """
     if isinstance(text, Field):
         return text
-    match = _CALL.match(text) if isinstance(text, str) else None
+    match = _call(text) if isinstance(text, str) else None
     if match is None:
+        shown = repr(text) if len(repr(text)) <= 80 else repr(text)[:77] + "..."
         raise DesignError(
-            f"parameters: {text!r} is not a field; write e.g. 'length(joint2)', 'mass(link3)', "
+            f"parameters: {shown} is not a field; write e.g. 'length(joint2)', 'mass(link3)', "
             "'com(link3, x)' or 'gear(joint1)'"
         )
-    kind, name, *rest = match.groups()
-    rest = [r for r in rest if r]
+    kind, name, *rest = match
     stretch = "stretch" in rest
     axes = [r for r in rest if r != "stretch"]
     if len(axes) > 1 or (axes and axes[0] not in _AXES):

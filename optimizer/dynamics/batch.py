@@ -18,9 +18,10 @@ import numpy as np
 from ..exceptions import BridgeError, DimensionError
 from ..model.bridge import cache_root
 from ..model.codegen import compile_library, library_path
+from ..model.joints import check_units
 from ..model.points import PointOfInterest
 from ..model.robot import Robot
-from ..validate import UNIT_TOLERANCE, real_array
+from ..validate import real_array
 from . import metrics
 from .mapping import torque_mapping
 from .quantities import evaluate
@@ -175,20 +176,7 @@ class BatchMetric:
 
     def _check_units(self, Q: np.ndarray) -> None:
         """Quaternions and (cos, sin) pairs in every row have unit norm."""
-        for joint in self.robot.model.joints[1:]:
-            a, kind = joint.idx_q, joint.shortname()
-            if kind == "JointModelFreeFlyer":
-                block = Q[:, a + 3 : a + 7]
-            elif joint.nq == joint.nv + 1:
-                block = Q[:, a + joint.nq - 2 : a + joint.nq]
-            else:
-                continue
-            bad = np.flatnonzero(np.abs(np.linalg.norm(block, axis=1) - 1.0) > UNIT_TOLERANCE)
-            if bad.size:
-                raise DimensionError(
-                    f"configurations: rows {bad[:10].tolist()} have a quaternion or (cos, sin) "
-                    f"pair of joint {joint.id} that is not of unit norm: normalise them"
-                )
+        check_units(self.robot.model, Q, "configurations")
 
     def _core(self, q: np.ndarray, u: np.ndarray) -> float:
         """The metric at one configuration from the numeric core (see :meth:`__call__`)."""

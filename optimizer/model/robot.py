@@ -19,13 +19,13 @@ from ..validate import (
     MIN_TORQUE,
     integer,
     real_array,
-    unit_norm,
     vector,
 )
 from .bounds import bounded
 from .bridge import SymbolicModel, model_key, symbolic_model
 from .efforts import placeholders
 from .inertia import check_inertias
+from .joints import check_units, joint_layouts, sample_joints
 from .points import COM, Contact, PointOfInterest
 
 _FLOATING = {"JointModelFreeFlyer", "JointModelPlanar"}
@@ -82,6 +82,7 @@ class Robot:
         self.model = pin.Model(model)
         self.name = name if isinstance(name, str) and name else model.name
         self._set_gravity(gravity)
+        joint_layouts(self.model)  # a joint whose coordinates dynmanip does not know: refused
         check_inertias(self.model)
         self.actuated = self._actuated_joints(actuated)
         self.B = self._selection_matrix()
@@ -257,12 +258,7 @@ class Robot:
         """
         q = vector(q, field, self.nq)
         v = np.zeros(self.nv) if v is None else vector(v, "v", self.nv)
-        for joint in self.model.joints[1:]:
-            a, kind = joint.idx_q, joint.shortname()
-            if kind == "JointModelFreeFlyer":
-                unit_norm(q[a + 3 : a + 7], field, f"quaternion of joint {joint.id}")
-            elif kind == "JointModelPlanar" or (joint.nq == 2 and joint.nv == 1):
-                unit_norm(q[a + joint.nq - 2 : a + joint.nq], field, "(cos, sin) pair")
+        check_units(self.model, q, field)
         return q, v
 
     def check_contacts(self, q: np.ndarray, point: PointOfInterest | None = None) -> None:
@@ -321,25 +317,7 @@ class Robot:
         upper = np.where(bounded(self.upper), self.upper, 1.0) if high is None else high
         if self.nq == self.nv and not self.has_floating_base:
             return rng.uniform(lower, upper, size=(count, self.nq))
-        Q = np.tile(pin.neutral(self.model), (count, 1))
-        for joint in self.model.joints[1:]:
-            a, kind = joint.idx_q, joint.shortname()
-            if kind in _FLOATING:
-                t = 3 if kind == "JointModelFreeFlyer" else 2
-                Q[:, a : a + t] = rng.uniform(lower[a : a + t], upper[a : a + t], (count, t))
-                if t == 3:
-                    quat = rng.normal(size=(count, 4))
-                    Q[:, a + 3 : a + 7] = quat / np.linalg.norm(quat, axis=1, keepdims=True)
-                else:
-                    theta = rng.uniform(-np.pi, np.pi, count)
-                    Q[:, a + 2], Q[:, a + 3] = np.cos(theta), np.sin(theta)
-            elif joint.nq == joint.nv:
-                b = a + joint.nq
-                Q[:, a:b] = rng.uniform(lower[a:b], upper[a:b], (count, joint.nq))
-            else:  # unbounded revolute joints (cos, sin)
-                theta = rng.uniform(-np.pi, np.pi, count)
-                Q[:, a], Q[:, a + 1] = np.cos(theta), np.sin(theta)
-        return Q
+        return sample_joints(self.model, rng, count, lower, upper)
 
     def with_contacts(self, contacts: Sequence[Contact]) -> Robot:
         """This robot with other contacts (e.g. friction ones): same model, actuation and limits."""

@@ -9,8 +9,10 @@ from __future__ import annotations
 from collections.abc import Iterator
 
 import numpy as np
+import pinocchio as pin
 
 from ..model.bounds import bounded
+from ..model.joints import COS_SIN, QUATERNION, joint_layouts
 from .problem import Problem
 
 __all__ = ["sampling_box", "starts"]
@@ -49,14 +51,19 @@ def starts(problem: Problem, count: int, rng: np.random.Generator) -> Iterator[n
         for _ in range(count - 1):  # lazily: many starts of a large robot
             yield robot.random_configurations(rng, 1, low, high)[0]
         return
+    layouts = joint_layouts(model)[1:]  # the base stays at the reference's
     for _ in range(count - 1):
         q = problem.reference.copy()
-        for joint in model.joints[2:]:
-            iq = slice(joint.idx_q, joint.idx_q + joint.nq)
-            if joint.nq == joint.nv:
-                draw = q[iq] + rng.normal(scale=STANCE_SCALE, size=joint.nq)
-                q[iq] = np.clip(draw, problem.lower[iq], problem.upper[iq])
-            elif joint.nq == 2:  # unbounded revolute (cos, sin)
+        for layout in layouts:
+            e = layout.euclidean
+            if e.stop > e.start:
+                draw = q[e] + rng.normal(scale=STANCE_SCALE, size=e.stop - e.start)
+                q[e] = np.clip(draw, problem.lower[e], problem.upper[e])
+            if layout.unit_kind == QUATERNION:  # a small rotation of the reference's
+                turn = pin.exp3(rng.normal(scale=STANCE_SCALE, size=3))
+                now = pin.Quaternion(q[layout.unit]).normalized().matrix()
+                q[layout.unit] = pin.Quaternion(now @ turn).coeffs()
+            elif layout.unit_kind == COS_SIN:
                 angle = rng.uniform(-np.pi, np.pi)
-                q[iq] = [np.cos(angle), np.sin(angle)]
+                q[layout.unit] = [np.cos(angle), np.sin(angle)]
         yield q

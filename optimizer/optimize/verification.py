@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from ..model.joints import unit_error
 from ..model.points import COM
 from .problem import Problem
 
@@ -81,13 +82,7 @@ def residuals(problem: Problem, q: np.ndarray, target: np.ndarray | None = None)
     below = np.where(np.isfinite(problem.lower), problem.lower - q, 0.0)
     above = np.where(np.isfinite(problem.upper), q - problem.upper, 0.0)
     out["joint_limits"] = float(max(below.max(initial=0.0), above.max(initial=0.0), 0.0))
-    unit = 0.0
-    for joint in model.joints[1:]:
-        a = joint.idx_q
-        if joint.shortname() == "JointModelFreeFlyer":
-            unit = max(unit, abs(np.linalg.norm(q[a + 3 : a + 7]) - 1.0))
-        elif joint.nq == joint.nv + 1:  # planar base or unbounded revolute: (cos, sin)
-            unit = max(unit, abs(np.linalg.norm(q[a + joint.nq - 2 : a + joint.nq]) - 1.0))
+    unit = float(unit_error(model, q))
     out["configuration"] = float(unit)
     return out
 

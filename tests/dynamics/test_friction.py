@@ -2,17 +2,15 @@
 
 The bilateral limit (the torque box's zonotope), containment and monotonicity in μ, the theorem
 c = μ g, the sole's closed-form cone against its corner forces, and independent oracles
-(pypoman's projection, exact cdd vertex enumeration, scipy's HiGHS).
+(exact rational cdd vertex enumeration, support functions by scipy's HiGHS).
 """
 
 import itertools
-from fractions import Fraction
 
 import numpy as np
 import pinocchio as pin
-import pypoman
 import pytest
-from helpers import ready_robot, scipy_capability
+from helpers import exact_vertices, ready_robot, scipy_capability, scipy_supports
 from scipy.optimize import linprog
 
 import problems
@@ -251,28 +249,8 @@ def _h_representation(data):
     return A, b
 
 
-def _pypoman(data, A, b):
-    """Pypoman's Bretl projection (it wants an equality: a slack variable held at zero)."""
-    k = A.shape[1]
-    pad = np.hstack([A, np.zeros((len(A), 1))])
-    eq = (np.r_[np.zeros(k), 1.0][None, :], np.zeros(1))
-    proj = (np.hstack([data.Jp, np.zeros((len(data.Jp), 1))]), data.center)
-    return np.array(pypoman.project_polytope(proj, (pad, b), eq, method="bretl"))
-
-
-def _cdd_exact(A, b):
-    import cdd.gmp
-
-    rows = [[Fraction(x) for x in row] for row in np.hstack([b[:, None], -A])]
-    poly = cdd.gmp.polyhedron_from_matrix(
-        cdd.gmp.matrix_from_array(rows, rep_type=cdd.RepType.INEQUALITY)
-    )
-    return np.array([[float(x) for x in g[1:]] for g in cdd.gmp.copy_generators(poly).array
-                     if g[0] == 1])  # fmt: skip
-
-
 @pytest.mark.parametrize("seed", range(20))
-def test_quadruped_polytope_matches_pypoman_and_exact_cdd(seed):
+def test_quadruped_polytope_matches_highs_and_exact_cdd(seed):
     rng = np.random.default_rng(seed)
     robot = quadruped(rng.choice([0.3, 0.6, 1.0]))
     s = state(robot, robot.point(rng.choice(["middle", "com"]), "xy"), quadruped_stance(rng))
@@ -280,28 +258,28 @@ def test_quadruped_polytope_matches_pypoman_and_exact_cdd(seed):
     data = torque_set(s)
     A, b = _h_representation(data)
     W = directions(2, 200, seed)
-    theirs = _pypoman(data, A, b)
-    cdd_vertices = _cdd_exact(A, b) @ data.Jp.T + data.center
+    cdd_vertices = exact_vertices(A, b) @ data.Jp.T + data.center
     scale = max(1.0, np.abs(P.vertices).max())
     np.testing.assert_allclose(
         supports(P.vertices, W), supports(cdd_vertices, W), atol=1e-9 * scale
     )
-    np.testing.assert_allclose(supports(P.vertices, W), supports(theirs, W), atol=1e-6 * scale)
+    theirs = scipy_supports(A, b, data.Jp, data.center, W)
+    np.testing.assert_allclose(supports(P.vertices, W), theirs, atol=1e-6 * scale)
 
 
 @pytest.mark.parametrize("seed", range(20))
-def test_solo12_polytope_matches_pypoman(seed):
-    """Solo12's CoM in x-y: pypoman's projection is 2-D (its 3-D one, float cdd, loses vertices)."""
+def test_solo12_polytope_matches_highs(seed):
+    """Solo12's CoM in x-y: every support value against an LP solved by scipy's HiGHS."""
     rng = np.random.default_rng(100 + seed)
     robot = solo12(rng.choice([0.4, 0.7, 1.0]))
     s = state(robot, robot.point("com", "xy"), solo_stance(rng))
     P = feasible_accelerations(s)
     data = torque_set(s)
     A, b = _h_representation(data)
-    theirs = _pypoman(data, A, b)
     W = directions(2, 200, seed)
+    theirs = scipy_supports(A, b, data.Jp, data.center, W)
     scale = max(1.0, np.abs(P.vertices).max())
-    np.testing.assert_allclose(supports(P.vertices, W), supports(theirs, W), atol=1e-6 * scale)
+    np.testing.assert_allclose(supports(P.vertices, W), theirs, atol=1e-6 * scale)
     for u in W[:5]:  # and the capability against scipy's HiGHS on the same LP
         c = capability(s, u)
         lp = scipy_capability(data, u)
@@ -317,7 +295,7 @@ def test_solo12_3d_polytope_matches_exact_cdd():
     s = state(robot, robot.point("com", "xyz"), solo_stance())
     P = feasible_accelerations(s)
     data = torque_set(s)
-    vertices = _cdd_exact(*_h_representation(data)) @ data.Jp.T + data.center
+    vertices = exact_vertices(*_h_representation(data)) @ data.Jp.T + data.center
     W = directions(3, 500)
     np.testing.assert_allclose(supports(P.vertices, W), supports(vertices, W), atol=1e-9 * 30)
 
