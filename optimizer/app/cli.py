@@ -11,29 +11,14 @@ error (a bug), 130 interrupted. Output is strict JSON: no NaN or Infinity tokens
 from __future__ import annotations
 
 import argparse
+import importlib
 import math
 import sys
 from collections.abc import Sequence
 
 from ..exceptions import DynmanipError
 from ..progress import reporting
-from .commands import (
-    EXIT_ERROR,
-    EXIT_INTERNAL,
-    EXIT_NO_SOLUTION,
-    EXIT_USAGE,
-    cmd_design,
-    cmd_metrics,
-    cmd_optimize,
-    cmd_reproduce,
-    cmd_robots,
-    cmd_schema,
-    cmd_sweep,
-    cmd_track,
-)
-from .feedback import Feedback
-from .serve import cmd_serve
-from .view import cmd_view
+from .exits import EXIT_ERROR, EXIT_INTERNAL, EXIT_NO_SOLUTION, EXIT_USAGE
 
 __all__ = ["EXIT_ERROR", "EXIT_INTERNAL", "EXIT_NO_SOLUTION", "EXIT_USAGE", "main", "parser"]
 
@@ -103,11 +88,11 @@ def parser() -> argparse.ArgumentParser:
     p = sub.add_parser("robots", help="list the ready robots and their frames")
     p.add_argument("name", nargs="?", help="one robot only (ready or example-robot-data)")
     p.add_argument("--all", action="store_true", help="every example-robot-data robot too")
-    p.set_defaults(run=cmd_robots)
+    p.set_defaults(run="commands:cmd_robots")
 
     p = sub.add_parser("schema", help="print the JSON Schema of problem, sweep or design files")
     p.add_argument("name", choices=["problem", "sweep", "design"])
-    p.set_defaults(run=cmd_schema)
+    p.set_defaults(run="commands:cmd_schema")
 
     p = sub.add_parser("metrics", help="ellipsoid, metrics and polytope at one configuration")
     _robot_flags(p)
@@ -118,12 +103,12 @@ def parser() -> argparse.ArgumentParser:
     _numbers(p, "--direction", "desired direction u")
     _weighting_flags(p)
     p.add_argument("--polytope", action="store_true", help="also the exact polytope")
-    p.set_defaults(run=cmd_metrics)
+    p.set_defaults(run="commands:cmd_metrics")
 
     for name, helptext, run in (
-        ("optimize", "optimise a configuration", cmd_optimize),
-        ("track", "optimise along a line of task targets", cmd_track),
-        ("view", "a 3-D view in the browser of a problem, a result or a path", cmd_view),
+        ("optimize", "optimise a configuration", "commands:cmd_optimize"),
+        ("track", "optimise along a line of task targets", "commands:cmd_track"),
+        ("view", "a 3-D view in the browser of a problem, a result or a path", "view:cmd_view"),
     ):
         p = sub.add_parser(name, help=helptext)
         p.add_argument(
@@ -184,13 +169,13 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--png", help="a plot of one variable over the parameters (.png/.svg/.pdf)")
     p.add_argument("--var", help="the variable --png draws (default the first output)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.set_defaults(run=cmd_sweep)
+    p.set_defaults(run="commands:cmd_sweep")
 
     p = sub.add_parser("design", help="optimise link lengths, masses, gears over tasks")
     p.add_argument("spec", help="design document (.toml or .json; dynmanip schema design)")
     p.add_argument("--starts", type=int, help="joint solves, 1 to 64 (default the document's)")
     p.add_argument("--png", help="d over the two most sensitive parameters (.png/.svg/.pdf)")
-    p.set_defaults(run=cmd_design)
+    p.set_defaults(run="commands:cmd_design")
 
     p = sub.add_parser("serve", help="the HTTP/WebSocket service (FastAPI on uvicorn)")
     p.add_argument("--host", default="127.0.0.1", help="default loopback only")
@@ -209,18 +194,27 @@ def parser() -> argparse.ArgumentParser:
         default=True,
         help="one line per request on standard error, in uvicorn's format (default on)",
     )
-    p.set_defaults(run=cmd_serve)
+    p.set_defaults(run="serve:cmd_serve")
 
     p = sub.add_parser("reproduce", help="the paper's Tables 1-3 as text and Figs 1-3, 5, 6")
     p.add_argument("--out", default="figures", help="folder for the figures")
     p.add_argument("--format", choices=["png", "svg"], default="png", help="png (200 dpi) or svg")
-    p.set_defaults(run=cmd_reproduce)
+    p.set_defaults(run="commands:cmd_reproduce")
     for name, command in sub.choices.items():
         if name not in ("schema", "serve", "sweep"):
             command.add_argument(
                 "--quiet", action="store_true", help="no progress on standard error"
             )
     return top
+
+
+def _command(name: str):
+    """The command function ``"module:function"`` names, imported only when it runs.
+
+    ``dynmanip --help`` and argument errors so never import the library.
+    """
+    module, _, function = name.partition(":")
+    return getattr(importlib.import_module(f".{module}", __package__), function)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -230,10 +224,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     """
     args = parser().parse_args(argv)
     try:
+        run = _command(args.run)
         if getattr(args, "quiet", True):
-            return args.run(args)
+            return run(args)
+        from .feedback import Feedback
+
         with reporting(Feedback()):
-            return args.run(args)
+            return run(args)
     except DynmanipError as error:
         print(f"dynmanip: error: {error}", file=sys.stderr)
         return EXIT_ERROR

@@ -16,9 +16,9 @@ import numpy as np
 from ..exceptions import DynmanipError
 from ..progress import report
 from ..viz.pictures import plot_result
+from .exits import EXIT_NO_SOLUTION
 from .flags import problem_from_flags, robot_from_flags, weighting_from_flags
 
-EXIT_ERROR, EXIT_USAGE, EXIT_NO_SOLUTION, EXIT_INTERNAL = 1, 2, 3, 4
 PICTURES = (".png", ".svg", ".pdf")
 
 

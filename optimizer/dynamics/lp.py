@@ -23,7 +23,6 @@ from dataclasses import dataclass
 
 import daqp
 import numpy as np
-from scipy.optimize import linprog
 
 __all__ = ["DenseLP", "LPSolution", "solve_lp"]
 
@@ -71,6 +70,8 @@ def _polish(x: np.ndarray, lam: np.ndarray, K: np.ndarray, bl: np.ndarray, bu: n
 
 
 def _scipy(c, lower, upper, A, b, E, e) -> LPSolution:
+    from scipy.optimize import linprog
+
     result = linprog(
         -c,
         A_ub=A if A.size else None,

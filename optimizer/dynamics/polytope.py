@@ -12,8 +12,6 @@ import itertools
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import minimize
-from scipy.spatial import ConvexHull, QhullError
 
 from ..exceptions import DimensionError
 from ..validate import MAX_NORM, MAX_TORQUE, MIN_NORM, MIN_TORQUE, real_array, scalar, vector
@@ -80,6 +78,8 @@ def acceleration_polytope(Jp: np.ndarray, torque_limits: np.ndarray, center=None
         for corner in itertools.product((-1.0, 1.0), repeat=int(in_facet.sum())):
             candidates.append(base + G[:, in_facet] @ np.array(corner))
     candidates = np.array(candidates)
+    from scipy.spatial import ConvexHull, QhullError
+
     try:
         hull = ConvexHull(candidates)
     except QhullError as error:  # a degenerate or badly scaled set
@@ -132,6 +132,8 @@ def torque_and_acceleration_region(
         "fun": lambda t: r - t @ H @ t - 2 * g @ t,
         "jac": lambda t: -2 * H @ t - 2 * g,
     }
+    from scipy.optimize import minimize
+
     points = []
     start = np.zeros(Jp.shape[1])
     for angle in np.linspace(0.0, 2 * np.pi, directions, endpoint=False):

@@ -27,11 +27,14 @@ capped at :data:`MAX_QUERIES` support queries.
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.spatial import ConvexHull, QhullError
 
 from ..exceptions import DimensionError, NumericalError
+
+if TYPE_CHECKING:
+    from scipy.spatial import ConvexHull
 
 __all__ = ["MAX_QUERIES", "project"]
 
@@ -126,6 +129,8 @@ def _finish_polygon(vertices: np.ndarray, tol: float) -> tuple[np.ndarray, np.nd
 
 
 def _hull(points: np.ndarray) -> ConvexHull:
+    from scipy.spatial import ConvexHull, QhullError
+
     try:
         return ConvexHull(points, incremental=True)
     except QhullError:  # all points in a plane (or fewer than 4)
@@ -136,6 +141,8 @@ def _grow(hull: ConvexHull, new: np.ndarray, tol: float) -> ConvexHull:
     """The hull with the ``new`` points added (each once: several facets may find one vertex)."""
     _, first = np.unique(np.round(new / tol), axis=0, return_index=True)
     new = new[np.sort(first)]
+    from scipy.spatial import QhullError
+
     try:
         hull.add_points(new)
         return hull

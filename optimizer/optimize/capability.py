@@ -34,7 +34,6 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 import pinocchio as pin
-from scipy.optimize import linprog
 
 from ..dynamics.capability import capability as numeric_capability
 from ..dynamics.ellipsoid import state
@@ -273,6 +272,8 @@ def check_capability(
     Jf, fvg = mp.Jf.full().reshape(-1, problem.robot.k), mp.fvg.full().ravel()
     C, d = contact_cones(problem.robot, q, rotations)
     G, h = reaction_constraints(C, d, Jf, fvg)
+    from scipy.optimize import linprog
+
     tau_max = torque_box(problem.robot, problem.weighting)
     k = tau_max.size
     failures, lp_values, reactions = [], [], []
