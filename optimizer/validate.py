@@ -207,3 +207,147 @@ def check_finite(values: dict, what: str) -> None:
                 f"{what}: {name} is not finite (an overflow): the robot's masses, limits or the "
                 "velocity are out of scale"
             )
+
+
+def instance(value, kinds, field: str, what: str, error: type[InputError] = InputError):
+    """``value`` when it is an instance of ``kinds``, else ``error`` naming ``field``.
+
+    Args:
+        value: the argument.
+        kinds: a type or a tuple of types.
+        field: the argument's name.
+        what: what to give instead, in words (``"a State (optimizer.state(...))"``).
+        error: the error type.
+
+    Returns:
+        ``value``.
+
+    Raises:
+        InputError: (or ``error``) ``value`` is of another type.
+    """
+    if not isinstance(value, kinds) or (isinstance(value, bool) and bool not in _tuple(kinds)):
+        raise error(f"{field}: give {what}, got {type(value).__name__} {_describe(value)}")
+    return value
+
+
+def _tuple(kinds) -> tuple:
+    return kinds if isinstance(kinds, tuple) else (kinds,)
+
+
+def cancel_flag(value, field: str = "cancel"):
+    """``value`` when it is ``None`` or has an ``is_set()`` method (a :class:`threading.Event`).
+
+    Args:
+        value: the argument.
+        field: the argument's name.
+
+    Returns:
+        ``value``.
+
+    Raises:
+        InputError: ``value`` is something else (``True``, a number, a string).
+    """
+    if value is not None and not callable(getattr(value, "is_set", None)):
+        raise InputError(
+            f"{field}: give a threading.Event (or None), got {type(value).__name__} "
+            f"{_describe(value)}"
+        )
+    return value
+
+
+def sequence(value, field: str, what: str, error: type[InputError] = InputError) -> tuple:
+    """``value`` (a list or tuple) as a tuple, else ``error`` naming ``field``.
+
+    Args:
+        value: the argument.
+        field: the argument's name.
+        what: what its entries are, in words.
+        error: the error type.
+
+    Returns:
+        The entries as a tuple.
+
+    Raises:
+        InputError: (or ``error``) ``value`` is not a list or tuple.
+    """
+    if not isinstance(value, list | tuple):
+        raise error(f"{field}: give a list of {what}, got {type(value).__name__} "
+                    f"{_describe(value)}")  # fmt: skip
+    return tuple(value)
+
+
+def _kind_words(kind) -> str:
+    if kind is None:
+        return "None"
+    if kind is float:
+        return "a real number"
+    if kind is int:
+        return "a whole number"
+    return f"a {kind.__name__}"
+
+
+def _fits_kind(value, kind) -> bool:
+    if kind is None:
+        return value is None
+    if isinstance(value, bool | np.bool_):
+        return kind is bool
+    if kind is float:
+        return isinstance(value, numbers.Real)
+    if kind is int:
+        return isinstance(value, numbers.Integral)
+    return isinstance(value, kind)
+
+
+def _is_check(kind) -> bool:
+    return callable(kind) and not isinstance(kind, type)
+
+
+def accepts(**kinds):
+    """A decorator: each named argument is checked against its kind at the function's entry.
+
+    A kind is a type, ``float`` (any real number, not a boolean), ``int`` (a whole number) or a
+    tuple of them (``None`` in it allows ``None``), or a checking function of this module called
+    as ``check(value, name)`` (e.g. :func:`cancel_flag`). A mismatch is an :class:`InputError`
+    naming the argument, what to give and what was given, before the function runs. Values are
+    passed on unchanged; the function still checks their sizes and ranges.
+
+    Args:
+        **kinds: each argument's name and its kind.
+
+    Returns:
+        The decorator.
+
+    Raises:
+        InputError: (at call time) an argument of another kind.
+    """
+    import functools
+    import inspect
+
+    options = {name: kind if isinstance(kind, tuple) else (kind,) for name, kind in kinds.items()}
+
+    def decorate(function):
+        signature = inspect.signature(function)
+        unknown = set(options) - set(signature.parameters)
+        if unknown:  # a typo in a decorator is a bug, caught at import
+            raise TypeError(f"accepts: {function.__qualname__} has no argument {sorted(unknown)}")
+
+        @functools.wraps(function)
+        def checked(*args, **kwargs):
+            try:
+                bound = signature.bind(*args, **kwargs)
+            except TypeError as error:
+                raise InputError(f"{function.__name__}: {error}") from None
+            for name, value in bound.arguments.items():
+                allowed = options.get(name)
+                if allowed is not None and _is_check(allowed[0]):
+                    allowed[0](value, name)
+                elif allowed is not None and not any(_fits_kind(value, k) for k in allowed):
+                    words = " or ".join(_kind_words(k) for k in allowed)
+                    raise InputError(
+                        f"{name}: give {words}, got {type(value).__name__} {_describe(value)}"
+                    )
+            return function(*args, **kwargs)
+
+        return checked
+
+    return decorate

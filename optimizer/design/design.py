@@ -17,7 +17,7 @@ from ..exceptions import DesignError
 from ..model.bridge import SymbolicModel, symbolic_model
 from ..model.design_slots import apply
 from ..model.robot import Robot
-from ..validate import vector
+from ..validate import sequence, vector
 from .fields import Field, Resolved, parse_field, resolve
 
 __all__ = ["MAX_PARAMETERS", "Budget", "Design"]
@@ -41,8 +41,9 @@ class Budget:
     weights: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "parameters", tuple(str(parse_field(p)) for p in self.parameters))
-        if self.kind not in ("sum", "product"):
+        names = sequence(self.parameters, "budget.parameters", "fields", DesignError)
+        object.__setattr__(self, "parameters", tuple(str(parse_field(p)) for p in names))
+        if not isinstance(self.kind, str) or self.kind not in ("sum", "product"):
             raise DesignError(f"budget.kind: give 'sum' or 'product', got {self.kind!r}")
         if (self.upper is None) == (self.equal is None):
             raise DesignError("budget: give exactly one of upper and equal")

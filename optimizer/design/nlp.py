@@ -31,6 +31,7 @@ from ..exceptions import DesignError
 from ..model.limits import tangent_limits
 from ..optimize.nlp import task_constraints
 from ..optimize.problem import Problem
+from ..validate import sequence
 from .design import Design
 
 __all__ = [
@@ -101,7 +102,7 @@ def check_tasks(design: Design, tasks: Sequence[Problem]) -> tuple[Problem, ...]
     """The tasks, each a d-maximising problem on the design's robot, or :class:`DesignError`."""
     if isinstance(tasks, Problem):
         tasks = [tasks]
-    tasks = tuple(tasks)
+    tasks = sequence(tasks, "tasks", "Problems (one per task)", DesignError)
     if not 1 <= len(tasks) <= MAX_TASKS:
         raise DesignError(f"tasks: give 1 to {MAX_TASKS} problems, got {len(tasks)}")
     nv = design.robot.nv

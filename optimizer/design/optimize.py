@@ -40,7 +40,7 @@ from ..optimize.result import Status
 from ..optimize.sampling import starts as draw_starts
 from ..optimize.verification import verify
 from ..progress import carry, report
-from ..validate import MAX_DESIGN_STARTS, MAX_SEED, integer
+from ..validate import MAX_DESIGN_STARTS, MAX_SEED, accepts, cancel_flag, integer
 from .design import Design
 from .nlp import check_objective, check_tasks
 from .result import DesignResult
@@ -242,6 +242,8 @@ def _best_joint(compiled: CompiledDesign, ps, draws, at_nominal, cancel):
     return best, converged, closest
 
 
+@accepts(design=Design, tasks=(list, tuple, Problem), objective=str, starts=int, seed=int,
+         verify_starts=int, cancel=cancel_flag)  # fmt: skip
 def optimize_design(
     design: Design,
     tasks: Sequence[Problem],

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..exceptions import DimensionError, NumericalError
+from ..validate import accepts
 from . import _lp
 from .ellipsoid import State, state, unit_direction
 from .friction import contact_cones, has_friction, reaction_constraints
@@ -127,6 +128,7 @@ class TorqueSet:
         return -(self.Jf @ tau + self.fvg)
 
 
+@accepts(s=State, weighting=(Weighting, None))
 def torque_set(s: State, weighting: Weighting | None = None) -> TorqueSet:
     """Eq F2's data at the state ``s``: the torque box of ``weighting`` (default the robot's)."""
     tau = torque_box(s.robot, weighting)
@@ -168,6 +170,7 @@ class FeasibleAccelerations(Polytope):
         return self.status == "empty"
 
 
+@accepts(s=State, weighting=(Weighting, None), tolerance=float)
 def feasible_accelerations(
     s: State, weighting: Weighting | None = None, tolerance: float = TOLERANCE
 ) -> FeasibleAccelerations:
@@ -258,6 +261,7 @@ class Capability:
     acceleration: np.ndarray | None = None
 
 
+@accepts(s=State, weighting=(Weighting, None))
 def capability(
     s: State, direction: Sequence[float], weighting: Weighting | None = None
 ) -> Capability:

@@ -11,7 +11,7 @@ import numpy as np
 from ..exceptions import DimensionError, SingularError
 from ..model.points import PointOfInterest
 from ..model.robot import Robot
-from ..validate import check_finite, unit_vector
+from ..validate import accepts, check_finite, unit_vector
 from . import metrics
 from .mapping import Mapping, torque_mapping
 from .quantities import Quantities, evaluate, to_numpy
@@ -158,6 +158,7 @@ class State:
     mapping: Mapping
 
 
+@accepts(robot=Robot, point=PointOfInterest)
 def state(robot: Robot, point: PointOfInterest, q, v=None) -> State:
     """Evaluate eqs 1–13 numerically at ``(q, v)`` (``v`` defaults to zero).
 
@@ -176,6 +177,7 @@ def state(robot: Robot, point: PointOfInterest, q, v=None) -> State:
     return State(robot, point, q, v, x, m)
 
 
+@accepts(s=State, weighting=(Weighting, None))
 def ellipsoid(s: State, weighting: Weighting | None = None) -> Ellipsoid:
     """The dynamic manipulability ellipsoid (eq 17 or 27) at a :class:`State`."""
     weighting = TorqueBounds() if weighting is None else weighting
@@ -189,6 +191,7 @@ def ellipsoid(s: State, weighting: Weighting | None = None) -> Ellipsoid:
     return Ellipsoid(center=to_numpy(s.mapping.pdd_vg).ravel(), A=0.5 * (A + A.T))
 
 
+@accepts(robot=Robot, point=PointOfInterest, weighting=(Weighting, None))
 def dynamic_manipulability(
     robot: Robot, point: PointOfInterest, q, v=None, weighting: Weighting | None = None
 ) -> Ellipsoid:
@@ -208,6 +211,7 @@ class MinimumTorques:
     norm: float  # ‖τ‖_Wτ = (τᵀ Wτ τ)^(1/2)
 
 
+@accepts(s=State, weighting=Weighting)
 def minimum_torques(s: State, u: Sequence[float], weighting: Weighting) -> MinimumTorques:
     """The ``Wτ``-minimal torques that accelerate the point by one unit along ``u`` (eqs 15–16).
 
@@ -236,6 +240,7 @@ def minimum_torques(s: State, u: Sequence[float], weighting: Weighting) -> Minim
     return MinimumTorques(torques=tau, joint_accelerations=qdd, norm=norm)
 
 
+@accepts(robot=Robot, point=PointOfInterest, weighting=(Weighting, None))
 def manipulability_function(
     robot: Robot,
     point: PointOfInterest,

@@ -15,7 +15,7 @@ import numpy as np
 from ..exceptions import DimensionError, SingularError, WeightingError
 from ..model.points import PointOfInterest
 from ..model.robot import Robot
-from ..validate import MAX_NORM, MAX_TORQUE, MIN_NORM, MIN_TORQUE, real_array, scalar
+from ..validate import MAX_NORM, MAX_TORQUE, MIN_NORM, MIN_TORQUE, accepts, real_array, scalar
 from .mapping import Mapping, torque_mapping
 from .metrics import manipulability_matrix, reduced_manipulability_matrix
 from .quantities import Matrix, Quantities, evaluate, to_numpy
@@ -115,6 +115,7 @@ class TorqueWeighting(Weighting):
         return ca.DM(np.linalg.inv(W))
 
 
+@accepts(robot=Robot)
 def identity_weighting(robot: Robot) -> TorqueWeighting:
     """``Wτ = I``: the plain torque norm ``‖τ‖`` of Table 1."""
     return TorqueWeighting(np.eye(robot.k))

@@ -31,6 +31,7 @@ from ..validate import (
     MAX_URDF_BYTES,
     MIN_NORM,
     MIN_TORQUE,
+    accepts,
     rotation_matrix,
 )
 
@@ -381,6 +382,7 @@ def parse(model: type[T], data, what: str, error: type[SchemaError] = SchemaErro
         raise error(f"invalid {what}: nested too deeply") from None
 
 
+@accepts(name=str)
 def json_schema(name: str) -> dict:
     """The JSON Schema of the ``problem`` or ``sweep`` document."""
     if name not in SCHEMAS:

@@ -35,6 +35,7 @@ import pinocchio as pin
 from ..caching import LRU, cache_size
 from ..exceptions import BridgeError, FrameError
 from ..progress import report
+from ..validate import accepts
 from .design_slots import Slots, slots_key
 
 try:
@@ -180,6 +181,7 @@ def _with_identifier_names(model: pin.Model) -> pin.Model:
     return copy
 
 
+@accepts(model=pin.Model, key=(str, None))
 def symbolic_model(model: pin.Model, key: str | None = None, slots: Slots = ()) -> SymbolicModel:
     """The (cached) :class:`SymbolicModel` of ``model``, with design ``slots`` if any.
 

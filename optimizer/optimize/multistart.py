@@ -18,7 +18,7 @@ import numpy as np
 
 from ..exceptions import CancelledError, ProblemError
 from ..progress import carry, report
-from ..validate import MAX_SCREEN, MAX_SEED, MAX_STARTS, integer
+from ..validate import MAX_SCREEN, MAX_SEED, MAX_STARTS, accepts, cancel_flag, integer
 from .cache import CompiledProblem, compiled_problem
 from .capability_starts import optimize_capability
 from .local import LOCAL_SOLVERS, Outcome
@@ -109,6 +109,8 @@ def _starts(problem, compiled, name, starts, seed, screen, parameters) -> tuple[
     return list(draw_starts(problem, starts, rng)), ""
 
 
+@accepts(problem=Problem, starts=int, seed=int, screen=int, method=str, metrics=bool,
+         cancel=cancel_flag)  # fmt: skip
 def optimize_configuration(
     problem: Problem,
     starts: int = 32,

@@ -12,7 +12,15 @@ import numpy as np
 
 from ..exceptions import DimensionError, ProblemError
 from ..progress import report
-from ..validate import MAX_SEED, MAX_STARTS, MAX_TRACK_STEPS, integer, real_array
+from ..validate import (
+    MAX_SEED,
+    MAX_STARTS,
+    MAX_TRACK_STEPS,
+    accepts,
+    cancel_flag,
+    integer,
+    real_array,
+)
 from .cache import CompiledProblem, compiled_problem
 from .ipopt import FEASIBLE
 from .multistart import check_cancel, optimize_configuration
@@ -134,6 +142,7 @@ def _rows(problem: Problem, compiled: CompiledProblem, targets, directions) -> d
     return rows
 
 
+@accepts(problem=Problem, warm=bool, cancel=cancel_flag)
 def track(
     problem: Problem,
     targets=None,

@@ -15,6 +15,7 @@ import pinocchio as pin
 
 from ..model.joints import unit_error
 from ..model.points import COM
+from ..validate import accepts
 from .problem import Problem
 
 #: The largest residual an optimal result may have: metres for positions and contacts, radians
@@ -97,6 +98,7 @@ def _finite(x) -> bool:
     return bool(np.all(np.isfinite(np.asarray(x, dtype=float))))
 
 
+@accepts(problem=Problem, value=(float, None))
 def verify(
     problem: Problem,
     q: np.ndarray,

@@ -26,7 +26,7 @@ from ..optimize.cache import compiled_problem
 from ..optimize.objective import objective_value
 from ..optimize.problem import Problem
 from ..optimize.sqp import HESSIAN_SCALE, TRUST_REGION, damped_bfgs, step_bounds
-from ..validate import scalar, unit_vector, vector
+from ..validate import instance, scalar, unit_vector, vector
 
 __all__ = ["Resolver", "Tick"]
 
@@ -72,6 +72,8 @@ class Resolver:
         dt: float | None = None,
         trust_region: float = TRUST_REGION,
     ) -> None:
+        instance(problem, Problem, "problem", "a Problem (optimizer.Problem(robot, point)...)",
+                 ProblemError)  # fmt: skip
         if problem.objective.kind == "capability":
             raise ProblemError(
                 "resolver: the capability objective (maximize_capability) has no real-time tick "

@@ -23,6 +23,7 @@ from ..design.solvers import compiled_design
 from ..exceptions import DesignError
 from ..optimize.problem import Problem
 from ..progress import report
+from ..validate import MAX_DESIGN_STARTS, MAX_SEED, accepts, integer, real_array
 from .executors import run_on_pool
 
 __all__ = ["DesignSweep", "design_sweep"]
@@ -65,6 +66,8 @@ def _run(rows: Sequence[int]) -> dict:
     return {int(row): list(v) for row, v in zip(rows, values, strict=True)}
 
 
+@accepts(design=Design, tasks=(list, tuple, Problem), objective=str, starts=int, seed=int,
+         workers=(int, None))  # fmt: skip
 def design_sweep(
     design: Design,
     tasks: Sequence[Problem],
@@ -80,15 +83,20 @@ def design_sweep(
     """
     objective = check_objective(objective)
     tasks = check_tasks(design, tasks)
-    points = np.atleast_2d(np.asarray(points, dtype=float))
-    if points.shape[1] != len(design.names) or not 1 <= points.shape[0] <= MAX_POINTS:
+    starts = integer(starts, "starts", low=1, high=MAX_DESIGN_STARTS, error=DesignError)
+    seed = integer(seed, "seed", low=0, high=MAX_SEED, error=DesignError)
+    if workers is not None:
+        workers = integer(workers, "workers", low=1, high=256, error=DesignError)
+    points = np.atleast_2d(real_array(points, "points", error=DesignError))
+    rows = points.shape[0]
+    if points.ndim != 2 or points.shape[1] != len(design.names) or not 1 <= rows <= MAX_POINTS:
         raise DesignError(
             f"points: give 1 to {MAX_POINTS} rows of {len(design.names)} values "
             f"({', '.join(design.names)}), got shape {points.shape}"
         )
     for i, p in enumerate(points):
         design.check(p, f"points[{i}]")
-    workers = min(os.cpu_count() or 1, len(points)) if workers is None else max(1, int(workers))
+    workers = min(os.cpu_count() or 1, len(points)) if workers is None else workers
     compiled_design(design, tasks, objective)  # built once here: forked workers inherit it
     _state.update(design=design, tasks=tasks, objective=objective, points=points,
                   starts=starts, seed=seed)  # fmt: skip

@@ -23,6 +23,7 @@ from ..dynamics.weighting import Weighting
 from ..exceptions import DimensionError, DynmanipError
 from ..model.points import AXES, COM, PointOfInterest
 from ..model.robot import Robot
+from ..validate import accepts
 
 #: The ellipsoid's largest radius as drawn, as a fraction of the robot's size.
 DRAWN_RADIUS = 0.35
@@ -101,6 +102,7 @@ def _embed(rows: list[int], values: np.ndarray) -> np.ndarray:
     return out
 
 
+@accepts(robot=Robot, point=PointOfInterest, weighting=(Weighting, None))
 def build_scene(
     robot: Robot,
     point: PointOfInterest,
