@@ -25,6 +25,7 @@ from .local import LOCAL_SOLVERS, Outcome
 from .objective import configuration_metrics, objective_value
 from .parameters import Parameters
 from .problem import Problem
+from .reach import beyond_reach
 from .result import LocalOptimum, Result, StartFailure, Status
 from .sampling import starts as draw_starts
 from .screening import REACHED, distinct, probe, screened_starts
@@ -166,6 +167,11 @@ def optimize_configuration(
         target, directions = _given(problem, parameters)
     parameters = problem.parameters(target, directions)  # checked against this problem
     compiled.check_objective(parameters.columns)
+    beyond = beyond_reach(problem, parameters.target)
+    if beyond is not None:  # certain before any start: no multi-start to run
+        check = verify(problem, problem.reference, None, target=parameters.target)
+        return Result.failed(Status.INFEASIBLE, beyond, problem.reference.copy(), check,
+                             starts=0, parameters=parameters)  # fmt: skip
     if problem.objective.kind == "capability":
         return optimize_capability(problem, compiled, parameters, starts, seed, cancel)
     t0 = time.perf_counter()
