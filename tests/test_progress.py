@@ -100,3 +100,24 @@ def test_a_first_call_says_it_compiles_and_a_second_reuses_the_cache(tmp_path):
     assert second.returncode == 0 and "dynmanip: compiling" not in second.stderr
     assert "a first call" not in second.stderr
     assert json.loads(second.stdout)["value"] == pytest.approx(json.loads(first.stdout)["value"])
+
+
+def test_a_multistart_inside_a_path_step_gives_the_whole_job_s_time_left(monkeypatch):
+    """Issue 28, item 6: the line said the current step's time left as if it were the job's."""
+    import io
+
+    from optimizer.app import feedback as fb
+    from optimizer.progress import Event
+
+    clock = iter(range(0, 10_000, 10))  # every event 10 s after the one before
+    monkeypatch.setattr(fb.time, "perf_counter", lambda: float(next(clock)))
+    monkeypatch.setattr(fb, "LINE_EVERY", 0.0)
+    out = io.StringIO()
+    show = fb.Feedback(out, bars=False)
+    show(Event("path", "step 1 of 100: optimal", 1, 100))
+    for done in (1, 2, 3):
+        show(Event("solve", f"start {done} of 4", done, 4))
+    last = out.getvalue().strip().splitlines()[-1]
+    assert "about 7 s left;" in last  # this step: 20 s for 3 starts, one to go
+    # the path: 30 s since its first step ended, 1 step done, 99 to do
+    assert "the whole job about 2970 s left" in last

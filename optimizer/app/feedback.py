@@ -29,6 +29,7 @@ class Feedback:
         self.bars = self.stream.isatty() if bars is None else bars
         self._lock = threading.Lock()
         self._counted: dict[str, tuple[float, float, object]] = {}  # stage: (start, last, bar)
+        self._progress: dict[str, tuple[int, int]] = {}  # stage: (done, total) of its last event
 
     def _line(self, text: str) -> None:
         if self.bars:
@@ -59,12 +60,31 @@ class Feedback:
                 bar.refresh()
             elif finished or event.done == 1 or now - last >= LINE_EVERY:
                 tail = "" if finished or event.done <= 1 else f", about {left:.0f} s left"
-                self._line(f"{event.message} [{event.elapsed:.1f} s{tail}]")
+                self._line(f"{event.message} [{event.elapsed:.1f} s{tail}{self._job(event, now)}]")
                 last = now
             self._counted[event.stage] = (start, last, bar)
+            self._progress[event.stage] = (event.done, event.total)
             if finished:
                 self._close(event.stage)
                 del self._counted[event.stage]
+                self._progress.pop(event.stage, None)
+
+    def _job(self, event: Event, now: float) -> str:
+        """The whole job's time left, when ``event``'s work is a step of an outer counted job.
+
+        A multi-start inside a path's step says its own time left and the path's: the outer job's
+        time per step so far times the steps still to do (its current one included).
+        """
+        start = self._counted[event.stage][0]
+        for stage, (outer_start, _, _) in self._counted.items():
+            if stage == event.stage or outer_start >= start or stage not in self._progress:
+                continue
+            done, total = self._progress[stage]
+            if done < 1 or done >= total:
+                continue
+            per_step = (now - outer_start) / done
+            return f"; the whole job about {per_step * (total - done):.0f} s left"
+        return ""
 
     def _bar(self, event: Event):
         from tqdm import tqdm
