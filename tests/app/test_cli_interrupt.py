@@ -16,12 +16,12 @@ pytestmark = pytest.mark.slow
 
 
 def test_ctrl_c_stops_a_long_track_within_seconds():
-    command = [sys.executable, "-m", "optimizer.app.cli", "track", "example2_d1", "--end", "5",
-               "5", "--steps", "50", "--starts", "1000"]  # fmt: skip
+    command = [sys.executable, "-m", "optimizer.app.cli", "track", "example2_d1", "--end", "0",
+               "-2.5", "--steps", "50", "--starts", "1000"]  # fmt: skip
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                start_new_session=True)  # fmt: skip
     try:
-        time.sleep(4.0)  # the work is under way (50 unreachable steps × 1000 starts)
+        time.sleep(4.0)  # under way: the steps past y = -2 are out of the joint limits' reach, 1000 starts each
         assert process.poll() is None, process.communicate()[1][-2000:]
         os.killpg(process.pid, signal.SIGINT)
         t0 = time.perf_counter()

@@ -127,7 +127,7 @@ def test_timed_out_work_stops_and_frees_its_slot(tight):
     With a 0.3 s limit, a track of 50 unreachable targets with starts=1000 answered 504 but kept its
     slot for hours: after it every solve got 503 while /v1/health said 200.
     """
-    targets = [[5.0 + 0.01 * i, 5.0] for i in range(50)]
+    targets = [[0.01 * i, -2.5] for i in range(50)]  # within reach, not within the limits
     body = {"problem": example2("d1").to_dict(), "targets": targets, "starts": 1000}
     r = httpx.post(tight + "/v1/track", json=body, timeout=60)
     assert r.status_code == 504 and r.json()["status"] == "timeout"
