@@ -21,7 +21,7 @@ def test_ctrl_c_stops_a_long_track_within_seconds():
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                start_new_session=True)  # fmt: skip
     try:
-        time.sleep(4.0)  # under way: the steps past y = -2 are out of the joint limits' reach, 1000 starts each
+        time.sleep(4.0)  # under way: steps past y = -2 are outside the limits, 1000 starts each
         assert process.poll() is None, process.communicate()[1][-2000:]
         os.killpg(process.pid, signal.SIGINT)
         t0 = time.perf_counter()

@@ -254,5 +254,8 @@ def test_a_start_that_misses_a_reachable_task_is_not_infeasible(method):
     assert not result.success and result.status == Status.NOT_CONVERGED
     assert "reachable" in result.message and "missed the task" in result.message
     assert optimize_configuration(example2("d1"), starts=8).success  # the same target, reached
-    far = optimize_configuration(example2("d1").reach([5.0, 5.0]), starts=4, method=method)
+    # within the chain's reach but not its joint limits (y below -2): the probes decide
+    far = optimize_configuration(example2("d1").reach([0.0, -2.5]), starts=4, method=method)
     assert far.status == Status.INFEASIBLE and "projected onto the task" in far.message
+    beyond = optimize_configuration(example2("d1").reach([5.0, 5.0]), starts=4, method=method)
+    assert beyond.status == Status.INFEASIBLE and "beyond the chain's reach" in beyond.message
