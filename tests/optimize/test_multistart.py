@@ -185,7 +185,7 @@ def test_target_outside_workspace_is_infeasible():
     problem = example2("d1").reach([3.5, 0.2])
     result = optimize_configuration(problem, starts=4)
     assert result.status == "infeasible" and not result.success
-    assert "outside the workspace" in result.message
+    assert "beyond the chain's reach" in result.message and result.starts == 0
 
 
 def test_orientation_constraint_on_panda():
