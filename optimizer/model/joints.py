@@ -123,11 +123,16 @@ def unit_error(model: pin.Model, Q: np.ndarray) -> np.ndarray:
     Q = np.asarray(Q, dtype=float)
     rows = np.atleast_2d(Q)
     worst = np.zeros(len(rows))
+    for _, norm in _unit_norms(model, rows):
+        worst = np.maximum(worst, np.abs(norm - 1.0))
+    return worst if Q.ndim == 2 else worst[0]
+
+
+def _unit_norms(model: pin.Model, rows: np.ndarray):
+    """``(layout, norms)`` of each joint with a unit block: its block's norm in every row."""
     for layout in joint_layouts(model):
         if layout.unit_kind:
-            norm = np.linalg.norm(rows[:, layout.unit], axis=1)
-            worst = np.maximum(worst, np.abs(norm - 1.0))
-    return worst if Q.ndim == 2 else worst[0]
+            yield layout, np.linalg.norm(rows[:, layout.unit], axis=1)
 
 
 def check_units(model: pin.Model, Q: np.ndarray, field: str) -> None:
@@ -142,10 +147,7 @@ def check_units(model: pin.Model, Q: np.ndarray, field: str) -> None:
         DimensionError: naming the joint, its block and (for several rows) the rows.
     """
     rows = np.atleast_2d(np.asarray(Q, dtype=float))
-    for layout in joint_layouts(model):
-        if not layout.unit_kind:
-            continue
-        norm = np.linalg.norm(rows[:, layout.unit], axis=1)
+    for layout, norm in _unit_norms(model, rows):
         bad = np.flatnonzero(~(np.abs(norm - 1.0) <= UNIT_TOLERANCE))
         if bad.size:
             where = f"rows {bad[:10].tolist()}: " if np.ndim(Q) == 2 else ""
