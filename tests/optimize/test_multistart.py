@@ -235,7 +235,8 @@ def test_starts_lie_within_one_sided_limits():
 
 def test_failed_starts_are_counted_by_reason():
     problem = example2("d1")
-    far = optimize_configuration(problem, starts=6, target=[3.5, 0.2], method="ipopt")
+    # within the chain's reach, outside its joint limits: every start is tried and fails
+    far = optimize_configuration(problem, starts=6, target=[0.0, -2.5], method="ipopt")
     assert far.status == "infeasible" and far.failures == {"no feasible projection": 6}
     result = optimize_configuration(problem, starts=32, seed=3)
     assert sum(result.failures.values()) == result.starts - result.converged
