@@ -7,6 +7,8 @@ are checked by :mod:`optimizer.schema` and then pass through these same function
 
 from __future__ import annotations
 
+import functools
+import inspect
 import numbers
 from collections.abc import Sequence
 
@@ -209,31 +211,6 @@ def check_finite(values: dict, what: str) -> None:
             )
 
 
-def instance(value, kinds, field: str, what: str, error: type[InputError] = InputError):
-    """``value`` when it is an instance of ``kinds``, else ``error`` naming ``field``.
-
-    Args:
-        value: the argument.
-        kinds: a type or a tuple of types.
-        field: the argument's name.
-        what: what to give instead, in words (``"a State (optimizer.state(...))"``).
-        error: the error type.
-
-    Returns:
-        ``value``.
-
-    Raises:
-        InputError: (or ``error``) ``value`` is of another type.
-    """
-    if not isinstance(value, kinds) or (isinstance(value, bool) and bool not in _tuple(kinds)):
-        raise error(f"{field}: give {what}, got {type(value).__name__} {_describe(value)}")
-    return value
-
-
-def _tuple(kinds) -> tuple:
-    return kinds if isinstance(kinds, tuple) else (kinds,)
-
-
 def cancel_flag(value, field: str = "cancel"):
     """``value`` when it is ``None`` or has an ``is_set()`` method (a :class:`threading.Event`).
 
@@ -320,9 +297,6 @@ def accepts(**kinds):
     Raises:
         InputError: (at call time) an argument of another kind.
     """
-    import functools
-    import inspect
-
     options = {name: kind if isinstance(kind, tuple) else (kind,) for name, kind in kinds.items()}
 
     def decorate(function):

@@ -100,6 +100,8 @@ def check_objective(objective: str) -> str:
 
 def check_tasks(design: Design, tasks: Sequence[Problem]) -> tuple[Problem, ...]:
     """The tasks, each a d-maximising problem on the design's robot, or :class:`DesignError`."""
+    if not isinstance(design, Design):
+        raise DesignError(f"design: give a Design, got {type(design).__name__}")
     if isinstance(tasks, Problem):
         tasks = [tasks]
     tasks = sequence(tasks, "tasks", "Problems (one per task)", DesignError)

@@ -32,7 +32,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..exceptions import CancelledError, DesignError
+from ..exceptions import CancelledError
 from ..optimize.multistart import optimize_configuration
 from ..optimize.objective import objective_value
 from ..optimize.problem import Problem
@@ -242,8 +242,7 @@ def _best_joint(compiled: CompiledDesign, ps, draws, at_nominal, cancel):
     return best, converged, closest
 
 
-@accepts(design=Design, tasks=(list, tuple, Problem), objective=str, starts=int, seed=int,
-         verify_starts=int, cancel=cancel_flag)  # fmt: skip
+@accepts(cancel=cancel_flag)
 def optimize_design(
     design: Design,
     tasks: Sequence[Problem],
@@ -264,10 +263,8 @@ def optimize_design(
     :class:`~optimizer.exceptions.CancelledError`. The module's docstring says how the result is
     checked before it is called optimal.
     """
-    if not isinstance(design, Design):
-        raise DesignError(f"design: give a Design, got {type(design).__name__}")
-    objective = check_objective(objective)
     tasks = check_tasks(design, tasks)
+    objective = check_objective(objective)
     starts = integer(starts, "starts", low=1, high=MAX_DESIGN_STARTS)
     verify_starts = integer(verify_starts, "verify_starts", low=1, high=MAX_DESIGN_STARTS)
     seed = integer(seed, "seed", low=0, high=MAX_SEED)

@@ -110,8 +110,7 @@ def _starts(problem, compiled, name, starts, seed, screen, parameters) -> tuple[
     return list(draw_starts(problem, starts, rng)), ""
 
 
-@accepts(problem=Problem, starts=int, seed=int, screen=int, method=str, metrics=bool,
-         cancel=cancel_flag)  # fmt: skip
+@accepts(problem=Problem, method=str, metrics=bool, cancel=cancel_flag)
 def optimize_configuration(
     problem: Problem,
     starts: int = 32,

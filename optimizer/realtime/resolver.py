@@ -26,7 +26,7 @@ from ..optimize.cache import compiled_problem
 from ..optimize.objective import objective_value
 from ..optimize.problem import Problem
 from ..optimize.sqp import HESSIAN_SCALE, TRUST_REGION, damped_bfgs, step_bounds
-from ..validate import instance, scalar, unit_vector, vector
+from ..validate import accepts, scalar, unit_vector, vector
 
 __all__ = ["Resolver", "Tick"]
 
@@ -64,6 +64,7 @@ class Resolver:
     The first resolver of a problem structure compiles the tick to C (cached on disk).
     """
 
+    @accepts(problem=Problem)
     def __init__(
         self,
         problem: Problem,
@@ -72,8 +73,6 @@ class Resolver:
         dt: float | None = None,
         trust_region: float = TRUST_REGION,
     ) -> None:
-        instance(problem, Problem, "problem", "a Problem (optimizer.Problem(robot, point)...)",
-                 ProblemError)  # fmt: skip
         if problem.objective.kind == "capability":
             raise ProblemError(
                 "resolver: the capability objective (maximize_capability) has no real-time tick "

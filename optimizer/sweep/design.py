@@ -23,7 +23,7 @@ from ..design.solvers import compiled_design
 from ..exceptions import DesignError
 from ..optimize.problem import Problem
 from ..progress import report
-from ..validate import MAX_DESIGN_STARTS, MAX_SEED, accepts, integer, real_array
+from ..validate import MAX_DESIGN_STARTS, MAX_SEED, integer, real_array
 from .executors import run_on_pool
 
 __all__ = ["DesignSweep", "design_sweep"]
@@ -66,8 +66,6 @@ def _run(rows: Sequence[int]) -> dict:
     return {int(row): list(v) for row, v in zip(rows, values, strict=True)}
 
 
-@accepts(design=Design, tasks=(list, tuple, Problem), objective=str, starts=int, seed=int,
-         workers=(int, None))  # fmt: skip
 def design_sweep(
     design: Design,
     tasks: Sequence[Problem],
@@ -81,8 +79,8 @@ def design_sweep(
 
     ``workers`` processes (default: the CPUs, at most 2 per run of points; 1 runs here).
     """
-    objective = check_objective(objective)
     tasks = check_tasks(design, tasks)
+    objective = check_objective(objective)
     starts = integer(starts, "starts", low=1, high=MAX_DESIGN_STARTS, error=DesignError)
     seed = integer(seed, "seed", low=0, high=MAX_SEED, error=DesignError)
     if workers is not None:
