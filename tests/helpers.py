@@ -192,8 +192,10 @@ def scipy_supports(A, b, Jp, center, W):
 def exact_vertices(A, b):
     """The vertices of ``{x : A x ≤ b}`` in exact rational arithmetic (cddlib with GMP).
 
-    cddlib's ``scdd_gmp`` from the passagemath-cddlib wheel, run on an H-representation whose
-    entries are the floats' exact rationals; the vertices come back as exact fractions.
+    cddlib's ``lcdd_gmp`` from the passagemath-cddlib wheel, run on an H-representation whose
+    entries are the floats' exact rationals; the vertices come back as exact fractions. (Its
+    ``scdd_gmp`` also writes every adjacency and incidence: Solo12's 23 000 vertices took it over
+    10 minutes, ``lcdd_gmp`` about 2.)
     """
     import subprocess
     import tempfile
@@ -201,9 +203,8 @@ def exact_vertices(A, b):
     from importlib import metadata
 
     files = metadata.files("passagemath-cddlib") or []
-    tool = next((f.locate() for f in files if str(f).endswith("bin/scdd_gmp")), None)
-    if tool is None:
-        pytest.skip("passagemath-cddlib (its scdd_gmp) is not installed")
+    tool = next((f.locate() for f in files if str(f).endswith("bin/lcdd_gmp")), None)
+    assert tool is not None, "the test oracle passagemath-cddlib (its lcdd_gmp) is not installed"
     if not os.access(tool, os.X_OK):
         os.chmod(tool, 0o755)
     rows = np.hstack([np.asarray(b, float)[:, None], -np.asarray(A, float)])
@@ -213,8 +214,9 @@ def exact_vertices(A, b):
         path = os.path.join(folder, "set.ine")
         with open(path, "w") as f:
             f.write("\n".join(text))
-        subprocess.run([str(tool), path], check=True, capture_output=True, timeout=600)
-        with open(os.path.join(folder, "set.ext")) as f:
+        out = os.path.join(folder, "set.ext")
+        subprocess.run([str(tool), path, out], check=True, capture_output=True, timeout=600)
+        with open(out) as f:
             lines = f.read().splitlines()
     start = lines.index("begin") + 2
     stop = lines.index("end")
