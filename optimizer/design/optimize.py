@@ -33,6 +33,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..exceptions import CancelledError
+from ..optimize.ipopt import FEASIBLE, run_ipopt
 from ..optimize.multistart import optimize_configuration
 from ..optimize.objective import objective_value
 from ..optimize.problem import Problem
@@ -50,8 +51,6 @@ __all__ = ["MATCH", "best_task", "objective_of", "optimize_design"]
 
 #: A re-solved task must match the design's value of d to this (relative).
 MATCH = 1e-6
-#: A joint solve counts when IPOPT succeeded and its constraints hold to this.
-FEASIBLE = 1e-8
 #: Verifications at most: a re-solve that finds a better configuration restarts the joint solve.
 ROUNDS = 3
 #: Starts of each task at the nominal design.
@@ -92,14 +91,11 @@ def _epigraph_start(compiled: CompiledDesign, i: int, p: np.ndarray, q: np.ndarr
     return t if np.isfinite(t) else -50.0
 
 
-def _solved(solver, sol, lbg: np.ndarray) -> tuple[np.ndarray, bool, float]:
+def _solved(sol, stats: dict, lbg: np.ndarray) -> tuple[np.ndarray, bool, float]:
     """The solution's variables, whether IPOPT succeeded, and the constraints' largest violation.
 
     Success needs the constraints held to :data:`FEASIBLE` and finite variables.
     """
-    stats = solver.stats()
-    if stats.get("return_status") in ("NonIpopt_Exception_Thrown", "User_Requested_Stop"):
-        raise KeyboardInterrupt  # Ctrl-C inside IPOPT: CasADi returns as if it had finished
     x, g = sol["x"].full().ravel(), sol["g"].full().ravel()
     eq = lbg == 0
     violation = max(np.abs(g[eq]).max(initial=0.0), np.max(g[~eq], initial=0.0))
@@ -129,9 +125,9 @@ def _solve_joint(compiled: CompiledDesign, p0: np.ndarray, q_refs: list[np.ndarr
     lbx, ubx = nlp.joint_bounds(q_refs)
     x0 = np.concatenate([p0, np.zeros(nlp.nv * len(q_refs)), t0, [s0]])
     with compiled.lock:
-        sol = compiled.joint(x0=np.clip(x0, lbx, ubx), p=np.concatenate(q_refs), lbx=lbx, ubx=ubx,
-                             lbg=compiled.lbg, ubg=compiled.ubg)  # fmt: skip
-        w, converged, violation = _solved(compiled.joint, sol, compiled.lbg)
+        sol, stats = run_ipopt(compiled.joint, x0=np.clip(x0, lbx, ubx), p=np.concatenate(q_refs),
+                               lbx=lbx, ubx=ubx, lbg=compiled.lbg, ubg=compiled.ubg)  # fmt: skip
+        w, converged, violation = _solved(sol, stats, compiled.lbg)
     q = compiled.configurations(w, np.concatenate(q_refs)).full().reshape(len(q_refs), -1)
     with np.errstate(over="ignore"):
         value = float(np.exp(-float(sol["f"])))
@@ -145,8 +141,9 @@ def _solve_task(compiled: CompiledDesign, i: int, p: np.ndarray, q: np.ndarray):
     lbx, ubx = nlp.task_bounds(i, q)
     x0 = np.append(np.zeros(nlp.nv), _epigraph_start(compiled, i, p, q))
     with compiled.lock:
-        sol = solver(x0=x0, p=np.concatenate([p, q]), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-        x, ok, _ = _solved(solver, sol, lbg)
+        sol, stats = run_ipopt(solver, x0=x0, p=np.concatenate([p, q]), lbx=lbx, ubx=ubx,
+                               lbg=lbg, ubg=ubg)  # fmt: skip
+        x, ok, _ = _solved(sol, stats, lbg)
     if not ok:
         return None
     d = float(np.exp(x[-1]))

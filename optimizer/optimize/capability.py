@@ -48,7 +48,7 @@ from ..dynamics.quantities import Quantities, evaluate, is_free_com
 from ..dynamics.weighting import torque_box
 from ..model.limits import tangent_limits
 from ..model.points import COM
-from .ipopt import FEASIBLE, IPOPT_OPTIONS, _interrupted
+from .ipopt import FEASIBLE, IPOPT_OPTIONS, run_ipopt
 from .nlp import task_constraints
 from .parameters import Parameters
 from .problem import Problem
@@ -186,8 +186,7 @@ class CapabilityNLP:
         x0 = np.clip(self.initial(q_ref, parameters), lbx, ubx)
         with self._lock:
             solver = self._ipopt()
-            sol = solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-            stats = _interrupted(solver)
+            sol, stats = run_ipopt(solver, x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         z = sol["x"].full().ravel()
         g = sol["g"].full().ravel()
         violation = float(max(np.abs(g[: self.n_eq]).max(initial=0.0),

@@ -72,12 +72,33 @@ class Solved:
 _STOPPED = ("NonIpopt_Exception_Thrown", "User_Requested_Stop")
 
 
-def _interrupted(solver) -> dict:
-    """The solver's stats, or :class:`KeyboardInterrupt` when Ctrl-C stopped it."""
+def run_ipopt(solver: ca.Function, **args) -> tuple[dict, dict]:
+    """One IPOPT solve through CasADi: its solution and its stats.
+
+    Ctrl-C becomes :class:`KeyboardInterrupt` however CasADi reports it: a return status of
+    :data:`_STOPPED` (CasADi returns as if the solve had finished), or a ``RuntimeError`` naming
+    the interrupt (when it arrives in CasADi's own call around IPOPT).
+
+    Args:
+        solver: an ``nlpsol`` IPOPT solver.
+        **args: its inputs (``x0``, ``p``, ``lbx``, ...).
+
+    Returns:
+        ``(solution, stats)``.
+
+    Raises:
+        KeyboardInterrupt: Ctrl-C stopped the solve.
+    """
+    try:
+        sol = solver(**args)
+    except RuntimeError as error:
+        if "KeyboardInterrupt" in str(error):
+            raise KeyboardInterrupt from None
+        raise
     stats = solver.stats()
     if stats.get("return_status") in _STOPPED:
         raise KeyboardInterrupt
-    return stats
+    return sol, stats
 
 
 class IpoptSolvers:
@@ -125,7 +146,8 @@ class IpoptSolvers:
         lbx, ubx = nlp.bounds(q_start)
         lbg, ubg = nlp.constraint_bounds()
         rows = nlp.n_eq + nlp.n_branch
-        sol = self.projector(
+        sol, _ = run_ipopt(
+            self.projector,
             x0=np.zeros(nlp.nv),
             p=np.concatenate([q_start, target, np.zeros(nlp.nv)]),
             lbx=lbx[: nlp.nv],
@@ -133,7 +155,6 @@ class IpoptSolvers:
             lbg=lbg[:rows],
             ubg=ubg[:rows],
         )
-        _interrupted(self.projector)
         x = sol["x"].full().ravel()
         violation = nlp.violation(sol["g"].full().ravel())
         q = nlp.configuration(q_start, x).full().ravel()
@@ -166,8 +187,7 @@ class IpoptSolvers:
             epigraph = -np.log(max(value, 1e-300))
         if nlp.n_t:
             x0[-1] = epigraph
-        sol = solver(**args)
-        stats = _interrupted(solver)
+        sol, stats = run_ipopt(solver, **args)
         x = sol["x"].full().ravel()
         q = nlp.configuration(q_ref, x[: nlp.nv]).full().ravel()
         violation = nlp.violation(sol["g"].full().ravel())
