@@ -37,6 +37,7 @@ from ..exceptions import BridgeError, FrameError
 from ..progress import report
 from ..validate import accepts
 from .design_slots import Slots, slots_key
+from .gate import check_model
 
 try:
     from . import _bridge
@@ -188,4 +189,5 @@ def symbolic_model(model: pin.Model, key: str | None = None, slots: Slots = ()) 
     ``key``: its :func:`model_key`, when the caller has it.
     """
     key, slots = model_key(model) if key is None else key, tuple(slots)
+    check_model(model)  # a model of no Robot passes the one gate too
     return _memory.get(_cache_name(key, slots), lambda: SymbolicModel(pin.Model(model), key, slots))

@@ -6,8 +6,10 @@ meshes, textures, height fields). The text is therefore checked here first, with
 - it is not a ``<mujoco>`` document, or it has an ``<include>`` or any ``file`` attribute (no file
   is read beyond the document: give primitive geoms or ``<inertial>`` elements instead of meshes);
 - it has more than :data:`~optimizer.model.urdf.MAX_LINKS` bodies,
-  :data:`~optimizer.model.urdf.MAX_JOINTS` joints, or a body tree deeper than
-  :data:`~optimizer.model.urdf.MAX_DEPTH` (the limits of URDF text).
+  :data:`~optimizer.model.urdf.MAX_JOINTS` joints (of which at most
+  :data:`~optimizer.model.urdf.MAX_DOFS` move), or a body tree deeper than
+  :data:`~optimizer.model.urdf.MAX_DEPTH` (the limits of URDF text). The built model then passes
+  the one gate of every source (:mod:`optimizer.model.gate`: its build memory).
 
 The checked text is then written to a private temporary file, parsed by
 ``pinocchio.buildModelFromMJCF`` and deleted. MuJoCo's own conventions hold: angles in degrees
@@ -24,7 +26,7 @@ import xml.etree.ElementTree as ET
 import pinocchio as pin
 
 from ..exceptions import ModelError
-from .urdf import MAX_DEPTH, MAX_JOINTS, MAX_LINKS, parse_xml
+from .urdf import MAX_DEPTH, MAX_DOFS, MAX_JOINTS, MAX_LINKS, parse_xml
 
 __all__ = ["check_mjcf", "model_from_mjcf"]
 
@@ -60,6 +62,8 @@ def check_mjcf(text: str) -> None:
             f"mjcf: {bodies} bodies and {joints} joints; at most {MAX_LINKS} bodies and "
             f"{MAX_JOINTS} joints are accepted"
         )
+    if joints > MAX_DOFS:
+        raise ModelError(f"mjcf: {joints} joints; at most {MAX_DOFS} moving joints are accepted")
     world = root.find("worldbody")
     if world is None or world.find("body") is None:
         raise ModelError("mjcf: no <worldbody> with a <body>: there is no robot in the document")

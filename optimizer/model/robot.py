@@ -24,6 +24,7 @@ from ..validate import (
 from .bounds import bounded
 from .bridge import SymbolicModel, model_key, symbolic_model
 from .efforts import placeholders
+from .gate import check_model
 from .inertia import check_inertias
 from .joints import check_units, joint_layouts, sample_joints
 from .points import COM, Contact, PointOfInterest
@@ -84,6 +85,7 @@ class Robot:
         self._set_gravity(gravity)
         joint_layouts(self.model)  # a joint whose coordinates dynmanip does not know: refused
         check_inertias(self.model)
+        check_model(self.model, name=self.name)  # dofs, depth, build memory: every source
         self.actuated = self._actuated_joints(actuated)
         self.B = self._selection_matrix()
         self.k = self.B.shape[1]

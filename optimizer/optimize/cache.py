@@ -29,6 +29,7 @@ import numpy as np
 
 from ..caching import LRU, cache_size, resident_bytes
 from ..exceptions import ProblemError
+from ..model.gate import check_model
 from ..progress import carry, report
 from .capability import CapabilityNLP
 from .ipopt import IpoptSolvers
@@ -72,6 +73,7 @@ class CompiledProblem:
         robot = problem.robot
         report("build", f"building the NLP of {robot.name}'s {problem.objective.kind} objective "
                f"at {problem.point.frame} ({robot.nv} dofs)")  # fmt: skip
+        check_model(robot.model, nlp=True, name=robot.name)  # the NLP's memory, before it
         capability = problem.objective.kind == "capability"
         self.nlp = CapabilityNLP(problem) if capability else ConfigurationNLP(problem)
         self._bytes = max(0, resident_bytes() - before)

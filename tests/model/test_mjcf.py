@@ -95,9 +95,12 @@ def test_mjcf_from_the_command_line_and_a_document(capsys, tmp_path):
         ('<!DOCTYPE m [<!ENTITY a "aaaa">]><mujoco>&a;</mujoco>', "entity"),
         (URDF, "the root element is <robot>"),
         ("<mujoco><worldbody/></mujoco>", "no <worldbody> with a <body>"),
-        ("<mujoco><worldbody>" + '<body><joint type="hinge"/><inertial mass="1" '
+        ("<mujoco><worldbody>" + '<body><inertial mass="1" '
          'diaginertia="1 1 1" pos="0 0 0"/>' * 130 + "</body>" * 130 + "</worldbody></mujoco>",
          "130 deep"),
+        ("<mujoco><worldbody>" + '<body><joint type="hinge"/><inertial mass="1" '
+         'diaginertia="1 1 1" pos="0 0 0"/>' * 130 + "</body>" * 130 + "</worldbody></mujoco>",
+         "130 joints; at most 128 moving joints"),
         ("<mujoco><worldbody><body>", "cannot parse"),
     ],
 )

@@ -35,6 +35,8 @@ from prometheus_client import CollectorRegistry, Counter, Gauge, Histogram, gene
 from optimizer import DynmanipError, InputError, ModelError, Problem, SingularError
 from optimizer.io.plain import plain
 from optimizer.io.schema import DesignDoc, ProblemDoc
+from optimizer.model.bridge import cache_root
+from optimizer.model.gate import check_model
 from optimizer.model.loader import contacts_from
 from optimizer.optimize.cache import problem_cache
 from optimizer.optimize.problem import weighting_of
@@ -167,7 +169,14 @@ def create_app(
             raise HTTPException(422, unprocessable(str(error))) from None
 
     def loader(entry):
-        return robot(entry) if isinstance(entry, str) else load_robot(entry)
+        found = robot(entry) if isinstance(entry, str) else load_robot(entry)
+        return within_time(found)
+
+    def within_time(found):
+        """``found``, when a first build of its NLP fits in the request's time (ModelError)."""
+        if not (cache_root() / found.model_key).is_dir():  # built before: nothing to estimate
+            check_model(found.model, nlp=True, seconds=timeout, name=found.name)
+        return found
 
     def problem(doc: ProblemDoc) -> Problem:
         """The document's problem (a value: documents read before are kept).
