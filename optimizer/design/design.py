@@ -8,6 +8,7 @@ parameters' vector ``p`` follows the order given. The symbolic model takes the s
 from __future__ import annotations
 
 import hashlib
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -72,6 +73,25 @@ class Budget:
         if self.equal is None:
             return value <= self.bound + 1e-9
         return abs(value - self.bound) <= 1e-9 * max(1.0, self.bound)
+
+    def extent(self, bounds: Mapping[str, tuple[float, float]]) -> tuple[float, float]:
+        """The least and greatest values of the budget's quantity over the parameters' ``bounds``.
+
+        Args:
+            bounds: each parameter's ``(lower, upper)``.
+
+        Returns:
+            ``(least, greatest)``; a product over factors that may be zero or negative gives
+            ``(-inf, inf)`` (no claim).
+        """
+        box = [bounds[n] for n in self.parameters]
+        if self.kind == "sum":
+            weights = self.weights or (1.0,) * len(self.parameters)
+            ends = [sorted((w * lo, w * hi)) for w, (lo, hi) in zip(weights, box, strict=True)]
+            return sum(e[0] for e in ends), sum(e[1] for e in ends)
+        if any(lo <= 0 for lo, _ in box):
+            return -math.inf, math.inf
+        return math.prod(lo for lo, _ in box), math.prod(hi for _, hi in box)
 
     def value(self, p: Mapping[str, float]):
         """The budget's quantity at the named values (numbers or CasADi expressions)."""
@@ -146,6 +166,13 @@ class Design:
             if budget.equal is None and not budget.holds(value):
                 raise DesignError(
                     f"budgets[{i}]: the nominal design gives {value:g} above {budget.bound:g}"
+                )
+            low, high = budget.extent(bounds)
+            if budget.equal is not None and not low - 1e-9 <= budget.bound <= high + 1e-9:
+                raise DesignError(
+                    f"budgets[{i}]: within the parameters' bounds its {budget.kind} lies in "
+                    f"[{low:g}, {high:g}], so it can never equal {budget.bound:g}: widen the "
+                    "bounds or change the budget"
                 )
         put(self, "budgets", budgets)
 

@@ -41,8 +41,24 @@ def check_inertias(model: pin.Model) -> None:
     if not eig[0] > 1e-12 * max(eig[-1], 1e-300):
         index = int(np.argmax(np.abs(vectors[:, 0])))
         joint = next(j for j in model.joints[1:] if j.idx_v <= index < j.idx_v + j.nv)
-        raise ModelError(
-            f"the joint-space inertia matrix M is singular: joint {model.names[joint.id]!r} moves "
-            "no mass or inertia (a massless link at a chain's end?): give its links a mass, or "
-            "lock the joint at its neutral position (lock = [...] in a robot document)"
+        raise ModelError(_singular(model, joint.id, eig[-1] / max(eig[0], 1e-300)))
+
+
+def _singular(model: pin.Model, joint: int, condition: float) -> str:
+    """Why M is singular at ``joint``: it moves no mass, or the masses are out of scale."""
+    name = model.names[joint]
+    data = model.createData()
+    pin.computeSubtreeMasses(model, data)
+    heaviest = max(range(1, model.njoints), key=lambda j: model.inertias[j].mass)
+    if data.mass[joint] > 0:
+        return (
+            f"the joint-space inertia matrix M is ill-conditioned (condition number "
+            f"{condition:.1e}): joint {name!r} moves a mass of {data.mass[joint]:g} kg, but the "
+            f"body on joint {model.names[heaviest]!r} has {model.inertias[heaviest].mass:g} kg: "
+            "give masses and inertias of a physical scale"
         )
+    return (
+        f"the joint-space inertia matrix M is singular: joint {name!r} moves "
+        "no mass or inertia (a massless link at a chain's end?): give its links a mass, or "
+        "lock the joint at its neutral position (lock = [...] in a robot document)"
+    )

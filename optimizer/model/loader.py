@@ -19,7 +19,7 @@ from ..io.schema import ContactDoc, RobotDoc
 from .mjcf import model_from_mjcf
 from .points import Contact
 from .robot import Robot
-from .urdf import check_urdf
+from .urdf import model_from_urdf
 
 #: A registry of ready robots: names to factories.
 Registry = Mapping[str, Callable[[], Robot]]
@@ -110,17 +110,9 @@ def load_robot(entry: str | RobotDoc, ready: Registry | None = None) -> Robot:
     torque_limits = entry.torque_limits
     contacts = contacts_from(entry.contacts)
     overrides = entry.torque_limits is not None or bool(contacts or entry.lock) or entry.floating
+    ready_robot = None
     if entry.urdf is not None:
-        check_urdf(entry.urdf)  # limits and inertials, before urdfdom sees the text
-        root = pin.JointModelFreeFlyer() if entry.floating else None
-        try:
-            model = (
-                pin.buildModelFromXML(entry.urdf, root)
-                if root is not None
-                else pin.buildModelFromXML(entry.urdf)
-            )
-        except (RuntimeError, ValueError) as error:
-            raise ModelError(f"urdf: cannot parse the URDF text: {error}") from None
+        model = model_from_urdf(entry.urdf, entry.floating)  # checked before urdfdom
         name = model.name or "urdf"
     elif entry.mjcf is not None:
         model = model_from_mjcf(entry.mjcf, entry.floating)
@@ -133,8 +125,6 @@ def load_robot(entry: str | RobotDoc, ready: Registry | None = None) -> Robot:
         if entry.floating and not ready_robot.has_floating_base:
             model = on_free_flyer(model)
         contacts = contacts or list(ready_robot.contacts)
-        if torque_limits is None and not entry.lock:  # the ready robot's own (e.g. datasheet)
-            torque_limits = ready_robot.torque_limits.tolist()
     elif entry.name in example_robot_names():
         try:
             model, name = _example_model(entry.name, entry.floating), entry.name
@@ -147,7 +137,22 @@ def load_robot(entry: str | RobotDoc, ready: Registry | None = None) -> Robot:
         )
     if entry.lock:
         model = _locked(model, entry.lock)
-    return Robot(model, torque_limits=torque_limits, contacts=contacts, name=name)
+    actuated = None
+    if ready_robot is not None and torque_limits is None:  # the ready robot's own (datasheet)
+        actuated, torque_limits = _kept_limits(ready_robot, model)
+    return Robot(
+        model, actuated=actuated, torque_limits=torque_limits, contacts=contacts, name=name
+    )
+
+
+def _kept_limits(ready: Robot, model: pin.Model) -> tuple[list[str], list[float]]:
+    """The ready robot's actuated joints still in ``model`` (some may be locked), their limits."""
+    limits, at = {}, 0
+    for name in ready.actuated:
+        nv = ready.model.joints[ready.model.getJointId(name)].nv
+        limits[name], at = ready.torque_limits[at : at + nv].tolist(), at + nv
+    kept = [n for n in ready.actuated if model.existJointName(n)]
+    return kept, [t for n in kept for t in limits[n]]
 
 
 def on_free_flyer(model: pin.Model) -> pin.Model:

@@ -19,6 +19,7 @@ MJCF actuators are not read: give torque limits.
 
 from __future__ import annotations
 
+import math
 import os
 import tempfile
 import xml.etree.ElementTree as ET
@@ -31,6 +32,33 @@ from .urdf import MAX_DEPTH, MAX_DOFS, MAX_JOINTS, MAX_LINKS, parse_xml
 __all__ = ["check_mjcf", "model_from_mjcf"]
 
 _JOINTS = ("joint", "freejoint")
+#: Attributes that hold numbers (each token must be a finite number).
+_NUMERIC = frozenset(
+    "mass diaginertia fullinertia pos quat euler axisangle xyaxes zaxis axis range size fromto "
+    "density armature damping stiffness frictionloss ref springref gear ctrlrange forcerange "
+    "margin".split()
+)
+
+
+def _check_numbers(root: ET.Element) -> None:
+    """Every numeric attribute holds finite numbers (Pinocchio says only "conversion failed")."""
+    parents = {child: parent for parent in root.iter() for child in parent}
+    for element in root.iter():
+        for attribute in _NUMERIC.intersection(element.attrib):
+            text = element.get(attribute, "")
+            try:
+                finite = all(math.isfinite(float(token)) for token in text.split())
+            except ValueError:
+                finite = False
+            if not finite:
+                name, parent = element.get("name"), parents.get(element)
+                where = f"<{element.tag}>" + (f" {name!r}" if name else "")
+                if not name and parent is not None and parent.get("name"):
+                    where += f" of <{parent.tag}> {parent.get('name')!r}"
+                raise ModelError(
+                    f"mjcf: {where}: {attribute}={text!r} is not a list of finite numbers: give "
+                    "numbers"
+                )
 
 
 def _depth(body: ET.Element) -> int:
@@ -55,6 +83,7 @@ def check_mjcf(text: str) -> None:
                 f"mjcf: <{element.tag}> {name!r} refers to a file; no file is read beyond the "
                 "document: give primitive geoms or <inertial> elements instead"
             )
+    _check_numbers(root)
     bodies = sum(1 for _ in root.iter("body"))
     joints = sum(1 for e in root.iter() if e.tag in _JOINTS)
     if bodies > MAX_LINKS or joints > MAX_JOINTS:

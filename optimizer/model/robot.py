@@ -194,8 +194,11 @@ class Robot:
         if isinstance(contacts, Contact) or not all(isinstance(c, Contact) for c in contacts):
             raise ModelError("contacts: give a list of Contact (Contact.point(frame), ...)")
         seen: dict[int, set[str]] = {}
-        for contact in contacts:
-            self._check_frame(contact.frame)
+        for i, contact in enumerate(contacts):
+            try:
+                self._check_frame(contact.frame)
+            except FrameError as error:
+                raise FrameError(f"contacts[{i}].frame: {error}") from None
             # Two frames on one body at one place hold the same coordinates twice.
             frame = self.model.frames[self.model.getFrameId(contact.frame)]
             key = (frame.parentJoint, tuple(np.round(frame.placement.translation, 12)))

@@ -13,11 +13,25 @@ mass or inertia is not a finite number (a negative mass too).
 from __future__ import annotations
 
 import math
+import os
+import re
+import tempfile
+import threading
 import xml.etree.ElementTree as ET
+
+import pinocchio as pin
 
 from ..exceptions import ModelError
 
-__all__ = ["MAX_DEPTH", "MAX_DOFS", "MAX_JOINTS", "MAX_LINKS", "check_urdf", "parse_xml"]
+__all__ = [
+    "MAX_DEPTH",
+    "MAX_DOFS",
+    "MAX_JOINTS",
+    "MAX_LINKS",
+    "check_urdf",
+    "model_from_urdf",
+    "parse_xml",
+]
 
 #: Limits of a URDF given as text (example-robot-data's own robots have at most 102 joints).
 MAX_LINKS = 256
@@ -96,3 +110,56 @@ def check_urdf(text: str) -> None:
             raise ModelError(f"urdf: {where}: the inertial block has no <inertia>: give one")
         for attribute in _INERTIA:
             _number(inertia, attribute, f"{where} inertia")
+
+
+_stderr = threading.Lock()
+
+
+def _parser_said(text: str) -> str:
+    """The parser's own reason, from what urdfdom wrote on standard error (no source lines)."""
+    lines = [line.strip() for line in text.splitlines()]
+    said = [re.sub(r"^Error:\s*", "", ln) for ln in lines if ln and not ln.startswith("at ")]
+    return "; ".join(said)[-400:]
+
+
+def model_from_urdf(text: str, floating: bool = False) -> pin.Model:
+    """The Pinocchio model of checked URDF ``text`` (``floating``: on a free-flyer root).
+
+    urdfdom prints why it refuses a document on the process's standard error and raises only "not
+    a valid URDF model": that output is captured (then written on to standard error, so nothing
+    is lost) and named in the error.
+
+    Args:
+        text: URDF text.
+        floating: put the model on a free-flyer root joint.
+
+    Returns:
+        The model.
+
+    Raises:
+        ModelError: beyond the limits of :func:`check_urdf`, or naming urdfdom's reason.
+    """
+    check_urdf(text)
+    failure = None
+    with _stderr, tempfile.TemporaryFile() as capture:
+        saved = os.dup(2)
+        os.dup2(capture.fileno(), 2)
+        try:
+            if floating:
+                model = pin.buildModelFromXML(text, pin.JointModelFreeFlyer())
+            else:
+                model = pin.buildModelFromXML(text)
+        except (RuntimeError, ValueError) as error:
+            failure = error
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+        capture.seek(0)
+        printed = capture.read().decode("utf-8", errors="replace")
+    if printed:
+        os.write(2, printed.encode())
+    if failure is not None:
+        said = _parser_said(printed)
+        reason = f" (the parser says: {said})" if said else ""
+        raise ModelError(f"urdf: cannot parse the URDF text: {failure}{reason}") from None
+    return model

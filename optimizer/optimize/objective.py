@@ -67,6 +67,9 @@ def check_objective(
             "contacts, cannot be accelerated by its joint torques (only external forces move it):"
             " give the robot contacts, or choose a frame as the point of interest"
         )
+    first = next(iter(starts()), None)
+    if first is not None:  # a contact that holds the point (or a rank-deficient one): any kind
+        problem.robot.check_contacts(first, problem.point)
     if problem.objective.kind == "capability":  # an LP at each q: defined wherever P is
         return
     for i, q in enumerate(starts()):

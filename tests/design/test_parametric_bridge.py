@@ -24,26 +24,28 @@ def _urdf(name: str) -> str:
     return loader.df_path
 
 
-def _close(actual, expected, what):
+def _close(actual, expected, what, tolerance=1e-12):
     actual, expected = np.asarray(actual, dtype=float), np.asarray(expected, dtype=float)
     if actual.size == expected.size and expected.ndim == 1:
         actual = actual.ravel()
     assert actual.shape == expected.shape, what
     scale = max(1.0, np.abs(expected).max())
-    assert np.abs(actual - expected).max() <= 1e-12 * scale, what
+    assert np.abs(actual - expected).max() <= tolerance * scale, what
 
 
 def _check(design: Design, p: np.ndarray, oracle: pin.Model, frames, rng) -> None:
     """Every symbolic quantity at p against numeric pinocchio on ``oracle``."""
     s, P = design.symbolic, design.selection @ p
     data = oracle.createData()
+    pin.seed(int(rng.integers(2**31)))  # pinocchio's own generator: the same draws in any order
     for _ in range(3):
         q = pin.randomConfiguration(oracle, *_box(oracle))
         v = rng.normal(size=oracle.nv)
         M = pin.crba(oracle, data, q)
         M = np.triu(M) + np.triu(M, 1).T
         _close(s.M(q, P), M, "M")
-        _close(s.Minv(q, P), np.linalg.inv(M), "Minv")
+        # Two inverses of M differ by up to ε·cond(M) of its scale (1e-8 on Solo12 at cond 1e4)
+        _close(s.Minv(q, P), np.linalg.inv(M), "Minv", max(1e-12, 1e-15 * np.linalg.cond(M)))
         _close(s.h(q, v, P), pin.nonLinearEffects(oracle, data, q, v), "h")
         position, jacobian, bias = s.com(q, v, P)
         _close(position, pin.centerOfMass(oracle, data, q, v, np.zeros(oracle.nv)), "com")
