@@ -292,16 +292,38 @@ class Robot:
                     "Contact.planar for a planar robot, or remove a duplicate)"
                 )
             rows.append(J)
-            if point is not None and point.frame != COM:
-                held = {a for a in contact.axes if a in point.axes}
-                here = data.oMf[model.getFrameId(point.frame)].translation
-                there = data.oMf[fid].translation
-                if held and (point.frame == contact.frame or np.allclose(here, there, atol=1e-9)):
-                    raise ModelError(
-                        f"point: {point.frame!r} is held by the contact at {contact.frame!r} "
-                        f"(axes {sorted(held)}), so it cannot accelerate along them: choose "
-                        "another point of interest or remove that contact"
-                    )
+        if point is not None:
+            self._check_point_free(data, point)
+
+    def check_point_free(self, q: np.ndarray, point: PointOfInterest) -> None:
+        """No contact holds the point of interest at ``q`` (numeric pinocchio).
+
+        Args:
+            q: a checked configuration.
+            point: the point of interest.
+
+        Raises:
+            ModelError: naming the contact that holds it.
+        """
+        if self.contacts:
+            data = self.model.createData()
+            pin.framesForwardKinematics(self.model, data, q)
+            self._check_point_free(data, point)
+
+    def _check_point_free(self, data: pin.Data, point: PointOfInterest) -> None:
+        model = self.model
+        if point.frame == COM:
+            return
+        here = data.oMf[model.getFrameId(point.frame)].translation
+        for contact in self.contacts:
+            held = {a for a in contact.axes if a in point.axes}
+            there = data.oMf[model.getFrameId(contact.frame)].translation
+            if held and (point.frame == contact.frame or np.allclose(here, there, atol=1e-9)):
+                raise ModelError(
+                    f"point: {point.frame!r} is held by the contact at {contact.frame!r} "
+                    f"(axes {sorted(held)}), so it cannot accelerate along them: choose "
+                    "another point of interest or remove that contact"
+                )
 
     def random_configurations(
         self,

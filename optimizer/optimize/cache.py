@@ -151,12 +151,13 @@ class CompiledProblem:
         """The real-time tick compiled to C (shared: compiled functions are thread-safe)."""
         from ..model.bridge import cache_root
         from ..model.codegen import CompiledFunction
-        from .sqp import tick_function, tolerated_qps
+        from .qps import tolerated_qps
+        from .sqp import tick_function
 
         def build():
             directory = cache_root() / self.problem.robot.symbolic.key
             tick = tick_function(self.nlp, self.nlp.limits, correct=True)
-            tolerate = tolerated_qps(self.nlp.n_eq, correct=True)
+            tolerate = tolerated_qps(self.nlp.n_eq, correct=True, n_held=self.nlp.n_held)
             return CompiledFunction(tick, directory, "resolver", tolerate=tolerate)
 
         return self._part("tick", build)

@@ -25,6 +25,7 @@ from ..model.bridge import cache_root
 from ..model.codegen import CompiledFunction
 from .nlp import ConfigurationNLP
 from .parameters import Parameters
+from .qps import tolerated_qps
 from .result import plain_status
 from .sqp import (
     HESSIAN_SCALE,
@@ -32,7 +33,6 @@ from .sqp import (
     TRUST_REGION,
     converge_function,
     tick_function,
-    tolerated_qps,
 )
 
 if TYPE_CHECKING:

@@ -108,6 +108,8 @@ class ConfigurationNLP:
         g, branch = task_constraints(p, q, target)
         self.equalities = ca.vertcat(*g) if g else ca.SX(0, 1)
         n_eq = self.equalities.shape[0]
+        #: How many of the equality rows (the last) hold contacts.
+        self.n_held = sum(len(c.rows) for c in robot.contacts) if p.hold is not None else 0
         task = ca.vertcat(self.equalities, *branch)
 
         # The objective on A(q) (v = 0: the ellipsoid's shape does not depend on the velocity).

@@ -68,8 +68,8 @@ def check_objective(
             " give the robot contacts, or choose a frame as the point of interest"
         )
     first = next(iter(starts()), None)
-    if first is not None:  # a contact that holds the point (or a rank-deficient one): any kind
-        problem.robot.check_contacts(first, problem.point)
+    if first is not None:  # a contact that holds the point: for every kind
+        problem.robot.check_point_free(first, problem.point)
     if problem.objective.kind == "capability":  # an LP at each q: defined wherever P is
         return
     for i, q in enumerate(starts()):

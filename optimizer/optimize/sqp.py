@@ -27,6 +27,7 @@ import numpy as np
 
 from ..model.limits import TangentLimits
 from .nlp import ConfigurationNLP
+from .qps import CORRECTIONS, correction_qp, step_qp
 
 #: Largest step of a tick in any tangent coordinate (rad or m) when no velocity limit binds.
 TRUST_REGION = 0.2
@@ -35,10 +36,6 @@ HESSIAN_SCALE = 10.0
 #: The Hessian approximation's eigenvalues are kept in [MIN_CURVATURE, MAX_CURVATURE]; an update
 #: that leaves them restarts it at HESSIAN_SCALE · I.
 MIN_CURVATURE, MAX_CURVATURE = 1e-4, 1e8
-#: ℓ1 penalty on the task rows the linearised step cannot meet (above any multiplier of a
-#: well-posed task), and the small curvature that keeps the QP strictly convex in the slacks.
-PENALTY = 1e3
-SLACK_CURVATURE = 0.1
 #: A converge call gives up once its step is below this while the task is still relaxed.
 STUCK_STEP = 1e-8
 
@@ -102,116 +99,6 @@ def step_bounds(lower, upper, step, fmin=np.minimum, fmax=np.maximum):
     return lb, fmax(fmin(upper, step), lb)
 
 
-#: DAQP's tolerances for the step's QPs.
-QP_TOLERANCES = {"primal_tol": 1e-12, "dual_tol": 1e-12, "zero_tol": 1e-14}
-#: The hard QP's step counts as meeting the linearised task and the bounds within this.
-MET = 1e-9
-#: The hard QP's name: its compiled C must return when it fails (``tolerate`` of
-#: :class:`~optimizer.model.codegen.CompiledFunction`), since :func:`step_qp` checks its answer.
-HARD_QP = "tick_qp"
-#: The correction's QP (:func:`correction_qp`), compiled the same way; how many corrections a
-#: real-time tick makes at most (each squares the task's error: Talos' soles 3e-3 → 4e-5 → 5e-8 →
-#: below 1e-12 m after a 0.2 rad step), and the error below which none is made.
-CORRECTION_QP = "tick_correction_qp"
-CORRECTIONS = 3
-CORRECTED = 1e-12
-_QP_OPTIONS = {"error_on_fail": False, "daqp": QP_TOLERANCES}
-
-
-def tolerated_qps(n_eq: int, correct: bool) -> tuple[str, ...]:
-    """The QPs of a tick whose compiled C must return when they fail (its answers are checked)."""
-    return (HARD_QP, CORRECTION_QP) if correct and n_eq else (HARD_QP,)
-
-
-def _meets(J, delta, residual, lb, ub):
-    """``J δ = −g`` and ``lb ≤ δ ≤ ub`` within :data:`MET` (false for NaN)."""
-    miss = ca.vertcat(ca.fabs(ca.mtimes(J, delta) + residual), lb - delta, delta - ub)
-    return ca.sum1(ca.if_else(miss <= MET, 0, 1)) == 0  # comparisons are false for NaN
-
-
-def step_qp(nv: int, n_eq: int, jacobian: ca.Sparsity) -> ca.Function:
-    """The step's QP: ``(H, ∇f, J_g, g, lb, ub) -> (δ, λ, largest slack)``.
-
-    First with the task rows as hard equalities (``J_g δ = −g``). Where its answer does not meet
-    them and the bounds within :data:`MET` (the linearised task cannot be met within the bounds,
-    or ``J_g`` is rank deficient), the elastic QP instead, solved only then:
-
-        min  ½ δᵀ H δ + ∇fᵀ δ + PENALTY · Σ (σ⁺ + σ⁻) + ½ SLACK_CURVATURE · |σ|²
-        s.t. J_g δ + σ⁺ − σ⁻ = −g,   lb ≤ δ ≤ ub,   σ⁺, σ⁻ ≥ 0,
-
-    an exact ℓ1 penalty (``PENALTY`` is above the multipliers of a well-posed task), so it moves
-    as close to the task as the bounds allow. Both give the same step where the task can be met:
-    the elastic one has σ = 0 there, but its 2·n_eq slacks at their bounds cost DAQP an active-set
-    change each (on Talos 3-4× the hard QP's time).
-    """
-    H, grad = ca.MX.sym("H", nv, nv), ca.MX.sym("grad", nv)
-    J, residual = ca.MX.sym("J", jacobian), ca.MX.sym("g", n_eq)
-    lb, ub = ca.MX.sym("lb", nv), ca.MX.sym("ub", nv)
-    hard_qp = ca.conic(HARD_QP, "daqp", {"h": H.sparsity(), "a": jacobian}, _QP_OPTIONS)
-    hard = hard_qp(h=H, g=grad, a=J, lba=-residual, uba=-residual, lbx=lb, ubx=ub)
-    delta, lam = hard["x"], hard["lam_a"]
-    met = _meets(J, delta, residual, lb, ub)
-    if not n_eq:  # bounds only: it cannot fail; should it, stand still within them, flagged
-        still = ca.fmin(ca.fmax(ca.DM.zeros(nv), lb), ub)
-        out = [ca.if_else(met, delta, still), lam, ca.if_else(met, 0, np.inf)]
-        return ca.Function("step_qp", [H, grad, J, residual, lb, ub], out)
-    eye, zero, inf = ca.DM.eye(n_eq), ca.DM.zeros(2 * n_eq), ca.DM.inf(2 * n_eq)
-    Az = ca.horzcat(J, eye, -eye)
-    elastic_qp = ca.conic(
-        "tick_elastic_qp",
-        "daqp",
-        {"h": ca.Sparsity.dense(nv + 2 * n_eq, nv + 2 * n_eq), "a": Az.sparsity()},
-        _QP_OPTIONS,
-    )
-    elastic = elastic_qp(
-        h=ca.diagcat(H, SLACK_CURVATURE * ca.DM.eye(2 * n_eq)),
-        g=ca.vertcat(grad, PENALTY * ca.DM.ones(2 * n_eq)),
-        a=Az,
-        lba=-residual,
-        uba=-residual,
-        lbx=ca.vertcat(lb, zero),
-        ubx=ca.vertcat(ub, inf),
-    )
-    d0, l0 = ca.MX.sym("delta", nv), ca.MX.sym("lam", n_eq)
-    inputs = [H, grad, J, residual, lb, ub, d0, l0]
-    keep = ca.Function("step_hard", inputs, [d0, l0, ca.MX(0)])
-    relaxed = ca.Function(
-        "step_elastic", inputs, [elastic["x"][:nv], elastic["lam_a"], ca.mmax(elastic["x"][nv:])]
-    )
-    # A conditional on explicit inputs: the elastic QP runs only when the hard one missed.
-    choose = ca.Function.conditional("step_hard_or_elastic", [keep], relaxed)
-    out = choose(ca.if_else(met, 0, 1), H, grad, J, residual, lb, ub, delta, lam)
-    return ca.Function("step_qp", [H, grad, J, residual, lb, ub], out)
-
-
-def correction_qp(nv: int, n_eq: int, jacobian: ca.Sparsity) -> ca.Function:
-    """A second-order correction: ``(J_g, g, lb, ub) -> δ₂``, back onto the task within the bounds.
-
-    After a step ``δ`` the task is met only to the linearisation's error (``O(|δ|²)``: on Talos,
-    steps of 0.2 rad leave the soles millimetres off). At ``q ⊕ δ``, the least step back onto the
-    linearised task,
-
-        min ½ |δ₂|²   s.t.   J_g δ₂ = −g,   lb ≤ δ₂ ≤ ub,
-
-    with ``lb, ub`` what the bounds of ``δ`` leave (``δ + δ₂`` stays within them), removes that
-    error to its square. Where it cannot be met within the bounds, or the task is met within
-    :data:`CORRECTED` already, ``δ₂ = 0``.
-    """
-    J, residual = ca.MX.sym("J", jacobian), ca.MX.sym("g", n_eq)
-    lb, ub = ca.MX.sym("lb", nv), ca.MX.sym("ub", nv)
-    sparsity = {"h": ca.Sparsity.dense(nv, nv), "a": jacobian}
-    qp = ca.conic(CORRECTION_QP, "daqp", sparsity, _QP_OPTIONS)
-    sol = qp(h=ca.DM.eye(nv), g=ca.DM.zeros(nv), a=J, lba=-residual, uba=-residual, lbx=lb, ubx=ub)
-    delta = sol["x"]
-    met = _meets(J, delta, residual, lb, ub)
-    correct = ca.Function("correction", [J, residual, lb, ub], [ca.if_else(met, delta, 0)])
-    stay = ca.Function("no_correction", [J, residual, lb, ub], [ca.DM.zeros(nv)])
-    # Solved only where the task is off by more than CORRECTED (a conditional on its inputs).
-    choose = ca.Function.conditional("correct_if_off", [stay], correct)
-    off = ca.if_else(ca.mmax(ca.fabs(residual)) <= CORRECTED, 0, 1)
-    return ca.Function("correction_qp", [J, residual, lb, ub], [choose(off, J, residual, lb, ub)])
-
-
 def tick_function(
     nlp: ConfigurationNLP, limits: TangentLimits, correct: bool = False
 ) -> ca.Function:
@@ -250,32 +137,35 @@ def tick_function(
         ca.fmin,
         ca.fmax,
     )
-    qp = step_qp(nv, n_eq, Jg.sparsity())
+    n_held = nlp.n_held if correct else 0  # the real-time tick keeps held contacts hard
+    qp = step_qp(nv, n_eq, Jg.sparsity(), n_held)
     delta, lam, slack = qp(H + MIN_CURVATURE * ca.DM.eye(nv), grad, Jg, residual, lb, ub)
     task = ca.mmax(ca.fabs(residual)) if n_eq else ca.MX(0)
     q_next = robot.symbolic.integrate(q, delta)
     if correct and n_eq:
         equalities = ca.Function("task", [q_ref, target, x], [g, ca.jacobian(g, x)])
-        correction = correction_qp(nv, n_eq, Jg.sparsity())
+        correction = correction_qp(nv, n_eq, Jg.sparsity(), n_held)
         for _ in range(CORRECTIONS):
             g1, J1 = equalities(q_next, goal, ca.DM.zeros(nv))
             back = correction(J1, g1, lb - delta, ub - delta)
             q_next, delta = robot.symbolic.integrate(q_next, back), delta + back
+    outputs = [q_next, delta, lam, grad + ca.mtimes(Jg.T, lam_prev), grad + ca.mtimes(Jg.T, lam),
+               value, task, slack]  # fmt: skip
+    names = ["q_next", "delta", "lam", "gradL_prev_lam", "gradL", "f", "task", "slack"]
+    if correct:  # how far the held contacts are, before the tick and after it
+        before, after = ca.MX(0), ca.MX(0)
+        if n_held:
+            held = ca.Function("held", [q_ref, target, x], [g[n_eq - n_held :]])
+            before = ca.mmax(ca.fabs(residual[n_eq - n_held :]))
+            after = ca.mmax(ca.fabs(held(q_next, goal, ca.DM.zeros(nv))))
+        outputs += [before, after]
+        names += ["held_before", "held_after"]
     return ca.Function(
         "resolver_tick",
         [q, u, goal, H, lam_prev, step],
-        [
-            q_next,
-            delta,
-            lam,
-            grad + ca.mtimes(Jg.T, lam_prev),
-            grad + ca.mtimes(Jg.T, lam),
-            value,
-            task,
-            slack,
-        ],
+        outputs,
         ["q", "u", "target", "H", "lam_prev", "step"],
-        ["q_next", "delta", "lam", "gradL_prev_lam", "gradL", "f", "task", "slack"],
+        names,
     )
 
 

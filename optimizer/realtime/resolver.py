@@ -11,7 +11,10 @@ checked, a restart when it degrades), so at a fixed target the ticks converge (s
 a KKT point of the converged NLP: the same local optimum the tracker finds on that branch. Where
 the linearised task cannot be met within the bounds (far from the task, a near-singular task
 Jacobian, a joint on its limit) the tick moves as close as the bounds allow
-(``status="relaxed"``).
+(``status="relaxed"``): relaxed are the objective and the task, never the held contacts, which
+stay within :data:`HELD` at every tick (a step that would leave them is halved), and toward one
+unreachable target the relaxed ticks' trust region shrinks until they settle where the ℓ1 merit
+is least, the nearest point they can hold.
 """
 
 from __future__ import annotations
@@ -25,10 +28,18 @@ from ..exceptions import BridgeError, DynmanipError, ProblemError
 from ..optimize.cache import compiled_problem
 from ..optimize.objective import objective_value
 from ..optimize.problem import Problem
+from ..optimize.qps import PENALTY
 from ..optimize.sqp import HESSIAN_SCALE, TRUST_REGION, damped_bfgs, step_bounds
 from ..validate import accepts, scalar, unit_vector, vector
 
-__all__ = ["Resolver", "Tick"]
+__all__ = ["HALVINGS", "HELD", "Resolver", "Tick"]
+
+#: Held contacts stay within this at every tick (m, rad); a step that would leave them is halved,
+#: at most HALVINGS times (0.2 → 2e-4 rad), before the tick holds still.
+HELD = 1e-8
+HALVINGS = 10
+#: The smallest trust region of relaxed ticks toward one target, as a fraction of the step bound.
+MIN_SCALE = 1e-6
 
 
 @dataclass(frozen=True)
@@ -38,7 +49,8 @@ class Tick:
     One tick: the next configuration ``q``, the metric at the configuration the tick started from
     (``value``: d, s or the volume; ``None`` where not defined), the largest task residual there,
     and ``status``: ``"sqp"``, ``"relaxed"`` (the linearised task was out of reach) or ``"failed"``
-    (the QP failed twice; ``q`` is unchanged, ``task_error`` is ``None``).
+    (the QP failed twice, or no step of :data:`HALVINGS` halvings kept the held contacts; ``q``
+    is unchanged, ``task_error`` is ``None``).
     """
 
     q: np.ndarray
@@ -101,6 +113,7 @@ class Resolver:
         if self.velocity_limits is not None and self.dt is not None:
             step = np.minimum(step, self.velocity_limits * self.dt)
         self._step = step
+        self._scale, self._merit = 1.0, None  # the relaxed ticks' trust region (see step)
         self.reset(problem.reference)
 
     @property
@@ -117,6 +130,7 @@ class Resolver:
         self._s = np.zeros(nv)
         self._grad = None
         self._lam = np.zeros(self._n_eq)
+        self._scale, self._merit = 1.0, None
 
     def _numeric_value(self, q: np.ndarray, u: np.ndarray) -> float | None:
         """The metric at ``q`` by the numeric core, where the compiled tick has none.
@@ -129,6 +143,57 @@ class Resolver:
         except DynmanipError:
             return None
         return float(value) if np.isfinite(value) else None
+
+    def _run(self, u: np.ndarray, goal: np.ndarray, step: np.ndarray):
+        """The compiled tick from the current state; ``None`` when its QP failed twice."""
+        try:
+            return self._tick(self.q, u, goal, self._H, self._lam, step)
+        except BridgeError:  # the QP failed (an ill-conditioned state): forget the curvature
+            self.reset()
+            try:
+                return self._tick(self.q, u, goal, self._H, self._lam, step)
+            except BridgeError:
+                return None
+
+    def _held_tick(self, u: np.ndarray, goal: np.ndarray):
+        """A tick whose held contacts stay within :data:`HELD` (a shorter step where not).
+
+        From a state off its contacts (a measured one), a tick that halves their error is taken.
+        ``None`` when no step of :data:`HALVINGS` halvings keeps them (or the QP failed): the
+        caller holds still. The tick's outputs, then the step bound it used.
+        """
+        step = self._step * self._scale
+        for _ in range(HALVINGS + 1):
+            out = self._run(u, goal, step)
+            if out is None:
+                return None
+            before, after = out[8].item(), out[9].item()
+            if after <= HELD or after <= 0.5 * before:
+                return (*out, step)
+            step = 0.5 * step
+        return None
+
+    def _adapt(self, status: str, merit: float, goal: np.ndarray, u: np.ndarray) -> None:
+        """The trust region of relaxed ticks toward one target: how they settle.
+
+        While the task is out of reach, each tick's ℓ1 merit ``f + PENALTY · |g|`` (at the
+        configuration it started from) is compared with the last one's: where it did not fall,
+        the region halves (down to :data:`MIN_SCALE` of the step bound), so the ticks settle
+        where the merit stops falling: the nearest point they can hold. A tick that meets the
+        task, a new target or direction, and a merit that is not finite start again from the
+        whole bound.
+        """
+        key = (goal.tobytes(), u.tobytes())
+        if status != "relaxed" or not np.isfinite(merit):
+            self._scale, self._merit = 1.0, None
+            return
+        if self._merit is not None and self._merit[0] == key:
+            worse = merit >= self._merit[1] - 1e-12 * abs(self._merit[1])
+            if worse:
+                self._scale = max(MIN_SCALE, 0.5 * self._scale)
+        else:
+            self._scale = 1.0
+        self._merit = (key, merit)
 
     def step(self, target=None, q=None, direction=None) -> Tick:
         """One tick toward ``target`` from ``q``.
@@ -153,18 +218,13 @@ class Resolver:
             else unit_vector(direction, "direction", len(self.directions))
         )
         start = self.q
-        try:
-            out = self._tick(self.q, u, goal, self._H, self._lam, self._step)
-        except BridgeError:  # the QP failed (an ill-conditioned state): forget the curvature
-            self.reset()
-            try:
-                out = self._tick(self.q, u, goal, self._H, self._lam, self._step)
-            except BridgeError:  # hold still rather than move anywhere unchecked
-                return Tick(q=self.q.copy(), value=None, task_error=None, status="failed")
-        q_next, delta, lam, grad_old, grad_new, value, task, slack = out
+        out = self._held_tick(u, goal)
+        if out is None:  # hold still rather than move anywhere unchecked
+            return Tick(q=self.q.copy(), value=None, task_error=None, status="failed")
+        q_next, delta, lam, grad_old, grad_new, value, task, slack = out[:8]
         delta, q_next = delta.ravel(), q_next.ravel()
         # The QP meets its bounds to its tolerance (~1e-12); limits are limits: clip onto them.
-        lb, ub = step_bounds(*self._limits.at(self.q), self._step)
+        lb, ub = step_bounds(*self._limits.at(self.q), out[-1])
         clipped = np.clip(delta, lb, ub)
         if np.any(clipped != delta):  # by the QP's ~1e-12: move by the difference, not anew
             q_next = pin.integrate(p.robot.model, q_next, clipped - delta)
@@ -178,4 +238,5 @@ class Resolver:
         if metric is None:  # a singular state: the numeric core's defined value (or None)
             metric = self._numeric_value(start, u)
         status = "sqp" if slack.item() <= 1e-9 * max(1.0, task.item()) else "relaxed"
+        self._adapt(status, value.item() + PENALTY * task.item(), goal, u)
         return Tick(q=self.q.copy(), value=metric, task_error=task.item(), status=status)

@@ -78,7 +78,7 @@ def test_the_step_meets_the_task_or_relaxes_it():
     the line is out of reach of the box: the step goes to the corner (0.3, 0.3) nearest to it,
     with slack 0.4.
     """
-    from optimizer.optimize.sqp import step_qp
+    from optimizer.optimize.qps import step_qp
 
     qp = step_qp(2, 1, ca.Sparsity.dense(1, 2))
     box = np.full(2, 0.3)
