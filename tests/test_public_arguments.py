@@ -8,6 +8,8 @@ own ``AttributeError``, ``TypeError`` or ``ValueError`` is a defect.
 
 import importlib
 import inspect
+import pathlib
+import tempfile
 import threading
 
 import numpy as np
@@ -16,6 +18,8 @@ import pytest
 import optimizer
 import problems
 from optimizer import DynmanipError, TorqueBounds
+from optimizer.io import ProblemDoc, parse
+from optimizer.sweep.run import SweepSpec, run_sweep
 from problems.design import rrr_design
 from problems.optimization import example2
 
@@ -58,12 +62,31 @@ def _valid():
         "design_sweep": (design_sweep, (design, tasks, [design.nominal]),
                          {"starts": 1, "workers": 1}),
         "parse_field": (optimizer.design.parse_field, ("length(joint2)",), {}),
+        "length": (optimizer.design.length, ("joint2",), {"axis": "x", "stretch": False}),
+        "mass": (optimizer.design.mass, ("joint2",), {}),
+        "com": (optimizer.design.com, ("joint2", "x"), {}),
+        "gear": (optimizer.design.gear, ("joint2",), {}),
+        "parse": (parse, (ProblemDoc, problem.to_dict(), "problem"), {}),
+        "verify": (optimizer.verify, (problem, problem.reference, None), {}),
+        "manipulability_function": (optimizer.manipulability_function, (rrr, point),
+                                    {"weighting": w}),
+        "torque_and_acceleration_region": (
+            optimizer.torque_and_acceleration_region,
+            (s.mapping.Jp, rrr.torque_limits, s.mapping.Jq, np.eye(3)), {"directions": 8},
+        ),
+        "run_sweep": (run_sweep, (SweepSpec(factory="problems:planar_rrr_design",
+                                            parameters={"m3": [1.0]},
+                                            compute={"kind": "metrics", "point": "tip",
+                                                     "axes": "xy", "direction": [1.0, 0.0],
+                                                     "configurations": 4}),
+                                  pathlib.Path(tempfile.mkdtemp()) / "sweep.nc"),
+                      {"workers": 1, "progress": False}),
     }
 
 
 VALID = _valid()
 #: Slow to call with accepted values: the walk replaces only their first arguments.
-FIRST_ONLY = {"optimize_design", "design_sweep"}
+FIRST_ONLY = {"optimize_design", "design_sweep", "run_sweep"}
 
 
 def _cases():
@@ -108,8 +131,6 @@ def test_the_walk_covers_the_public_functions():
             obj = getattr(mod, n)
             if inspect.isfunction(obj) and not n.startswith("_"):
                 public.add(n)
-    uncovered = public - set(VALID) - {"length", "mass", "com", "gear", "parse", "plain",
-                                       "verify", "run_sweep", "build_count",
-                                       "manipulability_function",
-                                       "torque_and_acceleration_region"}  # fmt: skip
+    # plain() takes any value by design (it makes JSON-ready copies); build_count() takes none
+    uncovered = public - set(VALID) - {"plain", "build_count"}
     assert uncovered == set()

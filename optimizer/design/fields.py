@@ -54,12 +54,19 @@ class Field:
     stretch: bool = False
 
     def __post_init__(self) -> None:
-        if self.kind not in KINDS:
+        if not isinstance(self.kind, str) or self.kind not in KINDS:
             raise DesignError(f"parameters: unknown field kind {self.kind!r}; give one of {KINDS}")
         if not isinstance(self.name, str) or not self.name:
             raise DesignError(f"parameters: {self.kind}(...) needs a joint, frame or body name")
-        if self.axis is not None and self.axis not in _AXES:
-            raise DesignError(f"parameters: {self}: the axis is x, y or z, not {self.axis!r}")
+        if self.axis is not None and (not isinstance(self.axis, str) or self.axis not in _AXES):
+            raise DesignError(
+                f"parameters: {self.kind}({self.name}): the axis is x, y or z, not {self.axis!r}"
+            )
+        if not isinstance(self.stretch, bool):
+            raise DesignError(
+                f"parameters: {self.kind}({self.name}): stretch is True or False, not "
+                f"{self.stretch!r}"
+            )
         if self.kind == "com" and self.axis is None:
             raise DesignError(f"parameters: com({self.name}, ...) needs an axis: x, y or z")
         if self.stretch and self.kind != "length":

@@ -14,7 +14,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..exceptions import DimensionError
-from ..validate import MAX_NORM, MAX_TORQUE, MIN_NORM, MIN_TORQUE, real_array, scalar, vector
+from ..validate import (
+    MAX_NORM,
+    MAX_TORQUE,
+    MIN_NORM,
+    MIN_TORQUE,
+    integer,
+    real_array,
+    scalar,
+    vector,
+)
 
 
 @dataclass(frozen=True)
@@ -110,6 +119,7 @@ def torque_and_acceleration_region(
     vectors ``n`` (a small convex program). Returned counter-clockwise, ``directions × 2``.
     """
     Jp = real_array(Jp, "Jp", (2, -1), magnitude=None)
+    directions = integer(directions, "directions", low=3, high=100_000)
     k = Jp.shape[1]
     tau_max = vector(torque_limits, "torque_limits", k, magnitude=None)
     if np.any(tau_max < MIN_TORQUE) or np.any(tau_max > MAX_TORQUE):

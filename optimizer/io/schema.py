@@ -363,6 +363,12 @@ def parse(model: type[T], data, what: str, error: type[SchemaError] = SchemaErro
 
     As ``field: what is wrong`` (the field as a dotted path).
     """
+    if not (isinstance(error, type) and issubclass(error, SchemaError)):
+        raise SchemaError(f"error: give a SchemaError subclass, got {error!r}")
+    if not (isinstance(model, type) and issubclass(model, BaseModel)):
+        raise SchemaError(f"model: give a document model (e.g. ProblemDoc), got {model!r}")
+    if not isinstance(what, str):
+        raise SchemaError(f"what: give a name for the document (a string), got {what!r}")
     try:
         return model.model_validate(data)
     except ValidationError as invalid:

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from ..exceptions import InputError
 from ..model.joints import unit_error
 from ..model.points import COM
 from ..validate import accepts
@@ -98,7 +99,7 @@ def _finite(x) -> bool:
     return bool(np.all(np.isfinite(np.asarray(x, dtype=float))))
 
 
-@accepts(problem=Problem, value=(float, None))
+@accepts(problem=Problem, value=(float, None), metrics=(dict, None), recomputed=(float, None))
 def verify(
     problem: Problem,
     q: np.ndarray,
@@ -113,6 +114,12 @@ def verify(
     (to 1e-9 relative) to ``recomputed``, the metric evaluated anew.
     """
     failures = []
+    try:
+        q = np.asarray(q, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"q: give {problem.robot.nq} numbers, got {type(q).__name__}") from None
+    if q.shape != (problem.robot.nq,):
+        raise InputError(f"q: give {problem.robot.nq} numbers, got shape {q.shape}")
     if not _finite(q):
         return Verification({}, ("q is not finite",))
     found = residuals(problem, q, target)

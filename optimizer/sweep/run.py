@@ -13,6 +13,7 @@ missing points. The result is an xarray Dataset (dimensions = swept parameters) 
 from __future__ import annotations
 
 import json
+import os
 import pathlib
 
 import numpy as np
@@ -20,6 +21,7 @@ import numpy as np
 from ..exceptions import DynmanipError, SweepError
 from ..io.schema import GridDoc
 from ..model.bounds import bounded
+from ..validate import integer
 from .spec import SweepSpec
 
 __all__ = ["SweepError", "SweepSpec", "assemble", "compute_point", "plot_sweep", "run_sweep"]
@@ -116,6 +118,12 @@ def run_sweep(
 
     from .executors import run_on_dask, run_on_pool
 
+    if not isinstance(spec, SweepSpec):
+        raise SweepError(f"spec: give a SweepSpec, got {type(spec).__name__}")
+    if not isinstance(out, str | os.PathLike):
+        raise SweepError(f"out: give a path ending in .nc or .zarr, got {type(out).__name__}")
+    if workers is not None:
+        workers = integer(workers, "workers", low=1, high=256, error=SweepError)
     out = pathlib.Path(out)
     if out.suffix not in (".nc", ".zarr"):
         raise SweepError(f"out: the output must end in .nc or .zarr, not {out.suffix!r}")
