@@ -151,6 +151,22 @@ def scalar(
     return x
 
 
+def frozen_array(x) -> np.ndarray | None:
+    """A read-only float copy of ``x`` (``None`` stays ``None``).
+
+    Args:
+        x: an array-like, or ``None``.
+
+    Returns:
+        The copy, not writeable.
+    """
+    if x is None:
+        return None
+    x = np.array(x, dtype=float)
+    x.flags.writeable = False
+    return x
+
+
 def integer(value, field: str, *, low: int, high: int, error: type[InputError] = InputError) -> int:
     """An integer in ``[low, high]``: ``2.0`` is accepted; ``2.5``, ``True``, ``"2"`` are not."""
     if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Integral | float):

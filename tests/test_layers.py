@@ -12,7 +12,8 @@ import sys
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-SUBPACKAGES = ["model", "io", "dynamics", "optimize", "realtime", "sweep", "viz", "app"]
+SUBPACKAGES = ["model", "io", "dynamics", "objectives", "optimize", "realtime", "sweep", "viz",
+               "app", "design"]  # fmt: skip
 
 
 def test_the_layer_contracts_hold():

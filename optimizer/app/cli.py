@@ -146,8 +146,8 @@ def parser() -> argparse.ArgumentParser:
             p.add_argument("--png", help="write a picture of the optimum here (.png/.svg/.pdf)")
             p.add_argument(
                 "--objective",
-                choices=["length", "capability"],
-                help="with --robot: maximise d (default) or the capability under friction cones",
+                help="with --robot: the objective kind, e.g. length (d, the default), projection "
+                "or capability (under friction cones); `dynmanip schema problem` lists them",
             )
         else:
             _numbers(p, "--start", "first target (default the problem's)")

@@ -237,19 +237,14 @@ _VARIED = ("direction", "target", "q")
 
 def _varied(problem, args):
     """``problem`` with ``--direction``, ``--target`` and ``--q`` in place of its own."""
-    kind = problem.objective.kind
+    kind = problem.objective.spec
     if args.direction is not None:
-        if kind == "volume" or len(problem.objective.directions) != 1:
+        if kind.directions == "none" or len(problem.objective.directions) != 1:
             raise DynmanipError(
-                f"--direction: the problem's {kind} objective "
-                + ("takes no direction" if kind == "volume" else "has several directions")
+                f"--direction: the problem's {kind.name} objective "
+                + ("takes no direction" if kind.directions == "none" else "has several directions")
             )
-        builders = {
-            "projection": problem.maximize_projection,
-            "capability": problem.maximize_capability,
-        }
-        vary = builders.get(kind, problem.maximize_length)
-        problem = vary(args.direction)
+        problem = problem.maximize(kind.name, args.direction)
     if args.target is not None:
         problem = problem.reach(args.target)
     if args.q is not None:

@@ -120,7 +120,7 @@ def check_tasks(design: Design, tasks: Sequence[Problem]) -> tuple[Problem, ...]
             raise DesignError(f"tasks[{i}]: give a Problem, got {type(task).__name__}")
         if task.robot.key != design.robot.key:
             raise DesignError(f"tasks[{i}]: its robot is not the design's ({design.robot.name!r})")
-        if task.objective.kind != "length" or not task.objective.directions:
+        if not task.objective.spec.designs or not task.objective.directions:
             raise DesignError(
                 f"tasks[{i}].objective: a design maximises d; give maximize_length(direction)"
             )

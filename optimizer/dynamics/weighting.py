@@ -13,6 +13,7 @@ import casadi as ca
 import numpy as np
 
 from ..exceptions import DimensionError, SingularError, WeightingError
+from ..io.schema import AccelerationBoundsDoc, TorqueBoundsDoc
 from ..model.points import PointOfInterest
 from ..model.robot import Robot
 from ..validate import MAX_NORM, MAX_TORQUE, MIN_NORM, MIN_TORQUE, accepts, real_array, scalar
@@ -200,6 +201,20 @@ def torque_box(robot: Robot, weighting: Weighting | None) -> np.ndarray:
     if isinstance(weighting, TorqueBounds):
         return weighting.limits_of(robot)
     return robot.torque_limits
+
+
+def weighting_of(doc: TorqueBoundsDoc | AccelerationBoundsDoc) -> Weighting:
+    """The :class:`Weighting` a document's ``weighting`` table describes.
+
+    Args:
+        doc: the table, as read by the schema.
+
+    Returns:
+        The weighting.
+    """
+    if isinstance(doc, TorqueBoundsDoc):
+        return TorqueBounds(doc.limits, doc.per_actuator)
+    return AccelerationBounds(norm=doc.norm)
 
 
 def weighting_key(weighting: Weighting) -> tuple:

@@ -34,6 +34,7 @@ from ..validate import (
     accepts,
     rotation_matrix,
 )
+from .objective_kinds import declared_objectives
 
 Number = Annotated[float, Field(allow_inf_nan=False, ge=-MAX_MAGNITUDE, le=MAX_MAGNITUDE)]
 Torque = Annotated[float, Field(allow_inf_nan=False, ge=MIN_TORQUE, le=MAX_TORQUE)]
@@ -79,27 +80,25 @@ class AccelerationBoundsDoc(Document):
 WeightingDoc = Annotated[TorqueBoundsDoc | AccelerationBoundsDoc, Field(discriminator="type")]
 
 
+def _enum_of_kinds(schema: dict) -> None:
+    schema["enum"] = list(declared_objectives())
+
+
 class ObjectiveDoc(Document):
-    """What to maximise.
+    """What to maximise: a registered objective kind and its directions (several: a max-min)."""
 
-    ``length`` d (eq 33; several directions: the smallest), ``projection`` s (eq 35, one direction),
-    ``volume`` (no direction) or ``capability``, the largest acceleration along the direction under
-    the torque box and the contacts' friction cones (several directions: the smallest).
-    """
-
-    type: Literal["length", "projection", "volume", "capability"] = "length"
+    type: Annotated[str, Field(json_schema_extra=_enum_of_kinds)] = "length"
     directions: Annotated[list[Vector], Field(max_length=MAX_DIRECTIONS)] = []
 
     @model_validator(mode="after")
     def _directions_fit(self) -> ObjectiveDoc:
-        count = {"length": "at least one", "projection": "exactly one", "volume": "no",
-                 "capability": "at least one"}[self.type]  # fmt: skip
-        n = len(self.directions)
-        if (
-            (self.type in ("length", "capability") and n == 0)
-            or (self.type == "projection" and n != 1)
-            or (self.type == "volume" and n != 0)
-        ):
+        kinds = declared_objectives()
+        if self.type not in kinds:
+            raise ValueError(f"unknown objective type {self.type!r}; give one of {list(kinds)}")
+        arity, n = kinds[self.type][0], len(self.directions)
+        fits = {"one": n == 1, "some": n >= 1, "none": n == 0}[arity]
+        if not fits:
+            count = {"one": "exactly one", "some": "at least one", "none": "no"}[arity]
             raise ValueError(f"a {self.type!r} objective takes {count} direction, got {n}")
         return self
 

@@ -74,8 +74,8 @@ class CompiledProblem:
         report("build", f"building the NLP of {robot.name}'s {problem.objective.kind} objective "
                f"at {problem.point.frame} ({robot.nv} dofs)")  # fmt: skip
         check_model(robot.model, nlp=True, name=robot.name)  # the NLP's memory, before it
-        capability = problem.objective.kind == "capability"
-        self.nlp = CapabilityNLP(problem) if capability else ConfigurationNLP(problem)
+        on_ellipsoid = problem.objective.spec.on_ellipsoid  # else it carries its own variables
+        self.nlp = ConfigurationNLP(problem) if on_ellipsoid else CapabilityNLP(problem)
         self._bytes = max(0, resident_bytes() - before)
         #: Serialises IPOPT calls on this entry.
         self.ipopt_lock = threading.Lock()

@@ -171,7 +171,7 @@ def optimize_configuration(
         check = verify(problem, problem.reference, None, target=parameters.target)
         return Result.failed(Status.INFEASIBLE, beyond, problem.reference.copy(), check,
                              starts=0, parameters=parameters)  # fmt: skip
-    if problem.objective.kind == "capability":
+    if not problem.objective.spec.compiled:  # the capability's own IPOPT multi-start
         return optimize_capability(problem, compiled, parameters, starts, seed, cancel)
     t0 = time.perf_counter()
     names = METHODS[method]

@@ -17,10 +17,10 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from ..dynamics import metrics
 from ..dynamics.mapping import torque_mapping
 from ..dynamics.quantities import evaluate
 from ..dynamics.weighting import AccelerationBounds
+from ..exceptions import ProblemError
 from ..model.limits import tangent_limits
 from .parameters import Parameters
 from .problem import Problem
@@ -95,7 +95,10 @@ class ConfigurationNLP:
         self.problem = p = problem
         robot = p.robot
         nq, nv = robot.nq, robot.nv
-        self.worst_case = p.objective.kind == "length" and len(p.objective.directions) > 1
+        kind = p.objective.spec
+        if not kind.on_ellipsoid:
+            raise ProblemError(f"objective: {kind.name} is not a function of the ellipsoid")
+        self.worst_case = len(p.objective.directions) > 1  # the smallest over the directions
         x = ca.SX.sym("x", nv)
         t = ca.SX.sym("t", 1 if self.worst_case else 0)
         q_ref = ca.SX.sym("q_ref", nq)
@@ -120,18 +123,12 @@ class ConfigurationNLP:
             reduction = p.weighting.reduction_at(robot, p.point, p.reference)
         A = p.weighting.manipulability_matrix(robot, xq, m, reduction)
         inequalities = []
-        kind = p.objective.kind
-        if kind == "length":
-            logs = [-metrics.log_length(A, U[:, i]) for i in range(n_dir)]
-            if self.worst_case:
-                f = t
-                inequalities = [lg - t for lg in logs]
-            else:
-                f = logs[0]
-        elif kind == "projection":
-            f = -metrics.log_projection(A, U[:, 0])
+        logs = [-value for value in kind.log_values(A, U)]  # minimised: −log of the value
+        if self.worst_case:
+            f = t
+            inequalities = [lg - t for lg in logs]
         else:
-            f = -metrics.log_volume(A)
+            f = logs[0]
         #: The pieces the real-time resolver linearises: tangent x at q_ref, parameters, the
         #: objective (``None`` for the epigraph form) and the task equalities.
         self.symbols = {

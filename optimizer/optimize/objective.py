@@ -11,7 +11,7 @@ from collections.abc import Callable, Iterator
 import numpy as np
 
 from ..dynamics.ellipsoid import ellipsoid as numeric_ellipsoid
-from ..dynamics.ellipsoid import ill_conditioned, state
+from ..dynamics.ellipsoid import state
 from ..dynamics.quantities import is_free_com
 from ..dynamics.snapshot import numbers
 from ..exceptions import ModelError, ProblemError, WeightingError
@@ -20,17 +20,14 @@ from .problem import Problem
 
 def objective_value(problem: Problem, q: np.ndarray, directions: np.ndarray | None = None) -> float:
     """The metric the problem maximises, at ``q``: d (or the smallest d), s, or the volume."""
-    kind = problem.objective.kind
-    directions = np.array(problem.objective.directions).T if directions is None else directions
-    one = kind != "volume" and directions.shape[1] == 1
-    u = directions[:, 0] if one else None
+    kind = problem.objective.spec
+    m = problem.task_dimension
+    if directions is None:
+        directions = np.array(problem.objective.directions, dtype=float).reshape(-1, m).T
+    takes = kind.directions != "none" and directions.shape[1]  # (the NLP's U is a zero column)
+    u = directions[:, 0] if takes else None
     n = numbers(problem.robot, problem.point, q, None, problem.weighting, u, full=False)
-    if one or kind == "volume":
-        return {"length": n.length, "projection": n.projection, "volume": n.volume}[kind]
-    e = n.ellipsoid
-    if kind == "length":
-        return min(e.length(directions[:, i]) for i in range(directions.shape[1]))
-    return e.projection(directions[:, 0])
+    return kind.value(n.ellipsoid, directions)
 
 
 def configuration_metrics(problem: Problem, q: np.ndarray, u=None) -> dict:
@@ -70,7 +67,8 @@ def check_objective(
     first = next(iter(starts()), None)
     if first is not None:  # a contact that holds the point: for every kind
         problem.robot.check_point_free(first, problem.point)
-    if problem.objective.kind == "capability":  # an LP at each q: defined wherever P is
+    kind = problem.objective.spec
+    if not kind.on_ellipsoid:  # e.g. the capability, an LP at each q: defined wherever P is
         return
     for i, q in enumerate(starts()):
         try:
@@ -81,13 +79,9 @@ def check_objective(
             if i == 0:
                 raise
             continue
-        if problem.objective.kind == "projection":
-            if e.projection(U[:, 0]) > 0:
-                return
-        elif not ill_conditioned(e.A):  # d (eq 33) and the volume need A⁻¹ in the NLP
+        if kind.defined(e, U):
             return
-    projection = problem.objective.kind == "projection"
-    along = f" along {np.round(U[:, 0], 6).tolist()}" if projection else ""
+    along = f" along {np.round(U[:, 0], 6).tolist()}" if kind.directions == "one" else ""
     raise ProblemError(
         f"objective: the ellipsoid of {problem.point.frame!r} on axes "
         f"{''.join(problem.point.axes)} is flat{along} at every configuration tried, so the "

@@ -17,22 +17,27 @@ import numpy as np
 import pinocchio as pin
 import tomli_w
 
-from ..dynamics.weighting import AccelerationBounds, TorqueBounds, Weighting, weighting_key
+from ..dynamics.weighting import (
+    AccelerationBounds,
+    TorqueBounds,
+    Weighting,
+    weighting_key,
+    weighting_of,
+)
 from ..exceptions import DimensionError, InputError, LimitError, ProblemError
 from ..io.documents import read_document
 from ..io.schema import (
-    AccelerationBoundsDoc,
     ProblemBodyDoc,
     ProblemDoc,
     RobotDoc,
-    TorqueBoundsDoc,
     parse,
 )
 from ..model.bounds import bounded
 from ..model.limits import inside_limits
 from ..model.points import COM, PointOfInterest
 from ..model.robot import Robot, check_limits
-from ..validate import MAX_DIRECTIONS, rotation_matrix, unit_vector, vector
+from ..objectives import ObjectiveKind, objective_kind
+from ..validate import MAX_DIRECTIONS, frozen_array, rotation_matrix, unit_vector, vector
 from .parameters import Parameters, parameters_of
 
 #: How an application finds robots: the ``robot`` entry of a document (a name or a table) → Robot.
@@ -51,14 +56,13 @@ class Objective:
     kind: str = "length"
     directions: tuple[tuple[float, ...], ...] = ()
 
+    def __post_init__(self) -> None:
+        objective_kind(self.kind)  # a registered kind, or a ProblemError naming them
 
-def _frozen(x) -> np.ndarray | None:
-    """A read-only float copy of ``x`` (``None`` stays ``None``)."""
-    if x is None:
-        return None
-    x = np.array(x, dtype=float)
-    x.flags.writeable = False
-    return x
+    @property
+    def spec(self) -> ObjectiveKind:
+        """The registered kind (:mod:`optimizer.objectives`): what solvers and drivers ask."""
+        return objective_kind(self.kind)
 
 
 @dataclass(frozen=True, eq=False)
@@ -105,15 +109,14 @@ class Problem:
             )
         self.robot.point(self.point.frame, self.point.axes)
         put = functools.partial(object.__setattr__, self)
-        put("lower", _frozen(self.robot.lower if self.lower is None else self.lower))
-        put("upper", _frozen(self.robot.upper if self.upper is None else self.upper))
+        put("lower", frozen_array(self.robot.lower if self.lower is None else self.lower))
+        put("upper", frozen_array(self.robot.upper if self.upper is None else self.upper))
         for name in ("target", "orientation", "hold"):
-            put(name, _frozen(getattr(self, name)))
+            put(name, frozen_array(getattr(self, name)))
         if self.reference is None or not self.reference_given:
             start = pin.neutral(self.robot.model) if self.reference is None else self.reference
-            put(
-                "reference", _frozen(inside_limits(self.robot.model, start, self.lower, self.upper))
-            )
+            inside = inside_limits(self.robot.model, start, self.lower, self.upper)
+            put("reference", frozen_array(inside))
         else:
             q, _ = self.robot.check_configuration(self.reference, field="reference")
             outside = np.flatnonzero((q < self.lower) | (q > self.upper))
@@ -123,7 +126,7 @@ class Problem:
                     f"outside the joint limits [{self.lower[outside].tolist()}, "
                     f"{self.upper[outside].tolist()}]: give a start inside them"
                 )
-            put("reference", _frozen(q))
+            put("reference", frozen_array(q))
 
     @property
     def task_dimension(self) -> int:
@@ -175,9 +178,31 @@ class Problem:
             for i, u in enumerate(directions)
         )
 
+    def maximize(self, kind: str, *directions: Sequence[float]) -> Problem:
+        """Maximise the registered objective ``kind`` along ``directions`` (as many as it takes).
+
+        Args:
+            kind: an objective's name (:func:`~optimizer.objectives.objective_names`).
+            *directions: task directions (unit vectors after normalising).
+
+        Returns:
+            The problem with that objective.
+
+        Raises:
+            ProblemError: an unknown kind, or a count of directions it does not take.
+        """
+        spec = objective_kind(kind)
+        count = len(directions)
+        if spec.directions == "none" and count:
+            raise ProblemError(f"directions: the {kind} objective takes none, got {count}")
+        if spec.directions == "one" and count != 1:
+            raise ProblemError(f"directions: the {kind} objective takes one, got {count}")
+        units = self._units(directions) if count else ()
+        return replace(self, objective=Objective(kind, units))
+
     def maximize_length(self, *directions: Sequence[float]) -> Problem:
         """Maximise d along a direction (eq 33), or the smallest d over several (max-min)."""
-        return replace(self, objective=Objective("length", self._units(directions)))
+        return self.maximize("length", *directions)
 
     def maximize_capability(self, *directions: Sequence[float]) -> Problem:
         """Maximise the capability c(q, u) along a direction, or the smallest over several.
@@ -186,16 +211,15 @@ class Problem:
         allow (:mod:`optimizer.dynamics.capability`), as one NLP in the configuration, the
         torques and α (:mod:`optimizer.optimize.capability`).
         """
-        return replace(self, objective=Objective("capability", self._units(directions)))
+        return self.maximize("capability", *directions)
 
     def maximize_projection(self, direction: Sequence[float]) -> Problem:
         """Maximise s along ``direction`` (eq 35)."""
-        u = unit_vector(direction, "direction", self.task_dimension)
-        return replace(self, objective=Objective("projection", (tuple(u),)))
+        return self.maximize("projection", unit_vector(direction, "direction", self.task_dimension))
 
     def maximize_volume(self) -> Problem:
         """Maximise √det A (§4)."""
-        return replace(self, objective=Objective("volume", ()))
+        return self.maximize("volume")
 
     # -- constraints ----------------------------------------------------------------------------
     def limit_joints(self, lower: Sequence[float], upper: Sequence[float]) -> Problem:
@@ -331,14 +355,7 @@ class Problem:
             problem = problem.start_from(doc.reference)
         objective = doc.objective
         with _field("objective"):
-            if objective.type == "length":
-                problem = problem.maximize_length(*objective.directions)
-            elif objective.type == "capability":
-                problem = problem.maximize_capability(*objective.directions)
-            elif objective.type == "projection":
-                problem = problem.maximize_projection(objective.directions[0])
-            else:
-                problem = problem.maximize_volume()
+            problem = problem.maximize(objective.type, *objective.directions)
         if doc.position is not None:
             problem = problem.reach(doc.position.target, doc.position.axes)
         if doc.orientation is not None:
@@ -362,13 +379,6 @@ class Problem:
     def load(cls, path: str | pathlib.Path, robots: Mapping[str, Callable[[], Robot]]) -> Problem:
         """Read a problem written by :meth:`save` or by hand; ``robots`` as in :meth:`from_dict`."""
         return cls.from_dict(read_document(path, ProblemError, "problem file"), robots)
-
-
-def weighting_of(doc: TorqueBoundsDoc | AccelerationBoundsDoc) -> Weighting:
-    """The :class:`Weighting` a document's ``weighting`` table describes."""
-    if isinstance(doc, TorqueBoundsDoc):
-        return TorqueBounds(doc.limits, doc.per_actuator)
-    return AccelerationBounds(norm=doc.norm)
 
 
 @contextlib.contextmanager

@@ -178,11 +178,10 @@ def track(
         raise ProblemError(f"method: give 'auto', 'sqp' or 'ipopt', got {method!r}")
     starts = integer(starts, "starts", low=1, high=MAX_STARTS)
     seed = integer(seed, "seed", low=0, high=MAX_SEED)
-    if problem.objective.kind == "capability":
-        raise ProblemError(
-            "track: the capability objective (maximize_capability) is not tracked along a path "
-            "yet: optimise each target with optimize_configuration(problem, target=...), or "
-            "track d (maximize_length) and score the path by capability()"
+    if not problem.objective.spec.tracks:
+        raise problem.objective.spec.refuse(
+            "track", "tracks", "optimise each target with optimize_configuration(problem, "
+            "target=...), or track d (maximize_length) and score the path by capability()"
         )
     compiled = compiled_problem(problem)
     rows = _rows(problem, compiled, targets, directions)

@@ -85,11 +85,10 @@ class Resolver:
         dt: float | None = None,
         trust_region: float = TRUST_REGION,
     ) -> None:
-        if problem.objective.kind == "capability":
-            raise ProblemError(
-                "resolver: the capability objective (maximize_capability) has no real-time tick "
-                "yet (its NLP carries the torques as variables): resolve d (maximize_length) "
-                "and score the ticks by capability()"
+        if not problem.objective.spec.realtime:
+            raise problem.objective.spec.refuse(
+                "resolver", "realtime", "resolve d (maximize_length) and score the ticks by "
+                "capability()"
             )
         compiled = compiled_problem(problem)
         if compiled.nlp.symbols["f"] is None:

@@ -1,0 +1,15 @@
+"""Objectives: what a problem maximises, one registered kind per module.
+
+:mod:`~optimizer.objectives.base` holds the contract (:class:`ObjectiveKind`) and the registry;
+each other module holds one kind and registers it: ``length`` (d, eq 33), ``projection`` (s, eq
+35), ``volume`` (√det A, §4) and ``capability`` (c(q, u) under the friction cones). To add one,
+write a module with a registered subclass and import it here; the problem's builders, the NLPs,
+the drivers, the schema, the CLI and the service then take it by its name.
+"""
+
+# isort: off
+from . import length, projection, volume, capability  # noqa: F401  (each registers its kind)
+# isort: on
+from .base import ObjectiveKind, objective_kind, objective_names, register
+
+__all__ = ["ObjectiveKind", "objective_kind", "objective_names", "register"]
