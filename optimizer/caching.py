@@ -68,7 +68,8 @@ class LRU(Generic[V]):
     waiting for it. With ``max_bytes``, ``weigh(value)`` says what a value holds in memory and
     the least recently used values are dropped while the total is over ``max_bytes`` (the value
     used last is always kept); values may grow after they are stored (call :meth:`trim`).
-    ``on_evict(value)``, when given, is called for each value dropped.
+    ``on_evict(value)``, when given, is called for each value dropped, and ``on_lookup(hit)`` at
+    each :meth:`get` (``hit`` false for the call that builds).
     """
 
     def __init__(
@@ -77,12 +78,14 @@ class LRU(Generic[V]):
         on_evict: Callable[[V], None] | None = None,
         max_bytes: int | None = None,
         weigh: Callable[[V], int] | None = None,
+        on_lookup: Callable[[bool], None] | None = None,
     ) -> None:
         self.size, self.max_bytes, self._weigh = size, max_bytes, weigh
         self._items: OrderedDict[Hashable, V] = OrderedDict()
         self._building: dict[Hashable, Future] = {}
         self._lock = threading.Lock()
         self._on_evict = on_evict
+        self._on_lookup = on_lookup
         self.hits = self.misses = 0
 
     def get(self, key: Hashable, build: Callable[[], V]) -> V:
@@ -91,17 +94,21 @@ class LRU(Generic[V]):
         Concurrent callers of a missing key wait for the one build.
         """
         with self._lock:
-            if key in self._items:
+            found = key in self._items
+            if found:
                 self._items.move_to_end(key)
                 self.hits += 1
-                return self._items[key]
-            pending = self._building.get(key)
-            if pending is None:
-                self.misses += 1
-                pending = self._building[key] = Future()
-                owner = True
+                value = self._items[key]
             else:
-                owner = False
+                pending = self._building.get(key)
+                owner = pending is None
+                if owner:
+                    self.misses += 1
+                    pending = self._building[key] = Future()
+        if self._on_lookup is not None:
+            self._on_lookup(found or not owner)
+        if found:
+            return value
         if not owner:
             return pending.result()
         try:

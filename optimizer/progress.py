@@ -22,6 +22,8 @@ import logging
 import time
 from collections.abc import Callable, Iterator
 
+from .exceptions import CancelledError
+
 __all__ = ["Event", "carry", "report", "reporting"]
 
 _log = logging.getLogger("dynmanip")
@@ -74,3 +76,20 @@ def carry(function: Callable, *args) -> Callable[[], object]:
     """``function(*args)`` to run in another thread with the caller's progress callback."""
     context = contextvars.copy_context()
     return lambda: context.run(function, *args)
+
+
+def check_cancel(cancel, what: str = "the work") -> None:
+    """Stop once the caller's ``cancel`` event is set: the project's one cancel check.
+
+    Every long loop (the multi-start's starts, a track's steps, a design's rounds) calls it between
+    two pieces of work.
+
+    Args:
+        cancel: ``None`` or a :class:`threading.Event` (anything with ``is_set()``).
+        what: the work, for the message.
+
+    Raises:
+        CancelledError: the event is set.
+    """
+    if cancel is not None and cancel.is_set():
+        raise CancelledError(f"cancelled: the caller's time is up ({what} stopped)")

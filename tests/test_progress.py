@@ -121,3 +121,23 @@ def test_a_multistart_inside_a_path_step_gives_the_whole_job_s_time_left(monkeyp
     assert "about 7 s left;" in last  # this step: 20 s for 3 starts, one to go
     # the path: 30 s since its first step ended, 1 step done, 99 to do
     assert "the whole job about 2970 s left" in last
+
+
+def test_one_cancel_check():
+    """The multi-start, the track, the capability's starts and the design stop by one check."""
+    import pathlib
+    import threading
+
+    from optimizer import CancelledError
+    from optimizer.progress import check_cancel
+
+    root = pathlib.Path(__file__).resolve().parents[1] / "optimizer"
+    checks = [p.relative_to(root).as_posix() for p in root.rglob("*.py")
+              if "cancel.is_set()" in p.read_text()]  # fmt: skip
+    assert checks == ["progress.py"]
+    check_cancel(None)
+    event = threading.Event()
+    check_cancel(event, "the track")
+    event.set()
+    with pytest.raises(CancelledError, match=r"time is up \(the track stopped\)"):
+        check_cancel(event, "the track")

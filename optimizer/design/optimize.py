@@ -32,7 +32,6 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..exceptions import CancelledError
 from ..optimize.ipopt import FEASIBLE, run_ipopt
 from ..optimize.multistart import optimize_configuration
 from ..optimize.objective import objective_value
@@ -40,7 +39,7 @@ from ..optimize.problem import Problem
 from ..optimize.result import Status
 from ..optimize.sampling import starts as draw_starts
 from ..optimize.verification import verify
-from ..progress import carry, report
+from ..progress import carry, check_cancel, report
 from ..validate import MAX_DESIGN_STARTS, MAX_SEED, accepts, cancel_flag, integer
 from .design import Design
 from .nlp import check_objective, check_tasks
@@ -55,11 +54,6 @@ MATCH = 1e-6
 ROUNDS = 3
 #: Starts of each task at the nominal design.
 NOMINAL_STARTS = 4
-
-
-def _check_cancel(cancel) -> None:
-    if cancel is not None and cancel.is_set():
-        raise CancelledError("the design optimisation was cancelled (its time was up)")
 
 
 def _draws(design: Design, tasks, starts: int, seed: int):
@@ -160,7 +154,7 @@ def objective_of(values: Sequence[float], objective: str) -> float:
 
 def _recheck(i, task, robot, q, d, seed, starts, cancel):
     """Task ``i`` on the rebuilt robot: its re-solve and what failed."""
-    _check_cancel(cancel)
+    check_cancel(cancel, "the design optimisation")
     rebuilt = dataclasses.replace(task, robot=robot)
     check = verify(rebuilt, q, d, recomputed=objective_value(rebuilt, q))
     failures = [f"task {i}: {f}" for f in check.failures]
@@ -203,7 +197,7 @@ def _nominal_optima(tasks, seed: int, cancel) -> list:
     report("design", f"the nominal design: {len(tasks)} tasks from {NOMINAL_STARTS} starts each")
     found = []
     for task in tasks:
-        _check_cancel(cancel)
+        check_cancel(cancel, "the design optimisation")
         r = optimize_configuration(task, starts=NOMINAL_STARTS, seed=seed, method="ipopt",
                                    metrics=False, cancel=cancel)  # fmt: skip
         found.append((r.value, r.q) if r.success else None)
@@ -221,7 +215,7 @@ def _best_joint(compiled: CompiledDesign, ps, draws, at_nominal, cancel):
     """
     best, converged, closest = None, 0, np.inf
     for k, p0 in enumerate(ps):
-        _check_cancel(cancel)
+        check_cancel(cancel, "the design optimisation")
         report("design", f"joint solve {k + 1} of {len(ps)}", k, len(ps))
         q_refs = []
         for i, q in enumerate(draws):

@@ -13,8 +13,7 @@ import time
 
 import numpy as np
 
-from ..exceptions import CancelledError
-from ..progress import report
+from ..progress import check_cancel, report
 from .cache import CompiledProblem
 from .capability import capability_value, check_capability
 from .parameters import Parameters
@@ -41,8 +40,7 @@ def optimize_capability(
     chosen = list(draw_starts(problem, starts, np.random.default_rng(seed)))
     found, failures, closest, iterations = [], [], [], 0
     for i, q0 in enumerate(chosen):
-        if cancel is not None and cancel.is_set():
-            raise CancelledError("cancelled: the caller's time is up")
+        check_cancel(cancel, "the multi-start")
         solved = nlp.solve(q0, parameters)
         iterations += solved.iterations
         if solved.converged:

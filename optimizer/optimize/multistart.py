@@ -16,8 +16,8 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-from ..exceptions import CancelledError, ProblemError
-from ..progress import carry, report
+from ..exceptions import ProblemError
+from ..progress import carry, check_cancel, report
 from ..validate import MAX_SCREEN, MAX_SEED, MAX_STARTS, accepts, cancel_flag, integer
 from .cache import CompiledProblem, compiled_problem
 from .capability_starts import optimize_capability
@@ -47,12 +47,6 @@ def _pool() -> ThreadPoolExecutor:
     return ThreadPoolExecutor(THREADS - 1, thread_name_prefix="dynmanip-start")
 
 
-def check_cancel(cancel) -> None:
-    """:class:`~optimizer.exceptions.CancelledError` once the caller's ``cancel`` event is set."""
-    if cancel is not None and cancel.is_set():
-        raise CancelledError("cancelled: the caller's time is up")
-
-
 def _solve_all(name: str, compiled: CompiledProblem, chosen, parameters: Parameters, cancel):
     """The local solver ``name`` from each start, in order.
 
@@ -69,7 +63,7 @@ def _solve_all(name: str, compiled: CompiledProblem, chosen, parameters: Paramet
         for i in indices:
             if halt.is_set():
                 return
-            check_cancel(cancel)
+            check_cancel(cancel, "the multi-start")
             out[i] = solve(compiled, chosen[i], parameters)
             with counting:
                 count[0] += 1

@@ -11,7 +11,7 @@ import time
 import numpy as np
 
 from ..exceptions import DimensionError, ProblemError
-from ..progress import report
+from ..progress import check_cancel, report
 from ..validate import (
     MAX_SEED,
     MAX_STARTS,
@@ -23,7 +23,7 @@ from ..validate import (
 )
 from .cache import CompiledProblem, compiled_problem
 from .ipopt import FEASIBLE
-from .multistart import check_cancel, optimize_configuration
+from .multistart import optimize_configuration
 from .objective import configuration_metrics, objective_value
 from .parameters import Parameters
 from .problem import Problem
@@ -196,7 +196,7 @@ def track(
             rows["targets"][i] if "targets" in rows else None,
             rows["directions"][i] if "directions" in rows else None,
         )
-        check_cancel(cancel)
+        check_cancel(cancel, "the track")
         if i == 0 or not path[-1].success:  # a failed step is no branch to stay on: restart
             result = optimize_configuration(
                 problem, starts, seed, parameters=parameters, cancel=cancel

@@ -248,3 +248,14 @@ def test_parts_build_side_by_side_and_once(monkeypatch):
     fresh.prepare("sqp")
     with pytest.raises(RuntimeError, match="the compiler failed"):
         _ = fresh.sqp
+
+
+def test_lookups_are_counted_for_the_service():
+    """The service's caches are this LRU: each lookup reports a hit, or a miss when it builds."""
+    seen = []
+    cache = LRU(2, on_lookup=seen.append)
+    assert cache.get("a", lambda: 1) == 1 and cache.get("a", lambda: 2) == 1
+    cache.get("b", lambda: 3)
+    cache.get("c", lambda: 4)  # "a" is dropped: the least recently used
+    assert cache.get("a", lambda: 5) == 5
+    assert seen == [False, True, False, False, False]

@@ -23,7 +23,6 @@ import asyncio
 import json
 import os
 import threading
-from collections import OrderedDict
 from collections.abc import Callable
 
 import numpy as np
@@ -33,6 +32,7 @@ from fastapi.responses import JSONResponse, PlainTextResponse
 from prometheus_client import CollectorRegistry, Counter, Gauge, Histogram, generate_latest
 
 from optimizer import DynmanipError, InputError, ModelError, Problem, SingularError
+from optimizer.caching import LRU
 from optimizer.io.plain import plain
 from optimizer.io.schema import DesignDoc, ProblemDoc
 from optimizer.model.bridge import cache_root
@@ -72,30 +72,6 @@ ERRORS = {
     503: {"description": "Every solve slot of this worker is taken (Retry-After)"},
     504: {"description": "The request ran over its time limit"},
 }
-
-
-class LRU:
-    """A small thread-safe least-recently-used cache with hit and miss counters."""
-
-    def __init__(self, size: int, counter: Counter, name: str) -> None:
-        self.size, self._items, self._lock = size, OrderedDict(), threading.Lock()
-        self._hits = counter.labels(cache=name, outcome="hit")
-        self._misses = counter.labels(cache=name, outcome="miss")
-
-    def get(self, key, build: Callable):
-        with self._lock:
-            if key in self._items:
-                self._items.move_to_end(key)
-                self._hits.inc()
-                return self._items[key]
-        value = build()  # outside the lock: building a solver takes a while
-        with self._lock:
-            self._misses.inc()
-            self._items[key] = value
-            self._items.move_to_end(key)
-            while len(self._items) > self.size:
-                self._items.popitem(last=False)
-        return value
 
 
 def unprocessable(message: str) -> list[dict]:
@@ -142,8 +118,11 @@ def create_app(
         "dynmanip_compiled_cache", "Compiled-problem cache lookups (this worker's, summed)",
         ["cache", "outcome"], registry=owned, multiprocess_mode="livesum",
     )  # fmt: skip
-    robots = LRU(ROBOT_CACHE, caches, "robots")
-    documents = LRU(PROBLEM_CACHE, caches, "documents")
+    def counted(name: str):
+        return lambda hit: caches.labels(cache=name, outcome="hit" if hit else "miss").inc()
+
+    robots = LRU(ROBOT_CACHE, on_lookup=counted("robots"))
+    documents = LRU(PROBLEM_CACHE, on_lookup=counted("documents"))
     inflight = {"solves": 0}  # solves and sessions in this worker (touched on the event loop)
     app = FastAPI(
         title="dynmanip",
