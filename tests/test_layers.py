@@ -28,6 +28,14 @@ def test_the_layer_contracts_hold():
     assert "3 kept, 0 broken" in done.stdout
 
 
+def test_type_checking_imports_count_in_the_contracts():
+    """No circle hides behind ``if TYPE_CHECKING`` (cache ↔ local, parameters ↔ problem did)."""
+    import tomllib
+
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["importlinter"]
+    assert config["exclude_type_checking_imports"] is False
+
+
 @pytest.mark.parametrize("name", SUBPACKAGES)
 def test_each_subpackage_says_what_it_owns(name):
     module = importlib.import_module(f"optimizer.{name}")

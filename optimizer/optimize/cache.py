@@ -32,8 +32,8 @@ from ..exceptions import ProblemError
 from ..model.gate import check_model
 from ..progress import carry, report
 from .capability import CapabilityNLP
+from .engine import SQPEngine
 from .ipopt import IpoptSolvers
-from .local import SQPEngine
 from .nlp import ConfigurationNLP
 from .problem import Problem
 

@@ -8,15 +8,11 @@ handed its own.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..exceptions import DimensionError, ProblemError
 from ..validate import real_array, vector
-
-if TYPE_CHECKING:
-    from .problem import Problem
 
 __all__ = ["Parameters", "parameters_of"]
 
@@ -73,21 +69,44 @@ class Parameters:
     __hash__ = None  # type: ignore[assignment]
 
 
-def parameters_of(problem: Problem, target=None, directions=None) -> Parameters:
-    """The parameters to solve ``problem`` for.
+def parameters_of(
+    own_target: np.ndarray | None,
+    target_size: int,
+    own_directions: tuple[tuple[float, ...], ...],
+    task_dimension: int,
+    target=None,
+    directions=None,
+) -> Parameters:
+    """The parameters to solve a problem for.
 
-    Its own target and directions, or the given ones (checked against the problem: sizes, finite,
-    non-zero directions, normalised).
+    Its own target and directions, or the given ones (checked against the problem's: sizes,
+    finite, non-zero directions, normalised).
+
+    Args:
+        own_target: the problem's target (``None`` when it holds no position).
+        target_size: how many coordinates its target has.
+        own_directions: the objective's directions.
+        task_dimension: the task's dimension m.
+        target: a target instead of its own.
+        directions: directions instead of its own (as columns, or one direction).
+
+    Returns:
+        The parameters.
+
+    Raises:
+        ProblemError: a target for a problem that holds no position, directions for one that
+            takes none.
+        DimensionError: sizes that do not fit, a zero direction.
     """
     if target is None:
-        goal = problem.target if problem.target is not None else np.zeros(0)
-    elif problem.target is None:
+        goal = own_target if own_target is not None else np.zeros(0)
+    elif own_target is None:
         raise ProblemError("target: the problem holds no position; add one with reach(...)")
     else:
-        goal = vector(target, "target", len(problem.target_axes))
-    m, n = problem.task_dimension, len(problem.objective.directions)
+        goal = vector(target, "target", target_size)
+    m, n = task_dimension, len(own_directions)
     if directions is None:
-        U = np.array(problem.objective.directions, dtype=float).reshape(n, m).T
+        U = np.array(own_directions, dtype=float).reshape(n, m).T
     elif n == 0:
         raise ProblemError("directions: a volume objective takes no direction")
     else:

@@ -164,7 +164,8 @@ class Problem:
         The problem's own target and directions, or the given ones, checked against the problem
         (:class:`~optimizer.optimize.parameters.Parameters`).
         """
-        return parameters_of(self, target, directions)
+        return parameters_of(self.target, len(self.target_axes), self.objective.directions,
+                             self.task_dimension, target, directions)  # fmt: skip
 
     # -- objectives -----------------------------------------------------------------------------
     def _units(self, directions: Sequence[Sequence[float]]) -> tuple[tuple[float, ...], ...]:

@@ -154,7 +154,7 @@ def test_more_rounds_let_a_slow_start_converge():
     held (numeric pinocchio).
     """
     from optimizer.optimize.cache import compiled_problem
-    from optimizer.optimize.local import SQPEngine
+    from optimizer.optimize.engine import SQPEngine
     from optimizer.optimize.sampling import starts as draw_starts
     from optimizer.optimize.screening import screened_starts
     from optimizer.optimize.verification import residuals
