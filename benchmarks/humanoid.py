@@ -116,7 +116,7 @@ def resolver(name: str, ticks: int = 300) -> dict:
     With the worst sole residual (numeric pinocchio, every tick) and joint-limit violation.
     """
     from optimizer import Resolver
-    from optimizer.optimize.verification import residuals
+    from optimizer.optimize.checks.verification import residuals
 
     problem = _problem(name)
     resolver = Resolver(problem)

@@ -22,7 +22,7 @@ import pinocchio as pin
 from scipy.optimize import minimize
 
 from optimizer import optimize_configuration, track
-from optimizer.optimize.sampling import starts as draw_starts
+from optimizer.optimize.solvers.sampling import starts as draw_starts
 from problems.optimization import example2, panda_problem, solo12_problem, talos_problem
 
 GLOBAL = {"d1": 3.1755, "d2": 1.7778}

@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 import problems
 from optimizer import Problem, state
 from optimizer.app.cli import main
-from optimizer.optimize.verification import VERIFY_TOLERANCE, residuals
+from optimizer.optimize.checks.verification import VERIFY_TOLERANCE, residuals
 
 _ROBOTS: dict = {}
 

@@ -31,7 +31,7 @@ from optimizer import (
 )
 from optimizer.app.cli import main
 from optimizer.dynamics.batch import BatchMetric
-from optimizer.optimize.verification import VERIFY_TOLERANCE, residuals
+from optimizer.optimize.checks.verification import VERIFY_TOLERANCE, residuals
 from optimizer.sweep.run import SweepSpec
 from problems.optimization import example2, solo12_problem
 
@@ -164,7 +164,7 @@ def _accept(kind: str, call):
 def test_problem_documents(document):
     problem = _accept("problem document", lambda: Problem.from_dict(document, ROBOTS))
     if problem is not None and problem.robot.name == "planar_rrr":
-        from optimizer.optimize.objective import objective_value
+        from optimizer.optimize.checks.objective import objective_value
 
         value = _accept("problem document", lambda: objective_value(problem, problem.reference))
         assert value is None or math.isfinite(value)

@@ -12,8 +12,9 @@ import sys
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-SUBPACKAGES = ["model", "io", "dynamics", "objectives", "optimize", "realtime", "sweep", "viz",
-               "app", "design"]  # fmt: skip
+SUBPACKAGES = ["model", "io", "dynamics", "objectives", "optimize", "optimize.problem",
+               "optimize.checks", "optimize.solvers", "optimize.drivers", "realtime", "sweep",
+               "viz", "app", "design"]  # fmt: skip
 
 
 def test_the_layer_contracts_hold():
@@ -25,7 +26,7 @@ def test_the_layer_contracts_hold():
     lint = pathlib.Path(sys.executable).with_name("lint-imports")
     done = subprocess.run([str(lint)], cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stdout[-3000:]
-    assert "3 kept, 0 broken" in done.stdout
+    assert "6 kept, 0 broken" in done.stdout
 
 
 def test_type_checking_imports_count_in_the_contracts():

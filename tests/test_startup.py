@@ -52,7 +52,7 @@ def test_the_library_imports_no_optional_module_it_does_not_use():
 def test_public_names_resolve_lazily_and_unknown_ones_raise():
     import optimizer
 
-    assert optimizer.Problem.__module__ == "optimizer.optimize.problem"
+    assert optimizer.Problem.__module__ == "optimizer.optimize.problem.definition"
     assert set(optimizer.__all__) <= set(dir(optimizer))
     with pytest.raises(AttributeError, match="no_such_name"):
         optimizer.no_such_name  # noqa: B018

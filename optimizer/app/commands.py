@@ -115,7 +115,7 @@ def _plot_plane(problem) -> str:
 
 def cmd_optimize(args) -> int:
     """``dynmanip optimize``: the multi-start's result, independently checked."""
-    from ..optimize.multistart import optimize_configuration
+    from ..optimize.drivers.multistart import optimize_configuration
 
     png = _output_path(args.png, "--png", PICTURES)
     problem = problem_from_flags(args)
@@ -133,7 +133,7 @@ def cmd_optimize(args) -> int:
 
 def cmd_track(args) -> int:
     """``dynmanip track``: one result per target along a path."""
-    from ..optimize.tracking import track
+    from ..optimize.drivers.tracking import track
     from ..validate import MAX_TRACK_STEPS, integer
 
     problem = problem_from_flags(args)

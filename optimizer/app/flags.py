@@ -29,8 +29,8 @@ def _weighting_document(args) -> dict:
 
 def weighting_from_flags(args):
     """The weighting of ``--weighting``, ``--norm`` and ``--unit-normalization``."""
+    from ..dynamics.weighting import weighting_of
     from ..io.schema import AccelerationBoundsDoc, TorqueBoundsDoc, parse
-    from ..optimize.problem import weighting_of
 
     doc = _weighting_document(args)
     model = TorqueBoundsDoc if doc["type"] == "torque_bounds" else AccelerationBoundsDoc

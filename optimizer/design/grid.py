@@ -12,7 +12,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..optimize.sampling import starts as draw_starts
+from ..optimize.solvers.sampling import starts as draw_starts
 from .design import Design
 from .optimize import best_task
 from .solvers import CompiledDesign

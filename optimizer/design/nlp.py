@@ -5,7 +5,8 @@ vector ``x_i`` at its reference, ``q_i = q_ref,i ⊕ x_i``; all share the design
 The rigid-body quantities are the bridge's functions of ``(q, E p)``
 (:attr:`~optimizer.design.design.Design.selection`), so each task's constraints and
 ``log d_ij`` (eq 33, one per direction ``j``) are the configuration NLP's, written once
-(:func:`~optimizer.optimize.nlp.task_constraints`, :mod:`optimizer.dynamics.metrics`). A gear
+(:func:`~optimizer.optimize.solvers.nlp.task_constraints`, :mod:`optimizer.dynamics.metrics`). A
+gear
 factor ``g`` scales the torque limits: ``Wτ⁻¹ → G Wτ⁻¹ G``, ``G = diag(g)`` (eq 18).
 
 The objective, in epigraph form (``t_i ≤ log d_ij`` for every direction of task ``i``):
@@ -29,8 +30,8 @@ from ..dynamics.quantities import evaluate
 from ..dynamics.weighting import AccelerationBounds
 from ..exceptions import DesignError
 from ..model.limits import tangent_limits
-from ..optimize.nlp import task_constraints
 from ..optimize.problem import Problem
+from ..optimize.solvers.nlp import task_constraints
 from ..validate import sequence
 from .design import Design
 

@@ -12,7 +12,8 @@ solve is solved alone at the drawn design first). The best joint solve is then:
    its own optimum at ``p*``; the multipliers give ``∂d_i/∂p`` (the envelope theorem);
 2. verified: a numeric pinocchio model is rebuilt at ``p*``
    (:meth:`~optimizer.design.design.Design.robot_at`) and each task re-solved on it by
-   :func:`~optimizer.optimize.multistart.optimize_configuration` (from ``q_i`` and more starts).
+   :func:`~optimizer.optimize.drivers.multistart.optimize_configuration` (from ``q_i`` and more
+   starts).
    The result is ``optimal`` only if every re-solve is optimal and matches the design's value to
    :data:`MATCH` (relative), d at ``q_i`` recomputed on the rebuilt model equals the NLP's to
    1e-9, and ``p*`` meets its bounds and budgets;
@@ -32,13 +33,13 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..optimize.ipopt import FEASIBLE, run_ipopt
-from ..optimize.multistart import optimize_configuration
-from ..optimize.objective import objective_value
+from ..optimize.checks.objective import objective_value
+from ..optimize.checks.verification import verify
+from ..optimize.drivers.multistart import optimize_configuration
 from ..optimize.problem import Problem
-from ..optimize.result import Status
-from ..optimize.sampling import starts as draw_starts
-from ..optimize.verification import verify
+from ..optimize.problem.result import Status
+from ..optimize.solvers.ipopt import FEASIBLE, run_ipopt
+from ..optimize.solvers.sampling import starts as draw_starts
 from ..progress import carry, check_cancel, report
 from ..validate import MAX_DESIGN_STARTS, MAX_SEED, accepts, cancel_flag, integer
 from .design import Design

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..io.plain import plain
-from ..optimize.result import Result, Status
+from ..optimize.problem.result import Result, Status
 
 __all__ = ["DesignResult"]
 
@@ -18,7 +18,8 @@ class DesignResult:
 
     ``status`` is ``optimal`` only when the verification passed: at ``p`` a numeric model was
     rebuilt and every task re-solved by
-    :func:`~optimizer.optimize.multistart.optimize_configuration` (``checks``), each matching the
+    :func:`~optimizer.optimize.drivers.multistart.optimize_configuration` (``checks``), each
+    matching the
     design's value to 1e-6 with its constraints held. ``p`` (by ``names``), each task's ``q`` and
     ``values`` (d), the objective's ``value`` (the smallest or the mean d), and the
     ``sensitivities`` ``∂d_i/∂p`` (tasks × parameters, the envelope theorem) with the objective's

@@ -20,8 +20,8 @@ import casadi as ca
 import numpy as np
 
 from ..caching import LRU, cache_size, resident_bytes
-from ..optimize.ipopt import IPOPT_OPTIONS
 from ..optimize.problem import Problem
+from ..optimize.solvers.ipopt import IPOPT_OPTIONS
 from ..progress import report
 from .design import Design
 from .nlp import DesignNLP

@@ -49,7 +49,8 @@ def tolerate_failures(code: str, solvers: tuple[str, ...]) -> str:
     """``code`` with the QP ``solvers`` (conic Functions, by name) returning even when they fail.
 
     Generated C makes a failed QP fail its whole caller, whatever ``error_on_fail`` says (the VM
-    honours it). A caller that checks the answer itself (:func:`optimizer.optimize.sqp.step_qp`
+    honours it). A caller that checks the answer itself
+    (:func:`optimizer.optimize.solvers.sqp.step_qp`
     checks the hard QP's and solves the elastic one instead) needs it to return.
     """
     for name in solvers:

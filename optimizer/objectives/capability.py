@@ -3,7 +3,7 @@
 The largest acceleration of the point along ``u`` that the torque box and the contacts' friction
 cones allow (:mod:`optimizer.dynamics.capability`, an LP at each configuration); several
 directions: the smallest. Defined wherever the stance can be held (else the LP is empty). Its NLP
-carries the torques and α as variables (:mod:`optimizer.optimize.capability`): it is not a
+carries the torques and α as variables (:mod:`optimizer.optimize.solvers.capability`): it is not a
 function of the ellipsoid, and today only the IPOPT multi-start takes it.
 """
 

@@ -1,15 +1,18 @@
-"""Configuration optimisation (eq 36 and beyond).
+"""Configuration optimisation (eq 36 and beyond), laid out by role.
 
-The problem as a value, its parameters, the symbolic NLP, the compiled-problem cache, screening, the
-local solvers (compiled SQP, IPOPT), the multi-start, tracking along a path, the independent
-verification and the result.
+- :mod:`.problem`: the problem as a value, its parameters and the result;
+- :mod:`.solvers`: the NLPs, the compiled SQP, IPOPT, the screening, the compiled-problem cache
+  and the one registry of local solvers;
+- :mod:`.drivers`: the multi-start and tracking along a path;
+- :mod:`.checks`: the independent verification, the numeric objective and the reach certificate.
+
+Each imports only the roles listed after it.
 """
 
-from .multistart import optimize_configuration
-from .problem import Objective, Problem
-from .result import LocalOptimum, Result
-from .tracking import track
-from .verification import VERIFY_TOLERANCE, Verification, verify
+from .checks.verification import VERIFY_TOLERANCE, Verification, verify
+from .drivers.multistart import optimize_configuration
+from .drivers.tracking import track
+from .problem import LocalOptimum, Objective, Problem, Result
 
 __all__ = [
     "VERIFY_TOLERANCE",

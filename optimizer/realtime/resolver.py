@@ -1,6 +1,7 @@
 """The real-time resolver: one SQP iteration per control tick, compiled to C.
 
-Each tick is one step of the compiled SQP (:mod:`optimizer.optimize.sqp`): its QP linearised at
+Each tick is one step of the compiled SQP (:mod:`optimizer.optimize.solvers.sqp`): its QP
+linearised at
 the current configuration ``q`` (the task rows hard, elastic where they cannot be met), with each
 tangent coordinate's step bounded by ``Δ = min(trust region, v_max Δt)`` as well as by the joint
 limits, then up to three second-order corrections back onto the task within the same bounds
@@ -25,11 +26,11 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import BridgeError, DynmanipError, ProblemError
-from ..optimize.cache import compiled_problem
-from ..optimize.objective import objective_value
+from ..optimize.checks.objective import objective_value
 from ..optimize.problem import Problem
-from ..optimize.qps import PENALTY
-from ..optimize.sqp import HESSIAN_SCALE, TRUST_REGION, damped_bfgs, step_bounds
+from ..optimize.solvers.cache import compiled_problem
+from ..optimize.solvers.qps import PENALTY
+from ..optimize.solvers.sqp import HESSIAN_SCALE, TRUST_REGION, damped_bfgs, step_bounds
 from ..validate import accepts, scalar, unit_vector, vector
 
 __all__ = ["HALVINGS", "HELD", "Resolver", "Tick"]

@@ -67,7 +67,7 @@ def _compute(spec: SweepSpec, point: dict) -> dict:
                 }
             )
         return out
-    from ..optimize.multistart import optimize_configuration
+    from ..optimize.drivers.multistart import optimize_configuration
     from ..optimize.problem import Problem
 
     problem = Problem.from_document(compute.problem, robot)

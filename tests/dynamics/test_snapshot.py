@@ -9,7 +9,7 @@ import pinocchio as pin
 import pytest
 
 import optimizer.dynamics.report as report
-import optimizer.optimize.objective as objective
+import optimizer.optimize.checks.objective as objective
 from optimizer import AccelerationBounds, TorqueBounds
 from optimizer.dynamics.snapshot import snapshot
 from problems.optimization import example2, panda_problem

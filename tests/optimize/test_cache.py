@@ -1,7 +1,7 @@
 """The compiled-problem cache the library owns.
 
 Parameters passed, results that say what they were solved for, a bounded cache, and concurrent
-callers (optimizer.optimize.cache).
+callers (optimizer.optimize.solvers.cache).
 """
 
 import threading
@@ -13,7 +13,7 @@ import pytest
 from optimizer import Resolver, optimize_configuration, track
 from optimizer.caching import LRU
 from optimizer.dynamics.ellipsoid import ellipsoid, state
-from optimizer.optimize.cache import compiled_problem, problem_cache
+from optimizer.optimize.solvers.cache import compiled_problem, problem_cache
 from problems.optimization import example2
 
 
@@ -138,7 +138,7 @@ def test_the_cache_stays_within_its_bound(monkeypatch):
 
     The cache never holds more than its bound, and the problems solved last are the ones kept.
     """
-    import optimizer.optimize.cache as cache
+    import optimizer.optimize.solvers.cache as cache
 
     monkeypatch.setattr(cache, "_cache", LRU(8))
     base = example2("d1")
@@ -188,7 +188,7 @@ def test_the_cache_is_bounded_in_memory_and_gives_it_back(monkeypatch):
     (about 4 MiB each) leave the process at most the bound (plus slack) larger, and the entries kept
     weigh about the bound.
     """
-    import optimizer.optimize.cache as cache
+    import optimizer.optimize.solvers.cache as cache
     from optimizer.caching import resident_bytes
 
     bound = 48 * 2**20
@@ -215,8 +215,8 @@ def test_parts_build_side_by_side_and_once(monkeypatch):
     """
     import time
 
-    import optimizer.optimize.cache as cache
-    import optimizer.optimize.screening as screening
+    import optimizer.optimize.solvers.cache as cache
+    import optimizer.optimize.solvers.screening as screening
 
     spans: dict[str, list[float]] = {"sqp": [], "screen": []}
 

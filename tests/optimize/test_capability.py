@@ -22,8 +22,8 @@ from optimizer import (
     track,
 )
 from optimizer.dynamics.capability import torque_set
-from optimizer.optimize.capability import check_capability
-from optimizer.optimize.verification import residuals
+from optimizer.optimize.checks.verification import residuals
+from optimizer.optimize.solvers.capability import check_capability
 from problems.optimization import solo12_friction_problem, solo12_problem
 
 
@@ -151,7 +151,7 @@ def test_no_converged_start_is_judged_where_the_starts_ended(monkeypatch):
     Regression: the status was decided by the reference's residual, which misses the target
     here, though the starts ended on it.
     """
-    from optimizer.optimize.cache import compiled_problem
+    from optimizer.optimize.solvers.cache import compiled_problem
 
     problem = quadruped_problem().reach([0.1], "x")  # the reference's middle is at x = 0
     nlp = compiled_problem(problem).nlp

@@ -9,8 +9,8 @@ KeyboardInterrupt``; the CLI printed it as an internal error (exit 4), not stopp
 import numpy as np
 import pytest
 
-from optimizer.optimize.cache import compiled_problem
-from optimizer.optimize.ipopt import run_ipopt
+from optimizer.optimize.solvers.cache import compiled_problem
+from optimizer.optimize.solvers.ipopt import run_ipopt
 from problems.optimization import example2
 
 

@@ -1,7 +1,7 @@
 """The multi-start.
 
 Global optima, other objectives, contacts and orientations, verified results, starts and failures
-counted (optimizer.optimize.multistart).
+counted (optimizer.optimize.drivers.multistart).
 """
 
 import numpy as np
@@ -29,8 +29,8 @@ from optimizer import (
     state,
 )
 from optimizer.app.cli import EXIT_ERROR, main
-from optimizer.optimize.objective import objective_value
-from optimizer.optimize.result import Status
+from optimizer.optimize.checks.objective import objective_value
+from optimizer.optimize.problem.result import Status
 from problems import planar_quadruped
 from problems.optimization import example2, panda_problem, solo12_problem
 
@@ -212,10 +212,10 @@ def test_a_failed_check_is_never_called_optimal(monkeypatch):
 
     The status names the residual that failed and no value is reported.
     """
-    import optimizer.optimize.verification
+    import optimizer.optimize.checks.verification
 
     problem = example2("d1")
-    monkeypatch.setattr(optimizer.optimize.verification, "VERIFY_TOLERANCE", 1e-300)
+    monkeypatch.setattr(optimizer.optimize.checks.verification, "VERIFY_TOLERANCE", 1e-300)
     result = optimize_configuration(problem, starts=2)
     assert result.status == "rejected" and any("residual" in r for r in result.rejections)
     assert not result.success and result.value is None and result.metrics == {}
@@ -223,7 +223,7 @@ def test_a_failed_check_is_never_called_optimal(monkeypatch):
 
 
 def test_starts_lie_within_one_sided_limits():
-    from optimizer.optimize.sampling import starts as draw_starts
+    from optimizer.optimize.solvers.sampling import starts as draw_starts
 
     problem = example2("d1").start_from([0.5, 0.0, 0.0])
     problem = problem.limit_joints([-np.inf, -0.5, -np.inf], [0.6, np.inf, 0.2])

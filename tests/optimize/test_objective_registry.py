@@ -14,7 +14,7 @@ from helpers import run, strict_json
 from optimizer import ProblemError, Resolver, dynamic_manipulability, track
 from optimizer.io.schema import ProblemDoc, json_schema, parse
 from optimizer.objectives import ObjectiveKind, objective_kind, objective_names
-from optimizer.optimize.objective import objective_value
+from optimizer.optimize.checks.objective import objective_value
 from problems.optimization import example2
 
 ROOT = pathlib.Path(__file__).resolve().parents[2] / "optimizer"

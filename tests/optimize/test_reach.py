@@ -6,7 +6,7 @@ import pytest
 from helpers import ready_robot
 
 from optimizer import Problem, optimize_configuration, track
-from optimizer.optimize.reach import beyond_reach, reach_ball
+from optimizer.optimize.checks.reach import beyond_reach, reach_ball
 from problems.optimization import example2, panda_problem
 
 

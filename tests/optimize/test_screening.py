@@ -1,7 +1,7 @@
 """Screened starts.
 
 On the task, distinct, ranked by the metric; parallel starts give the sequential answer
-(optimizer.optimize.screening).
+(optimizer.optimize.solvers.screening).
 """
 
 import numpy as np
@@ -9,11 +9,11 @@ import pinocchio as pin
 import pytest
 from helpers import recheck
 
-import optimizer.optimize.objective as objective
+import optimizer.optimize.checks.objective as objective
 from optimizer import optimize_configuration
-from optimizer.optimize.cache import compiled_problem
-from optimizer.optimize.sampling import starts as draw_starts
-from optimizer.optimize.screening import REACHED, SEPARATION, screened_starts
+from optimizer.optimize.solvers.cache import compiled_problem
+from optimizer.optimize.solvers.sampling import starts as draw_starts
+from optimizer.optimize.solvers.screening import REACHED, SEPARATION, screened_starts
 from problems.optimization import example2, panda_problem
 
 
@@ -70,7 +70,7 @@ def test_parallel_starts_give_the_sequential_answer(monkeypatch):
     The starts shared out among threads (each call on its own loaded copy of the compiled SQP) give
     the same optima, in the same order, as one thread.
     """
-    import optimizer.optimize.multistart as solver
+    import optimizer.optimize.drivers.multistart as solver
 
     problem = panda_problem()
     monkeypatch.setattr(solver, "THREADS", 1)

@@ -13,8 +13,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from optimizer.optimize.cache import compiled_problem
-from optimizer.optimize.sqp import converge_function, damped_bfgs, tick_function
+from optimizer.optimize.solvers.cache import compiled_problem
+from optimizer.optimize.solvers.sqp import converge_function, damped_bfgs, tick_function
 from problems.optimization import example2
 
 
@@ -51,7 +51,7 @@ def test_the_graph_bfgs_is_the_numeric_one():
     Both the plain and the damped branch (s·y < 0.2 sᵀHs), and the restart at a non-finite
     update; the guards must not let a NaN of the branch not taken through.
     """
-    from optimizer.optimize.sqp import HESSIAN_SCALE, _bfgs_graph
+    from optimizer.optimize.solvers.sqp import HESSIAN_SCALE, _bfgs_graph
 
     n = 4
     H, s, y = ca.MX.sym("H", n, n), ca.MX.sym("s", n), ca.MX.sym("y", n)
@@ -78,7 +78,7 @@ def test_the_step_meets_the_task_or_relaxes_it():
     the line is out of reach of the box: the step goes to the corner (0.3, 0.3) nearest to it,
     with slack 0.4.
     """
-    from optimizer.optimize.qps import step_qp
+    from optimizer.optimize.solvers.qps import step_qp
 
     qp = step_qp(2, 1, ca.Sparsity.dense(1, 2))
     box = np.full(2, 0.3)

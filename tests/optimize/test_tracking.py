@@ -1,7 +1,7 @@
 """Converged tracking along a path.
 
 Warm steps by SQP and IPOPT alike, directions, branch switches, true residuals
-(optimizer.optimize.tracking).
+(optimizer.optimize.drivers.tracking).
 """
 
 import numpy as np
@@ -15,7 +15,7 @@ from optimizer import (
     optimize_configuration,
     track,
 )
-from optimizer.optimize.verification import residuals
+from optimizer.optimize.checks.verification import residuals
 from problems.optimization import example2, panda_problem
 
 

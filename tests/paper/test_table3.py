@@ -12,7 +12,7 @@ from optimizer import (
     minimum_torques,
     state,
 )
-from optimizer.optimize.multistart import optimize_configuration
+from optimizer.optimize.drivers.multistart import optimize_configuration
 from problems.optimization import example2
 
 U = [np.cos(np.pi / 3), np.sin(np.pi / 3)]

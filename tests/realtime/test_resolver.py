@@ -153,11 +153,11 @@ def test_more_rounds_let_a_slow_start_converge():
     the engine of 200-iteration calls reaches from one of the starts, with the feet and the CoM
     held (numeric pinocchio).
     """
-    from optimizer.optimize.cache import compiled_problem
-    from optimizer.optimize.engine import SQPEngine
-    from optimizer.optimize.sampling import starts as draw_starts
-    from optimizer.optimize.screening import screened_starts
-    from optimizer.optimize.verification import residuals
+    from optimizer.optimize.checks.verification import residuals
+    from optimizer.optimize.solvers.cache import compiled_problem
+    from optimizer.optimize.solvers.engine import SQPEngine
+    from optimizer.optimize.solvers.sampling import starts as draw_starts
+    from optimizer.optimize.solvers.screening import screened_starts
     from problems.optimization import solo12_problem
 
     problem = solo12_problem()

@@ -101,7 +101,7 @@ def test_held_contacts_stay_held_at_every_tick():
     square that error twice. Checked by numeric pinocchio (the verification's residuals), with
     the joint limits and the step bound.
     """
-    from optimizer.optimize.verification import residuals
+    from optimizer.optimize.checks.verification import residuals
     from problems.optimization import solo12_problem
 
     problem = solo12_problem()

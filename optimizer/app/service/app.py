@@ -5,7 +5,8 @@ metrics at ``/metrics``; ``/v1/health``.
 
 Each worker process keeps its own least-recently-used caches (:data:`ROBOT_CACHE` robots,
 :data:`PROBLEM_CACHE` documents read as problems) beside the library's compiled-problem cache
-(:mod:`optimizer.optimize.cache`: problems of one structure share their compiled solvers, and each
+(:mod:`optimizer.optimize.solvers.cache`: problems of one structure share their compiled solvers,
+and each
 request is solved for its own document's target and directions). No request depends on state
 another request left, so replicas scale behind any HTTP load balancer.
 
@@ -33,13 +34,13 @@ from prometheus_client import CollectorRegistry, Counter, Gauge, Histogram, gene
 
 from optimizer import DynmanipError, InputError, ModelError, Problem, SingularError
 from optimizer.caching import LRU
+from optimizer.dynamics.weighting import weighting_of
 from optimizer.io.plain import plain
 from optimizer.io.schema import DesignDoc, ProblemDoc
 from optimizer.model.bridge import cache_root
 from optimizer.model.gate import check_model
 from optimizer.model.loader import contacts_from
-from optimizer.optimize.cache import problem_cache
-from optimizer.optimize.problem import weighting_of
+from optimizer.optimize.solvers.cache import problem_cache
 from problems import load_robot
 
 from ..robots import describe, find_robot, robot_names

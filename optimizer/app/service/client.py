@@ -17,8 +17,8 @@ import httpx
 import numpy as np
 
 from optimizer import DynmanipError, Ellipsoid, LocalOptimum, Problem, Result, Tick
-from optimizer.optimize.parameters import Parameters
-from optimizer.optimize.result import StartFailure, Status
+from optimizer.optimize.problem.parameters import Parameters
+from optimizer.optimize.problem.result import StartFailure, Status
 
 
 class ServiceError(DynmanipError):

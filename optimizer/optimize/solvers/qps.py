@@ -7,7 +7,7 @@
   alone where the whole task cannot be met.
 
 The equality rows are the task's first and the held contacts' last (``n_held`` rows;
-:func:`~optimizer.optimize.nlp.task_constraints`).
+:func:`~optimizer.optimize.solvers.nlp.task_constraints`).
 """
 
 from __future__ import annotations

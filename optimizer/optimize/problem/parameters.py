@@ -11,8 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..exceptions import DimensionError, ProblemError
-from ..validate import real_array, vector
+from ...exceptions import DimensionError, ProblemError
+from ...validate import real_array, vector
 
 __all__ = ["Parameters", "parameters_of"]
 

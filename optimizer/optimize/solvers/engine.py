@@ -1,9 +1,11 @@
 """The compiled SQP engine: the configuration NLP's SQP iterated to convergence in C calls.
 
-:class:`SQPEngine` compiles :func:`~optimizer.optimize.sqp.converge_function` once per problem
-structure (the compiled cache, :mod:`optimizer.optimize.cache`, builds it); an :class:`Outcome`
+:class:`SQPEngine` compiles :func:`~optimizer.optimize.solvers.sqp.converge_function` once per
+problem
+structure (the compiled cache, :mod:`optimizer.optimize.solvers.cache`, builds it); an
+:class:`Outcome`
 is what one local solve from one start returns, whichever solver ran it
-(:mod:`optimizer.optimize.local`).
+(:mod:`optimizer.optimize.solvers.local`).
 """
 
 from __future__ import annotations
@@ -12,11 +14,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..exceptions import BridgeError
-from ..model.bridge import cache_root
-from ..model.codegen import CompiledFunction
+from ...exceptions import BridgeError
+from ...model.bridge import cache_root
+from ...model.codegen import CompiledFunction
+from ..problem.parameters import Parameters
 from .nlp import ConfigurationNLP
-from .parameters import Parameters
 from .qps import tolerated_qps
 from .sqp import (
     HESSIAN_SCALE,

@@ -7,7 +7,8 @@ A :class:`CompiledProblem` holds the symbolic NLP and, built on first use, the c
 engine, the compiled screening, the real-time tick and the IPOPT solvers. Problems with equal
 :meth:`~optimizer.optimize.problem.Problem.structure_key` share one entry; what differs between
 them (the target and the directions) is passed to every solve as
-:class:`~optimizer.optimize.parameters.Parameters`, never read from the entry. The cache keeps the
+:class:`~optimizer.optimize.problem.parameters.Parameters`, never read from the entry. The cache
+keeps the
 :data:`PROBLEM_CACHE` entries used last (``$DYNMANIP_PROBLEM_CACHE``), and no more than
 :data:`CACHE_MEMORY` MiB of them (``$DYNMANIP_CACHE_MEMORY``): an entry weighs the resident memory
 its builds added (measured around each build: an estimate, since other threads allocate too);
@@ -27,15 +28,15 @@ from typing import TypeVar
 
 import numpy as np
 
-from ..caching import LRU, cache_size, resident_bytes
-from ..exceptions import ProblemError
-from ..model.gate import check_model
-from ..progress import carry, report
+from ...caching import LRU, cache_size, resident_bytes
+from ...exceptions import ProblemError
+from ...model.gate import check_model
+from ...progress import carry, report
+from ..problem.definition import Problem
 from .capability import CapabilityNLP
 from .engine import SQPEngine
 from .ipopt import IpoptSolvers
 from .nlp import ConfigurationNLP
-from .problem import Problem
 
 __all__ = ["PROBLEM_CACHE", "CompiledProblem", "compiled_problem", "problem_cache"]
 
@@ -136,7 +137,7 @@ class CompiledProblem:
 
     @property
     def screen(self):
-        """The compiled screening of samples (:class:`~optimizer.optimize.screening.Screen`)."""
+        """The compiled screening of samples (:class:`~.screening.Screen`)."""
         from .screening import Screen
 
         return self._part("screen", lambda: Screen(self.nlp))
@@ -149,8 +150,8 @@ class CompiledProblem:
     @property
     def tick(self):
         """The real-time tick compiled to C (shared: compiled functions are thread-safe)."""
-        from ..model.bridge import cache_root
-        from ..model.codegen import CompiledFunction
+        from ...model.bridge import cache_root
+        from ...model.codegen import CompiledFunction
         from .qps import tolerated_qps
         from .sqp import tick_function
 
@@ -163,11 +164,11 @@ class CompiledProblem:
         return self._part("tick", build)
 
     def check_objective(self, U: np.ndarray) -> None:
-        """:func:`~optimizer.optimize.objective.check_objective` for the directions ``U``.
+        """:func:`~optimizer.optimize.checks.objective.check_objective` for the directions ``U``.
 
         Once per direction set.
         """
-        from .objective import check_objective
+        from ..checks.objective import check_objective
         from .sampling import starts
 
         key = U.tobytes()

@@ -3,10 +3,11 @@
 From one start to a local optimum of the configuration NLP, all with one signature and chosen by
 name from :data:`LOCAL_SOLVERS`.
 
-- ``"sqp"``: the compiled SQP (:mod:`optimizer.optimize.sqp`) iterated to convergence in one C
+- ``"sqp"``: the compiled SQP (:mod:`optimizer.optimize.solvers.sqp`) iterated to convergence in
+one C
   call per round of iterations;
 - ``"ipopt"``: a feasibility projection onto the task, then IPOPT
-  (:mod:`optimizer.optimize.ipopt`).
+  (:mod:`optimizer.optimize.solvers.ipopt`).
 
 Each returns an :class:`Outcome`: the configuration reached, the solver's own value of the metric
 there, the iterations, and why it failed when it did.
@@ -18,11 +19,11 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ..exceptions import ProblemError
+from ...exceptions import ProblemError
+from ..problem.parameters import Parameters
+from ..problem.result import plain_status
 from .cache import CompiledProblem
 from .engine import Outcome
-from .parameters import Parameters
-from .result import plain_status
 
 __all__ = ["LOCAL_SOLVERS", "Outcome", "local_solver"]
 

@@ -11,9 +11,9 @@ from collections.abc import Iterator
 import numpy as np
 import pinocchio as pin
 
-from ..model.bounds import bounded
-from ..model.joints import COS_SIN, QUATERNION, joint_layouts
-from .problem import Problem
+from ...model.bounds import bounded
+from ...model.joints import COS_SIN, QUATERNION, joint_layouts
+from ..problem.definition import Problem
 
 __all__ = ["sampling_box", "starts"]
 

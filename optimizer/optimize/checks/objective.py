@@ -10,12 +10,12 @@ from collections.abc import Callable, Iterator
 
 import numpy as np
 
-from ..dynamics.ellipsoid import ellipsoid as numeric_ellipsoid
-from ..dynamics.ellipsoid import state
-from ..dynamics.quantities import is_free_com
-from ..dynamics.snapshot import numbers
-from ..exceptions import ModelError, ProblemError, WeightingError
-from .problem import Problem
+from ...dynamics.ellipsoid import ellipsoid as numeric_ellipsoid
+from ...dynamics.ellipsoid import state
+from ...dynamics.quantities import is_free_com
+from ...dynamics.snapshot import numbers
+from ...exceptions import ModelError, ProblemError, WeightingError
+from ..problem.definition import Problem
 
 
 def objective_value(problem: Problem, q: np.ndarray, directions: np.ndarray | None = None) -> float:

@@ -17,27 +17,27 @@ import numpy as np
 import pinocchio as pin
 import tomli_w
 
-from ..dynamics.weighting import (
+from ...dynamics.weighting import (
     AccelerationBounds,
     TorqueBounds,
     Weighting,
     weighting_key,
     weighting_of,
 )
-from ..exceptions import DimensionError, InputError, LimitError, ProblemError
-from ..io.documents import read_document
-from ..io.schema import (
+from ...exceptions import DimensionError, InputError, LimitError, ProblemError
+from ...io.documents import read_document
+from ...io.schema import (
     ProblemBodyDoc,
     ProblemDoc,
     RobotDoc,
     parse,
 )
-from ..model.bounds import bounded
-from ..model.limits import inside_limits
-from ..model.points import COM, PointOfInterest
-from ..model.robot import Robot, check_limits
-from ..objectives import ObjectiveKind, objective_kind
-from ..validate import MAX_DIRECTIONS, frozen_array, rotation_matrix, unit_vector, vector
+from ...model.bounds import bounded
+from ...model.limits import inside_limits
+from ...model.points import COM, PointOfInterest
+from ...model.robot import Robot, check_limits
+from ...objectives import ObjectiveKind, objective_kind
+from ...validate import MAX_DIRECTIONS, frozen_array, rotation_matrix, unit_vector, vector
 from .parameters import Parameters, parameters_of
 
 #: How an application finds robots: the ``robot`` entry of a document (a name or a table) → Robot.
@@ -137,7 +137,8 @@ class Problem:
         """What a compiled solver of this problem depends on.
 
         Everything but the :meth:`parameters` (the target's values and the directions' values).
-        Problems with equal keys share one compiled problem (:mod:`optimizer.optimize.cache`).
+        Problems with equal keys share one compiled problem
+        (:mod:`optimizer.optimize.solvers.cache`).
         """
 
         def raw(x):
@@ -162,7 +163,7 @@ class Problem:
         """The parameters to solve for.
 
         The problem's own target and directions, or the given ones, checked against the problem
-        (:class:`~optimizer.optimize.parameters.Parameters`).
+        (:class:`~optimizer.optimize.problem.parameters.Parameters`).
         """
         return parameters_of(self.target, len(self.target_axes), self.objective.directions,
                              self.task_dimension, target, directions)  # fmt: skip
@@ -210,7 +211,7 @@ class Problem:
 
         The largest acceleration along ``u`` that the torque box and the contacts' friction cones
         allow (:mod:`optimizer.dynamics.capability`), as one NLP in the configuration, the
-        torques and α (:mod:`optimizer.optimize.capability`).
+        torques and α (:mod:`optimizer.optimize.solvers.capability`).
         """
         return self.maximize("capability", *directions)
 

@@ -2,7 +2,7 @@
 
 The cold and the warm-started solver, and the feasibility projection of a start onto the task. Built
 once per problem structure (they live in the compiled-problem cache,
-:mod:`optimizer.optimize.cache`).
+:mod:`optimizer.optimize.solvers.cache`).
 
 Where the objective is not defined (A loses rank), IPOPT's evaluations return NaN and it
 backtracks; those evaluations print nothing (``show_eval_warnings`` off).
@@ -15,9 +15,9 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ..checks.objective import objective_value
+from ..problem.parameters import Parameters
 from .nlp import ConfigurationNLP
-from .objective import objective_value
-from .parameters import Parameters
 
 __all__ = ["IPOPT_OPTIONS", "IpoptSolvers", "Projection", "Solved"]
 

@@ -2,7 +2,7 @@
 
 One elastic QP step, its damped BFGS, and whole local solves in one C call. The real-time resolver
 (:mod:`optimizer.realtime`) takes one step per control tick; the multi-start and the tracker
-(:mod:`optimizer.optimize.local`) iterate it to convergence.
+(:mod:`optimizer.optimize.solvers.local`) iterate it to convergence.
 
 Each step linearises the problem at the current configuration ``q`` and solves one convex QP in
 the tangent space (DAQP through CasADi, generated as C together with the rigid-body quantities):
@@ -25,7 +25,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from ..model.limits import TangentLimits
+from ...model.limits import TangentLimits
 from .nlp import ConfigurationNLP
 from .qps import CORRECTIONS, correction_qp, step_qp
 

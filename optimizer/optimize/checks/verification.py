@@ -13,11 +13,11 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ..exceptions import InputError
-from ..model.joints import unit_error
-from ..model.points import COM
-from ..validate import accepts
-from .problem import Problem
+from ...exceptions import InputError
+from ...model.joints import unit_error
+from ...model.points import COM
+from ...validate import accepts
+from ..problem.definition import Problem
 
 #: The largest residual an optimal result may have: metres for positions and contacts, radians
 #: for orientations and joint limits (the solver's own tolerance is 1e-10).

@@ -8,7 +8,8 @@ Maximising ``d`` (eq 33) is minimising ``−log d``, and likewise ``−log s`` (
 ``−log √det A`` (the metrics of :mod:`optimizer.dynamics.metrics`, written once); the worst case
 over several directions takes the epigraph form ``min t  s.t.  −log d_i ≤ t``. Logarithms make
 the objective scale-free. Where the objective is not defined (A loses rank), its evaluations are
-NaN (:mod:`optimizer.optimize.ipopt` and :mod:`optimizer.optimize.sqp` say how each solver
+NaN (:mod:`optimizer.optimize.solvers.ipopt` and :mod:`optimizer.optimize.solvers.sqp` say how each
+solver
 copes).
 """
 
@@ -17,13 +18,13 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from ..dynamics.mapping import torque_mapping
-from ..dynamics.quantities import evaluate
-from ..dynamics.weighting import AccelerationBounds
-from ..exceptions import ProblemError
-from ..model.limits import tangent_limits
-from .parameters import Parameters
-from .problem import Problem
+from ...dynamics.mapping import torque_mapping
+from ...dynamics.quantities import evaluate
+from ...dynamics.weighting import AccelerationBounds
+from ...exceptions import ProblemError
+from ...model.limits import tangent_limits
+from ..problem.definition import Problem
+from ..problem.parameters import Parameters
 
 
 def _vee_skew(R: ca.SX) -> ca.SX:
@@ -85,9 +86,11 @@ def task_constraints(p: Problem, q: ca.SX, target: ca.SX, robot=None) -> tuple[l
 class ConfigurationNLP:
     """The symbolic NLP of a :class:`Problem`'s structure.
 
-    Expressions only, built once per structure (:mod:`optimizer.optimize.cache`) and shared by every
+    Expressions only, built once per structure (:mod:`optimizer.optimize.solvers.cache`) and shared
+    by every
     problem of that structure, so it reads nothing of the problem's
-    :class:`~optimizer.optimize.parameters.Parameters` (the target and the directions are NLP
+    :class:`~optimizer.optimize.problem.parameters.Parameters` (the target and the directions are
+    NLP
     parameters).
     """
 

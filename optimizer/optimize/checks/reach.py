@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..model.points import COM
-from .problem import Problem
+from ...model.points import COM
+from ..problem.definition import Problem
 
 __all__ = ["beyond_reach", "reach_ball"]
 

@@ -10,9 +10,9 @@ import time
 
 import numpy as np
 
-from ..exceptions import DimensionError, ProblemError
-from ..progress import check_cancel, report
-from ..validate import (
+from ...exceptions import DimensionError, ProblemError
+from ...progress import check_cancel, report
+from ...validate import (
     MAX_SEED,
     MAX_STARTS,
     MAX_TRACK_STEPS,
@@ -21,14 +21,14 @@ from ..validate import (
     integer,
     real_array,
 )
-from .cache import CompiledProblem, compiled_problem
-from .ipopt import FEASIBLE
+from ..checks.objective import configuration_metrics, objective_value
+from ..checks.verification import verify
+from ..problem.definition import Problem
+from ..problem.parameters import Parameters
+from ..problem.result import LocalOptimum, Result, Status, plain_status
+from ..solvers.cache import CompiledProblem, compiled_problem
+from ..solvers.ipopt import FEASIBLE
 from .multistart import optimize_configuration
-from .objective import configuration_metrics, objective_value
-from .parameters import Parameters
-from .problem import Problem
-from .result import LocalOptimum, Result, Status, plain_status
-from .verification import verify
 
 __all__ = ["track"]
 

@@ -1,10 +1,12 @@
 """The multi-start of a capability objective (:meth:`Problem.maximize_capability`).
 
-The same starts as :func:`~optimizer.optimize.multistart.optimize_configuration` (the reference,
-then seeded draws), IPOPT on the capability NLP from each (:mod:`optimizer.optimize.capability`),
+The same starts as :func:`~optimizer.optimize.drivers.multistart.optimize_configuration` (the
+reference,
+then seeded draws), IPOPT on the capability NLP from each
+(:mod:`optimizer.optimize.solvers.capability`),
 the distinct optima ranked, and the best checked twice before it is called optimal: the task
-residuals by numeric pinocchio (:func:`~optimizer.optimize.verification.verify`) and the
-capability by the independent LP (:func:`~optimizer.optimize.capability.check_capability`).
+residuals by numeric pinocchio (:func:`~optimizer.optimize.checks.verification.verify`) and the
+capability by the independent LP (:func:`~optimizer.optimize.solvers.capability.check_capability`).
 """
 
 from __future__ import annotations
@@ -13,15 +15,15 @@ import time
 
 import numpy as np
 
-from ..progress import check_cancel, report
-from .cache import CompiledProblem
-from .capability import capability_value, check_capability
-from .parameters import Parameters
-from .problem import Problem
-from .result import LocalOptimum, Result, StartFailure, Status
-from .sampling import starts as draw_starts
-from .screening import distinct
-from .verification import verify
+from ...progress import check_cancel, report
+from ..checks.verification import verify
+from ..problem.definition import Problem
+from ..problem.parameters import Parameters
+from ..problem.result import LocalOptimum, Result, StartFailure, Status
+from ..solvers.cache import CompiledProblem
+from ..solvers.capability import capability_value, check_capability
+from ..solvers.sampling import starts as draw_starts
+from ..solvers.screening import distinct
 
 __all__ = ["optimize_capability"]
 

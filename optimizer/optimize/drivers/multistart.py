@@ -1,9 +1,10 @@
 """``optimize_configuration``: the multi-start.
 
-Samples screened onto the task (:mod:`optimizer.optimize.screening`), a local solver
-(:mod:`optimizer.optimize.local`: the compiled SQP, IPOPT as the fallback) from the best distinct
+Samples screened onto the task (:mod:`optimizer.optimize.solvers.screening`), a local solver
+(:mod:`optimizer.optimize.solvers.local`: the compiled SQP, IPOPT as the fallback) from the best
+distinct
 ones, shared among the cores; the best optimum checked independently
-(:mod:`optimizer.optimize.verification`) before it is called optimal.
+(:mod:`optimizer.optimize.checks.verification`) before it is called optimal.
 """
 
 from __future__ import annotations
@@ -16,20 +17,20 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-from ..exceptions import ProblemError
-from ..progress import carry, check_cancel, report
-from ..validate import MAX_SCREEN, MAX_SEED, MAX_STARTS, accepts, cancel_flag, integer
-from .cache import CompiledProblem, compiled_problem
+from ...exceptions import ProblemError
+from ...progress import carry, check_cancel, report
+from ...validate import MAX_SCREEN, MAX_SEED, MAX_STARTS, accepts, cancel_flag, integer
+from ..checks.objective import configuration_metrics, objective_value
+from ..checks.reach import beyond_reach
+from ..checks.verification import residuals, verify
+from ..problem.definition import Problem
+from ..problem.parameters import Parameters
+from ..problem.result import LocalOptimum, Result, StartFailure, Status
+from ..solvers.cache import CompiledProblem, compiled_problem
+from ..solvers.local import LOCAL_SOLVERS, Outcome
+from ..solvers.sampling import starts as draw_starts
+from ..solvers.screening import REACHED, distinct, probe, screened_starts
 from .capability_starts import optimize_capability
-from .local import LOCAL_SOLVERS, Outcome
-from .objective import configuration_metrics, objective_value
-from .parameters import Parameters
-from .problem import Problem
-from .reach import beyond_reach
-from .result import LocalOptimum, Result, StartFailure, Status
-from .sampling import starts as draw_starts
-from .screening import REACHED, distinct, probe, screened_starts
-from .verification import residuals, verify
 
 __all__ = ["METHODS", "optimize_configuration"]
 
@@ -122,7 +123,7 @@ def optimize_configuration(
     The starts are the reference and ``starts − 1`` draws seeded by ``seed`` (at most
     :data:`~optimizer.validate.MAX_STARTS`). Returns the best optimum with the list of distinct
     local optima. The best is checked independently
-    (:func:`~optimizer.optimize.verification.verify`) before it is called optimal.
+    (:func:`~optimizer.optimize.checks.verification.verify`) before it is called optimal.
 
     ``target`` and ``directions`` override the problem's own parameters (as in :func:`track`),
     or ``parameters`` gives them whole (:meth:`Problem.parameters`); the result records the
@@ -138,7 +139,8 @@ def optimize_configuration(
     metrics out (``Result.metrics`` is then empty).
 
     ``screen`` (SQP only): draw ``screen × starts`` samples, project each onto the task and rank
-    them by the metric (:mod:`optimizer.optimize.screening`); the SQP starts from the reference
+    them by the metric (:mod:`optimizer.optimize.solvers.screening`); the SQP starts from the
+    reference
     and the best distinct ones (up to ``starts`` in all). ``screen=1`` starts from the raw
     draws.
 

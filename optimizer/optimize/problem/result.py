@@ -12,7 +12,7 @@ from enum import StrEnum
 
 import numpy as np
 
-from ..io.plain import plain
+from ...io.plain import plain
 from .parameters import Parameters
 
 __all__ = ["STATUS", "LocalOptimum", "Result", "StartFailure", "Status", "plain_status"]
@@ -80,7 +80,8 @@ class Result:
     """What :func:`optimize_configuration` and each step of :func:`track` return.
 
     ``status`` (a :class:`Status`) is ``optimal`` only when the solver converged and the
-    independent check (:func:`~optimizer.optimize.verification.verify`) passed; otherwise it says
+    independent check (:func:`~optimizer.optimize.checks.verification.verify`) passed; otherwise it
+    says
     what failed (``infeasible``, ``rejected`` with the check's :attr:`rejections`, ...), ``value``
     is ``None`` and :attr:`success` is false. ``parameters`` are the target and directions it was
     solved for. ``value`` is the objective's metric at ``q`` (d, s, volume, or the smallest d);

@@ -16,7 +16,8 @@ expressions hold no symbolic ``M⁻¹`` or ``(Jc M⁻¹ Jcᵀ)⁻¹``: on Solo12
 cheaper to differentiate.
 For several directions each gets its own ``τ_i`` and ``α_i``, and the objective is the worst
 case in epigraph form: ``max t`` s.t. ``t ≤ α_i``. IPOPT solves it from each start (the compiled
-SQP engine is specific to the configuration-only NLPs of :mod:`optimizer.optimize.nlp`), each
+SQP engine is specific to the configuration-only NLPs of :mod:`optimizer.optimize.solvers.nlp`),
+each
 start's ``τ`` and ``α`` initialised by the LP at that start.
 
 :func:`check_capability` is the independent check of a result: ``M``, ``h``, the Jacobians and
@@ -35,24 +36,24 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
-from ..dynamics.capability import capability as numeric_capability
-from ..dynamics.ellipsoid import state
-from ..dynamics.friction import contact_cones, reaction_constraints
-from ..dynamics.mapping import (
+from ...dynamics.capability import capability as numeric_capability
+from ...dynamics.ellipsoid import state
+from ...dynamics.friction import contact_cones, reaction_constraints
+from ...dynamics.mapping import (
     contact_acceleration,
     equation_of_motion,
     point_acceleration,
     torque_mapping,
 )
-from ..dynamics.quantities import Quantities, evaluate, is_free_com
-from ..dynamics.weighting import torque_box
-from ..model.limits import tangent_limits
-from ..model.points import COM
+from ...dynamics.quantities import Quantities, evaluate, is_free_com
+from ...dynamics.weighting import torque_box
+from ...model.limits import tangent_limits
+from ...model.points import COM
+from ..problem.definition import Problem
+from ..problem.parameters import Parameters
+from ..problem.result import plain_status
 from .ipopt import FEASIBLE, IPOPT_OPTIONS, run_ipopt
 from .nlp import task_constraints
-from .parameters import Parameters
-from .problem import Problem
-from .result import plain_status
 
 __all__ = [
     "CONE_TOLERANCE",
@@ -63,7 +64,8 @@ __all__ = [
     "check_capability",
 ]
 
-#: IPOPT's options beyond :data:`~optimizer.optimize.ipopt.IPOPT_OPTIONS`, measured on Solo12
+#: IPOPT's options beyond :data:`~optimizer.optimize.solvers.ipopt.IPOPT_OPTIONS`, measured on
+#: Solo12
 #: (16 starts along z): the exact Hessian with an adaptive barrier and a 1e-8 optimality
 #: tolerance took 1.0 s (587 iterations, best c 89.38 m/s²); L-BFGS 1.8 s (1018 iterations,
 #: 77.29); the fixed barrier and 1e-10, 2.1 s (911, 77.29). The constraint tolerance stays 1e-10
@@ -204,7 +206,7 @@ class CapabilityNLP:
 
 def _state_or_none(problem: Problem, q: np.ndarray):
     """The numeric state at ``q``, or ``None`` where it is not defined (rank-deficient contacts)."""
-    from ..exceptions import DynmanipError
+    from ...exceptions import DynmanipError
 
     try:
         return state(problem.robot, problem.point, q)

@@ -13,7 +13,7 @@ and returns the projected configuration, its largest residual (an orientation er
 half-turn branch counts as unmet) and the objective ``f`` there
 (``−log`` of d, s or the volume). Samples that reach the task within :data:`REACHED` are ranked
 by the metric; the best ones at least :data:`SEPARATION` apart (tangent distance) become starts.
-The local solver (:mod:`optimizer.optimize.local`) then meets the task exactly.
+The local solver (:mod:`optimizer.optimize.solvers.local`) then meets the task exactly.
 """
 
 from __future__ import annotations
@@ -24,10 +24,10 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
-from ..model.bridge import cache_root
-from ..model.codegen import CompiledFunction
+from ...model.bridge import cache_root
+from ...model.codegen import CompiledFunction
+from ..problem.parameters import Parameters
 from .nlp import ConfigurationNLP
-from .parameters import Parameters
 
 #: Gauss–Newton steps per sample, and their damping μ.
 PROJECTION_STEPS = 6
