@@ -28,7 +28,7 @@ from ..exceptions import DimensionError, NumericalError
 from ..validate import accepts
 from . import _lp
 from .ellipsoid import State, state, unit_direction
-from .friction import contact_cones, has_friction, reaction_constraints
+from .friction import contact_cones, has_friction, reaction_constraints, reactions
 from .lp import DenseLP, LPSolution, solve_lp
 from .polytope import Polytope, acceleration_polytope
 from .projection import _ANGLE as ANGLE
@@ -125,7 +125,7 @@ class TorqueSet:
 
     def reactions(self, tau: np.ndarray) -> np.ndarray:
         """The ground's reactions ``−(Jf τ + fvg)`` (eq 3), one row per held contact coordinate."""
-        return -(self.Jf @ tau + self.fvg)
+        return reactions(self.Jf, self.fvg, np.asarray(tau, dtype=float))
 
 
 @accepts(s=State, weighting=(Weighting, None))

@@ -45,7 +45,7 @@ from ..model.points import Contact
 from ..model.robot import Robot
 from .quantities import Matrix
 
-__all__ = ["contact_cones", "has_friction", "reaction_constraints"]
+__all__ = ["contact_cones", "has_friction", "reaction_constraints", "reactions"]
 
 
 def has_friction(robot: Robot) -> bool:
@@ -155,6 +155,25 @@ def contact_cones(
         right = ca.SX(block.shape[0], column - start - width)
         rows.append(ca.horzcat(left, ca.SX(block), right))
     return ca.vertcat(*rows), d
+
+
+def reactions(Jf: Matrix, fvg: Matrix, tau: Matrix) -> Matrix:
+    """The ground's reactions ``−(Jf τ + fvg)`` at the torques ``τ`` (eq 3's forces, negated).
+
+    One row per held contact coordinate; numbers for numpy arguments, expressions for CasADi ones.
+
+    Args:
+        Jf: the forces' map from the torques (l × k).
+        fvg: their part from velocity and gravity (l).
+        tau: the torques (k), or one set per column.
+
+    Returns:
+        The reactions.
+    """
+    if isinstance(Jf, np.ndarray) and isinstance(tau, np.ndarray):
+        fvg = np.asarray(fvg).reshape(-1, *([1] * (tau.ndim - 1)))
+        return -(Jf @ tau + fvg)
+    return -(ca.mtimes(Jf, tau) + fvg)
 
 
 def reaction_constraints(

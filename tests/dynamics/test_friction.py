@@ -378,3 +378,32 @@ def test_polytopes_and_capabilities_from_many_threads_match_one():
     for (v, c), (v0, c0) in zip(together, alone * 2, strict=True):
         np.testing.assert_array_equal(v, v0)
         assert c == c0
+
+
+def test_the_reactions_are_pinocchios_contact_forces():
+    """``−(Jf τ + fvg)`` (eq 3, written once) equals the λ of pinocchio's constrained dynamics.
+
+    Pinocchio solves ``M q̈ + h = τ + Jcᵀ λ`` with ``Jc q̈ + J̇c q̇ = 0``; eq 1 writes ``− Jcᵀ fc``,
+    so the reactions ``−fc`` are λ. Solo12 on its four feet, at rest and moving.
+    """
+    from optimizer import state
+    from optimizer.dynamics.friction import reactions
+    from problems.optimization import SOLO12_STANDING
+    from problems.robots import solo12
+
+    robot = solo12()
+    rng = np.random.default_rng(3)
+    model, data = robot.model, robot.model.createData()
+    for v in (np.zeros(robot.nv), rng.normal(size=robot.nv)):
+        s = state(robot, robot.point("com", "xyz"), SOLO12_STANDING, v)
+        tau = rng.uniform(-2.7, 2.7, robot.k)
+        Jf, fvg = s.mapping.Jf.full().reshape(-1, robot.k), s.mapping.fvg.full().ravel()
+        pin.computeJointJacobians(model, data, SOLO12_STANDING)
+        Jc = np.vstack([pin.getFrameJacobian(model, data, model.getFrameId(c.frame),
+                                             pin.LOCAL_WORLD_ALIGNED)[:3] for c in robot.contacts])
+        pin.forwardKinematics(model, data, SOLO12_STANDING, v, np.zeros(robot.nv))
+        drift = np.concatenate([pin.getFrameClassicalAcceleration(
+            model, data, model.getFrameId(c.frame), pin.LOCAL_WORLD_ALIGNED).linear
+            for c in robot.contacts])  # fmt: skip
+        pin.forwardDynamics(model, data, SOLO12_STANDING, v, robot.B @ tau, Jc, drift)
+        np.testing.assert_allclose(reactions(Jf, fvg, tau), data.lambda_c, atol=1e-9)

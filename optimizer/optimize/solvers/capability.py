@@ -38,7 +38,7 @@ import pinocchio as pin
 
 from ...dynamics.capability import capability as numeric_capability
 from ...dynamics.ellipsoid import state
-from ...dynamics.friction import contact_cones, reaction_constraints
+from ...dynamics.friction import contact_cones, reaction_constraints, reactions
 from ...dynamics.mapping import (
     contact_acceleration,
     equation_of_motion,
@@ -175,7 +175,8 @@ class CapabilityNLP:
             else:
                 m = s.mapping
                 qdds.append(m.Jq.full() @ tau + m.qdd_vg.full().ravel())
-                forces.append(m.Jf.full().reshape(self.l, self.k) @ tau + m.fvg.full().ravel())
+                Jf, fvg = m.Jf.full().reshape(self.l, self.k), m.fvg.full().ravel()
+                forces.append(-reactions(Jf, fvg, tau))  # eq 1's contact forces
         t = [min(alphas)] if self.n_t else []
         return np.concatenate([np.zeros(self.nv), *taus, alphas, t, *qdds, *forces])
 
@@ -277,7 +278,7 @@ def check_capability(
 
     tau_max = torque_box(problem.robot, problem.weighting)
     k = tau_max.size
-    failures, lp_values, reactions = [], [], []
+    failures, lp_values, pushed = [], [], []
     worst_cone = worst_box = worst_motion = 0.0
     for i in range(U.shape[1]):
         tau, alpha, u = torques[:, i], float(alphas[i]), U[:, i]
@@ -287,7 +288,7 @@ def check_capability(
             worst_cone = max(worst_cone, float(np.max(G @ tau - h, initial=0.0)) / size)
         motion = Jp @ tau + center - alpha * u
         worst_motion = max(worst_motion, float(np.abs(motion).max()) / max(1.0, abs(alpha)))
-        reactions.append(-(Jf @ tau + fvg))
+        pushed.append(reactions(Jf, fvg, tau))
         lp = linprog(
             np.r_[np.zeros(k), -1.0],
             A_ub=np.hstack([G, np.zeros((len(G), 1))]) if G.size else None,
@@ -315,7 +316,7 @@ def check_capability(
         failures.append(f"α u ≠ Jp τ + p̈vg by {worst_motion:.3g} (eq 11)")
     measured = {
         "capability_lp": lp_values,
-        "reactions": [r.tolist() for r in reactions],
+        "reactions": [r.tolist() for r in pushed],
         "cone_violation": worst_cone,
         "torque_violation": worst_box,
         "motion_residual": worst_motion,
