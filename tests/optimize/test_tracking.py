@@ -123,3 +123,22 @@ def test_a_target_on_the_workspace_boundary_is_not_called_infeasible():
     result = optimize_configuration(problem)  # the optimum: d ≈ 0 at the straight arm
     assert result.success and result.constraint_violation <= 1e-7
     assert 0 <= result.value < 1e-6
+
+
+def test_track_and_the_multi_start_solve_through_the_one_registry(monkeypatch):
+    """Every local solve of a track is a registered solver's: its first starts, then warm steps."""
+    from optimizer.optimize.solvers import local
+
+    calls = []
+    for name, solver in list(local.LOCAL_SOLVERS.items()):
+        def counted(*args, _solver=solver, _name=name, **kwargs):
+            calls.append((_name, kwargs.get("warm") is not None))
+            return _solver(*args, **kwargs)
+
+        monkeypatch.setitem(local.LOCAL_SOLVERS, name, counted)
+    problem = example2("d1")
+    targets = np.column_stack([np.linspace(0.5, 0.6, 4), np.linspace(1.5, 1.45, 4)])
+    path = track(problem, targets, starts=2)
+    assert all(r.success for r in path)
+    assert ("sqp", True) in calls  # the warm steps
+    assert sum(1 for _, warm in calls if not warm) >= 2  # the first target's starts

@@ -25,9 +25,10 @@ from ..checks.objective import configuration_metrics, objective_value
 from ..checks.verification import verify
 from ..problem.definition import Problem
 from ..problem.parameters import Parameters
-from ..problem.result import LocalOptimum, Result, Status, plain_status
+from ..problem.result import LocalOptimum, Result, Status
 from ..solvers.cache import CompiledProblem, compiled_problem
 from ..solvers.ipopt import FEASIBLE
+from ..solvers.local import LOCAL_SOLVERS, Outcome
 from .multistart import optimize_configuration
 
 __all__ = ["track"]
@@ -40,6 +41,12 @@ def _report(problem: Problem, q: np.ndarray, parameters: Parameters, metrics: bo
     return configuration_metrics(problem, q, parameters.first) if metrics else {}
 
 
+def _hint(previous: Result) -> Outcome:
+    """The previous step's optimum as a warm start: its curvature (SQP) or its duals (IPOPT)."""
+    return Outcome(previous.q, previous.value, 0, curvature=previous._curvature,
+                   dual=previous._dual)  # fmt: skip
+
+
 def _sqp_step(
     problem: Problem, compiled: CompiledProblem, previous: Result, parameters, metrics: bool
 ) -> Result | None:
@@ -49,7 +56,7 @@ def _sqp_step(
     early exit once converged), or ``None`` when it does not converge or the independent check
     fails.
     """
-    found = compiled.sqp.converge(previous.q, parameters, curvature=previous._curvature)
+    found = LOCAL_SOLVERS["sqp"](compiled, previous.q, parameters, warm=_hint(previous))
     if not found.converged:
         return None
     report = _report(problem, found.q, parameters, metrics)
@@ -79,35 +86,30 @@ def _ipopt_step(
     With its duals when it has them, or with ``warm=False`` cold from the previous optimum's
     projection onto the new task.
     """
-    ipopt = compiled.ipopt
-    with compiled.ipopt_lock:
-        q_ref = previous.q if warm else ipopt.project(previous.q, parameters.target).q
-    dual = previous._dual if warm else None
-    with compiled.ipopt_lock:
-        solved = ipopt.solve(q_ref, parameters, dual)
-    iterations = int(solved.stats.get("iter_count", 0))
-    said = plain_status(solved.stats)
+    hint = _hint(previous) if warm else None
+    solved = LOCAL_SOLVERS["ipopt"](compiled, previous.q, parameters, warm=hint)
+    said = solved.status
     if not solved.converged:
-        infeasible = said in _INFEASIBLE or solved.violation > FEASIBLE
+        infeasible = said in _INFEASIBLE or (solved.violation or 0.0) > FEASIBLE
         return Result.failed(
             Status.INFEASIBLE if infeasible else Status.NOT_CONVERGED,
-            f"IPOPT: {said} (residual {solved.violation:.3g})",
+            f"IPOPT: {solved.failure} (residual {solved.violation:.3g})",
             solved.q,
             verify(problem, solved.q, None, target=parameters.target),
-            iterations=iterations,
+            iterations=solved.iterations,
             starts=1,
             parameters=parameters,
         )
     value = objective_value(problem, solved.q, parameters.columns)
     report = _report(problem, solved.q, parameters, metrics)
-    check = verify(problem, solved.q, value, report, parameters.target, recomputed=solved.metric)
+    check = verify(problem, solved.q, value, report, parameters.target, recomputed=solved.value)
     result = Result.checked(
         solved.q,
         value,
         report,
         check,
         Status(said),
-        iterations=iterations,
+        iterations=solved.iterations,
         starts=1,
         parameters=parameters,
         _dual=solved.dual,

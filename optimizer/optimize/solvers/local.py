@@ -25,7 +25,7 @@ from ..problem.result import plain_status
 from .cache import CompiledProblem
 from .engine import Outcome
 
-__all__ = ["LOCAL_SOLVERS", "Outcome", "local_solver"]
+__all__ = ["LOCAL_SOLVERS", "LocalSolver", "Outcome", "local_solver"]
 
 #: A start gets one more compiled call of SQP iterations per this many dofs (Talos, 38 dofs,
 #: needs about 1000 iterations where Panda needs 20).
@@ -34,18 +34,27 @@ DOFS_PER_ROUND = 6
 NO_PROJECTION = "no feasible projection"
 
 
-def _sqp(compiled: CompiledProblem, q0: np.ndarray, parameters: Parameters) -> Outcome:
+def _sqp(
+    compiled: CompiledProblem, q0: np.ndarray, parameters: Parameters, warm: Outcome | None = None
+) -> Outcome:
+    if warm is not None:  # a step along a path: one compiled call from the last curvature
+        return compiled.sqp.converge(q0, parameters, curvature=warm.curvature)
     rounds = 1 + compiled.nlp.nv // DOFS_PER_ROUND
     return compiled.sqp.converge(q0, parameters, rounds=rounds)
 
 
-def _ipopt(compiled: CompiledProblem, q0: np.ndarray, parameters: Parameters) -> Outcome:
+def _ipopt(
+    compiled: CompiledProblem, q0: np.ndarray, parameters: Parameters, warm: Outcome | None = None
+) -> Outcome:
+    q_ref, dual = q0, None if warm is None else warm.dual
+    if warm is None:  # cold: from the start's projection onto the task
+        with compiled.ipopt_lock:
+            projection = compiled.ipopt.project(q0, parameters.target)
+        if not projection.feasible:
+            return Outcome(projection.q, None, 0, NO_PROJECTION, "failed", projection.violation)
+        q_ref = projection.q
     with compiled.ipopt_lock:
-        projection = compiled.ipopt.project(q0, parameters.target)
-    if not projection.feasible:
-        return Outcome(projection.q, None, 0, NO_PROJECTION, "failed", projection.violation)
-    with compiled.ipopt_lock:
-        solved = compiled.ipopt.solve(projection.q, parameters)
+        solved = compiled.ipopt.solve(q_ref, parameters, dual)
     iterations = int(solved.stats.get("iter_count", 0))
     status = plain_status(solved.stats)
     if not solved.converged:
@@ -55,21 +64,22 @@ def _ipopt(compiled: CompiledProblem, q0: np.ndarray, parameters: Parameters) ->
     )
 
 
-#: The local solvers by name: ``solver(compiled, q0, parameters) -> Outcome``.
-LOCAL_SOLVERS: dict[str, Callable[[CompiledProblem, np.ndarray, Parameters], Outcome]] = {
-    "sqp": _sqp,
-    "ipopt": _ipopt,
-}
+#: A local solver: ``solver(compiled, q0, parameters, warm=None) -> Outcome``; ``warm``, the
+#: outcome of the last step along a path, warm-starts it (its curvature or its duals, and no
+#: projection first).
+LocalSolver = Callable[..., Outcome]
+#: The local solvers by name, for the multi-start, ``track`` and the design.
+LOCAL_SOLVERS: dict[str, LocalSolver] = {"sqp": _sqp, "ipopt": _ipopt}
 
 
-def local_solver(name: str) -> Callable[[CompiledProblem, np.ndarray, Parameters], Outcome]:
+def local_solver(name: str) -> LocalSolver:
     """The local solver registered as ``name``.
 
     Args:
         name: ``"sqp"`` or ``"ipopt"``.
 
     Returns:
-        ``solver(compiled, q0, parameters) -> Outcome``.
+        ``solver(compiled, q0, parameters, warm=None) -> Outcome``.
 
     Raises:
         ProblemError: another name, naming the solvers there are.
