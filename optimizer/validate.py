@@ -2,7 +2,7 @@
 
 Every check raises a typed :class:`~optimizer.exceptions.InputError` whose message starts with the
 field's name and says what to give instead. The documents (problem files, sweep specs, requests)
-are checked by :mod:`optimizer.schema` and then pass through these same functions.
+are checked by :mod:`optimizer.io.schema` and then pass through these same functions.
 """
 
 from __future__ import annotations

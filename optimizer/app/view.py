@@ -5,12 +5,12 @@ A 3-D scene in the browser (viser), for a problem's reference, a result or a tra
 The scene holds the robot (its meshes when the robot comes with a visual model, else its
 skeleton) under ``/dynmanip-robot``, the ellipsoid (``/dynmanip-ellipsoid``), the exact polytope
 (``/dynmanip-polytope``) and the direction arrow (``/dynmanip-direction``), from
-:func:`~optimizer.scene.build_scene`, over a ground grid (``/dynmanip-grid``) with the world frame
-(``/dynmanip-world``) and the point of interest's frame (``/dynmanip-point``). The camera frames
-the robot and the ellipsoid; a planar robot is seen face-on in its plane. An arrow shorter than
-:data:`MIN_ARROW` of the largest radius is drawn at that length and labelled with d. The side panel
-gives the scale and the metrics, a toggle hides the robot (an ellipsoid inside a torso), and a
-slider steps through a path (step 1 … n, as the panel says). viser is an optional extra:
+:func:`~optimizer.viz.scene.build_scene`, over a ground grid (``/dynmanip-grid``) with the world
+frame (``/dynmanip-world``) and the point of interest's frame (``/dynmanip-point``). The camera
+frames the robot and the ellipsoid; a planar robot is seen face-on in its plane. An arrow shorter
+than :data:`MIN_ARROW` of the largest radius is drawn at that length and labelled with d. The side
+panel gives the scale and the metrics, a toggle hides the robot (an ellipsoid inside a torso), and
+a slider steps through a path (step 1 … n, as the panel says). viser is an optional extra:
 ``pip install 'dynmanip[view]'``.
 """
 

@@ -1,7 +1,7 @@
 """Reading the project's description files (problems, sweep specs).
 
 TOML or JSON, checked for size, encoding and nesting before they are parsed, then validated by
-:mod:`optimizer.schema`.
+:mod:`optimizer.io.schema`.
 """
 
 from __future__ import annotations

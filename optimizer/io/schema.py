@@ -4,7 +4,7 @@ One schema serves every way in: files (JSON or TOML), the CLI's flags (turned in
 later, service requests. ``dynmanip schema problem|sweep`` prints its JSON Schema. Documents are
 strict: unknown keys, wrong types, NaN or infinity and out-of-range counts are errors that name
 the field (:class:`~optimizer.exceptions.SchemaError`). What depends on the robot (sizes, frame
-names) is checked when the document is built into a :class:`~optimizer.problem.Problem`.
+names) is checked when the document is built into a :class:`~optimizer.optimize.problem.Problem`.
 """
 
 from __future__ import annotations

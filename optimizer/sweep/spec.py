@@ -55,7 +55,7 @@ def _factory(name: str, allow: Sequence[str] = ()) -> Callable:
 
 
 class SweepSpec:
-    """What to sweep, validated whole (:class:`~optimizer.schema.SweepDoc`) before anything runs.
+    """What to sweep, validated whole (:class:`~optimizer.io.schema.SweepDoc`) before anything runs.
 
     Attributes:
         factory: ``"module:function"`` returning a :class:`Robot` from keyword parameters; the
@@ -197,7 +197,7 @@ class SweepSpec:
 
     @classmethod
     def from_dict(cls, data, allow: Sequence[str] = (), what: str = "sweep spec") -> SweepSpec:
-        """A spec from a document (see :class:`~optimizer.schema.SweepDoc`), validated whole."""
+        """A spec from a document (see :class:`~optimizer.io.schema.SweepDoc`), validated whole."""
         spec = parse(SweepDoc, data, what, SweepError)
         return cls(**spec.model_dump(exclude_none=True), allow=allow)
 

@@ -120,7 +120,7 @@ def facet_edges(vertices: np.ndarray, triangles: np.ndarray) -> list[tuple[int, 
 
 
 def draw_scene(ax, scene) -> None:
-    """A :class:`~optimizer.scene.Scene` on a matplotlib 3-D axis.
+    """A :class:`~optimizer.viz.scene.Scene` on a matplotlib 3-D axis.
 
     The robot's skeleton, the ellipsoid's surface, the polytope's edges and the direction arrow,
     with equal axes.

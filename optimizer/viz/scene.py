@@ -1,8 +1,8 @@
 """What a 3-D picture of one state shows, as world-frame geometry (numpy only).
 
 The robot as a skeleton, the ellipsoid (eq 31) and the exact polytope drawn at the point of
-interest, and the direction arrow of length d (eq 33). :mod:`optimizer.view` puts it in a browser
-scene (viser) and :func:`optimizer.plotting.draw_scene` in a matplotlib 3-D picture.
+interest, and the direction arrow of length d (eq 33). :mod:`optimizer.app.view` puts it in a
+browser scene (viser) and :func:`optimizer.viz.plotting.draw_scene` in a matplotlib 3-D picture.
 
 Accelerations (m/s²) are drawn at the point (m) with one scale, ``scale`` metres per m/s²,
 chosen so that the ellipsoid's largest radius is :data:`DRAWN_RADIUS` times the robot's size.

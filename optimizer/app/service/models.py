@@ -1,6 +1,6 @@
 """Request and response models of the service.
 
-The requests reuse the document schema of :mod:`optimizer.schema` (strict: unknown keys, wrong
+The requests reuse the document schema of :mod:`optimizer.io.schema` (strict: unknown keys, wrong
 types, NaN are 422 errors naming the field).
 """
 

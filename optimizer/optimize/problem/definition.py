@@ -320,10 +320,10 @@ class Problem:
     def from_dict(
         cls, data: dict, robots: Mapping[str, Callable[[], Robot]] | RobotLoader
     ) -> Problem:
-        """Build a problem from a document (see :class:`~optimizer.schema.ProblemDoc`).
+        """Build a problem from a document (see :class:`~optimizer.io.schema.ProblemDoc`).
 
         The application hands in how robots are found: a registry (names to factories) or a loader
-        (a callable taking the ``robot`` entry, a name or a :class:`~optimizer.schema.RobotDoc`).
+        (a callable taking the ``robot`` entry, a name or a :class:`~optimizer.io.schema.RobotDoc`).
         Errors name the document's field.
         """
         doc = parse(ProblemDoc, data, "problem document")
