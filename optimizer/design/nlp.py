@@ -30,6 +30,7 @@ from ..dynamics.quantities import evaluate
 from ..dynamics.weighting import AccelerationBounds
 from ..exceptions import DesignError
 from ..model.limits import tangent_limits
+from ..objectives import objective_kind, objective_names
 from ..optimize.problem import Problem
 from ..optimize.solvers.nlp import task_constraints
 from ..validate import sequence
@@ -121,9 +122,11 @@ def check_tasks(design: Design, tasks: Sequence[Problem]) -> tuple[Problem, ...]
             raise DesignError(f"tasks[{i}]: give a Problem, got {type(task).__name__}")
         if task.robot.key != design.robot.key:
             raise DesignError(f"tasks[{i}]: its robot is not the design's ({design.robot.name!r})")
-        if not task.objective.spec.designs or not task.objective.directions:
+        if not task.objective.spec.designs:
             raise DesignError(
-                f"tasks[{i}].objective: a design maximises d; give maximize_length(direction)"
+                f"tasks[{i}].objective: a design takes the objectives "
+                f"{[n for n in objective_names() if objective_kind(n).designs]}, not "
+                f"{task.objective.kind!r}; e.g. give maximize_length(direction)"
             )
         if gears and isinstance(task.weighting, AccelerationBounds):
             raise DesignError(
@@ -133,8 +136,8 @@ def check_tasks(design: Design, tasks: Sequence[Problem]) -> tuple[Problem, ...]
     return tasks
 
 
-def _log_lengths(design: Design, task: Problem, robot: DesignedRobot, q, p) -> list:
-    """``log d_j`` of ``task`` at ``q`` and ``p``, one per direction (eq 33)."""
+def _log_values(design: Design, task: Problem, robot: DesignedRobot, q, p) -> list:
+    """The logs of ``task``'s objective at ``q`` and ``p``, one per direction (its kind's)."""
     x = evaluate(robot, task.point, q, ca.DM.zeros(robot.nv))
     m = torque_mapping(x)
     if isinstance(task.weighting, AccelerationBounds):
@@ -144,7 +147,8 @@ def _log_lengths(design: Design, task: Problem, robot: DesignedRobot, q, p) -> l
         G = ca.diag(ca.vertcat(*design.gears(p)))
         winv = task.weighting.torque_weight_inverse(task.robot, x, m)
         A = metrics.manipulability_matrix(m.Jp, ca.mtimes([G, winv, G]))
-    return [metrics.log_length(A, ca.DM(u)) for u in task.objective.directions]
+    U = np.array(task.objective.directions, dtype=float).reshape(-1, task.task_dimension).T
+    return task.objective.spec.log_values(A, ca.DM(U))
 
 
 class DesignNLP:
@@ -169,7 +173,7 @@ class DesignNLP:
             q = robot.symbolic.integrate(q_ref, x)
             target = ca.DM(task.target) if task.target is not None else ca.DM(0, 1)
             g, branch = task_constraints(task, q, target, robot=robot)
-            logs = _log_lengths(design, task, robot, q, p)
+            logs = _log_values(design, task, robot, q, p)
             self.x.append(x), self.q_ref.append(q_ref), self.t.append(t), self.q.append(q)
             self.equalities.append(ca.vertcat(*g) if g else ca.SX(0, 1))
             self.branches.append(ca.vertcat(*branch) if branch else ca.SX(0, 1))

@@ -21,6 +21,7 @@ class Projection(ObjectiveKind):
     name = "projection"
     directions = "one"
     units = "m/s² (or rad/s²) per unit of the weighting's norm"
+    designs = True
     summary = "s (eq 35), the ellipsoid's projection on the direction"
 
     def log_values(self, A: ca.SX, U: ca.SX) -> list[ca.SX]:

@@ -22,6 +22,7 @@ class Volume(ObjectiveKind):
     name = "volume"
     directions = "none"
     units = "(m/s²)^m per unit of the weighting's norm"
+    designs = True
     summary = "√det A (§4), the ellipsoid's volume; no direction"
 
     def log_values(self, A: ca.SX, U: ca.SX) -> list[ca.SX]:

@@ -155,8 +155,8 @@ def test_bad_designs_are_typed_errors_naming_the_field():
     design, tasks = rrr_design()
     with pytest.raises(DesignError, match="objective"):
         optimize_design(design, tasks, objective="best")
-    with pytest.raises(DesignError, match=r"tasks\[0\]"):
-        optimize_design(design, [tasks[0].maximize_volume()])
+    # (a volume task is a design's now; an objective a design does not take is refused in
+    # test_design_objectives.py)
     with pytest.raises(DesignError, match="1 to 16 problems"):
         optimize_design(design, [tasks[0]] * 17)
     with pytest.raises(DesignError, match=r"tasks\[0\]"):

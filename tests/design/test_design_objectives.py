@@ -1,0 +1,46 @@
+"""A design maximises any registered objective its kind allows (issue 29, item 5, first part).
+
+The planar RRR's lengths (each in [0.5, 1.5], summing to 3) over Example II's three targets, for
+s (eq 35) and for the volume √det A: the verified design optimum is at least the best of a
+15 × 15 grid sweep of the same tasks, and beats the nominal design.
+"""
+
+import numpy as np
+import pytest
+
+from optimizer import DesignError
+from optimizer.design import optimize_design
+from optimizer.sweep.design import design_sweep
+from problems.design import rrr_design
+from problems.paper import EXAMPLE2_DIRECTION
+
+
+def _tasks(kind: str):
+    design, tasks = rrr_design()
+    if kind == "volume":
+        return design, [t.maximize_volume() for t in tasks]
+    return design, [t.maximize_projection(EXAMPLE2_DIRECTION) for t in tasks]
+
+
+@pytest.mark.parametrize("kind", ["projection", "volume"])
+def test_a_design_of_another_objective_beats_a_grid_sweep(kind):
+    design, tasks = _tasks(kind)
+    result = optimize_design(design, tasks)
+    assert result.success, result.rejections
+    assert result.value > result.nominal_value
+    grid = np.linspace(0.5, 1.5, 15)
+    points = np.array([(a, b, 3 - a - b) for a in grid for b in grid if 0.5 <= 3 - a - b <= 1.5])
+    sweep = design_sweep(design, tasks, points, workers=2)
+    _, best_value = sweep.best()
+    assert sweep.solved.mean() > 0.8  # the shortest arms cannot reach the farthest target
+    assert result.value >= best_value - 1e-9
+
+
+def test_a_design_refuses_an_objective_it_does_not_take_naming_those_it_does():
+    from optimizer.design import Design
+    from problems.optimization import solo12_friction_problem
+
+    problem = solo12_friction_problem()
+    design = Design(problem.robot, {"mass(base_link)": (1.0, 2.0)})
+    with pytest.raises(DesignError, match=r"takes the objectives \['length', 'projection', "):
+        optimize_design(design, [problem])
