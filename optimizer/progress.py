@@ -19,6 +19,8 @@ import contextlib
 import contextvars
 import dataclasses
 import logging
+import signal
+import threading
 import time
 from collections.abc import Callable, Iterator
 
@@ -93,3 +95,39 @@ def check_cancel(cancel, what: str = "the work") -> None:
     """
     if cancel is not None and cancel.is_set():
         raise CancelledError(f"cancelled: the caller's time is up ({what} stopped)")
+
+
+_interrupt = threading.Event()
+
+
+def _note_interrupt(signum, frame) -> None:
+    _interrupt.set()
+    raise KeyboardInterrupt
+
+
+@contextlib.contextmanager
+def catching_interrupts() -> Iterator[None]:
+    """Within, Ctrl-C is remembered as well as raised (the CLI runs its commands so).
+
+    A C solver that checks for signals itself (CasADi around IPOPT) may take the
+    ``KeyboardInterrupt`` and return as if it had finished; :func:`interrupted` still says it
+    came. Only in the main thread (where Python runs signal handlers); the previous handler is
+    restored after.
+
+    Yields:
+        Nothing.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    _interrupt.clear()
+    previous = signal.signal(signal.SIGINT, _note_interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def interrupted() -> bool:
+    """Whether Ctrl-C came within :func:`catching_interrupts` (false outside it)."""
+    return _interrupt.is_set()

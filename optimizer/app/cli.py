@@ -17,7 +17,7 @@ import sys
 from collections.abc import Sequence
 
 from ..exceptions import DynmanipError
-from ..progress import reporting
+from ..progress import catching_interrupts, reporting
 from .exits import EXIT_ERROR, EXIT_INTERNAL, EXIT_NO_SOLUTION, EXIT_USAGE
 
 __all__ = ["EXIT_ERROR", "EXIT_INTERNAL", "EXIT_NO_SOLUTION", "EXIT_USAGE", "main", "parser"]
@@ -225,12 +225,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
         run = _command(args.run)
-        if getattr(args, "quiet", True):
-            return run(args)
-        from .feedback import Feedback
+        with catching_interrupts():
+            if getattr(args, "quiet", True):
+                return run(args)
+            from .feedback import Feedback
 
-        with reporting(Feedback()):
-            return run(args)
+            with reporting(Feedback()):
+                return run(args)
     except DynmanipError as error:
         print(f"dynmanip: error: {error}", file=sys.stderr)
         return EXIT_ERROR

@@ -63,3 +63,33 @@ def test_the_projection_of_a_multistart_start_stops_on_the_interrupt():
             ipopt.project(np.array([1.0, 0.2, 0.1]), np.array([0.5, 1.5]))
     finally:
         ipopt.projector = real
+
+
+class _Swallowing(_Solver):
+    """A solver that takes Ctrl-C itself and returns as if it had finished (CasADi can)."""
+
+    def __call__(self, **args):
+        import os
+        import signal
+        import time
+
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.5)  # the handler runs here, in the main thread
+        except KeyboardInterrupt:
+            pass  # swallowed: the solve "succeeds" with a status of its own
+        return {"x": args["x0"]}
+
+
+def test_a_ctrl_c_that_the_solver_swallowed_still_stops_the_work():
+    """Seen once in ~12 Ctrl-C'd CLI tracks: the work ran on after Ctrl-C (issue 28's leftover)."""
+    from optimizer.progress import catching_interrupts, interrupted
+
+    with catching_interrupts():
+        with pytest.raises(KeyboardInterrupt):
+            run_ipopt(_Swallowing(status="Maximum_Iterations_Exceeded"), x0=np.zeros(2))
+        assert interrupted()
+    with catching_interrupts():  # each command starts afresh
+        assert not interrupted()
+        sol, _ = run_ipopt(_Solver(), x0=np.ones(2))
+        assert np.array_equal(sol["x"], np.ones(2))

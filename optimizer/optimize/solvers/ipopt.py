@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ...progress import interrupted
 from ..checks.objective import objective_value
 from ..problem.parameters import Parameters
 from .nlp import ConfigurationNLP
@@ -92,11 +93,11 @@ def run_ipopt(solver: ca.Function, **args) -> tuple[dict, dict]:
     try:
         sol = solver(**args)
     except RuntimeError as error:
-        if "KeyboardInterrupt" in str(error):
+        if "KeyboardInterrupt" in str(error) or interrupted():
             raise KeyboardInterrupt from None
         raise
     stats = solver.stats()
-    if stats.get("return_status") in _STOPPED:
+    if stats.get("return_status") in _STOPPED or interrupted():
         raise KeyboardInterrupt
     return sol, stats
 
