@@ -189,5 +189,9 @@ def symbolic_model(model: pin.Model, key: str | None = None, slots: Slots = ()) 
     ``key``: its :func:`model_key`, when the caller has it.
     """
     key, slots = model_key(model) if key is None else key, tuple(slots)
-    check_model(model)  # a model of no Robot passes the one gate too
-    return _memory.get(_cache_name(key, slots), lambda: SymbolicModel(pin.Model(model), key, slots))
+
+    def build() -> SymbolicModel:
+        check_model(model)  # before any build: a model of no Robot passes the one gate too
+        return SymbolicModel(pin.Model(model), key, slots)
+
+    return _memory.get(_cache_name(key, slots), build)

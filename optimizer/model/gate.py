@@ -70,12 +70,16 @@ def estimate(model: pin.Model) -> BuildEstimate:
     Returns:
         The estimate.
     """
-    size = float(model.nv) ** 2 * depth(model)
+    return _estimate(model.nv, depth(model))
+
+
+def _estimate(nv: int, deepest: int) -> BuildEstimate:
+    size = float(nv) ** 2 * deepest
     return BuildEstimate(
         _BASE_BYTES + _ANALYSIS[0] * size,
         _ANALYSIS[1] * size,
-        _NLP[0] * size * depth(model),
-        _NLP[1] * size * depth(model),
+        _NLP[0] * size * deepest,
+        _NLP[1] * size * deepest,
     )
 
 
@@ -123,7 +127,7 @@ def check_model(
         )
     if deepest > MAX_DEPTH:
         raise ModelError(f"{what}: a chain {deepest} joints deep; at most {MAX_DEPTH} is accepted")
-    cost = estimate(model)
+    cost = _estimate(model.nv, deepest)
     needed = cost.analysis_bytes + (cost.nlp_bytes if nlp else 0.0)
     took = cost.analysis_seconds + (cost.nlp_seconds if nlp else 0.0)
     stage = "an optimisation's symbolic build" if nlp else "its symbolic build"

@@ -64,11 +64,11 @@ def check_objective(
             "contacts, cannot be accelerated by its joint torques (only external forces move it):"
             " give the robot contacts, or choose a frame as the point of interest"
         )
-    first = next(iter(starts()), None)
-    if first is not None:  # a contact that holds the point: for every kind
-        problem.robot.check_point_free(first, problem.point)
     kind = problem.objective.spec
-    if not kind.on_ellipsoid:  # e.g. the capability, an LP at each q: defined wherever P is
+    if not kind.on_ellipsoid:  # e.g. the capability, an LP at each q: defined wherever P is,
+        first = next(iter(starts()), None)  # unless a contact holds the point (state() checks
+        if first is not None:  # that for the ellipsoid's kinds, below)
+            problem.robot.check_point_free(first, problem.point)
         return
     for i, q in enumerate(starts()):
         try:
