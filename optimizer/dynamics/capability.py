@@ -44,7 +44,9 @@ __all__ = [
     "capability",
     "exact_polytope",
     "feasible_accelerations",
+    "lp_pieces",
     "torque_set",
+    "torque_set_of",
 ]
 
 #: The projection's tolerance, relative to the polytope's size (at least 1, and at least a bound on
@@ -128,25 +130,55 @@ class TorqueSet:
         return reactions(self.Jf, self.fvg, np.asarray(tau, dtype=float))
 
 
-@accepts(s=State, weighting=(Weighting, None))
-def torque_set(s: State, weighting: Weighting | None = None) -> TorqueSet:
-    """Eq F2's data at the state ``s``: the torque box of ``weighting`` (default the robot's)."""
-    tau = torque_box(s.robot, weighting)
-    m = s.mapping
+def lp_pieces(robot, q, mapping, rotations: dict | None = None) -> list:
+    """Eq F2's data ``[Jp, p̈vg, G, h, Jf, fvg]`` at ``q``, assembled once for every solver.
+
+    Numbers at a numeric state, expressions at a symbolic one (the compiled screening's and the
+    resolver's); ``rotations``: the soles' rotations from elsewhere (the independent check's
+    numeric pinocchio, :func:`~optimizer.objectives.capability.check_capability`).
+
+    Args:
+        robot: the robot (its contacts).
+        q: the configuration (numbers or a symbol).
+        mapping: eqs 3–13 at ``q`` (:class:`~optimizer.dynamics.mapping.Mapping`).
+        rotations: the soles' rotations by frame, or ``None`` to compute them.
+
+    Returns:
+        The pieces.
+    """
+    C, d = contact_cones(robot, q, rotations)
+    G, h = reaction_constraints(C, d, mapping.Jf, mapping.fvg)
+    return [mapping.Jp, mapping.pdd_vg, G, h, mapping.Jf, mapping.fvg]
+
+
+def torque_set_of(pieces: Sequence, tau: np.ndarray) -> TorqueSet:
+    """The :class:`TorqueSet` of :func:`lp_pieces`' numbers and the torque box ``±tau``.
+
+    Args:
+        pieces: ``[Jp, p̈vg, G, h, Jf, fvg]`` as numbers (``G`` and ``Jf`` may be flat).
+        tau: the torque limits.
+
+    Returns:
+        The set.
+    """
+    Jp, center, G, h, Jf, fvg = (to_numpy(x) for x in pieces)
     k = tau.size
-    Jf, fvg = to_numpy(m.Jf).reshape(-1, k), to_numpy(m.fvg).ravel()
-    C, d = contact_cones(s.robot, s.q)
-    G, h = reaction_constraints(C, d, Jf, fvg)
     return TorqueSet(
         lower=-tau,
         upper=tau,
         G=np.ascontiguousarray(G.reshape(-1, k)),
-        h=np.ascontiguousarray(h, dtype=float),
-        Jp=np.ascontiguousarray(to_numpy(m.Jp)),
-        center=to_numpy(m.pdd_vg).ravel(),
-        Jf=Jf,
-        fvg=fvg,
+        h=np.ascontiguousarray(h.ravel(), dtype=float),
+        Jp=np.ascontiguousarray(Jp.reshape(-1, k)),
+        center=center.ravel(),
+        Jf=Jf.reshape(-1, k),
+        fvg=fvg.ravel(),
     )
+
+
+@accepts(s=State, weighting=(Weighting, None))
+def torque_set(s: State, weighting: Weighting | None = None) -> TorqueSet:
+    """Eq F2's data at the state ``s``: the torque box of ``weighting`` (default the robot's)."""
+    return torque_set_of(lp_pieces(s.robot, s.q, s.mapping), torque_box(s.robot, weighting))
 
 
 @dataclass(frozen=True)

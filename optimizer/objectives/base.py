@@ -9,7 +9,9 @@ the design, the schema, the CLI and the service) asks the registry, never compar
 
 from __future__ import annotations
 
-from typing import ClassVar
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
 
 import casadi as ca
 import numpy as np
@@ -17,9 +19,60 @@ import numpy as np
 from ..exceptions import ProblemError
 from ..io.objective_kinds import declare_objective
 
-__all__ = ["ObjectiveKind", "objective_kind", "objective_names", "register"]
+__all__ = ["Lift", "ObjectiveKind", "Site", "objective_kind", "objective_names", "register"]
 
 _REGISTRY: dict[str, ObjectiveKind] = {}
+
+
+def _none() -> ca.SX:
+    return ca.SX(0, 1)
+
+
+@dataclass(frozen=True)
+class Site:
+    """Where an objective is lifted into the configuration NLP: the symbols it may read.
+
+    Attributes:
+        problem: the problem (its structure only: robot, point, weighting, contacts).
+        q: the configuration, a symbol.
+        quantities: eqs 1–2's quantities at ``(q, 0)``
+            (:class:`~optimizer.dynamics.quantities.Quantities`).
+        mapping: eqs 3–13 on them (:class:`~optimizer.dynamics.mapping.Mapping`).
+        U: the task directions as columns, symbols.
+        manipulability: ``A`` (eq 31) of the problem's weighting, built when first asked.
+    """
+
+    problem: Any
+    q: ca.SX
+    quantities: Any
+    mapping: Any
+    U: ca.SX
+    manipulability: Callable[[], ca.SX]
+
+
+@dataclass(frozen=True)
+class Lift:
+    """An objective's part of the configuration NLP, on CasADi symbols.
+
+    Attributes:
+        minimised: what the NLP minimises, one per direction (``−log d``, ``−α``, …); several are
+            the max-min's epigraph rows.
+        variables: the objective's own variables beside the configuration (the capability's
+            torques and α), a column.
+        equalities: its rows ``= 0`` in the configuration and its variables.
+        inequalities: its rows ``≤ 0``.
+        lower: bounds on its variables (numbers).
+        upper: bounds on its variables (numbers).
+        curvature: the initial Hessian approximation's diagonal on its variables.
+    """
+
+    minimised: list
+    variables: ca.SX = field(default_factory=_none)
+    equalities: ca.SX = field(default_factory=_none)
+    inequalities: ca.SX = field(default_factory=_none)
+    lower: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    upper: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    curvature: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
 class ObjectiveKind:
@@ -37,6 +90,8 @@ class ObjectiveKind:
         tracks: ``track`` takes it.
         realtime: the ``Resolver`` takes it.
         designs: ``optimize_design`` and design sweeps take it.
+        local_solvers: the local solvers the multi-start's ``method="auto"`` tries in turn (the
+            next only when no start converged; the first is given the screened starts).
     """
 
     name: ClassVar[str]
@@ -48,6 +103,7 @@ class ObjectiveKind:
     tracks: ClassVar[bool] = True
     realtime: ClassVar[bool] = True
     designs: ClassVar[bool] = False
+    local_solvers: ClassVar[tuple[str, ...]] = ("sqp", "ipopt")
 
     def log_values(self, A: ca.SX, U: ca.SX) -> list[ca.SX]:
         """The logs of its value, one per direction (columns of ``U``), on CasADi types.
@@ -65,6 +121,105 @@ class ObjectiveKind:
             ProblemError: a kind that is not a function of ``A``.
         """
         raise ProblemError(f"objective: {self.name} is not a function of the ellipsoid alone")
+
+    def lift(self, site: Site) -> Lift:
+        """Its part of the configuration NLP: by default ``−log`` of :meth:`log_values` on ``A``.
+
+        Args:
+            site: the symbols it may read.
+
+        Returns:
+            What the NLP minimises, and any variables and rows of its own.
+        """
+        A = site.manipulability()
+        return Lift(minimised=[-value for value in self.log_values(A, site.U)])
+
+    def screened(self, site: Site) -> ca.SX | None:
+        """What the compiled screening evaluates to rank samples, for a kind with variables.
+
+        ``None`` (the default): the screening ranks by the minimised value itself.
+
+        Args:
+            site: the symbols it may read.
+
+        Returns:
+            An expression of the configuration (a column), or ``None``.
+        """
+        return None
+
+    def rank(self, problem, screened: np.ndarray, U: np.ndarray) -> float:
+        """A sample's value from :meth:`screened`'s numbers there (larger is better).
+
+        Args:
+            problem: the problem.
+            screened: the numbers.
+            U: the directions as columns.
+
+        Returns:
+            The value (``-inf`` where not defined).
+        """
+        raise NotImplementedError
+
+    def metric(self, minimised: float) -> float:
+        """Its value from what the NLP minimised (``exp(−f)`` for a log form).
+
+        Args:
+            minimised: the NLP's objective at a point.
+
+        Returns:
+            The value.
+        """
+        with np.errstate(over="ignore"):
+            return float(np.exp(-minimised))
+
+    def start(self, problem, q: np.ndarray, U: np.ndarray) -> np.ndarray | None:
+        """Its own variables' values at ``q`` for a solve from there (none by default).
+
+        Args:
+            problem: the problem.
+            q: the configuration.
+            U: the directions as columns.
+
+        Returns:
+            The values, or ``None`` where the objective is not defined at ``q``.
+        """
+        return np.zeros(0)
+
+    def numeric(self, problem, q: np.ndarray, U: np.ndarray) -> float:
+        """Its numeric value at ``q`` by the numeric core (the smallest over ``U``'s columns).
+
+        Args:
+            problem: the problem.
+            q: the configuration.
+            U: the directions as columns (one zero column for a kind without directions).
+
+        Returns:
+            The value (a defined one at singular states, e.g. 0 off a flat ellipsoid).
+
+        Raises:
+            DynmanipError: where the numeric core has no value (rank-deficient contacts).
+        """
+        from ..dynamics.snapshot import numbers
+
+        u = U[:, 0] if self.directions != "none" and U.shape[1] else None
+        n = numbers(problem.robot, problem.point, q, None, problem.weighting, u, full=False)
+        return self.value(n.ellipsoid, U)
+
+    def check(
+        self, problem, q: np.ndarray, variables: np.ndarray | None, U: np.ndarray
+    ) -> tuple[list[str], dict]:
+        """Its own independent check of an optimum, beyond the recomputed value (none by default).
+
+        Args:
+            problem: the problem.
+            q: the optimum's configuration.
+            variables: the solver's values of the objective's own variables there.
+            U: the directions as columns.
+
+        Returns:
+            What failed (empty when it passed), and what it measured (for the result's metrics).
+        """
+        return [], {}
 
     def value(self, ellipsoid, U: np.ndarray) -> float:
         """Its numeric value on a numeric ellipsoid along the columns of ``U`` (the smallest).

@@ -22,8 +22,8 @@ from optimizer import (
     track,
 )
 from optimizer.dynamics.capability import torque_set
+from optimizer.objectives.capability import check_capability
 from optimizer.optimize.checks.verification import residuals
-from optimizer.optimize.solvers.capability import check_capability
 from problems.optimization import solo12_friction_problem, solo12_problem
 
 
@@ -67,6 +67,41 @@ def test_quadruped_capability_optimum_is_verified_and_beats_the_start():
     assert_verified(problem, result)
     start = capability(state(problem.robot, problem.point, problem.reference), [0.0, 1.0])
     assert result.value > start.value + 1e-3
+
+
+def test_the_compiled_sqp_takes_the_capability_with_its_cone_rows():
+    """The compiled SQP's QP holds eq F1's cone rows as inequalities (DAQP) beside eqs 1, 2, 11.
+
+    Its optimum is IPOPT's on the same NLP, found from the same screened starts, and passes the
+    independent LP (HiGHS on numeric pinocchio's data).
+    """
+    problem = quadruped_problem()
+    by_sqp = optimize_configuration(problem, starts=8, method="sqp")
+    assert "(SQP)" in by_sqp.message, by_sqp.message
+    assert_verified(problem, by_sqp)
+    by_ipopt = optimize_configuration(problem, starts=8, method="ipopt")
+    assert by_sqp.value == pytest.approx(by_ipopt.value, rel=1e-9)
+
+
+def test_the_capability_runs_on_the_one_nlp_with_its_own_variables():
+    """One NLP for every kind: the capability lifts τ, α, q̈ and f into it, d lifts nothing."""
+    from optimizer.optimize.solvers.cache import compiled_problem
+
+    problem = quadruped_problem()
+    nlp = compiled_problem(problem).nlp
+    robot = problem.robot
+    l = sum(len(c.axes) for c in robot.contacts)  # noqa: E741
+    assert nlp.n_w == robot.k + 1 + robot.nv + l
+    from optimizer.dynamics.friction import contact_cones
+
+    assert nlp.n_rows == contact_cones(robot, problem.reference)[0].shape[0] == 6  # 2 × (2 + 1)
+    d_nlp = compiled_problem(problem.maximize_length([0.0, 1.0])).nlp
+    assert d_nlp.n_w == 0 and d_nlp.n_rows == 0
+    # the start's variables are the LP's there: eq 11 holds, α is c
+    w = nlp.start(problem.reference, problem.parameters())
+    c = capability(state(robot, problem.point, problem.reference), [0.0, 1.0])
+    assert w[robot.k] == pytest.approx(c.value, rel=1e-12)
+    np.testing.assert_allclose(w[: robot.k], c.torques, atol=1e-12)
 
 
 def test_quadruped_worst_case_over_two_directions():
@@ -151,17 +186,18 @@ def test_no_converged_start_is_judged_where_the_starts_ended(monkeypatch):
     Regression: the status was decided by the reference's residual, which misses the target
     here, though the starts ended on it.
     """
-    from optimizer.optimize.solvers.cache import compiled_problem
+    from dataclasses import replace
+
+    from optimizer.optimize.solvers import local
 
     problem = quadruped_problem().reach([0.1], "x")  # the reference's middle is at x = 0
-    nlp = compiled_problem(problem).nlp
-    solve = type(nlp).solve
+    for name, solve in list(local.LOCAL_SOLVERS.items()):
 
-    def unconverged(self, q_ref, parameters):
-        solved = solve(self, q_ref, parameters)
-        return type(solved)(**{**solved.__dict__, "converged": False, "status": "stalled"})
+        def unconverged(*args, solve=solve, **kwargs):
+            outcome = solve(*args, **kwargs)
+            return replace(outcome, value=None, failure="stalled", status="stalled")
 
-    monkeypatch.setattr(type(nlp), "solve", unconverged)
+        monkeypatch.setitem(local.LOCAL_SOLVERS, name, unconverged)
     result = optimize_configuration(problem, starts=2)
     assert result.status == "failed: no start converged", result.message
     assert result.constraint_violation <= 1e-7

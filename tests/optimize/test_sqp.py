@@ -55,7 +55,7 @@ def test_the_graph_bfgs_is_the_numeric_one():
 
     n = 4
     H, s, y = ca.MX.sym("H", n, n), ca.MX.sym("s", n), ca.MX.sym("y", n)
-    update = ca.Function("update", [H, s, y], [_bfgs_graph(H, s, y)])
+    update = ca.Function("update", [H, s, y], [_bfgs_graph(H, s, y, HESSIAN_SCALE * ca.DM.eye(n))])
     rng = np.random.default_rng(3)
     A = rng.normal(size=(n, n))
     H0 = A @ A.T + n * np.eye(n)

@@ -19,15 +19,11 @@ from ..problem.definition import Problem
 
 
 def objective_value(problem: Problem, q: np.ndarray, directions: np.ndarray | None = None) -> float:
-    """The metric the problem maximises, at ``q``: d (or the smallest d), s, or the volume."""
-    kind = problem.objective.spec
+    """The metric the problem maximises, at ``q``: its kind's numeric value (the smallest)."""
     m = problem.task_dimension
     if directions is None:
         directions = np.array(problem.objective.directions, dtype=float).reshape(-1, m).T
-    takes = kind.directions != "none" and directions.shape[1]  # (the NLP's U is a zero column)
-    u = directions[:, 0] if takes else None
-    n = numbers(problem.robot, problem.point, q, None, problem.weighting, u, full=False)
-    return kind.value(n.ellipsoid, directions)
+    return problem.objective.spec.numeric(problem, q, directions)
 
 
 def configuration_metrics(problem: Problem, q: np.ndarray, u=None) -> dict:

@@ -1,7 +1,7 @@
 """The drivers: whole jobs built on the solvers.
 
-The screened multi-start of one problem (:mod:`.multistart`, with the capability's IPOPT
-multi-start in :mod:`.capability_starts`) and the tracking of a path of targets, warm-started
+The screened multi-start of one problem, whatever its objective (:mod:`.multistart`), and the
+tracking of a path of targets, warm-started
 step to step (:mod:`.tracking`). Each checks the caller's cancel event between two pieces of work.
 """
 

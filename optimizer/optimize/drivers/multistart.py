@@ -30,7 +30,6 @@ from ..solvers.cache import CompiledProblem, compiled_problem
 from ..solvers.local import LOCAL_SOLVERS, Outcome
 from ..solvers.sampling import starts as draw_starts
 from ..solvers.screening import REACHED, distinct, probe, screened_starts
-from .capability_starts import optimize_capability
 
 __all__ = ["METHODS", "optimize_configuration"]
 
@@ -96,8 +95,8 @@ PROBES = 64
 def _starts(problem, compiled, name, starts, seed, screen, parameters) -> tuple[list, str]:
     """The starts of the local solver ``name`` and where they came from."""
     rng = np.random.default_rng(seed)
-    if name == "sqp" and screen > 1:
-        compiled.prepare("sqp")  # compiled while the screening is compiled and run
+    if screen > 1:
+        compiled.prepare(name)  # built while the screening is compiled and run
         drawn = draw_starts(problem, screen * starts, rng)
         model = problem.robot.model
         chosen = screened_starts(compiled.screen, model, drawn, starts, parameters)
@@ -167,15 +166,15 @@ def optimize_configuration(
         check = verify(problem, problem.reference, None, target=parameters.target)
         return Result.failed(Status.INFEASIBLE, beyond, problem.reference.copy(), check,
                              starts=0, parameters=parameters)  # fmt: skip
-    if not problem.objective.spec.compiled:  # the capability's own IPOPT multi-start
-        return optimize_capability(problem, compiled, parameters, starts, seed, cancel)
     t0 = time.perf_counter()
-    names = METHODS[method]
+    names = problem.objective.spec.local_solvers if method == "auto" else METHODS[method]
     if method == "auto" and compiled.nlp.symbols["f"] is None:
         names = ("ipopt",)  # the max-min's epigraph form is IPOPT's
     iterations, failures, closest = 0, [], []
     for name in names:
-        chosen, origin = _starts(problem, compiled, name, starts, seed, screen, parameters)
+        first = name == "sqp" or (method == "auto" and name == names[0])
+        screened = screen if first and compiled.nlp.symbols["f"] is not None else 1
+        chosen, origin = _starts(problem, compiled, name, starts, seed, screened, parameters)
         outcomes = _solve_all(name, compiled, chosen, parameters, cancel)
         found: list[tuple[LocalOptimum, Outcome]] = []
         failures = []
@@ -191,7 +190,7 @@ def optimize_configuration(
             violation = np.inf if outcome.violation is None else outcome.violation
             closest.append((violation, outcome.q))
         if found:
-            tag = " (SQP)" if name == "sqp" else ""
+            tag = f" ({name.upper()})"
             result = _best(problem, found, parameters, metrics)
             result.message = (
                 f"{len(found)} of {len(chosen)} starts converged{tag}; "
@@ -232,7 +231,12 @@ def _best(problem, found: list[tuple[LocalOptimum, Outcome]], parameters, metric
     outcome = next(o for optimum, o in found if optimum is best)
     report = configuration_metrics(problem, best.q, parameters.first) if metrics else {}
     numeric = objective_value(problem, best.q, parameters.columns)
+    kind = problem.objective.spec  # the objective's own independent check, where it has one
+    rejected, measured = kind.check(problem, best.q, outcome.variables, parameters.columns)
+    report.update(measured)
     check = verify(problem, best.q, best.value, report, parameters.target, recomputed=numeric)
+    if rejected:
+        check = type(check)(check.residuals, (*check.failures, *rejected))
     return Result.checked(
         best.q,
         numeric,

@@ -211,7 +211,8 @@ class Problem:
 
         The largest acceleration along ``u`` that the torque box and the contacts' friction cones
         allow (:mod:`optimizer.dynamics.capability`), as one NLP in the configuration, the
-        torques and α (:mod:`optimizer.optimize.solvers.capability`).
+        torques and α (:mod:`optimizer.objectives.capability`), on the same screened
+        multi-start and compiled SQP as d.
         """
         return self.maximize("capability", *directions)
 

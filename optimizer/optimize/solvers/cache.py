@@ -33,7 +33,6 @@ from ...exceptions import ProblemError
 from ...model.gate import check_model
 from ...progress import carry, report
 from ..problem.definition import Problem
-from .capability import CapabilityNLP
 from .engine import SQPEngine
 from .ipopt import IpoptSolvers
 from .nlp import ConfigurationNLP
@@ -75,8 +74,7 @@ class CompiledProblem:
         report("build", f"building the NLP of {robot.name}'s {problem.objective.kind} objective "
                f"at {problem.point.frame} ({robot.nv} dofs)")  # fmt: skip
         check_model(robot.model, nlp=True, name=robot.name)  # the NLP's memory, before it
-        on_ellipsoid = problem.objective.spec.on_ellipsoid  # else it carries its own variables
-        self.nlp = ConfigurationNLP(problem) if on_ellipsoid else CapabilityNLP(problem)
+        self.nlp = ConfigurationNLP(problem)
         self._bytes = max(0, resident_bytes() - before)
         #: Serialises IPOPT calls on this entry.
         self.ipopt_lock = threading.Lock()
@@ -158,7 +156,8 @@ class CompiledProblem:
         def build():
             directory = cache_root() / self.problem.robot.symbolic.key
             tick = tick_function(self.nlp, self.nlp.limits, correct=True)
-            tolerate = tolerated_qps(self.nlp.n_eq, correct=True, n_held=self.nlp.n_held)
+            nlp = self.nlp
+            tolerate = tolerated_qps(nlp.n_eq, True, nlp.n_held, nlp.n_task)
             return CompiledFunction(tick, directory, "resolver", tolerate=tolerate)
 
         return self._part("tick", build)

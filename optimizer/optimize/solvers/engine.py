@@ -20,13 +20,7 @@ from ...model.codegen import CompiledFunction
 from ..problem.parameters import Parameters
 from .nlp import ConfigurationNLP
 from .qps import tolerated_qps
-from .sqp import (
-    HESSIAN_SCALE,
-    STUCK_STEP,
-    TRUST_REGION,
-    converge_function,
-    tick_function,
-)
+from .sqp import STUCK_STEP, TRUST_REGION, converge_function, initial_curvature, tick_function
 
 __all__ = ["NOT_CONVERGED", "SQP_ITERATIONS", "Outcome", "SQPEngine"]
 
@@ -44,7 +38,7 @@ class Outcome:
     own metric there (d, s, the volume, or the smallest d); ``status``: ``"optimal"`` or IPOPT's
     plain status; ``violation``: the largest task residual where the solver reports one;
     ``curvature`` (SQP) and ``dual`` (IPOPT): what a warm start of the next solve along a path
-    takes.
+    takes; ``variables``: the objective's own where it ended (the capability's torques and α).
     """
 
     q: np.ndarray
@@ -55,6 +49,7 @@ class Outcome:
     violation: float | None = None
     curvature: np.ndarray | None = None
     dual: tuple | None = None
+    variables: np.ndarray | None = None
 
     @property
     def converged(self) -> bool:
@@ -77,7 +72,7 @@ class SQPEngine:
             converge_function(nlp, tick, iterations),
             directory,
             "resolver_converge",
-            tolerate=tolerated_qps(nlp.n_eq, correct=False),
+            tolerate=tolerated_qps(nlp.n_eq, correct=False, n_task=nlp.n_task),
         )
         self._step = np.full(nlp.nv, TRUST_REGION)
 
@@ -96,25 +91,29 @@ class SQPEngine:
         task is out of reach from there) and stops early. ``curvature`` starts from a previous
         solve's Hessian approximation (for a path of nearby targets).
         """
-        nv = self.nlp.nv
+        nlp = self.nlp
+        nq = nlp.problem.robot.nq
         q = np.asarray(q0, dtype=float)
-        H = HESSIAN_SCALE * np.eye(nv) if curvature is None else curvature
+        point = np.concatenate([q, nlp.start(q, parameters)])
+        H = initial_curvature(nlp) if curvature is None else curvature
         goal, u = parameters.target, parameters.direction
         iterations, converged, finite = 0, False, True
         for _ in range(rounds):
             try:
-                out = self._converge(q, u, goal, self._step, H)
+                out = self._converge(point, u, goal, self._step, H)
             except BridgeError:
-                return Outcome(q, None, iterations, NOT_CONVERGED, "failed")
-            q, value, task, slack, moved, count, H = out
-            q = q.ravel()
+                return Outcome(point[:nq], None, iterations, NOT_CONVERGED, "failed")
+            point, value, task, slack, moved, count, H = out
+            point = point.ravel()
             iterations += int(count.item())
             converged = max(task.item(), moved.item()) <= 1e-10 and slack.item() <= 1e-9
-            finite = bool(np.all(np.isfinite(q)) and np.isfinite(value.item()))
+            finite = bool(np.all(np.isfinite(point)) and np.isfinite(value.item()))
             stuck = moved.item() <= STUCK_STEP and slack.item() > 1e-9
             if converged or stuck or not finite:
                 break
+        q, w = point[:nq], point[nq:]
         if not (converged and finite):
-            return Outcome(q, None, iterations, NOT_CONVERGED, "failed", task.item())
+            return Outcome(q, None, iterations, NOT_CONVERGED, "failed", task.item(), variables=w)
         q = self.limits.clip(q)  # onto the limits (met to the QP's ~1e-12)
-        return Outcome(q, float(np.exp(-value.item())), iterations, curvature=H, violation=0.0)
+        return Outcome(q, nlp.metric(value.item()), iterations, curvature=H, violation=0.0,
+                       variables=w)  # fmt: skip

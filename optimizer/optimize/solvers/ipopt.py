@@ -16,7 +16,6 @@ import casadi as ca
 import numpy as np
 
 from ...progress import interrupted
-from ..checks.objective import objective_value
 from ..problem.parameters import Parameters
 from .nlp import ConfigurationNLP
 
@@ -33,6 +32,8 @@ IPOPT_OPTIONS = {
     "bound_relax_factor": 0.0,
 }
 _OPTIONS = {"ipopt": IPOPT_OPTIONS, "print_time": 0, "show_eval_warnings": False}
+#: A cold max-min's ``t`` where a minimised value is not defined at the start (−log 1e-300).
+UNDEFINED = 690.0
 #: A projection meets the task when its largest residual is below this.
 FEASIBLE = 1e-8
 
@@ -51,8 +52,8 @@ class Solved:
     """One IPOPT solve.
 
     ``q``, IPOPT's ``stats``, the largest constraint ``violation``, the ``dual`` values for a warm
-    start ``(lam_x, lam_g, t)``, and ``metric`` = ``exp(−f)``, the solver's own final value of the
-    metric.
+    start ``(lam_x, lam_g, t)``, ``metric``, the solver's own final value of the objective, and
+    ``variables``, the objective's own (the capability's torques and α).
     """
 
     q: np.ndarray
@@ -60,6 +61,7 @@ class Solved:
     violation: float
     dual: tuple
     metric: float
+    variables: np.ndarray
 
     @property
     def converged(self) -> bool:
@@ -136,7 +138,7 @@ class IpoptSolvers:
             "g": nlp.task_constraints,
         }
         self.projector = (
-            ca.nlpsol("projection", "ipopt", feasibility, _OPTIONS) if nlp.n_eq else None
+            ca.nlpsol("projection", "ipopt", feasibility, _OPTIONS) if nlp.n_task else None
         )
 
     def project(self, q_start: np.ndarray, target: np.ndarray) -> Projection:
@@ -144,33 +146,37 @@ class IpoptSolvers:
         nlp = self.nlp
         if self.projector is None:
             return Projection(q_start, True, 0.0)
-        lbx, ubx = nlp.bounds(q_start)
-        lbg, ubg = nlp.constraint_bounds()
-        rows = nlp.n_eq + nlp.n_branch
+        lbx, ubx = nlp.limits.at(q_start)
+        lbg = np.concatenate([np.zeros(nlp.n_task), np.full(nlp.n_branch, -np.inf)])
         sol, _ = run_ipopt(
             self.projector,
             x0=np.zeros(nlp.nv),
             p=np.concatenate([q_start, target, np.zeros(nlp.nv)]),
-            lbx=lbx[: nlp.nv],
-            ubx=ubx[: nlp.nv],
-            lbg=lbg[:rows],
-            ubg=ubg[:rows],
+            lbx=lbx,
+            ubx=ubx,
+            lbg=lbg,
+            ubg=np.zeros(lbg.size),
         )
         x = sol["x"].full().ravel()
-        violation = nlp.violation(sol["g"].full().ravel())
+        g = sol["g"].full().ravel()
+        violation = float(max(np.abs(g[: nlp.n_task]).max(initial=0.0),
+                              g[nlp.n_task :].max(initial=0.0)))  # fmt: skip
         q = nlp.configuration(q_start, x).full().ravel()
         return Projection(q, violation <= FEASIBLE, violation)
 
     def solve(self, q_ref: np.ndarray, parameters: Parameters, warm: tuple | None = None) -> Solved:
         """IPOPT from ``q_ref`` (the tangent origin).
 
-        ``warm``: the ``dual`` of a previous :class:`Solved` to start from. A cold max-min starts
-        its variable ``t`` at ``max −log d_i = −log(min d)`` at ``q_ref``.
+        ``warm``: the ``dual`` of a previous :class:`Solved` to start from. The objective's own
+        variables start where it puts them at ``q_ref`` (the capability's LP there); a cold
+        max-min starts ``t`` at the largest of its minimised values there.
         """
         nlp = self.nlp
         lbx, ubx = nlp.bounds(q_ref)
         lbg, ubg = nlp.constraint_bounds()
-        x0 = np.zeros(nlp.nv + nlp.n_t)
+        nv, n_w = nlp.nv, nlp.n_w
+        x0 = np.zeros(nv + n_w + nlp.n_t)
+        x0[nv : nv + n_w] = w0 = nlp.start(q_ref, parameters)
         args = {
             "x0": x0,
             "p": nlp.parameters(q_ref, parameters),
@@ -184,15 +190,14 @@ class IpoptSolvers:
             args["lam_x0"], args["lam_g0"], epigraph = warm
             solver = self.warm
         elif nlp.n_t:
-            value = objective_value(nlp.problem, q_ref, parameters.columns)
-            epigraph = -np.log(max(value, 1e-300))
+            values = nlp.minimised(q_ref, np.zeros(nv), w0, parameters.columns).full()
+            epigraph = float(np.max(np.where(np.isfinite(values), values, UNDEFINED)))
         if nlp.n_t:
             x0[-1] = epigraph
         sol, stats = run_ipopt(solver, **args)
         x = sol["x"].full().ravel()
-        q = nlp.configuration(q_ref, x[: nlp.nv]).full().ravel()
+        q = nlp.configuration(q_ref, x[:nv]).full().ravel()
         violation = nlp.violation(sol["g"].full().ravel())
         dual = (sol["lam_x"].full().ravel(), sol["lam_g"].full().ravel(), x[-1] if nlp.n_t else 0.0)
-        with np.errstate(over="ignore"):
-            metric = float(np.exp(-float(sol["f"])))
-        return Solved(q, stats, violation, dual, metric)
+        metric = nlp.metric(float(sol["f"]))
+        return Solved(q, stats, violation, dual, metric, x[nv : nv + n_w])

@@ -59,9 +59,8 @@ def _ipopt(
     status = plain_status(solved.stats)
     if not solved.converged:
         return Outcome(solved.q, None, iterations, status, status, solved.violation)
-    return Outcome(
-        solved.q, solved.metric, iterations, None, status, solved.violation, dual=solved.dual
-    )
+    return Outcome(solved.q, solved.metric, iterations, None, status, solved.violation,
+                   dual=solved.dual, variables=solved.variables)  # fmt: skip
 
 
 #: A local solver: ``solver(compiled, q0, parameters, warm=None) -> Outcome``; ``warm``, the

@@ -7,10 +7,12 @@ The decision variable is a tangent vector ``x`` at a reference configuration, ``
 Maximising ``d`` (eq 33) is minimising ``−log d``, and likewise ``−log s`` (eq 35) and
 ``−log √det A`` (the metrics of :mod:`optimizer.dynamics.metrics`, written once); the worst case
 over several directions takes the epigraph form ``min t  s.t.  −log d_i ≤ t``. Logarithms make
-the objective scale-free. Where the objective is not defined (A loses rank), its evaluations are
-NaN (:mod:`optimizer.optimize.solvers.ipopt` and :mod:`optimizer.optimize.solvers.sqp` say how each
-solver
-copes).
+the objective scale-free. An objective kind lifts itself into the NLP
+(:meth:`~optimizer.objectives.base.ObjectiveKind.lift`): what is minimised, and any variables
+``w`` and rows of its own (the capability's torques and α, eq 11 and the cones), so one NLP,
+one SQP and one IPOPT path take every kind. Where the objective is not defined (A loses rank),
+its evaluations are NaN (:mod:`~optimizer.optimize.solvers.ipopt` and
+:mod:`~optimizer.optimize.solvers.sqp` say how each solver copes).
 """
 
 from __future__ import annotations
@@ -21,8 +23,8 @@ import numpy as np
 from ...dynamics.mapping import torque_mapping
 from ...dynamics.quantities import evaluate
 from ...dynamics.weighting import AccelerationBounds
-from ...exceptions import ProblemError
 from ...model.limits import tangent_limits
+from ...objectives.base import Site
 from ..problem.definition import Problem
 from ..problem.parameters import Parameters
 
@@ -83,6 +85,14 @@ def task_constraints(p: Problem, q: ca.SX, target: ca.SX, robot=None) -> tuple[l
     return g, branch
 
 
+def _manipulability(p: Problem, xq, m) -> ca.SX:
+    """``A`` (eq 31) of the problem's weighting at the symbolic quantities."""
+    reduction = None
+    if isinstance(p.weighting, AccelerationBounds):
+        reduction = p.weighting.reduction_at(p.robot, p.point, p.reference)
+    return p.weighting.manipulability_matrix(p.robot, xq, m, reduction)
+
+
 class ConfigurationNLP:
     """The symbolic NLP of a :class:`Problem`'s structure.
 
@@ -98,12 +108,10 @@ class ConfigurationNLP:
         self.problem = p = problem
         robot = p.robot
         nq, nv = robot.nq, robot.nv
-        kind = p.objective.spec
-        if not kind.on_ellipsoid:
-            raise ProblemError(f"objective: {kind.name} is not a function of the ellipsoid")
+        self.kind = kind = p.objective.spec
         self.worst_case = len(p.objective.directions) > 1  # the smallest over the directions
-        x = ca.SX.sym("x", nv)
         t = ca.SX.sym("t", 1 if self.worst_case else 0)
+        x = ca.SX.sym("x", nv)
         q_ref = ca.SX.sym("q_ref", nq)
         n_dir = max(1, len(p.objective.directions))
         U = ca.SX.sym("U", p.task_dimension, n_dir)
@@ -112,59 +120,77 @@ class ConfigurationNLP:
         self.configuration = ca.Function("configuration", [q_ref, x], [q])
 
         g, branch = task_constraints(p, q, target)
-        self.equalities = ca.vertcat(*g) if g else ca.SX(0, 1)
-        n_eq = self.equalities.shape[0]
+        task = ca.vertcat(*g) if g else ca.SX(0, 1)
         #: How many of the equality rows (the last) hold contacts.
         self.n_held = sum(len(c.rows) for c in robot.contacts) if p.hold is not None else 0
-        task = ca.vertcat(self.equalities, *branch)
-
-        # The objective on A(q) (v = 0: the ellipsoid's shape does not depend on the velocity).
+        # The objective at (q, 0) (v = 0: the ellipsoid's shape does not depend on the velocity).
         xq = evaluate(robot, p.point, q, ca.DM.zeros(nv))
         m = torque_mapping(xq)
-        reduction = None
-        if isinstance(p.weighting, AccelerationBounds):
-            reduction = p.weighting.reduction_at(robot, p.point, p.reference)
-        A = p.weighting.manipulability_matrix(robot, xq, m, reduction)
-        inequalities = []
-        logs = [-value for value in kind.log_values(A, U)]  # minimised: −log of the value
-        if self.worst_case:
-            f = t
-            inequalities = [lg - t for lg in logs]
-        else:
-            f = logs[0]
-        #: The pieces the real-time resolver linearises: tangent x at q_ref, parameters, the
-        #: objective (``None`` for the epigraph form) and the task equalities.
+        site = Site(p, q, xq, m, U, lambda: _manipulability(p, xq, m))
+        lift = kind.lift(site)
+        w = lift.variables
+        #: The objective's own variables (none for the ellipsoid's kinds), their bounds and
+        #: initial curvature.
+        self.n_w = w.shape[0]
+        self.w_lower, self.w_upper, self.w_curvature = lift.lower, lift.upper, lift.curvature
+        # The equality rows: the objective's first, then the task's, the held contacts' last.
+        self.equalities = ca.vertcat(lift.equalities, task)
+        self.n_eq, self.n_task = self.equalities.shape[0], task.shape[0]
+        minimised = list(lift.minimised)
+        f = t if self.worst_case else minimised[0]
+        epigraph = [value - t for value in minimised] if self.worst_case else []
+        self.minimised = ca.Function("minimised", [q_ref, x, w, U], [ca.vertcat(*minimised)])
+        #: The pieces the SQP linearises: tangent x at q_ref, the objective's variables w, the
+        #: parameters, the objective (``None`` for the epigraph form), the equality rows (the
+        #: objective's, the task's), the task's alone, and the inequality rows ``≤ 0`` the SQP
+        #: keeps (the objective's).
         self.symbols = {
             "x": x,
+            "w": w,
             "q_ref": q_ref,
             "U": U,
             "target": target,
             "f": None if self.worst_case else f,
             "equalities": self.equalities,
+            "task": task,
+            "inequalities": lift.inequalities,
             "branch": ca.vertcat(*branch) if branch else ca.SX(0, 1),
+            # what the screening ranks samples by, for a kind with variables of its own
+            "screened": kind.screened(site) if self.n_w else None,
         }
-        self.n_eq = n_eq
         self.n_branch = len(branch)
-        self.n_ineq = len(branch) + len(inequalities)
-        #: The NLP of IPOPT: variables ``(x, t)``, parameters ``(q_ref, vec U, target)``.
-        self.variables = ca.vertcat(x, t)
+        self.n_rows = lift.inequalities.shape[0]
+        self.n_ineq = len(branch) + self.n_rows + len(epigraph)
+        #: The NLP of IPOPT: variables ``(x, w, t)``, parameters ``(q_ref, vec U, target)``.
+        self.variables = ca.vertcat(x, w, t)
         self.parameter_symbols = ca.vertcat(q_ref, ca.vec(U), target)
         self.objective = f
-        self.constraints = ca.vertcat(task, *inequalities)
-        self.task_constraints = task
+        self.constraints = ca.vertcat(self.equalities, *branch, lift.inequalities, *epigraph)
+        #: The task alone (the feasibility projection's rows): equalities, then branches.
+        self.task_constraints = ca.vertcat(task, *branch)
         self.nv = nv
         self.n_t = t.shape[0]
         self.limits = tangent_limits(robot.model, p.lower, p.upper)
 
+    def start(self, q: np.ndarray, parameters: Parameters) -> np.ndarray:
+        """The objective's own variables for a solve from ``q`` (zeros where not defined)."""
+        w = self.kind.start(self.problem, q, parameters.columns) if self.n_w else None
+        return np.zeros(self.n_w) if w is None else np.clip(w, self.w_lower, self.w_upper)
+
+    def metric(self, minimised: float) -> float:
+        """The objective's value from the NLP's (``exp(−f)``, ``−f``, …)."""
+        return self.kind.metric(minimised)
+
     def bounds(self, q_ref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Bounds on the variables ``(x, t)`` at ``q_ref``.
+        """Bounds on the variables ``(x, w, t)`` at ``q_ref``.
 
         The joint limits in the tangent space (:class:`~optimizer.model.limits.TangentLimits`),
-        ``t`` free.
+        the objective's own bounds on ``w``, ``t`` free.
         """
         lbx, ubx = self.limits.at(q_ref)
         free = np.full(self.n_t, np.inf)
-        return np.concatenate([lbx, -free]), np.concatenate([ubx, free])
+        return (np.concatenate([lbx, self.w_lower, -free]),
+                np.concatenate([ubx, self.w_upper, free]))  # fmt: skip
 
     def parameters(self, q_ref: np.ndarray, parameters: Parameters) -> np.ndarray:
         """The NLP's parameter vector for a solve at ``q_ref``."""

@@ -41,23 +41,25 @@ CORRECTED = 1e-12
 _QP_OPTIONS = {"error_on_fail": False, "daqp": QP_TOLERANCES}
 
 
-def tolerated_qps(n_eq: int, correct: bool, n_held: int = 0) -> tuple[str, ...]:
+def tolerated_qps(n_eq: int, correct: bool, n_held: int = 0, n_task=None) -> tuple[str, ...]:
     """The QPs of a tick whose compiled C must return when they fail (its answers are checked).
 
     Args:
         n_eq: the equality rows.
         correct: the tick makes corrections (the real-time tick).
         n_held: of which held contacts' (last).
+        n_task: of which the task's (the corrections' rows; default all).
 
     Returns:
         The QPs' names.
     """
     names = [HARD_QP]
+    task = n_eq if n_task is None else n_task
     if _splits(n_eq, n_held):
         names.append(HELD_ELASTIC_QP)
-    if correct and n_eq:
+    if correct and task:
         names.append(CORRECTION_QP)
-        if _splits(n_eq, n_held):
+        if _splits(task, n_held):
             names.append(HELD_CORRECTION_QP)
     return tuple(names)
 
@@ -67,82 +69,114 @@ def _splits(n_eq: int, n_held: int) -> bool:
     return 0 < n_held < n_eq
 
 
-def _meets(J, delta, residual, lb, ub):
-    """``J δ = −g`` and ``lb ≤ δ ≤ ub`` within :data:`MET` (false for NaN)."""
-    miss = ca.vertcat(ca.fabs(ca.mtimes(J, delta) + residual), lb - delta, delta - ub)
+def _meets(J, delta, residual, lb, ub, n_in: int = 0):
+    """``J δ = −g`` (``≤`` on the last ``n_in`` rows) and ``lb ≤ δ ≤ ub`` within :data:`MET`.
+
+    False for NaN.
+    """
+    n = J.shape[0] - n_in
+    rows = ca.mtimes(J, delta) + residual
+    parts = [ca.fabs(rows[:n])] if n else []
+    parts += [rows[n:]] if n_in else []
+    miss = ca.vertcat(*parts, lb - delta, delta - ub)
     return ca.sum1(ca.if_else(miss <= MET, 0, 1)) == 0  # comparisons are false for NaN
 
 
-def _elastic(name: str, H, grad, J, residual, lb, ub, relaxed: int):
-    """The elastic QP with slacks on the first ``relaxed`` rows: ``(δ, λ, largest slack)``."""
-    nv, n_eq = H.shape[0], J.shape[0]
-    select = ca.DM.eye(n_eq)[:, :relaxed]
-    zero, inf = ca.DM.zeros(2 * relaxed), ca.DM.inf(2 * relaxed)
-    Az = ca.horzcat(J, select, -select)
+def _lower(residual, n_eq: int, n_in: int):
+    """The rows' lower bounds: ``−g`` on the equalities, none on the inequalities."""
+    if not n_in:
+        return -residual
+    parts = [-residual[:n_eq]] if n_eq else []
+    return ca.vertcat(*parts, -ca.DM.inf(n_in))
+
+
+def _elastic(name: str, H, grad, J, residual, lb, ub, relaxed: int, n_in: int = 0):
+    """The elastic QP with slacks on the first ``relaxed`` equality rows and every inequality row.
+
+    The last ``n_in`` rows of ``J`` are inequalities ``J δ ≤ −h``. Returns ``(δ, λ, largest
+    slack)``.
+    """
+    nv, n_rows = H.shape[0], J.shape[0]
+    n_eq = n_rows - n_in
+    n_slack = 2 * relaxed + n_in
+    select = ca.DM.eye(n_rows)[:, :relaxed]
+    below = ca.vertcat(ca.DM(n_eq, n_in), -ca.DM.eye(n_in))  # J_in δ − ρ ≤ −h, ρ ≥ 0
+    Az = ca.horzcat(J, select, -select, below)
     qp = ca.conic(
         name,
         "daqp",
-        {"h": ca.Sparsity.dense(nv + 2 * relaxed, nv + 2 * relaxed), "a": Az.sparsity()},
+        {"h": ca.Sparsity.dense(nv + n_slack, nv + n_slack), "a": Az.sparsity()},
         _QP_OPTIONS,
     )
+    lower = _lower(residual, n_eq, n_in)
     sol = qp(
-        h=ca.diagcat(H, SLACK_CURVATURE * ca.DM.eye(2 * relaxed)),
-        g=ca.vertcat(grad, PENALTY * ca.DM.ones(2 * relaxed)),
+        h=ca.diagcat(H, SLACK_CURVATURE * ca.DM.eye(n_slack)),
+        g=ca.vertcat(grad, PENALTY * ca.DM.ones(n_slack)),
         a=Az,
-        lba=-residual,
+        lba=lower,
         uba=-residual,
-        lbx=ca.vertcat(lb, zero),
-        ubx=ca.vertcat(ub, inf),
+        lbx=ca.vertcat(lb, ca.DM.zeros(n_slack)),
+        ubx=ca.vertcat(ub, ca.DM.inf(n_slack)),
     )
-    return sol["x"][:nv], sol["lam_a"], ca.mmax(sol["x"][nv:])
+    return sol["x"][:nv], sol["lam_a"], ca.mmax(ca.vertcat(sol["x"][nv:], 0))
 
 
-def step_qp(nv: int, n_eq: int, jacobian: ca.Sparsity, n_held: int = 0) -> ca.Function:
-    """The step's QP: ``(H, ∇f, J_g, g, lb, ub) -> (δ, λ, largest slack)``.
+def step_qp(
+    nv: int, n_eq: int, jacobian: ca.Sparsity, n_held: int = 0, n_in: int = 0
+) -> ca.Function:
+    """The step's QP: ``(H, ∇f, J, g, lb, ub) -> (δ, λ, largest slack)``.
 
-    First with every row a hard equality (``J_g δ = −g``). Where its answer does not meet them and
-    the bounds within :data:`MET` (the linearised task cannot be met within the bounds, or ``J_g``
-    is rank deficient), the elastic QP instead, solved only then:
+    ``J`` and ``g`` stack the ``n_eq`` equality rows (``J_g δ = −g``) and the ``n_in``
+    inequality rows of an objective that has them (``J_h δ ≤ −h``: the capability's cones).
+    First with every row hard. Where its answer does not meet them and the bounds within
+    :data:`MET` (the linearised task cannot be met within the bounds, or ``J_g`` is rank
+    deficient), the elastic QP instead, solved only then:
 
-        min  ½ δᵀ H δ + ∇fᵀ δ + PENALTY · Σ (σ⁺ + σ⁻) + ½ SLACK_CURVATURE · |σ|²
-        s.t. J_task δ + σ⁺ − σ⁻ = −g_task,   J_held δ = −g_held,   lb ≤ δ ≤ ub,   σ⁺, σ⁻ ≥ 0,
+        min  ½ δᵀ H δ + ∇fᵀ δ + PENALTY · Σ (σ⁺ + σ⁻ + ρ) + ½ SLACK_CURVATURE · |(σ, ρ)|²
+        s.t. J_task δ + σ⁺ − σ⁻ = −g_task,   J_held δ = −g_held,   J_h δ − ρ ≤ −h,
+             lb ≤ δ ≤ ub,   σ⁺, σ⁻, ρ ≥ 0,
 
     an exact ℓ1 penalty (``PENALTY`` is above the multipliers of a well-posed task), so it moves
-    as close to the task as the bounds allow while the held contacts (the last ``n_held`` rows)
-    stay met. Where even they cannot be met within the bounds, every row is elastic. Both QPs
-    give the same step where the task can be met: the elastic one has σ = 0 there, but its
-    2·n_eq slacks at their bounds cost DAQP an active-set change each (on Talos 3-4× the hard QP's
-    time).
+    as close to the task as the bounds allow while the held contacts (the last ``n_held``
+    equality rows) stay met. Where even they cannot be met within the bounds, every row is
+    elastic. Both QPs give the same step where the task can be met: the elastic one has σ = 0
+    there, but its slacks at their bounds cost DAQP an active-set change each (on Talos 3-4× the
+    hard QP's time).
 
     Args:
-        nv: the tangent dimension.
+        nv: the step's dimension.
         n_eq: the equality rows.
-        jacobian: the sparsity of ``J_g``.
-        n_held: how many of the rows (the last) are held contacts.
+        jacobian: the sparsity of ``J`` (equality rows, then inequality rows).
+        n_held: how many of the equality rows (the last) are held contacts.
+        n_in: the inequality rows.
 
     Returns:
         The Function.
     """
+    n_rows = n_eq + n_in
     H, grad = ca.MX.sym("H", nv, nv), ca.MX.sym("grad", nv)
-    J, residual = ca.MX.sym("J", jacobian), ca.MX.sym("g", n_eq)
+    J, residual = ca.MX.sym("J", jacobian), ca.MX.sym("g", n_rows)
     lb, ub = ca.MX.sym("lb", nv), ca.MX.sym("ub", nv)
     hard_qp = ca.conic(HARD_QP, "daqp", {"h": H.sparsity(), "a": jacobian}, _QP_OPTIONS)
-    hard = hard_qp(h=H, g=grad, a=J, lba=-residual, uba=-residual, lbx=lb, ubx=ub)
+    lower = _lower(residual, n_eq, n_in)
+    hard = hard_qp(h=H, g=grad, a=J, lba=lower, uba=-residual, lbx=lb, ubx=ub)
     delta, lam = hard["x"], hard["lam_a"]
-    met = _meets(J, delta, residual, lb, ub)
-    if not n_eq:  # bounds only: it cannot fail; should it, stand still within them, flagged
+    met = _meets(J, delta, residual, lb, ub, n_in)
+    if not n_rows:  # bounds only: it cannot fail; should it, stand still within them, flagged
         still = ca.fmin(ca.fmax(ca.DM.zeros(nv), lb), ub)
         out = [ca.if_else(met, delta, still), lam, ca.if_else(met, 0, np.inf)]
         return ca.Function("step_qp", [H, grad, J, residual, lb, ub], out)
     inputs = [H, grad, J, residual, lb, ub]
     every = ca.Function(
-        "step_elastic", inputs, list(_elastic("tick_elastic_qp", *inputs, relaxed=n_eq))
+        "step_elastic",
+        inputs,
+        list(_elastic("tick_elastic_qp", *inputs, relaxed=n_eq, n_in=n_in)),
     )
     if _splits(n_eq, n_held):
         task = n_eq - n_held
-        d1, l1, s1 = _elastic(HELD_ELASTIC_QP, *inputs, relaxed=task)
-        held = _meets(J[task:, :], d1, residual[task:], lb, ub)
-        d0, l0, s0 = ca.MX.sym("delta", nv), ca.MX.sym("lam", n_eq), ca.MX.sym("slack")
+        d1, l1, s1 = _elastic(HELD_ELASTIC_QP, *inputs, relaxed=task, n_in=n_in)
+        held = _meets(J[task:n_eq, :], d1, residual[task:n_eq], lb, ub)
+        d0, l0, s0 = ca.MX.sym("delta", nv), ca.MX.sym("lam", n_rows), ca.MX.sym("slack")
         keep_held = ca.Function("step_held", [*inputs, d0, l0, s0], [d0, l0, s0])
         widen = ca.Function("step_every", [*inputs, d0, l0, s0], every(*inputs))
         choose_held = ca.Function.conditional("step_held_or_every", [keep_held], widen)
@@ -150,7 +184,7 @@ def step_qp(nv: int, n_eq: int, jacobian: ca.Sparsity, n_held: int = 0) -> ca.Fu
         relaxed = ca.Function("step_relaxed", inputs, relaxed_out)
     else:
         relaxed = every
-    d0, l0 = ca.MX.sym("delta", nv), ca.MX.sym("lam", n_eq)
+    d0, l0 = ca.MX.sym("delta", nv), ca.MX.sym("lam", n_rows)
     keep = ca.Function("step_hard", [*inputs, d0, l0], [d0, l0, ca.MX(0)])
     solve_relaxed = ca.Function("step_elastic_all", [*inputs, d0, l0], relaxed(*inputs))
     # A conditional on explicit inputs: the elastic QP runs only when the hard one missed.

@@ -24,6 +24,7 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
+from ...exceptions import DynmanipError
 from ...model.bridge import cache_root
 from ...model.codegen import CompiledFunction
 from ..problem.parameters import Parameters
@@ -44,10 +45,12 @@ def _projection_function(nlp: ConfigurationNLP):
     """``(q, u, target) -> (q_projected, residual, f)`` for one sample, as a CasADi Function."""
     robot, sym = nlp.problem.robot, nlp.symbols
     lower, upper = nlp.limits.q_lower, nlp.limits.q_upper
+    # An objective with variables of its own is ranked by what it screens (Screen.project).
+    f = sym["f"] if sym["screened"] is None else sym["screened"]
     local = ca.Function(
         "screen_local",
         [sym["q_ref"], sym["U"], sym["target"], sym["x"]],
-        [sym["f"], sym["equalities"], ca.jacobian(sym["equalities"], sym["x"]), sym["branch"]],
+        [f, sym["task"], ca.jacobian(sym["task"], sym["x"]), sym["branch"]],
     )
     q = ca.MX.sym("q", robot.nq)
     u = ca.MX.sym("u", sym["U"].shape[0])
@@ -57,8 +60,8 @@ def _projection_function(nlp: ConfigurationNLP):
     current = q
     for _ in range(PROJECTION_STEPS):
         _, g, J, _ = local(current, u, goal, zero)
-        if nlp.n_eq:
-            gram = ca.mtimes(J, J.T) + DAMPING * ca.DM.eye(nlp.n_eq)
+        if nlp.n_task:
+            gram = ca.mtimes(J, J.T) + DAMPING * ca.DM.eye(nlp.n_task)
             delta = -ca.mtimes(J.T, ca.solve(gram, g))
             current = robot.symbolic.integrate(current, delta)
         current = ca.fmin(ca.fmax(current, clip_lo), clip_hi)
@@ -84,6 +87,8 @@ class Screen:
         )
         batch = ca.Function("screen_batch", [q, u, goal], [projected, residual, f])
         self._batch = CompiledFunction(batch, cache_root() / robot.symbolic.key, "screen")
+        self._problem = nlp.problem
+        self._numeric = nlp.n_w > 0  # ranked by the objective's numeric value (its LP, …)
 
     def project(self, samples: np.ndarray, u: np.ndarray, target: np.ndarray):
         """``(q, residual, metric)`` for ``samples`` (``n × nq``).
@@ -99,10 +104,24 @@ class Screen:
             q, r, f = self._batch(padded.T, u, target)
             k = len(chunk)
             qs[start : start + k], residuals[start : start + k] = q.T[:k], r.ravel()[:k]
-            with np.errstate(over="ignore", invalid="ignore"):
-                metric = np.exp(-f.ravel()[:k])
+            if self._numeric:
+                metric = self._rank(np.asarray(f)[:, :k], r.ravel()[:k], u)
+            else:
+                with np.errstate(over="ignore", invalid="ignore"):
+                    metric = np.exp(-f.ravel()[:k])
             metrics[start : start + k] = np.where(np.isfinite(metric), metric, 0.0)
         return qs, residuals, metrics
+
+    def _rank(self, screened: np.ndarray, residuals: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """The objective's rank of the samples on the task (0 elsewhere, or undefined)."""
+        p = self._problem
+        metrics = np.zeros(len(residuals))
+        for i in np.flatnonzero(residuals <= REACHED):
+            try:
+                metrics[i] = p.objective.spec.rank(p, screened[:, i], u[:, None])
+            except DynmanipError:
+                continue
+        return np.where(np.isfinite(metrics), metrics, 0.0)
 
 
 def probe(screen: Screen, samples: np.ndarray, parameters: Parameters) -> float:

@@ -65,13 +65,13 @@ def damped_bfgs(H: np.ndarray, s: np.ndarray, y: np.ndarray) -> np.ndarray | Non
     return updated
 
 
-def _bfgs_graph(H, s, y):
+def _bfgs_graph(H, s, y, restart):
     """:func:`damped_bfgs` on CasADi expressions.
 
     No eigenvalue check: a non-finite update or one whose trace exceeds ``MAX_CURVATURE`` restarts
-    at ``HESSIAN_SCALE · I``. The guards are plain ``if_else`` (both sides computed, the other's NaN
-    not passed on): a short-circuit one puts its branch in a Function of its own, which recomputes
-    whatever the branch reads, here the whole tick.
+    at ``restart`` (the initial approximation). The guards are plain ``if_else`` (both sides
+    computed, the other's NaN not passed on): a short-circuit one puts its branch in a Function of
+    its own, which recomputes whatever the branch reads, here the whole tick.
     """
     Hs = ca.mtimes(H, s)
     sHs, sy = ca.dot(s, Hs), ca.dot(s, y)
@@ -81,9 +81,16 @@ def _bfgs_graph(H, s, y):
     trace = ca.trace(updated)
     sane = ca.logic_and(trace <= MAX_CURVATURE, ca.fabs(trace) < 1e300)
     sane = ca.logic_and(sane, ca.logic_and(sHs > 0, ca.dot(s, r) > 0))
-    restart = HESSIAN_SCALE * ca.DM.eye(H.shape[0])
     kept = ca.if_else(sane, updated, restart)
     return ca.if_else(ca.dot(s, s) > 1e-12, kept, H)
+
+
+def initial_curvature(nlp: ConfigurationNLP) -> np.ndarray:
+    """The Hessian approximation a solve starts from.
+
+    ``HESSIAN_SCALE`` on the tangent coordinates, the objective's own curvature on its variables.
+    """
+    return np.diag(np.concatenate([np.full(nlp.nv, HESSIAN_SCALE), nlp.w_curvature]))
 
 
 def step_bounds(lower, upper, step, fmin=np.minimum, fmax=np.maximum):
@@ -99,36 +106,51 @@ def step_bounds(lower, upper, step, fmin=np.minimum, fmax=np.maximum):
     return lb, fmax(fmin(upper, step), lb)
 
 
+def _local(nlp: ConfigurationNLP) -> ca.Function:
+    """``(q_ref, w, u, target) -> (f, ∇f, rows, J)`` at ``x = 0``, the SQP's linearisation.
+
+    Derivatives in ``z = (x, w)``; ``rows`` stack the equalities and the objective's inequality
+    rows.
+    """
+    sym = nlp.symbols
+    x, w = sym["x"], sym["w"]
+    z = ca.vertcat(x, w)
+    rows = ca.vertcat(sym["equalities"], sym["inequalities"])
+    local = ca.Function(
+        "local",
+        [sym["q_ref"], sym["U"], sym["target"], x, w],
+        [sym["f"], ca.gradient(sym["f"], z), rows, ca.jacobian(rows, z)],
+    )
+    return local
+
+
 def tick_function(
     nlp: ConfigurationNLP, limits: TangentLimits, correct: bool = False
 ) -> ca.Function:
     """One SQP iteration (a control tick) as one CasADi Function.
 
-    The QP of the module docstring at ``q`` (:func:`step_qp`), and ``q ⊕ δ`` with the multipliers
-    and the Lagrangian gradients the BFGS update needs. With ``correct`` (the real-time tick), a
-    second-order correction follows (:func:`correction_qp`): ``q ⊕ δ ⊕ δ₂``, and ``δ + δ₂`` as the
-    step.
+    The QP of the module docstring at the SQP's point ``(q, w)`` (:func:`step_qp`; ``w`` the
+    objective's own variables, none for the ellipsoid's kinds), and ``(q ⊕ δx, w + δw)`` with the
+    multipliers and the Lagrangian gradients the BFGS update needs. With ``correct`` (the
+    real-time tick), second-order corrections of ``q`` follow (:func:`correction_qp`), back onto
+    the task's rows: ``q ⊕ δx ⊕ δ₂``, and ``δ + δ₂`` as the step.
     """
     sym, robot = nlp.symbols, nlp.problem.robot
-    x, q_ref, U, target = sym["x"], sym["q_ref"], sym["U"], sym["target"]
-    f, g = sym["f"], sym["equalities"]
-    local = ca.Function(
-        "local",
-        [q_ref, U, target, x],
-        [f, ca.gradient(f, x), g, ca.jacobian(g, x)],
-    )
-    nv, nq, n_eq = robot.nv, robot.nq, nlp.n_eq
-    q = ca.MX.sym("q", nq)
-    u = ca.MX.sym("u", U.shape[0])
-    goal = ca.MX.sym("target", target.shape[0])
-    H = ca.MX.sym("H", nv, nv)
-    lam_prev = ca.MX.sym("lam_prev", n_eq)
+    local = _local(nlp)
+    nv, nq, n_eq, n_w = robot.nv, robot.nq, nlp.n_eq, nlp.n_w
+    n, n_in, n_task = nv + n_w, nlp.n_rows, nlp.n_task
+    point = ca.MX.sym("q", nq + n_w)  # the configuration, then the objective's variables
+    q, w = point[:nq], point[nq:]
+    u = ca.MX.sym("u", sym["U"].shape[0])
+    goal = ca.MX.sym("target", sym["target"].shape[0])
+    H = ca.MX.sym("H", n, n)
+    lam_prev = ca.MX.sym("lam_prev", n_eq + n_in)
     step = ca.MX.sym("step", nv)  # per-coordinate step bound (velocity × dt, trust region)
-    value, grad, residual, Jg = local(q, u, goal, ca.DM.zeros(nv))
+    value, grad, residual, Jg = local(q, u, goal, ca.DM.zeros(nv), w)
     # At a singularity the metric (or its gradient) is NaN or infinite: drop the gradient.
     finite = ca.if_else(ca.fabs(grad) < 1e300, 0, 1)  # comparisons are false for NaN and inf
     broken = ca.sum1(finite) + ca.if_else(ca.fabs(value) < 1e300, 0, 1)
-    grad = ca.if_else(broken == 0, grad, ca.DM.zeros(nv))  # not short-circuit: see _bfgs_graph
+    grad = ca.if_else(broken == 0, grad, ca.DM.zeros(n))  # not short-circuit: see _bfgs_graph
     qv = ca.mtimes(ca.DM(limits.select), q)
     lb, ub = step_bounds(
         ca.DM(np.maximum(limits.lower, -1e20)) - qv,
@@ -137,57 +159,79 @@ def tick_function(
         ca.fmin,
         ca.fmax,
     )
+    if n_w:  # the objective's variables: within their own bounds, no trust region
+        lb = ca.vertcat(lb, ca.DM(nlp.w_lower) - w)
+        ub = ca.vertcat(ub, ca.fmax(ca.DM(nlp.w_upper) - w, lb[nv:]))
     n_held = nlp.n_held if correct else 0  # the real-time tick keeps held contacts hard
-    qp = step_qp(nv, n_eq, Jg.sparsity(), n_held)
-    delta, lam, slack = qp(H + MIN_CURVATURE * ca.DM.eye(nv), grad, Jg, residual, lb, ub)
-    task = ca.mmax(ca.fabs(residual)) if n_eq else ca.MX(0)
-    q_next = robot.symbolic.integrate(q, delta)
-    if correct and n_eq:
-        equalities = ca.Function("task", [q_ref, target, x], [g, ca.jacobian(g, x)])
-        correction = correction_qp(nv, n_eq, Jg.sparsity(), n_held)
+    qp = step_qp(n, n_eq, Jg.sparsity(), n_held, n_in)
+    delta, lam, slack = qp(H + MIN_CURVATURE * ca.DM.eye(n), grad, Jg, residual, lb, ub)
+    rows = [ca.fabs(residual[:n_eq])] if n_eq else []
+    rows += [ca.fmax(residual[n_eq:], 0)] if n_in else []
+    task = ca.mmax(ca.vertcat(*rows)) if rows else ca.MX(0)
+    q_next = robot.symbolic.integrate(q, delta[:nv])
+    w_next = w + delta[nv:]
+    if correct and n_task:
+        rows_of = ca.Function("task", [sym["q_ref"], sym["target"], sym["x"]],
+                              [sym["task"], ca.jacobian(sym["task"], sym["x"])])  # fmt: skip
+        correction = correction_qp(nv, n_task, rows_of.sparsity_out(1), n_held)
         for _ in range(CORRECTIONS):
-            g1, J1 = equalities(q_next, goal, ca.DM.zeros(nv))
-            back = correction(J1, g1, lb - delta, ub - delta)
-            q_next, delta = robot.symbolic.integrate(q_next, back), delta + back
-    outputs = [q_next, delta, lam, grad + ca.mtimes(Jg.T, lam_prev), grad + ca.mtimes(Jg.T, lam),
-               value, task, slack]  # fmt: skip
+            g1, J1 = rows_of(q_next, goal, ca.DM.zeros(nv))
+            back = correction(J1, g1, lb[:nv] - delta[:nv], ub[:nv] - delta[:nv])
+            q_next = robot.symbolic.integrate(q_next, back)
+            delta = ca.vertcat(delta[:nv] + back, delta[nv:])
+    outputs = [ca.vertcat(q_next, w_next), delta, lam, grad + ca.mtimes(Jg.T, lam_prev),
+               grad + ca.mtimes(Jg.T, lam), value, task, slack]  # fmt: skip
     names = ["q_next", "delta", "lam", "gradL_prev_lam", "gradL", "f", "task", "slack"]
     if correct:  # how far the held contacts are, before the tick and after it
         before, after = ca.MX(0), ca.MX(0)
         if n_held:
-            held = ca.Function("held", [q_ref, target, x], [g[n_eq - n_held :]])
-            before = ca.mmax(ca.fabs(residual[n_eq - n_held :]))
+            held = ca.Function("held", [sym["q_ref"], sym["target"], sym["x"]],
+                               [sym["task"][n_task - n_held :]])  # fmt: skip
+            before = ca.mmax(ca.fabs(residual[n_eq - n_held : n_eq]))
             after = ca.mmax(ca.fabs(held(q_next, goal, ca.DM.zeros(nv))))
         outputs += [before, after]
         names += ["held_before", "held_after"]
     return ca.Function(
         "resolver_tick",
-        [q, u, goal, H, lam_prev, step],
+        [point, u, goal, H, lam_prev, step],
         outputs,
         ["q", "u", "target", "H", "lam_prev", "step"],
         names,
     )
 
 
+def _moved(delta, point, nv: int, nq: int):
+    """The step's size: the largest tangent coordinate, and the objective's variables relative.
+
+    (a capability's α of 200 m/s² moves by rounding alone more than 1e-10 in absolute terms).
+    """
+    if point.shape[0] == nq:
+        return ca.mmax(ca.fabs(delta))
+    relative = ca.fabs(delta[nv:]) / (1 + ca.fabs(point[nq:]))
+    return ca.mmax(ca.vertcat(ca.fabs(delta[:nv]), relative))
+
+
 def converge_function(nlp: ConfigurationNLP, tick: ca.Function, iterations: int) -> ca.Function:
     """``iterations`` SQP iterations at a fixed target in one Function (one C call).
 
     The tick with the damped BFGS update in the graph (an update that is not finite, or whose trace
-    exceeds ``MAX_CURVATURE``, restarts at ``HESSIAN_SCALE · I``).
+    exceeds ``MAX_CURVATURE``, restarts at :func:`initial_curvature`).
     """
     robot = nlp.problem.robot
-    nv, nq, n_eq = robot.nv, robot.nq, nlp.n_eq
+    nv, nq, n_w = robot.nv, robot.nq, nlp.n_w
+    n, n_rows = nv + n_w, nlp.n_eq + nlp.n_rows
+    restart = ca.DM(initial_curvature(nlp))
     # One iteration as its own Function: the generated C calls it, it is not inlined.
-    xs = ca.MX.sym("q", nq)
-    Hs = ca.MX.sym("H", nv, nv)
-    lams, ss, Bs = ca.MX.sym("lam", n_eq), ca.MX.sym("s", nv), ca.MX.sym("B", nv)
+    xs = ca.MX.sym("q", nq + n_w)
+    Hs = ca.MX.sym("H", n, n)
+    lams, ss, Bs = ca.MX.sym("lam", n_rows), ca.MX.sym("s", n), ca.MX.sym("B", n)
     u = ca.MX.sym("u", nlp.symbols["U"].shape[0])
     goal = ca.MX.sym("target", nlp.symbols["target"].shape[0])
     step = ca.MX.sym("step", nv)
     first = ca.MX.sym("first")  # 1 at the first iteration: no curvature pair yet
     x_next, delta, lam_new, A, B_new, value, task, slack = tick(xs, u, goal, Hs, lams, step)
-    H_next = ca.if_else(first > 0, Hs, _bfgs_graph(Hs, ss, A - Bs))
-    carried = [ca.MX.sym(n) for n in ("f", "task", "slack")]
+    H_next = ca.if_else(first > 0, Hs, _bfgs_graph(Hs, ss, A - Bs, restart))
+    carried = [ca.MX.sym(name) for name in ("f", "task", "slack")]
     state = [xs, Hs, lams, ss, Bs, *carried]
     params = [u, goal, step, first]
     iteration = ca.Function(
@@ -198,14 +242,14 @@ def converge_function(nlp: ConfigurationNLP, tick: ca.Function, iterations: int)
     stay = ca.Function("resolver_stay", state + params, state)
     # Converged iterations are skipped (a conditional in the generated C): an early exit.
     step_or_stay = ca.Function.conditional("resolver_step_or_stay", [stay], iteration)
-    q = ca.MX.sym("q0", nq)
-    H0 = ca.MX.sym("H0", nv, nv)
+    q = ca.MX.sym("q0", nq + n_w)
+    H0 = ca.MX.sym("H0", n, n)
     current = [
         q,
         H0,
-        ca.MX(ca.DM.zeros(n_eq)),
-        ca.MX(ca.DM.zeros(nv)),
-        ca.MX(ca.DM.zeros(nv)),
+        ca.MX(ca.DM.zeros(n_rows)),
+        ca.MX(ca.DM.zeros(n)),
+        ca.MX(ca.DM.zeros(n)),
         ca.MX(np.inf),
         ca.MX(np.inf),
         ca.MX(np.inf),
@@ -215,7 +259,7 @@ def converge_function(nlp: ConfigurationNLP, tick: ca.Function, iterations: int)
         more = ca.if_else(done > 0, 0, 1, True)
         count = count + more
         current = step_or_stay(more, *current, u, goal, step, 1.0 if k == 0 else 0.0)
-        moved = ca.mmax(ca.fabs(current[3]))
+        moved = _moved(current[3], current[0], nv, nq)
         converged = ca.logic_and(
             ca.logic_and(moved <= 1e-10, current[6] <= 1e-10), current[7] <= 1e-9
         )
@@ -224,7 +268,7 @@ def converge_function(nlp: ConfigurationNLP, tick: ca.Function, iterations: int)
         stuck = ca.logic_and(moved <= STUCK_STEP, current[7] > 1e-9)
         done = ca.logic_or(converged, stuck)
     x, value, task, slack = current[0], current[5], current[6], current[7]
-    moved = ca.mmax(ca.fabs(current[3]))
+    moved = _moved(current[3], current[0], nv, nq)
     return ca.Function(
         "resolver_converge",
         [q, u, goal, step, H0],
