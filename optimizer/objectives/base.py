@@ -147,8 +147,10 @@ class ObjectiveKind:
         """
         return None
 
-    def rank(self, problem, screened: np.ndarray, U: np.ndarray) -> float:
-        """A sample's value from :meth:`screened`'s numbers there (larger is better).
+    def certified(self, problem, screened: np.ndarray, U: np.ndarray) -> tuple[float, dict] | None:
+        """Its value from :meth:`screened`'s numbers at a configuration, and what achieves it.
+
+        The screening ranks samples by it; the resolver reports it at each tick's configuration.
 
         Args:
             problem: the problem.
@@ -156,7 +158,8 @@ class ObjectiveKind:
             U: the directions as columns.
 
         Returns:
-            The value (``-inf`` where not defined).
+            ``(value, what achieves it)`` (the capability's torques and reactions), or ``None``
+            where it is not defined there (the capability's stance cannot be held).
         """
         raise NotImplementedError
 

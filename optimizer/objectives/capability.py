@@ -71,8 +71,6 @@ class Capability(ObjectiveKind):
     units = "m/s² (or rad/s²)"
     summary = "the largest acceleration along the direction under the torque box and the cones"
     on_ellipsoid = False
-    tracks = False
-    realtime = False
     #: IPOPT first: on Solo12 (16 screened starts along z) it converges in 0.8 s where the
     #: compiled SQP's ridge-following steps (a few mrad each) do not converge in 800 iterations.
     local_solvers = ("ipopt", "sqp")
@@ -109,11 +107,11 @@ class Capability(ObjectiveKind):
         pieces = lp_pieces(site.problem.robot, site.q, site.mapping)
         return ca.vertcat(*(ca.vec(ca.SX(piece).T) for piece in pieces))
 
-    def rank(self, problem, screened: np.ndarray, U: np.ndarray) -> float:
+    def certified(self, problem, screened: np.ndarray, U: np.ndarray) -> tuple[float, dict] | None:
         """The smallest capability over ``U``'s columns from :meth:`screened`'s numbers.
 
-        The compiled simplex (with its checked fallback) on that data; ``-inf`` where the LP
-        has no optimum.
+        The compiled simplex (with its checked fallback) on that data: the value, and each
+        direction's torques and reactions; ``None`` where an LP has no optimum.
         """
         robot, m = problem.robot, problem.task_dimension
         k, l = robot.k, sum(len(c.axes) for c in robot.contacts)  # noqa: E741
@@ -121,8 +119,12 @@ class Capability(ObjectiveKind):
         sizes = np.cumsum([m * k, m, rows * k, rows, l * k])
         pieces = np.split(np.asarray(screened, dtype=float).ravel(), sizes)
         data = torque_set_of(pieces, torque_box(robot, problem.weighting))
-        values = [data.capability(U[:, i]) for i in range(U.shape[1])]
-        return min((c.value if c.status == "optimal" else -np.inf) for c in values)
+        found = [data.capability(U[:, i]) for i in range(U.shape[1])]
+        if any(c.status != "optimal" for c in found):
+            return None
+        achieved = {"torques": np.array([c.torques for c in found]).T,
+                    "reactions": [c.reactions for c in found]}  # fmt: skip
+        return min(c.value for c in found), achieved
 
     def metric(self, minimised: float) -> float:
         """α from ``−α``."""

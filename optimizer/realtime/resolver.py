@@ -30,7 +30,7 @@ from ..optimize.checks.objective import objective_value
 from ..optimize.problem import Problem
 from ..optimize.solvers.cache import compiled_problem
 from ..optimize.solvers.qps import PENALTY
-from ..optimize.solvers.sqp import HESSIAN_SCALE, TRUST_REGION, damped_bfgs, step_bounds
+from ..optimize.solvers.sqp import TRUST_REGION, damped_bfgs, initial_curvature, step_bounds
 from ..validate import accepts, scalar, unit_vector, vector
 
 __all__ = ["HALVINGS", "HELD", "Resolver", "Tick"]
@@ -52,12 +52,19 @@ class Tick:
     and ``status``: ``"sqp"``, ``"relaxed"`` (the linearised task was out of reach) or ``"failed"``
     (the QP failed twice, or no step of :data:`HALVINGS` halvings kept the held contacts; ``q``
     is unchanged, ``task_error`` is ``None``).
+
+    For an objective certified by an LP of its own (the capability), ``value`` is its value at
+    the returned ``q`` by that LP (the compiled simplex on eq F2's data there), ``torques`` the
+    torques that achieve it (one column per direction; their reactions lie in their cones), and
+    ``status="empty"`` says the stance cannot be held at the configuration the tick reached:
+    ``q`` is then unchanged.
     """
 
     q: np.ndarray
     value: float | None
     task_error: float | None
     status: str
+    torques: np.ndarray | None = None
 
 
 class Resolver:
@@ -68,8 +75,9 @@ class Resolver:
     thread-safe).
 
     Args:
-        problem: a single-direction ``length``, a ``projection`` or a ``volume`` objective, with
-            any of ``reach``, ``orient``, ``hold_contacts`` and joint limits.
+        problem: a single-direction objective of a kind the resolver takes (``length``,
+            ``projection``, ``volume``, ``capability``: ``ObjectiveKind.realtime``), with any of
+            ``reach``, ``orient``, ``hold_contacts`` and joint limits.
         velocity_limits: nv limits (rad/s or m/s) on the tangent velocity, used with ``dt``.
         dt: the control period (s); with ``velocity_limits`` it bounds each step.
         trust_region: the largest step of a tick in any coordinate.
@@ -94,6 +102,7 @@ class Resolver:
         compiled = compiled_problem(problem)
         if compiled.nlp.symbols["f"] is None:
             raise ProblemError("resolver: give a single-direction objective (no max-min)")
+        self._nlp = compiled.nlp
         nv = problem.robot.nv
         self.problem = problem
         self.trust_region = scalar(trust_region, "trust_region", low=1e-6, high=10.0)
@@ -123,13 +132,14 @@ class Resolver:
 
     def reset(self, q=None) -> None:
         """Forget the Hessian approximation; start the next tick from ``q`` (default the last)."""
-        nv = self.problem.robot.nv
+        nlp = self._nlp
         if q is not None:
             self.q = self.problem.robot.check_configuration(q)[0]
-        self._H = HESSIAN_SCALE * np.eye(nv)
-        self._s = np.zeros(nv)
+            self._w = nlp.start(self.q, self.parameters)  # the objective's own variables
+        self._H = initial_curvature(nlp)
+        self._s = np.zeros(nlp.nv + nlp.n_w)
         self._grad = None
-        self._lam = np.zeros(self._n_eq)
+        self._lam = np.zeros(self._n_eq + nlp.n_rows)
         self._scale, self._merit = 1.0, None
 
     def _numeric_value(self, q: np.ndarray, u: np.ndarray) -> float | None:
@@ -147,11 +157,11 @@ class Resolver:
     def _run(self, u: np.ndarray, goal: np.ndarray, step: np.ndarray):
         """The compiled tick from the current state; ``None`` when its QP failed twice."""
         try:
-            return self._tick(self.q, u, goal, self._H, self._lam, step)
+            return self._tick(np.r_[self.q, self._w], u, goal, self._H, self._lam, step)
         except BridgeError:  # the QP failed (an ill-conditioned state): forget the curvature
             self.reset()
             try:
-                return self._tick(self.q, u, goal, self._H, self._lam, step)
+                return self._tick(np.r_[self.q, self._w], u, goal, self._H, self._lam, step)
             except BridgeError:
                 return None
 
@@ -221,22 +231,34 @@ class Resolver:
         out = self._held_tick(u, goal)
         if out is None:  # hold still rather than move anywhere unchecked
             return Tick(q=self.q.copy(), value=None, task_error=None, status="failed")
-        q_next, delta, lam, grad_old, grad_new, value, task, slack = out[:8]
-        delta, q_next = delta.ravel(), q_next.ravel()
+        point, delta, lam, grad_old, grad_new, value, task, slack = out[:8]
+        nq, nv = p.robot.nq, p.robot.nv
+        delta, point = delta.ravel(), point.ravel()
+        q_next, w_next = point[:nq], point[nq:]
+        certified = None
+        if self._nlp.symbols["screened"] is not None:  # the objective's own LP at q_next
+            certified = p.objective.spec.certified(p, out[11], u[:, None])
+            if certified is None:  # the stance cannot be held there: hold still
+                return Tick(q=self.q.copy(), value=None, task_error=None, status="empty")
         # The QP meets its bounds to its tolerance (~1e-12); limits are limits: clip onto them.
         lb, ub = step_bounds(*self._limits.at(self.q), out[-1])
-        clipped = np.clip(delta, lb, ub)
-        if np.any(clipped != delta):  # by the QP's ~1e-12: move by the difference, not anew
-            q_next = pin.integrate(p.robot.model, q_next, clipped - delta)
-            delta = clipped
+        clipped = np.clip(delta[:nv], lb, ub)
+        if np.any(clipped != delta[:nv]):  # by the QP's ~1e-12: move by the difference
+            q_next = pin.integrate(p.robot.model, q_next, clipped - delta[:nv])
+            delta = np.r_[clipped, delta[nv:]]
         # BFGS on the step that led here: y = ∇L(q, λ_prev) − ∇L(q_prev, λ_prev).
         if self._grad is not None:
             updated = damped_bfgs(self._H, self._s, grad_old.ravel() - self._grad)
-            self._H = HESSIAN_SCALE * np.eye(len(delta)) if updated is None else updated
-        self.q, self._s, self._lam, self._grad = q_next, delta, lam.ravel(), grad_new.ravel()
-        metric = float(np.exp(-value.item())) if np.isfinite(value.item()) else None
+            self._H = initial_curvature(self._nlp) if updated is None else updated
+        self.q, self._w = q_next, w_next
+        self._s, self._lam, self._grad = delta, lam.ravel(), grad_new.ravel()
+        metric = self._nlp.metric(value.item()) if np.isfinite(value.item()) else None
         if metric is None:  # a singular state: the numeric core's defined value (or None)
             metric = self._numeric_value(start, u)
+        torques = None
+        if certified is not None:
+            metric, torques = certified[0], certified[1]["torques"]
         status = "sqp" if slack.item() <= 1e-9 * max(1.0, task.item()) else "relaxed"
         self._adapt(status, value.item() + PENALTY * task.item(), goal, u)
-        return Tick(q=self.q.copy(), value=metric, task_error=task.item(), status=status)
+        return Tick(q=self.q.copy(), value=metric, task_error=out[10].item(), status=status,
+                    torques=torques)  # fmt: skip

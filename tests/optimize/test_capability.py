@@ -2,7 +2,8 @@
 
 Every optimal result is rechecked here by an LP of its own (scipy's HiGHS on the numeric state),
 its torques in the box and its reactions in their cones; the optimum beats the d optimum when
-both are scored by c; a tampered result is rejected; track and the resolver refuse the objective.
+both are scored by c; a tampered result is rejected; track and the resolver take it, each step
+and tick certified by the independent LP.
 """
 
 import numpy as np
@@ -13,7 +14,6 @@ import problems
 from optimizer import (
     Contact,
     Problem,
-    ProblemError,
     Resolver,
     TorqueBounds,
     capability,
@@ -123,12 +123,69 @@ def test_a_tampered_capability_result_is_rejected():
     assert check_capability(problem, result.q, 1.2 * torques, alphas, U)[0]  # off eq 11 / box
 
 
-def test_track_and_resolver_say_they_do_not_take_the_capability_objective():
-    problem = quadruped_problem()
-    with pytest.raises(ProblemError, match="capability"):
-        track(problem, targets=[[0.0, 0.0]])
-    with pytest.raises(ProblemError, match="capability"):
-        Resolver(problem)
+def test_track_follows_a_path_of_verified_capability_optima():
+    """``track`` takes the capability: warm steps (IPOPT, its duals) pass the independent LP."""
+    problem = quadruped_problem().reach([0.0], "x")
+    path = track(problem, targets=[[0.0], [0.005], [0.01], [0.015]], starts=4)
+    for step in path:
+        assert_verified(problem, step)
+    assert all(step.starts == 1 for step in path[1:]), [s.message for s in path]
+
+
+def _independently_held(problem, tick, U):
+    """The tick's torques and value pass the HiGHS LP on numeric pinocchio's data at its q."""
+    failures, _ = check_capability(problem, tick.q, tick.torques, np.array([tick.value]), U)
+    assert failures == [], failures
+    c = capability(state(problem.robot, problem.point, tick.q), U[:, 0])
+    assert tick.value == pytest.approx(c.value, rel=1e-9)
+
+
+def test_the_resolver_ticks_the_capability_with_certified_torques():
+    """Each tick returns q and the torques achieving c there: reactions in their cones, α the LP's.
+
+    The contacts stay held within 1e-8 m and the joints within their limits at every tick.
+    """
+    from optimizer.realtime.resolver import HELD
+
+    problem = quadruped_problem().reach([0.0], "x")
+    resolver = Resolver(problem)
+    U = problem.parameters().columns
+    for i in range(40):
+        tick = resolver.step(target=[0.02 * np.sin(i / 8)])
+        assert tick.status == "sqp"
+        _independently_held(problem, tick, U)
+        found = residuals(problem, tick.q, [0.02 * np.sin(i / 8)])
+        assert found["contacts"] <= HELD and found["joint_limits"] == 0.0
+
+
+@pytest.mark.slow
+def test_solo12_resolver_holds_its_feet_and_certifies_its_capability():
+    from optimizer.realtime.resolver import HELD
+
+    problem = solo12_friction_problem(0.5, (0.0, 0.0, 1.0))
+    resolver = Resolver(problem)
+    U, com = problem.parameters().columns, problem.target
+    for i in range(120):
+        goal = com + np.array([0.04 * np.sin(i / 20), 0.0, 0.0])
+        tick = resolver.step(target=goal)
+        assert residuals(problem, tick.q, goal)["contacts"] <= HELD
+        if i % 10 == 0:
+            _independently_held(problem, tick, U)
+
+
+def test_a_capability_tick_whose_stance_cannot_be_held_is_empty_and_stands_still():
+    """No torque in the box holds the feet in their (μ = 0.001) cones: "empty", q unchanged."""
+    robot = problems.planar_quadruped(torque_limit=0.5, gravity=True)
+    robot = robot.with_contacts([Contact.planar(f"foot_{s}", mu=0.001) for s in ("left", "right")])
+    problem = Problem(robot, robot.point("middle", "xy"), TorqueBounds())
+    problem = problem.start_from(problems.quadruped_configuration(120.0, 150.0))
+    problem = problem.hold_contacts().maximize_capability([0.0, 1.0])
+    resolver = Resolver(problem)
+    before = resolver.q.copy()
+    tick = resolver.step()
+    assert tick.status == "empty" and tick.value is None and tick.torques is None
+    np.testing.assert_array_equal(tick.q, before)
+    np.testing.assert_array_equal(resolver.q, before)
 
 
 def test_capability_problem_documents_round_trip(tmp_path):

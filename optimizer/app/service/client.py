@@ -184,8 +184,10 @@ class RemoteResolver:
                 message[key] = list(map(float, value))
         answer = self._exchange(message)
         self.q = np.array(answer["q"])
+        torques = answer.get("torques")
         return Tick(q=self.q, value=answer["value"], task_error=answer["task_error"],
-                    status=answer["status"])  # fmt: skip
+                    status=answer["status"],
+                    torques=None if torques is None else np.array(torques).T)  # fmt: skip
 
     def close(self) -> None:
         """Close the WebSocket session."""

@@ -207,11 +207,16 @@ class DesignOut(BaseModel):
 
 
 class TickOut(BaseModel):
-    """One resolver tick's answer: the next configuration, its metric and status."""
+    """One resolver tick's answer: the next configuration, its metric and status.
+
+    ``torques``: what achieves an LP-certified objective's value (the capability's), one row per
+    direction.
+    """
     q: list[float]
     value: float | None
     task_error: float | None
     status: str
+    torques: list[list[float]] | None = None
 
 
 class Health(BaseModel):

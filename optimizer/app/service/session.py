@@ -95,9 +95,9 @@ def resolver_session(app: FastAPI, problem, timeout: float, take_slot, free_slot
             while True:
                 tick = ResolveTick.model_validate(await _message(socket))
                 out = resolver.step(tick.target, tick.q, tick.direction)
-                answer = TickOut(
-                    q=out.q.tolist(), value=out.value, task_error=out.task_error, status=out.status
-                )
+                torques = None if out.torques is None else out.torques.T.tolist()
+                answer = TickOut(q=out.q.tolist(), value=out.value, task_error=out.task_error,
+                                 status=out.status, torques=torques)  # fmt: skip
                 await socket.send_json(answer.model_dump())
         except WebSocketDisconnect:
             return

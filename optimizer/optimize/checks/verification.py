@@ -131,3 +131,34 @@ def verify(
     elif recomputed is not None and not abs(value - recomputed) <= 1e-9 * max(1.0, abs(value)):
         failures.append(f"the value {value:.12g} differs from its recomputation {recomputed:.12g}")
     return Verification(found, tuple(failures))
+
+
+def check_optimum(
+    problem: Problem,
+    q: np.ndarray,
+    value: float | None,
+    report: dict,
+    parameters,
+    variables: np.ndarray | None,
+    recomputed: float | None = None,
+) -> Verification:
+    """:func:`verify`, and the objective's own independent check (the capability's LP).
+
+    What the objective's check measured is added to ``report`` (the result's metrics).
+
+    Args:
+        problem: the problem.
+        q: the optimum's configuration.
+        value: the solver's value there.
+        report: the result's metrics so far (updated).
+        parameters: the :class:`~optimizer.optimize.problem.parameters.Parameters` solved for.
+        variables: the solver's values of the objective's own variables (or ``None``).
+        recomputed: the value evaluated anew, to compare with ``value``.
+
+    Returns:
+        The verification, with the objective's failures among its own.
+    """
+    rejected, measured = problem.objective.spec.check(problem, q, variables, parameters.columns)
+    report.update(measured)
+    check = verify(problem, q, value, report, parameters.target, recomputed=recomputed)
+    return Verification(check.residuals, (*check.failures, *rejected)) if rejected else check

@@ -22,7 +22,7 @@ from ...progress import carry, check_cancel, report
 from ...validate import MAX_SCREEN, MAX_SEED, MAX_STARTS, accepts, cancel_flag, integer
 from ..checks.objective import configuration_metrics, objective_value
 from ..checks.reach import beyond_reach
-from ..checks.verification import residuals, verify
+from ..checks.verification import check_optimum, residuals, verify
 from ..problem.definition import Problem
 from ..problem.parameters import Parameters
 from ..problem.result import LocalOptimum, Result, StartFailure, Status
@@ -231,12 +231,8 @@ def _best(problem, found: list[tuple[LocalOptimum, Outcome]], parameters, metric
     outcome = next(o for optimum, o in found if optimum is best)
     report = configuration_metrics(problem, best.q, parameters.first) if metrics else {}
     numeric = objective_value(problem, best.q, parameters.columns)
-    kind = problem.objective.spec  # the objective's own independent check, where it has one
-    rejected, measured = kind.check(problem, best.q, outcome.variables, parameters.columns)
-    report.update(measured)
-    check = verify(problem, best.q, best.value, report, parameters.target, recomputed=numeric)
-    if rejected:
-        check = type(check)(check.residuals, (*check.failures, *rejected))
+    check = check_optimum(problem, best.q, best.value, report, parameters, outcome.variables,
+                          recomputed=numeric)  # fmt: skip
     return Result.checked(
         best.q,
         numeric,

@@ -22,7 +22,7 @@ from ...validate import (
     real_array,
 )
 from ..checks.objective import configuration_metrics, objective_value
-from ..checks.verification import verify
+from ..checks.verification import check_optimum, verify
 from ..problem.definition import Problem
 from ..problem.parameters import Parameters
 from ..problem.result import LocalOptimum, Result, Status
@@ -60,7 +60,7 @@ def _sqp_step(
     if not found.converged:
         return None
     report = _report(problem, found.q, parameters, metrics)
-    check = verify(problem, found.q, found.value, report, parameters.target)
+    check = check_optimum(problem, found.q, found.value, report, parameters, found.variables)
     if not check.passed:
         return None
     return Result.checked(
@@ -102,7 +102,8 @@ def _ipopt_step(
         )
     value = objective_value(problem, solved.q, parameters.columns)
     report = _report(problem, solved.q, parameters, metrics)
-    check = verify(problem, solved.q, value, report, parameters.target, recomputed=solved.value)
+    check = check_optimum(problem, solved.q, value, report, parameters, solved.variables,
+                          recomputed=solved.value)  # fmt: skip
     result = Result.checked(
         solved.q,
         value,
@@ -172,9 +173,10 @@ def track(
 
     ``method``: ``"sqp"`` solves warm steps with the compiled SQP, iterated to convergence
     (step and task residual below 1e-10 within 200 iterations), falling back to IPOPT when it
-    does not; ``"ipopt"`` always uses IPOPT; ``"auto"`` (default) is SQP for single-direction
-    objectives, IPOPT otherwise. ``cancel`` (a :class:`threading.Event`): once set, the work stops
-    before its next step or start and raises :class:`~optimizer.exceptions.CancelledError`.
+    does not; ``"ipopt"`` always uses IPOPT; ``"auto"`` (default) is the objective kind's first
+    local solver (SQP for d, s and the volume; IPOPT for the capability and any max-min).
+    ``cancel`` (a :class:`threading.Event`): once set, the work stops before its next step or
+    start and raises :class:`~optimizer.exceptions.CancelledError`.
     """
     if method not in ("auto", "sqp", "ipopt"):
         raise ProblemError(f"method: give 'auto', 'sqp' or 'ipopt', got {method!r}")
@@ -187,8 +189,9 @@ def track(
         )
     compiled = compiled_problem(problem)
     rows = _rows(problem, compiled, targets, directions)
-    if method == "auto":
-        method = "sqp" if compiled.nlp.symbols["f"] is not None else "ipopt"
+    if method == "auto":  # the kind's first local solver; the max-min's epigraph form is IPOPT's
+        first = problem.objective.spec.local_solvers[0]
+        method = first if compiled.nlp.symbols["f"] is not None else "ipopt"
     path: list[Result] = []
     steps = len(next(iter(rows.values())))
     for i in range(steps):

@@ -118,7 +118,8 @@ class Screen:
         metrics = np.zeros(len(residuals))
         for i in np.flatnonzero(residuals <= REACHED):
             try:
-                metrics[i] = p.objective.spec.rank(p, screened[:, i], u[:, None])
+                found = p.objective.spec.certified(p, screened[:, i], u[:, None])
+                metrics[i] = -np.inf if found is None else found[0]
             except DynmanipError:
                 continue
         return np.where(np.isfinite(metrics), metrics, 0.0)

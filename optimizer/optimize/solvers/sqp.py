@@ -189,8 +189,13 @@ def tick_function(
                                [sym["task"][n_task - n_held :]])  # fmt: skip
             before = ca.mmax(ca.fabs(residual[n_eq - n_held : n_eq]))
             after = ca.mmax(ca.fabs(held(q_next, goal, ca.DM.zeros(nv))))
-        outputs += [before, after]
-        names += ["held_before", "held_after"]
+        own = residual[n_eq - n_task : n_eq]  # the task's rows alone (not the objective's)
+        outputs += [before, after, ca.mmax(ca.fabs(own)) if n_task else ca.MX(0)]
+        names += ["held_before", "held_after", "task_error"]
+        if sym["screened"] is not None:  # what certifies the objective at the tick's q (its LP)
+            at = ca.Function("screened", [sym["q_ref"], sym["x"]], [sym["screened"]])
+            outputs.append(at(q_next, ca.DM.zeros(nv)))
+            names.append("screened")
     return ca.Function(
         "resolver_tick",
         [point, u, goal, H, lam_prev, step],
