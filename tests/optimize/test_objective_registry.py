@@ -91,9 +91,13 @@ def test_each_kinds_value_is_the_ellipsoids(kind):
     assert objective_value(varied, q) == pytest.approx(expected, rel=1e-12)
 
 
-def test_drivers_refuse_a_kind_they_do_not_take_naming_those_they_do():
+def test_drivers_refuse_a_kind_they_do_not_take_naming_those_they_do(monkeypatch):
+    """A kind whose flags say no is refused before any build, naming the kinds that are taken."""
+    from optimizer.objectives.capability import Capability
     from problems.optimization import solo12_friction_problem
 
+    monkeypatch.setattr(Capability, "tracks", False)
+    monkeypatch.setattr(Capability, "realtime", False)
     problem = solo12_friction_problem()
     with pytest.raises(ProblemError, match=r"track takes \['length', 'projection', 'volume'\]"):
         track(problem, targets=[problem.parameters().target])

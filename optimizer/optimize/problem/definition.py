@@ -211,8 +211,7 @@ class Problem:
 
         The largest acceleration along ``u`` that the torque box and the contacts' friction cones
         allow (:mod:`optimizer.dynamics.capability`), as one NLP in the configuration, the
-        torques and α (:mod:`optimizer.objectives.capability`), on the same screened
-        multi-start and compiled SQP as d.
+        torques and α (:mod:`optimizer.objectives.capability`), on d's screened multi-start.
         """
         return self.maximize("capability", *directions)
 
