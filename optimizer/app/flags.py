@@ -11,6 +11,7 @@ from __future__ import annotations
 import re
 
 from ..exceptions import DynmanipError
+from ..objectives import objective_kind
 
 __all__ = ["problem_from_flags", "robot_from_flags", "weighting_from_flags"]
 
@@ -167,8 +168,8 @@ _FLAGS = ("robot", "urdf", "mjcf", "point", "axes", "direction", "target", "q", 
 def problem_from_flags(args, direction_required: bool = True):
     """The problem a command works on.
 
-    A file, a ready problem's name, or one built from flags (without ``--direction`` when not
-    required: the volume objective, no arrow to draw).
+    A file, a ready problem's name, or one built from flags (without ``--direction`` for an
+    ``--objective`` that takes none, or when not required: no arrow to draw).
     """
     from problems import load_robot
     from problems.optimization import PROBLEMS
@@ -176,10 +177,12 @@ def problem_from_flags(args, direction_required: bool = True):
     from ..optimize.problem import Problem
 
     if args.problem is None:  # built from flags, through the same schema as problem files
+        name = getattr(args, "objective", None)
+        undirected = name is not None and objective_kind(name).directions == "none"
         if (
             (args.robot is None and args.urdf is None and args.mjcf is None)
             or args.point is None
-            or (args.direction is None and direction_required)
+            or (args.direction is None and direction_required and not undirected)
         ):
             raise DynmanipError(
                 "give a problem file or name, or --robot (or --urdf, --mjcf), --point and "
@@ -191,12 +194,9 @@ def problem_from_flags(args, direction_required: bool = True):
             "point": {"frame": args.point, "axes": "xyz" if args.axes is None else args.axes},
             "weighting": _weighting_document(args),
             "objective": (
-                {"type": "volume"}
+                {"type": name or "volume"}
                 if args.direction is None
-                else {
-                    "type": getattr(args, "objective", None) or "length",
-                    "directions": [args.direction],
-                }
+                else {"type": name or "length", "directions": [args.direction]}
             ),
         }
         if args.q is not None:

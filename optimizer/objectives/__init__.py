@@ -2,13 +2,14 @@
 
 :mod:`~optimizer.objectives.base` holds the contract (:class:`ObjectiveKind`) and the registry;
 each other module holds one kind and registers it: ``length`` (d, eq 33), ``projection`` (s, eq
-35), ``volume`` (√det A, §4) and ``capability`` (c(q, u) under the friction cones). To add one,
+35), ``volume`` (√det A, §4), ``capability`` (c(q, u) under the friction cones) and
+``yoshikawa`` (√det(J Jᵀ), the velocity manipulability). To add one,
 write a module with a registered subclass and import it here; the problem's builders, the NLPs,
 the drivers, the schema, the CLI and the service then take it by its name.
 """
 
 # isort: off
-from . import length, projection, volume, capability  # noqa: F401  (each registers its kind)
+from . import length, projection, volume, capability, yoshikawa  # noqa: F401  (each registers)
 # isort: on
 from .base import ObjectiveKind, objective_kind, objective_names, register
 

@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import casadi as ca
 import numpy as np
-import pinocchio as pin
 
 from ..dynamics.capability import lp_pieces, torque_set, torque_set_of
 from ..dynamics.ellipsoid import state
@@ -42,11 +41,10 @@ from ..dynamics.mapping import (
     point_acceleration,
     torque_mapping,
 )
-from ..dynamics.quantities import Quantities, is_free_com
 from ..dynamics.weighting import torque_box
 from ..exceptions import DynmanipError, ProblemError
-from ..model.points import COM
 from .base import Lift, ObjectiveKind, Site, register
+from .oracle import numeric_quantities
 
 __all__ = ["ALPHA_BOUND", "CONE_TOLERANCE", "VALUE_TOLERANCE", "Capability", "check_capability"]
 
@@ -187,37 +185,6 @@ class Capability(ObjectiveKind):
         raise NotImplementedError("the capability's value is its LP's (dynamics.capability)")
 
 
-def _numeric_quantities(problem, q: np.ndarray) -> tuple[Quantities, dict]:
-    """Eq 1–2's quantities at ``(q, 0)`` from numeric pinocchio, and each frame's rotation."""
-    robot, model = problem.robot, problem.robot.model
-    data = model.createData()
-    v = np.zeros(model.nv)
-    M = pin.crba(model, data, q)
-    M = np.triu(M) + np.triu(M, 1).T
-    h = pin.rnea(model, data, q, v, v)
-    pin.computeJointJacobians(model, data, q)
-    pin.framesForwardKinematics(model, data, q)
-    rows = []
-    for contact in robot.contacts:
-        fid = model.getFrameId(contact.frame)
-        rows.append(pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)[contact.rows])
-    Jc = np.vstack(rows) if rows else np.zeros((0, model.nv))
-    if problem.point.frame == COM:
-        J = pin.jacobianCenterOfMass(model, data, q)[problem.point.rows]
-        position = data.com[0]
-    else:
-        fid = model.getFrameId(problem.point.frame)
-        J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)[problem.point.rows]
-        position = data.oMf[fid].translation
-    rotations = {c.frame: data.oMf[model.getFrameId(c.frame)].rotation for c in robot.contacts}
-    x = Quantities(
-        M=ca.DM(M), Minv=ca.DM(np.linalg.inv(M)), h=ca.DM(h), B=ca.DM(robot.B), Jc=ca.DM(Jc),
-        Jc_bias=ca.DM.zeros(Jc.shape[0], 1), J=ca.DM(J), J_bias=ca.DM.zeros(J.shape[0], 1),
-        position=ca.DM(position), free_com=is_free_com(robot, problem.point),
-    )  # fmt: skip
-    return x, rotations
-
-
 def check_capability(
     problem, q: np.ndarray, torques: np.ndarray, alphas: np.ndarray, U: np.ndarray
 ) -> tuple[list[str], dict]:
@@ -226,7 +193,7 @@ def check_capability(
     Returns the failures (empty when it passed) and what it measured: each direction's LP value
     (``capability_lp``), the reactions at the solver's torques, and the largest violations.
     """
-    x, rotations = _numeric_quantities(problem, q)
+    x, rotations = numeric_quantities(problem, q)
     tau_max = torque_box(problem.robot, problem.weighting)
     data = torque_set_of(lp_pieces(problem.robot, q, torque_mapping(x), rotations), tau_max)
     Jp, center, Jf, fvg, G, h = data.Jp, data.center, data.Jf, data.fvg, data.G, data.h

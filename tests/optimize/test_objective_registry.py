@@ -18,7 +18,7 @@ from optimizer.optimize.checks.objective import objective_value
 from problems.optimization import example2
 
 ROOT = pathlib.Path(__file__).resolve().parents[2] / "optimizer"
-BUILT_IN = ["length", "projection", "volume", "capability"]
+BUILT_IN = ["length", "projection", "volume", "capability", "yoshikawa"]
 
 
 def test_the_registry_holds_the_built_in_kinds_and_the_schema_reads_it():
@@ -99,9 +99,10 @@ def test_drivers_refuse_a_kind_they_do_not_take_naming_those_they_do(monkeypatch
     monkeypatch.setattr(Capability, "tracks", False)
     monkeypatch.setattr(Capability, "realtime", False)
     problem = solo12_friction_problem()
-    with pytest.raises(ProblemError, match=r"track takes \['length', 'projection', 'volume'\]"):
+    taken = r"\['length', 'projection', 'volume', 'yoshikawa'\]"
+    with pytest.raises(ProblemError, match="track takes " + taken):
         track(problem, targets=[problem.parameters().target])
-    with pytest.raises(ProblemError, match=r"resolver takes \['length', 'projection', 'volume'\]"):
+    with pytest.raises(ProblemError, match="resolver takes " + taken):
         Resolver(problem)
 
 
