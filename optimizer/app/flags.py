@@ -11,7 +11,7 @@ from __future__ import annotations
 import re
 
 from ..exceptions import DynmanipError
-from ..objectives import objective_kind
+from ..objectives import objective_kind, objective_names
 
 __all__ = ["problem_from_flags", "robot_from_flags", "weighting_from_flags"]
 
@@ -178,7 +178,7 @@ def problem_from_flags(args, direction_required: bool = True):
 
     if args.problem is None:  # built from flags, through the same schema as problem files
         name = getattr(args, "objective", None)
-        undirected = name is not None and objective_kind(name).directions == "none"
+        undirected = name in objective_names() and objective_kind(name).directions == "none"
         if (
             (args.robot is None and args.urdf is None and args.mjcf is None)
             or args.point is None

@@ -135,9 +135,11 @@ class ObjectiveKind:
         return Lift(minimised=[-value for value in self.log_values(A, site.U)])
 
     def screened(self, site: Site) -> ca.SX | None:
-        """What the compiled screening evaluates to rank samples, for a kind with variables.
+        """What a kind with variables of its own reads at a configuration (a column of numbers).
 
-        ``None`` (the default): the screening ranks by the minimised value itself.
+        The compiled screening ranks samples by it (:meth:`certified`), a solve's start takes its
+        variables from it (:meth:`start`), and the resolver certifies each tick by it. ``None``
+        (the default, a kind without variables): the screening ranks by the minimised value.
 
         Args:
             site: the symbols it may read.
@@ -175,16 +177,16 @@ class ObjectiveKind:
         with np.errstate(over="ignore"):
             return float(np.exp(-minimised))
 
-    def start(self, problem, q: np.ndarray, U: np.ndarray) -> np.ndarray | None:
-        """Its own variables' values at ``q`` for a solve from there (none by default).
+    def start(self, problem, screened: np.ndarray, U: np.ndarray) -> np.ndarray | None:
+        """Its own variables' values for a solve from a configuration (a kind with variables).
 
         Args:
             problem: the problem.
-            q: the configuration.
+            screened: :meth:`screened`'s numbers at that configuration.
             U: the directions as columns.
 
         Returns:
-            The values, or ``None`` where the objective is not defined at ``q``.
+            The values, or ``None`` where the objective is not defined there.
         """
         return np.zeros(0)
 

@@ -101,9 +101,30 @@ class Capability(ObjectiveKind):
         )
 
     def screened(self, site: Site) -> ca.SX:
-        """Eq F2's data at ``q`` (:func:`~optimizer.dynamics.capability.lp_pieces`), row-major."""
-        pieces = lp_pieces(site.problem.robot, site.q, site.mapping)
+        """Eq F2's data at ``q``, then eq 7's ``Jq`` and ``q̈vg``, each flattened row-major.
+
+        (:func:`~optimizer.dynamics.capability.lp_pieces`.)
+        """
+        m = site.mapping
+        pieces = [*lp_pieces(site.problem.robot, site.q, m), m.Jq, m.qdd_vg]
         return ca.vertcat(*(ca.vec(ca.SX(piece).T) for piece in pieces))
+
+    def _solved(self, problem, screened: np.ndarray, U: np.ndarray):
+        """Each direction's LP on :meth:`screened`'s numbers, with ``Jq`` and ``q̈vg``.
+
+        ``None`` where an LP has no optimum.
+        """
+        robot, m = problem.robot, problem.task_dimension
+        k, nv = robot.k, robot.nv
+        l = sum(len(c.axes) for c in robot.contacts)  # noqa: E741
+        rows = screened.size // (k + 1) - m - l - nv
+        sizes = np.cumsum([m * k, m, rows * k, rows, l * k, l, nv * k])
+        *pieces, Jq, qdd_vg = np.split(np.asarray(screened, dtype=float).ravel(), sizes)
+        data = torque_set_of(pieces, torque_box(robot, problem.weighting))
+        found = [data.capability(U[:, i]) for i in range(U.shape[1])]
+        if any(c.status != "optimal" for c in found):
+            return None
+        return found, Jq.reshape(nv, k), qdd_vg
 
     def certified(self, problem, screened: np.ndarray, U: np.ndarray) -> tuple[float, dict] | None:
         """The smallest capability over ``U``'s columns from :meth:`screened`'s numbers.
@@ -111,15 +132,10 @@ class Capability(ObjectiveKind):
         The compiled simplex (with its checked fallback) on that data: the value, and each
         direction's torques and reactions; ``None`` where an LP has no optimum.
         """
-        robot, m = problem.robot, problem.task_dimension
-        k, l = robot.k, sum(len(c.axes) for c in robot.contacts)  # noqa: E741
-        rows = (screened.size - m * k - m - l * k - l) // (k + 1)
-        sizes = np.cumsum([m * k, m, rows * k, rows, l * k])
-        pieces = np.split(np.asarray(screened, dtype=float).ravel(), sizes)
-        data = torque_set_of(pieces, torque_box(robot, problem.weighting))
-        found = [data.capability(U[:, i]) for i in range(U.shape[1])]
-        if any(c.status != "optimal" for c in found):
+        solved = self._solved(problem, screened, U)
+        if solved is None:
             return None
+        found = solved[0]
         achieved = {"torques": np.array([c.torques for c in found]).T,
                     "reactions": [c.reactions for c in found]}  # fmt: skip
         return min(c.value for c in found), achieved
@@ -128,32 +144,29 @@ class Capability(ObjectiveKind):
         """α from ``−α``."""
         return float(-minimised)
 
+    def start(self, problem, screened: np.ndarray, U: np.ndarray) -> np.ndarray | None:
+        """Each direction's LP solution at ``q``, and its q̈ and forces (eqs 3 and 7).
+
+        ``None`` where the LP has no optimum (the stance cannot be held there).
+        """
+        solved = self._solved(problem, screened, U)
+        if solved is None:
+            return None
+        found, Jq, qdd_vg = solved
+        torques = [c.torques for c in found]
+        qdds = [Jq @ tau + qdd_vg for tau in torques]
+        forces = [-c.reactions for c in found]  # eq 1's forces: the reactions' negative
+        return np.concatenate([*torques, [c.value for c in found], *qdds, *forces])
+
     def _solutions(self, problem, q: np.ndarray, U: np.ndarray):
-        """The state at ``q`` and each direction's LP there; ``None`` where one has no optimum."""
+        """Each direction's LP at ``q`` by the numeric state; ``None`` where one has no optimum."""
         try:
             s = state(problem.robot, problem.point, q)
         except DynmanipError:
             return None
         data = torque_set(s, problem.weighting)
         solutions = [data.capability(U[:, i]) for i in range(U.shape[1])]
-        return None if any(c.status != "optimal" for c in solutions) else (s, solutions)
-
-    def start(self, problem, q: np.ndarray, U: np.ndarray) -> np.ndarray | None:
-        """Each direction's LP solution at ``q``, and its q̈ and forces (eqs 3 and 7).
-
-        ``None`` where the LP has no optimum (the stance cannot be held there).
-        """
-        found = self._solutions(problem, q, U)
-        if found is None:
-            return None
-        s, solutions = found
-        m, torques = s.mapping, [c.torques for c in solutions]
-        Jq, qdd_vg = m.Jq.full(), m.qdd_vg.full().ravel()
-        Jf, fvg = m.Jf.full().reshape(-1, problem.robot.k), m.fvg.full().ravel()
-        qdds = [Jq @ tau + qdd_vg for tau in torques]
-        forces = [-reactions(Jf, fvg, tau) for tau in torques]  # eq 1's, the reactions' negative
-        alphas = [c.value for c in solutions]
-        return np.concatenate([*torques, alphas, *qdds, *forces])
+        return None if any(c.status != "optimal" for c in solutions) else solutions
 
     def numeric(self, problem, q: np.ndarray, U: np.ndarray) -> float:
         """The smallest capability over ``U``'s columns, by the LP at ``q``.
@@ -161,11 +174,11 @@ class Capability(ObjectiveKind):
         Raises:
             ProblemError: the stance cannot be held at ``q`` (the LP is empty).
         """
-        found = self._solutions(problem, q, U)
-        if found is None:
+        solutions = self._solutions(problem, q, U)
+        if solutions is None:
             raise ProblemError("objective: the capability is not defined here (the stance "
                                "cannot be held within the torque box and the cones)")  # fmt: skip
-        return min(c.value for c in found[1])
+        return min(c.value for c in solutions)
 
     def check(
         self, problem, q: np.ndarray, variables: np.ndarray | None, U: np.ndarray

@@ -55,14 +55,14 @@ def test_other_errors_and_solves_pass_through():
 
 def test_the_projection_of_a_multistart_start_stops_on_the_interrupt():
     """Through the real projection of Example II, its solver failing as CasADi's did."""
-    ipopt = compiled_problem(example2("d1")).ipopt
-    real = ipopt.projector
-    try:
-        ipopt.projector = _Solver(CASADI_INTERRUPT)
-        with pytest.raises(KeyboardInterrupt):
-            ipopt.project(np.array([1.0, 0.2, 0.1]), np.array([0.5, 1.5]))
-    finally:
-        ipopt.projector = real
+    with compiled_problem(example2("d1")).ipopt.checkout() as ipopt:
+        real = ipopt.projector
+        try:
+            ipopt.projector = _Solver(CASADI_INTERRUPT)
+            with pytest.raises(KeyboardInterrupt):
+                ipopt.project(np.array([1.0, 0.2, 0.1]), np.array([0.5, 1.5]))
+        finally:
+            ipopt.projector = real
 
 
 class _Swallowing(_Solver):

@@ -50,9 +50,10 @@ def _pool() -> ThreadPoolExecutor:
 def _solve_all(name: str, compiled: CompiledProblem, chosen, parameters: Parameters, cancel):
     """The local solver ``name`` from each start, in order.
 
-    Compiled SQP starts are shared out among :data:`THREADS` threads (IPOPT's calls on one problem
-    are serialised anyway). Between two starts the work stops when ``cancel`` is set, or when the
-    caller's thread is interrupted (Ctrl-C): no helper thread runs on.
+    The starts are shared out among :data:`THREADS` threads (the compiled SQP's calls release the
+    GIL, and each thread's IPOPT solves on a solver set of its own). Between two starts the work
+    stops when ``cancel`` is set, or when the caller's thread is interrupted (Ctrl-C): no helper
+    thread runs on.
     """
     solve = LOCAL_SOLVERS[name]
     out: list[Outcome | None] = [None] * len(chosen)
@@ -72,7 +73,7 @@ def _solve_all(name: str, compiled: CompiledProblem, chosen, parameters: Paramet
             report("solve", f"start {done} of {len(chosen)} solved ({converged} converged, "
                    f"{name.upper()})", done, len(chosen))  # fmt: skip
 
-    if name != "sqp" or THREADS < 2 or len(chosen) < PARALLEL_FROM:
+    if THREADS < 2 or len(chosen) < PARALLEL_FROM:
         run(range(len(chosen)))
         return out
     shares = [range(k, len(chosen), THREADS) for k in range(THREADS)]

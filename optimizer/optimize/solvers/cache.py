@@ -16,8 +16,8 @@ dropped entries give their memory back to the system.
 
 Safe for concurrent callers: each part is built once under the entry's lock; compiled C
 functions check out a loaded copy of their library per call
-(:class:`~optimizer.model.codegen.CompiledFunction`), and IPOPT calls on one entry are
-serialised by :attr:`CompiledProblem.ipopt_lock`.
+(:class:`~optimizer.model.codegen.CompiledFunction`), and IPOPT's solver sets one per thread
+(:class:`~optimizer.optimize.solvers.ipopt.IpoptPool`).
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ from ...model.gate import check_model
 from ...progress import carry, report
 from ..problem.definition import Problem
 from .engine import SQPEngine
-from .ipopt import IpoptSolvers
+from .ipopt import IpoptPool
 from .nlp import ConfigurationNLP
 
 __all__ = ["PROBLEM_CACHE", "CompiledProblem", "compiled_problem", "problem_cache"]
@@ -76,8 +76,6 @@ class CompiledProblem:
         check_model(robot.model, nlp=True, name=robot.name)  # the NLP's memory, before it
         self.nlp = ConfigurationNLP(problem)
         self._bytes = max(0, resident_bytes() - before)
-        #: Serialises IPOPT calls on this entry.
-        self.ipopt_lock = threading.Lock()
         self._lock = threading.Lock()
         self._locks: dict[str, threading.Lock] = {}  # one a part: parts build side by side
         self._parts: dict[str, object] = {}
@@ -141,9 +139,9 @@ class CompiledProblem:
         return self._part("screen", lambda: Screen(self.nlp))
 
     @property
-    def ipopt(self) -> IpoptSolvers:
-        """IPOPT's solvers of this NLP (call them under :attr:`ipopt_lock`)."""
-        return self._part("ipopt", lambda: IpoptSolvers(self.nlp))
+    def ipopt(self) -> IpoptPool:
+        """IPOPT's solvers of this NLP, one set per thread (:meth:`IpoptPool.checkout`)."""
+        return self._part("ipopt", lambda: IpoptPool(self.nlp))
 
     @property
     def tick(self):

@@ -10,6 +10,9 @@ backtracks; those evaluations print nothing (``show_eval_warnings`` off).
 
 from __future__ import annotations
 
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import casadi as ca
@@ -19,7 +22,7 @@ from ...progress import interrupted
 from ..problem.parameters import Parameters
 from .nlp import ConfigurationNLP
 
-__all__ = ["IPOPT_OPTIONS", "IpoptSolvers", "Projection", "Solved"]
+__all__ = ["IPOPT_OPTIONS", "POOL", "IpoptPool", "IpoptSolvers", "Projection", "Solved"]
 
 #: IPOPT's options: tight tolerances, the joint limits never relaxed.
 IPOPT_OPTIONS = {
@@ -32,6 +35,9 @@ IPOPT_OPTIONS = {
     "bound_relax_factor": 0.0,
 }
 _OPTIONS = {"ipopt": IPOPT_OPTIONS, "print_time": 0, "show_eval_warnings": False}
+#: IPOPT solver sets one problem structure keeps at most: one per thread solving at once (a
+#: caller beyond waits for one to be free).
+POOL = 4
 #: A cold max-min's ``t`` where a minimised value is not defined at the start (−log 1e-300).
 UNDEFINED = 690.0
 #: A projection meets the task when its largest residual is below this.
@@ -201,3 +207,44 @@ class IpoptSolvers:
         dual = (sol["lam_x"].full().ravel(), sol["lam_g"].full().ravel(), x[-1] if nlp.n_t else 0.0)
         metric = nlp.metric(float(sol["f"]))
         return Solved(q, stats, violation, dual, metric, x[nv : nv + n_w])
+
+
+class IpoptPool:
+    """IPOPT's solvers of one NLP, one set per thread solving at once (IPOPT keeps its memory).
+
+    :meth:`checkout` lends a set to one caller; a set is built when none is free, up to
+    :data:`POOL`, after which callers wait. Thread-safe.
+    """
+
+    def __init__(self, nlp: ConfigurationNLP) -> None:
+        self.nlp = nlp
+        self._free = [IpoptSolvers(nlp)]
+        self._built = 1
+        self._ready = threading.Condition()
+
+    @contextmanager
+    def checkout(self) -> Iterator[IpoptSolvers]:
+        """A solver set for this thread's solves, given back on leaving the block.
+
+        Returns:
+            The set (a context manager's value).
+        """
+        with self._ready:
+            while not self._free and self._built >= POOL:
+                self._ready.wait()
+            solvers = self._free.pop() if self._free else None
+            self._built += solvers is None
+        if solvers is None:
+            try:
+                solvers = IpoptSolvers(self.nlp)
+            except BaseException:
+                with self._ready:
+                    self._built -= 1
+                    self._ready.notify()
+                raise
+        try:
+            yield solvers
+        finally:
+            with self._ready:
+                self._free.append(solvers)
+                self._ready.notify()

@@ -47,14 +47,14 @@ def _ipopt(
     compiled: CompiledProblem, q0: np.ndarray, parameters: Parameters, warm: Outcome | None = None
 ) -> Outcome:
     q_ref, dual = q0, None if warm is None else warm.dual
-    if warm is None:  # cold: from the start's projection onto the task
-        with compiled.ipopt_lock:
-            projection = compiled.ipopt.project(q0, parameters.target)
-        if not projection.feasible:
-            return Outcome(projection.q, None, 0, NO_PROJECTION, "failed", projection.violation)
-        q_ref = projection.q
-    with compiled.ipopt_lock:
-        solved = compiled.ipopt.solve(q_ref, parameters, dual)
+    with compiled.ipopt.checkout() as solvers:
+        if warm is None:  # cold: from the start's projection onto the task
+            projection = solvers.project(q0, parameters.target)
+            if not projection.feasible:
+                return Outcome(projection.q, None, 0, NO_PROJECTION, "failed",
+                               projection.violation)  # fmt: skip
+            q_ref = projection.q
+        solved = solvers.solve(q_ref, parameters, dual)
     iterations = int(solved.stats.get("iter_count", 0))
     status = plain_status(solved.stats)
     if not solved.converged:

@@ -171,10 +171,17 @@ class ConfigurationNLP:
         self.nv = nv
         self.n_t = t.shape[0]
         self.limits = tangent_limits(robot.model, p.lower, p.upper)
+        screened = self.symbols["screened"]
+        self._screened = (
+            None if screened is None else ca.Function("screened", [q_ref, x], [screened])
+        )
 
     def start(self, q: np.ndarray, parameters: Parameters) -> np.ndarray:
         """The objective's own variables for a solve from ``q`` (zeros where not defined)."""
-        w = self.kind.start(self.problem, q, parameters.columns) if self.n_w else None
+        w = None
+        if self._screened is not None:
+            numbers = self._screened(q, np.zeros(self.nv)).full().ravel()
+            w = self.kind.start(self.problem, numbers, parameters.columns)
         return np.zeros(self.n_w) if w is None else np.clip(w, self.w_lower, self.w_upper)
 
     def metric(self, minimised: float) -> float:
