@@ -92,6 +92,12 @@ class ObjectiveKind:
         designs: ``optimize_design`` and design sweeps take it.
         local_solvers: the local solvers the multi-start's ``method="auto"`` tries in turn (the
             next only when no start converged; the first is given the screened starts).
+        ipopt_options: IPOPT's options for its NLP beyond the shared ones (every result is
+            rechecked whatever they are).
+        screens: ``method="auto"``'s multi-start screens samples for its first local solver
+            (else it starts from the seeded draws as they are).
+        projects_starts: IPOPT starts from a start's projection onto the task (else from the
+            start itself).
     """
 
     name: ClassVar[str]
@@ -104,6 +110,9 @@ class ObjectiveKind:
     realtime: ClassVar[bool] = True
     designs: ClassVar[bool] = False
     local_solvers: ClassVar[tuple[str, ...]] = ("sqp", "ipopt")
+    ipopt_options: ClassVar[dict] = {}
+    screens: ClassVar[bool] = True
+    projects_starts: ClassVar[bool] = True
 
     def log_values(self, A: ca.SX, U: ca.SX) -> list[ca.SX]:
         """The logs of its value, one per direction (columns of ``U``), on CasADi types.

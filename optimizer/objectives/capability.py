@@ -29,6 +29,8 @@ reactions in their cones (to :data:`CONE_TOLERANCE`), and its α equal the LP's 
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import casadi as ca
 import numpy as np
 
@@ -72,6 +74,15 @@ class Capability(ObjectiveKind):
     #: IPOPT first: on Solo12 (16 screened starts along z) it converges in 0.8 s where the
     #: compiled SQP's ridge-following steps (a few mrad each) do not converge in 800 iterations.
     local_solvers = ("ipopt", "sqp")
+    #: An adaptive barrier and a 1e-8 optimality tolerance (the constraints' stays 1e-10): on
+    #: Solo12 along z (16 screened starts, seeds 0 and 1) the best optimum is 83.46–89.38 m/s²,
+    #: where the monotone barrier at 1e-10 ends at 77.29 from every start.
+    ipopt_options: ClassVar[dict] = {"tol": 1e-8, "mu_strategy": "adaptive", "max_iter": 1000}
+    #: IPOPT from the seeded draws themselves, neither screened nor projected onto the task: on
+    #: Solo12 along z (16 starts, seeds 0–5) the best optima are 89.38–97.53 m/s² in 0.67–1.23 s,
+    #: against 77.29–97.52 from projected draws and 77.29–89.38 from screened ones.
+    screens = False
+    projects_starts = False
 
     def lift(self, site: Site) -> Lift:
         """τ, α, q̈ and the contact forces per direction; eqs 1, 2 and 11 and the cones (F1)."""

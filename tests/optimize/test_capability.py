@@ -72,15 +72,16 @@ def test_quadruped_capability_optimum_is_verified_and_beats_the_start():
 def test_the_compiled_sqp_takes_the_capability_with_its_cone_rows():
     """The compiled SQP's QP holds eq F1's cone rows as inequalities (DAQP) beside eqs 1, 2, 11.
 
-    Its optimum is IPOPT's on the same NLP, found from the same screened starts, and passes the
-    independent LP (HiGHS on numeric pinocchio's data).
+    Its optimum passes the independent LP (HiGHS on numeric pinocchio's data) and is a local
+    optimum of the same NLP for IPOPT too: IPOPT started there stays there.
     """
     problem = quadruped_problem()
     by_sqp = optimize_configuration(problem, starts=8, method="sqp")
     assert "(SQP)" in by_sqp.message, by_sqp.message
     assert_verified(problem, by_sqp)
-    by_ipopt = optimize_configuration(problem, starts=8, method="ipopt")
-    assert by_sqp.value == pytest.approx(by_ipopt.value, rel=1e-9)
+    there = optimize_configuration(problem.start_from(by_sqp.q), starts=1, method="ipopt")
+    assert there.value == pytest.approx(by_sqp.value, rel=1e-9)
+    np.testing.assert_allclose(there.q, by_sqp.q, atol=1e-5)
 
 
 def test_the_capability_runs_on_the_one_nlp_with_its_own_variables():
@@ -171,6 +172,21 @@ def test_solo12_resolver_holds_its_feet_and_certifies_its_capability():
         assert residuals(problem, tick.q, goal)["contacts"] <= HELD
         if i % 10 == 0:
             _independently_held(problem, tick, U)
+
+
+@pytest.mark.slow
+def test_solo12_capability_multistart_finds_the_better_optima():
+    """Solo12's CoM along z (μ = 0.5), 16 starts: every seed beats the monotone barrier's 77.29.
+
+    Regression: the capability on IPOPT's shared options (monotone barrier, 1e-10) from screened
+    and projected starts ended at 77.285 m/s² for every seed; the kind's own options from the
+    seeded draws reach 89.38–97.53.
+    """
+    problem = solo12_friction_problem(0.5, (0.0, 0.0, 1.0))
+    for seed in (0, 1):
+        result = optimize_configuration(problem, starts=16, seed=seed)
+        assert_verified(problem, result)
+        assert result.value >= 89.37, (seed, result.value)
 
 
 def test_a_capability_tick_whose_stance_cannot_be_held_is_empty_and_stands_still():

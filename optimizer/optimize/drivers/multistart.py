@@ -173,7 +173,8 @@ def optimize_configuration(
         names = ("ipopt",)  # the max-min's epigraph form is IPOPT's
     iterations, failures, closest = 0, [], []
     for name in names:
-        first = name == "sqp" or (method == "auto" and name == names[0])
+        kind = problem.objective.spec
+        first = name == "sqp" or (method == "auto" and name == names[0] and kind.screens)
         screened = screen if first and compiled.nlp.symbols["f"] is not None else 1
         chosen, origin = _starts(problem, compiled, name, starts, seed, screened, parameters)
         outcomes = _solve_all(name, compiled, chosen, parameters, cancel)

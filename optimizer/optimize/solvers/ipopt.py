@@ -125,9 +125,10 @@ class IpoptSolvers:
             "f": nlp.objective,
             "g": nlp.constraints,
         }
-        self.cold = ca.nlpsol("configuration", "ipopt", problem, _OPTIONS)
+        own = {**IPOPT_OPTIONS, **nlp.kind.ipopt_options}  # the objective's own, if any
+        self.cold = ca.nlpsol("configuration", "ipopt", problem, {**_OPTIONS, "ipopt": own})
         warm = dict(
-            IPOPT_OPTIONS,
+            own,
             warm_start_init_point="yes",
             warm_start_bound_push=1e-9,
             warm_start_mult_bound_push=1e-9,

@@ -48,7 +48,7 @@ def _ipopt(
 ) -> Outcome:
     q_ref, dual = q0, None if warm is None else warm.dual
     with compiled.ipopt.checkout() as solvers:
-        if warm is None:  # cold: from the start's projection onto the task
+        if warm is None and compiled.nlp.kind.projects_starts:  # cold: from its projection
             projection = solvers.project(q0, parameters.target)
             if not projection.feasible:
                 return Outcome(projection.q, None, 0, NO_PROJECTION, "failed",
