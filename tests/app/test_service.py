@@ -123,6 +123,40 @@ def test_friction_contacts_capability_and_polytope(server):
     )
 
 
+def test_the_capability_over_track_and_the_websocket_resolver(server):
+    """/v1/track and a resolver session take the capability; every tick's torques pass the LP."""
+    from dataclasses import replace
+
+    import problems
+    from optimizer import Contact, Problem, track
+    from optimizer.io.schema import RobotDoc
+    from optimizer.objectives.capability import check_capability
+
+    url, _ = server
+    feet = [{"frame": f"foot_{s}", "axes": "xy", "mu": 0.6} for s in ("left", "right")]
+    robot = problems.load_robot("planar_quadruped")
+    robot = robot.with_contacts([Contact.planar(f["frame"], mu=0.6) for f in feet])
+    problem = Problem(robot, robot.point("middle", "xy"))
+    problem = replace(problem, robot_document=RobotDoc(name="planar_quadruped", contacts=feet))
+    problem = problem.start_from(problems.quadruped_configuration(120.0, 150.0)).hold_contacts()
+    problem = problem.maximize_capability([0.0, 1.0]).reach([0.0], "x")
+    targets = [[0.0], [0.005], [0.01]]
+    with Client(url) as client:
+        path = client.track(problem, targets, starts=4)
+        local = track(problem, targets=targets, starts=4)
+        assert [r.status for r in path] == ["optimal"] * 3
+        for remote, mine in zip(path, local, strict=True):
+            assert remote.value == pytest.approx(mine.value, rel=1e-9)
+        U = problem.parameters().columns
+        with client.resolver(problem) as resolver:
+            for i in range(10):
+                tick = resolver.step(target=[0.01 * np.sin(i / 3)])
+                assert tick.status == "sqp" and tick.torques.shape == (robot.k, 1)
+                failures, _ = check_capability(problem, tick.q, tick.torques,
+                                               np.array([tick.value]), U)  # fmt: skip
+                assert failures == [], failures
+
+
 def test_malformed_bodies(server):
     url, _ = server
     r = httpx.post(url + "/v1/metrics", content=b'{"robot": NaN}', timeout=10,
