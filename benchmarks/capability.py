@@ -9,7 +9,9 @@ Each against a competent baseline measured in the same run:
 - the 2-D polytope of the planar quadruped's middle link (μ = 0.6): against pypoman's Bretl
   projection (cvxopt LPs);
 - ``maximize_capability`` on Solo12 (16 starts, μ = 0.5, along z) against the d optimisation of
-  the same problem (16 starts).
+  the same problem (16 starts), per seed;
+- the compiled SQP on a capability (the planar quadruped, 16 starts) against IPOPT on the same NLP;
+- the resolver's capability tick on Solo12 against its d tick, the CoM target moving ±4 cm.
 
     python benchmarks/capability.py [--repeat 20]
 """
@@ -28,7 +30,14 @@ except ImportError:
     pypoman = None
 
 import problems
-from optimizer import Contact, feasible_accelerations, optimize_configuration, state
+from optimizer import (
+    Contact,
+    Problem,
+    Resolver,
+    feasible_accelerations,
+    optimize_configuration,
+    state,
+)
 from optimizer.dynamics.capability import capability, torque_set
 from problems.optimization import SOLO12_STANDING, solo12_friction_problem, solo12_problem
 
@@ -136,24 +145,64 @@ def polytope_rows(s, data, n: int) -> None:
     row("polytope 2-D, planar quadruped", ours, theirs, "pypoman Bretl (cvxopt)")
 
 
-def capability_row() -> None:
+def capability_row(seeds: int = 3) -> None:
+    """The capability's multi-start, compiled SQP and resolver tick, each against its baseline.
+
+    ``maximize_capability`` against the d optimisation, the compiled SQP against IPOPT, and the
+    resolver's capability tick against its d tick, each pair in the same run.
+    """
     direction = (0.0, 0.0, 1.0)
     capability_problem = solo12_friction_problem(0.5, direction)
     d_problem = solo12_problem(direction)
-    optimize_configuration(capability_problem, starts=1)  # builds outside the timing
+    optimize_configuration(capability_problem, starts=2)  # builds outside the timing
     optimize_configuration(d_problem, starts=1)
+    for seed in range(seeds):
+        t = time.perf_counter()
+        by_c = optimize_configuration(capability_problem, starts=16, seed=seed)
+        ours = time.perf_counter() - t
+        t = time.perf_counter()
+        by_d = optimize_configuration(d_problem, starts=16, seed=seed)
+        theirs = time.perf_counter() - t
+        print(f"{f'maximize_capability, Solo12, 16 starts, seed {seed}':<52} {ours:10.3f} s  "
+              f"{theirs:10.3f} s  {ours / theirs:8.2f}x the d optimisation")  # fmt: skip
+        print(f"    c = {by_c.value:.4f} m/s² ({by_c.status}; {by_c.message}); "
+              f"d = {by_d.value:.4f}")  # fmt: skip
+    quad = quadruped_capability()
+    for method in ("sqp", "ipopt"):
+        optimize_configuration(quad, starts=2, method=method)
     t = time.perf_counter()
-    by_c = optimize_configuration(capability_problem, starts=16)
+    by_sqp = optimize_configuration(quad, starts=16, method="sqp")
     ours = time.perf_counter() - t
     t = time.perf_counter()
-    by_d = optimize_configuration(d_problem, starts=16)
+    by_ipopt = optimize_configuration(quad, starts=16, method="ipopt")
     theirs = time.perf_counter() - t
-    c_of_d = capability(state(capability_problem.robot, capability_problem.point, by_d.q),
-                        direction).value  # fmt: skip
-    print(f"{'maximize_capability, Solo12, 16 starts':<52} {ours:10.3f} s  {theirs:10.3f} s  "
-          f"{ours / theirs:8.2f}x the d optimisation")  # fmt: skip
-    print(f"    c at the c optimum {by_c.value:.4f} m/s² ({by_c.status}); c at the d optimum "
-          f"{c_of_d:.4f} m/s² (d = {by_d.value:.4f})")  # fmt: skip
+    print(f"{'capability, planar quadruped, 16 starts: SQP':<52} {ours:10.3f} s  {theirs:10.3f} s  "
+          f"{theirs / ours:8.2f}x (IPOPT on the same NLP; c {by_sqp.value:.4f} and "
+          f"{by_ipopt.value:.4f})")  # fmt: skip
+    ticks = [tick_median(problem) for problem in (capability_problem, d_problem)]
+    print(f"{'resolver tick, Solo12 CoM moving ±4 cm (median)':<52} {ticks[0] * 1e3:10.3f} ms "
+          f"{ticks[1] * 1e3:10.3f} ms {ticks[0] / ticks[1]:8.2f}x the d tick")  # fmt: skip
+
+
+def quadruped_capability():
+    """The planar quadruped on friction feet (μ = 0.6), its middle's capability upward."""
+    robot = problems.planar_quadruped(torque_limit=30.0, gravity=True)
+    robot = robot.with_contacts([Contact.planar(f"foot_{s}", mu=0.6) for s in ("left", "right")])
+    problem = Problem(robot, robot.point("middle", "xy"))
+    problem = problem.start_from(problems.quadruped_configuration(120.0, 150.0)).hold_contacts()
+    return problem.maximize_capability([0.0, 1.0])
+
+
+def tick_median(problem, ticks: int = 600) -> float:
+    """The median tick of a resolver whose CoM target moves ±4 cm along x (seconds)."""
+    resolver = Resolver(problem)
+    com, times = problem.target, []
+    for i in range(ticks):
+        goal = com + np.array([0.04 * np.sin(i / 40), 0.0, 0.0])
+        t = time.perf_counter()
+        resolver.step(target=goal)
+        times.append(time.perf_counter() - t)
+    return float(np.median(times[100:]))
 
 
 if __name__ == "__main__":
