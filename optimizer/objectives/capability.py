@@ -123,8 +123,11 @@ class Capability(ObjectiveKind):
     def _solved(self, problem, screened: np.ndarray, U: np.ndarray):
         """Each direction's LP on :meth:`screened`'s numbers, with ``Jq`` and ``q̈vg``.
 
-        ``None`` where an LP has no optimum.
+        ``None`` where an LP has no optimum, or where the data are not finite (the contacts lose
+        rank there: eqs 3–13 are not defined).
         """
+        if not np.all(np.isfinite(screened)):
+            return None
         robot, m = problem.robot, problem.task_dimension
         k, nv = robot.k, robot.nv
         l = sum(len(c.axes) for c in robot.contacts)  # noqa: E741
@@ -221,6 +224,8 @@ def check_capability(
     tau_max = torque_box(problem.robot, problem.weighting)
     data = torque_set_of(lp_pieces(problem.robot, q, torque_mapping(x), rotations), tau_max)
     Jp, center, Jf, fvg, G, h = data.Jp, data.center, data.Jf, data.fvg, data.G, data.h
+    if not all(np.all(np.isfinite(a)) for a in (Jp, center, Jf, fvg, G, h)):
+        return ["the LP's data at q are not finite (the contacts lose rank there)"], {}
     from scipy.optimize import linprog
 
     k = tau_max.size
