@@ -31,6 +31,7 @@ from ..dynamics.weighting import AccelerationBounds
 from ..exceptions import DesignError
 from ..model.limits import tangent_limits
 from ..objectives import objective_kind, objective_names
+from ..objectives.base import Lift, Site
 from ..optimize.problem import Problem
 from ..optimize.solvers.nlp import task_constraints
 from ..validate import sequence
@@ -128,6 +129,19 @@ def check_tasks(design: Design, tasks: Sequence[Problem]) -> tuple[Problem, ...]
                 f"{[n for n in objective_names() if objective_kind(n).designs]}, not "
                 f"{task.objective.kind!r}; e.g. give maximize_length(direction)"
             )
+        kind = task.objective.spec
+        if kind.logarithmic != tasks[0].objective.spec.logarithmic or (
+            not kind.logarithmic and kind is not tasks[0].objective.spec
+        ):
+            raise DesignError(
+                f"tasks[{i}].objective: {kind.name!r} cannot be weighed against "
+                f"{tasks[0].objective.kind!r} (different units); give every task that kind"
+            )
+        if gears and not kind.on_ellipsoid:
+            raise DesignError(
+                f"tasks[{i}].objective: gear(...) scales torque limits, which bound the "
+                f"{kind.name} objective's own torques as numbers; drop the gears"
+            )
         if gears and isinstance(task.weighting, AccelerationBounds):
             raise DesignError(
                 f"tasks[{i}].weighting: gear(...) scales torque limits, which acceleration "
@@ -136,19 +150,27 @@ def check_tasks(design: Design, tasks: Sequence[Problem]) -> tuple[Problem, ...]
     return tasks
 
 
-def _log_values(design: Design, task: Problem, robot: DesignedRobot, q, p) -> list:
-    """The logs of ``task``'s objective at ``q`` and ``p``, one per direction (its kind's)."""
+def _lift(design: Design, task: Problem, robot: DesignedRobot, q, p) -> tuple[Lift, ca.SX | None]:
+    """``task``'s objective lifted at ``q`` and ``p`` (its kind's), the gears in ``A``.
+
+    With what its kind screens at ``q`` (the start of its own variables), or ``None``.
+    """
     x = evaluate(robot, task.point, q, ca.DM.zeros(robot.nv))
     m = torque_mapping(x)
-    if isinstance(task.weighting, AccelerationBounds):
-        reduction = task.weighting.reduction_at(task.robot, task.point, task.reference)
-        A = task.weighting.manipulability_matrix(robot, x, m, reduction)
-    else:
+
+    def manipulability():
+        if isinstance(task.weighting, AccelerationBounds):
+            reduction = task.weighting.reduction_at(task.robot, task.point, task.reference)
+            return task.weighting.manipulability_matrix(robot, x, m, reduction)
         G = ca.diag(ca.vertcat(*design.gears(p)))
         winv = task.weighting.torque_weight_inverse(task.robot, x, m)
-        A = metrics.manipulability_matrix(m.Jp, ca.mtimes([G, winv, G]))
+        return metrics.manipulability_matrix(m.Jp, ca.mtimes([G, winv, G]))
+
     U = np.array(task.objective.directions, dtype=float).reshape(-1, task.task_dimension).T
-    return task.objective.spec.log_values(A, ca.DM(U))
+    site = Site(task, q, x, m, ca.DM(U), manipulability, robot)
+    kind = task.objective.spec
+    lift = kind.lift(site)
+    return lift, (kind.screened(site) if lift.variables.shape[0] else None)
 
 
 class DesignNLP:
@@ -161,6 +183,11 @@ class DesignNLP:
     def __init__(self, design: Design, tasks: Sequence[Problem], objective: str = "worst") -> None:
         self.design, self.tasks = design, check_tasks(design, tasks)
         self.objective = check_objective(objective)
+        if self.objective == "mean" and not self.tasks[0].objective.spec.logarithmic:
+            raise DesignError(
+                f"objective: 'mean' is the log of the tasks' mean value, for d, s and the "
+                f"volume; give 'worst' for {self.tasks[0].objective.kind!r}"
+            )
         n_p = len(design.names)
         p = ca.SX.sym("p", n_p)
         robot = DesignedRobot(design, p)
@@ -168,15 +195,18 @@ class DesignNLP:
         self.p, self.n_p, self.nv = p, n_p, nv
         self.x, self.q_ref, self.t, self.q = [], [], [], []
         self.equalities, self.branches, self.epigraphs, self.logs = [], [], [], []
+        self.w, self.lifts, self.screened = [], [], []
         for i, task in enumerate(self.tasks):
             x, q_ref, t = ca.SX.sym(f"x{i}", nv), ca.SX.sym(f"q_ref{i}", nq), ca.SX.sym(f"t{i}")
             q = robot.symbolic.integrate(q_ref, x)
             target = ca.DM(task.target) if task.target is not None else ca.DM(0, 1)
             g, branch = task_constraints(task, q, target, robot=robot)
-            logs = _log_values(design, task, robot, q, p)
+            lift, screened = _lift(design, task, robot, q, p)
+            logs = [-value for value in lift.minimised]  # log d_ij, or the capability's α_ij
             self.x.append(x), self.q_ref.append(q_ref), self.t.append(t), self.q.append(q)
-            self.equalities.append(ca.vertcat(*g) if g else ca.SX(0, 1))
-            self.branches.append(ca.vertcat(*branch) if branch else ca.SX(0, 1))
+            self.w.append(lift.variables), self.lifts.append(lift), self.screened.append(screened)
+            self.equalities.append(ca.vertcat(lift.equalities, *g))
+            self.branches.append(ca.vertcat(*branch, lift.inequalities))
             self.epigraphs.append(ca.vertcat(*[t - lg for lg in logs]))
             self.logs.append(logs)
         self.configuration = ca.Function("q", [q_ref, x], [q])
@@ -189,10 +219,17 @@ class DesignNLP:
                 value = b.value(named) - b.bound
             (self.budget_ineq if b.equal is None else self.budget_eq).append(value)
         self.limits = [tangent_limits(t.robot.model, t.lower, t.upper) for t in self.tasks]
+        #: The tasks' values are logs (d, s, the volume: ``exp t``) or values themselves (α).
+        self.logarithmic = self.tasks[0].objective.spec.logarithmic
+
+    def value(self, t: float) -> float:
+        """A task's value from its epigraph variable ``t`` (``exp t`` for a log)."""
+        with np.errstate(over="ignore"):
+            return float(np.exp(t)) if self.logarithmic else float(t)
 
     # -- the joint NLP ----------------------------------------------------------------------------
     def joint_problem(self) -> tuple[dict, np.ndarray, np.ndarray]:
-        """``(nlp, lbg, ubg)`` of the joint NLP for ``nlpsol`` (variables ``(p, x…, t…, s)``)."""
+        """``(nlp, lbg, ubg)`` of the joint NLP for ``nlpsol``: variables ``(p, x…, w…, t…, s)``."""
         s = ca.SX.sym("s")  # the worst case's t, or unused
         t = ca.vertcat(*self.t)
         if self.objective == "worst":
@@ -204,7 +241,7 @@ class DesignNLP:
         eq = ca.vertcat(*self.equalities, *self.budget_eq)
         ineq = ca.vertcat(*self.branches, *self.epigraphs, *self.budget_ineq, *link)
         nlp = {
-            "x": ca.vertcat(self.p, *self.x, t, s),
+            "x": ca.vertcat(self.p, *self.x, *self.w, t, s),
             "p": ca.vertcat(*self.q_ref),
             "f": f,
             "g": ca.vertcat(eq, ineq),
@@ -213,11 +250,13 @@ class DesignNLP:
         return nlp, lbg, np.zeros(eq.shape[0] + ineq.shape[0])
 
     def joint_bounds(self, q_refs: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-        """Bounds on ``(p, x…, t…, s)`` at the tasks' references."""
+        """Bounds on ``(p, x…, w…, t…, s)`` at the tasks' references."""
         lo, hi = [self.design.lower], [self.design.upper]
         for limits, q_ref in zip(self.limits, q_refs, strict=True):
             a, b = limits.at(q_ref)
             lo.append(a), hi.append(b)
+        lo += [lift.lower for lift in self.lifts]
+        hi += [lift.upper for lift in self.lifts]
         free = np.full(len(self.tasks) + 1, np.inf)
         if self.objective == "mean":
             free[-1] = 0.0
@@ -227,13 +266,13 @@ class DesignNLP:
     def task_problem(self, i: int) -> tuple[dict, np.ndarray, np.ndarray]:
         """``(nlp, lbg, ubg)`` of task ``i`` alone.
 
-        Variables ``(x_i, t_i)``, parameters ``(p, q_ref,i)``, objective
-        ``−t_i = −min_j log d_ij``.
+        Variables ``(x_i, w_i, t_i)``, parameters ``(p, q_ref,i)``, objective
+        ``−t_i = −min_j log d_ij`` (or the smallest α_ij of a capability).
         """
         eq = self.equalities[i]
         ineq = ca.vertcat(self.branches[i], self.epigraphs[i])
         nlp = {
-            "x": ca.vertcat(self.x[i], self.t[i]),
+            "x": ca.vertcat(self.x[i], self.w[i], self.t[i]),
             "p": ca.vertcat(self.p, self.q_ref[i]),
             "f": -self.t[i],
             "g": ca.vertcat(eq, ineq),
@@ -242,6 +281,7 @@ class DesignNLP:
         return nlp, lbg, np.zeros(eq.shape[0] + ineq.shape[0])
 
     def task_bounds(self, i: int, q_ref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Bounds on ``(x_i, t_i)`` at ``q_ref``."""
+        """Bounds on ``(x_i, w_i, t_i)`` at ``q_ref``."""
         a, b = self.limits[i].at(q_ref)
-        return np.append(a, -np.inf), np.append(b, np.inf)
+        lift = self.lifts[i]
+        return np.r_[a, lift.lower, -np.inf], np.r_[b, lift.upper, np.inf]

@@ -79,9 +79,21 @@ def best_task(compiled: CompiledDesign, i: int, p: np.ndarray, candidates):
     return best
 
 
-def _epigraph_start(compiled: CompiledDesign, i: int, p: np.ndarray, q: np.ndarray) -> float:
-    """``min_j log d_ij`` of task ``i`` at ``(p, q)`` (a finite start for its ``t_i``)."""
-    logs = compiled.logs[i](p, q, np.zeros(compiled.nlp.nv)).full()
+def _own_start(compiled: CompiledDesign, i: int, p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Task ``i``'s objective's own variables at ``(p, q)`` (its kind's start; zeros where none)."""
+    nlp, lift = compiled.nlp, compiled.nlp.lifts[i]
+    if compiled.screened[i] is None:
+        return np.zeros(0)
+    task = nlp.tasks[i]
+    numbers = compiled.screened[i](p, q, np.zeros(nlp.nv)).full().ravel()
+    U = np.array(task.objective.directions, dtype=float).reshape(-1, task.task_dimension).T
+    w = task.objective.spec.start(task, numbers, U)
+    return np.zeros(lift.lower.size) if w is None else np.clip(w, lift.lower, lift.upper)
+
+
+def _epigraph_start(compiled: CompiledDesign, i: int, p, q, w) -> float:
+    """``min_j log d_ij`` (or α_ij) of task ``i`` at ``(p, q, w)`` (a finite start for ``t_i``)."""
+    logs = compiled.logs[i](p, q, np.zeros(compiled.nlp.nv), w).full()
     t = float(np.min(logs))
     return t if np.isfinite(t) else -50.0
 
@@ -115,17 +127,17 @@ class Joint(NamedTuple):
 def _solve_joint(compiled: CompiledDesign, p0: np.ndarray, q_refs: list[np.ndarray]) -> Joint:
     """One IPOPT solve of the joint NLP from ``p0`` at the tasks' ``q_refs``."""
     nlp = compiled.nlp
-    t0 = np.array([_epigraph_start(compiled, i, p0, q) for i, q in enumerate(q_refs)])
+    w0 = [_own_start(compiled, i, p0, q) for i, q in enumerate(q_refs)]
+    t0 = np.array([_epigraph_start(compiled, i, p0, q, w0[i]) for i, q in enumerate(q_refs)])
     s0 = float(t0.min()) if nlp.objective == "worst" else 0.0
     lbx, ubx = nlp.joint_bounds(q_refs)
-    x0 = np.concatenate([p0, np.zeros(nlp.nv * len(q_refs)), t0, [s0]])
+    x0 = np.concatenate([p0, np.zeros(nlp.nv * len(q_refs)), *w0, t0, [s0]])
     with compiled.lock:
         sol, stats = run_ipopt(compiled.joint, x0=np.clip(x0, lbx, ubx), p=np.concatenate(q_refs),
                                lbx=lbx, ubx=ubx, lbg=compiled.lbg, ubg=compiled.ubg)  # fmt: skip
         w, converged, violation = _solved(sol, stats, compiled.lbg)
     q = compiled.configurations(w, np.concatenate(q_refs)).full().reshape(len(q_refs), -1)
-    with np.errstate(over="ignore"):
-        value = float(np.exp(-float(sol["f"])))
+    value = nlp.value(-float(sol["f"]))
     return Joint(value, w[: nlp.n_p], list(q), converged, violation)
 
 
@@ -134,18 +146,20 @@ def _solve_task(compiled: CompiledDesign, i: int, p: np.ndarray, q: np.ndarray):
     nlp = compiled.nlp
     solver, lbg, ubg = compiled.tasks[i]
     lbx, ubx = nlp.task_bounds(i, q)
-    x0 = np.append(np.zeros(nlp.nv), _epigraph_start(compiled, i, p, q))
+    w0 = _own_start(compiled, i, p, q)
+    x0 = np.r_[np.zeros(nlp.nv), w0, _epigraph_start(compiled, i, p, q, w0)]
     with compiled.lock:
         sol, stats = run_ipopt(solver, x0=x0, p=np.concatenate([p, q]), lbx=lbx, ubx=ubx,
                                lbg=lbg, ubg=ubg)  # fmt: skip
         x, ok, _ = _solved(sol, stats, lbg)
     if not ok:
         return None
-    d = float(np.exp(x[-1]))
-    q_out = nlp.configuration(q, x[:-1]).full().ravel()
+    d = nlp.value(x[-1])
+    q_out = nlp.configuration(q, x[: nlp.nv]).full().ravel()
     lam = sol["lam_g"].full().ravel()
     dL = compiled.sensitivity[i](x, np.concatenate([p, q]), lam).full().ravel()
-    return d, q_out, -d * dL  # f = −log d: ∂d/∂p = −d ∂f*/∂p
+    # f = −log d: ∂d/∂p = −d ∂f*/∂p (f = −α: ∂α/∂p = −∂f*/∂p)
+    return d, q_out, -(d if nlp.logarithmic else 1.0) * dL
 
 
 def objective_of(values: Sequence[float], objective: str) -> float:

@@ -70,10 +70,17 @@ class CompiledDesign:
         #: ``(w, q_refs) -> q``: every task's configuration at the joint NLP's variables.
         self.configurations = ca.Function("q", [self.variables, ca.vertcat(*nlp.q_ref)],
                                           [ca.vertcat(*nlp.q)])  # fmt: skip
-        #: Per task ``(p, q) -> log d_ij`` at ``q`` (the epigraph's start).
+        #: Per task ``(p, q, w) -> log d_ij`` (or α_ij) at ``q`` (the epigraph's start).
         self.logs = [
-            ca.Function(f"logs{i}", [nlp.p, q_ref, x], [ca.vertcat(*lg)])
-            for i, (q_ref, x, lg) in enumerate(zip(nlp.q_ref, nlp.x, nlp.logs, strict=True))
+            ca.Function(f"logs{i}", [nlp.p, q_ref, x, w], [ca.vertcat(*lg)])
+            for i, (q_ref, x, w, lg) in enumerate(
+                zip(nlp.q_ref, nlp.x, nlp.w, nlp.logs, strict=True)
+            )
+        ]
+        #: Per task with variables of its own ``(p, q) ->`` what its kind screens (their start).
+        self.screened = [
+            None if sc is None else ca.Function(f"screened{i}", [nlp.p, q_ref, x], [sc])
+            for i, (q_ref, x, sc) in enumerate(zip(nlp.q_ref, nlp.x, nlp.screened, strict=True))
         ]
         self.build_time = time.perf_counter() - start
         self.nbytes = max(0, resident_bytes() - memory)

@@ -40,6 +40,8 @@ class Site:
         mapping: eqs 3–13 on them (:class:`~optimizer.dynamics.mapping.Mapping`).
         U: the task directions as columns, symbols.
         manipulability: ``A`` (eq 31) of the problem's weighting, built when first asked.
+        robot: whose symbolic model gives the kinematics (the problem's robot, or a design's
+            robot whose model is a function of the design parameters).
     """
 
     problem: Any
@@ -48,6 +50,7 @@ class Site:
     mapping: Any
     U: ca.SX
     manipulability: Callable[[], ca.SX]
+    robot: Any
 
 
 @dataclass(frozen=True)
@@ -94,6 +97,7 @@ class ObjectiveKind:
             next only when no start converged; the first is given the screened starts).
         ipopt_options: IPOPT's options for its NLP beyond the shared ones (every result is
             rechecked whatever they are).
+        logarithmic: what the NLP minimises is ``−log`` of its value (else ``−`` the value).
         screens: ``method="auto"``'s multi-start screens samples for its first local solver
             (else it starts from the seeded draws as they are).
         projects_starts: IPOPT starts from a start's projection onto the task (else from the
@@ -112,6 +116,7 @@ class ObjectiveKind:
     local_solvers: ClassVar[tuple[str, ...]] = ("sqp", "ipopt")
     ipopt_options: ClassVar[dict] = {}
     screens: ClassVar[bool] = True
+    logarithmic: ClassVar[bool] = True
     projects_starts: ClassVar[bool] = True
 
     def log_values(self, A: ca.SX, U: ca.SX) -> list[ca.SX]:

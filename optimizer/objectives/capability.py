@@ -83,6 +83,8 @@ class Capability(ObjectiveKind):
     #: against 77.29–97.52 from projected draws and 77.29–89.38 from screened ones.
     screens = False
     projects_starts = False
+    logarithmic = False
+    designs = True
 
     def lift(self, site: Site) -> Lift:
         """τ, α, q̈ and the contact forces per direction; eqs 1, 2 and 11 and the cones (F1)."""
@@ -91,7 +93,7 @@ class Capability(ObjectiveKind):
         l = sum(len(c.axes) for c in p.robot.contacts)  # noqa: E741 - the paper's name
         tau, alpha = ca.SX.sym("tau", k, n), ca.SX.sym("alpha", n)
         qdd, forces = ca.SX.sym("qdd", nv, n), ca.SX.sym("f", l, n)
-        C, d = contact_cones(p.robot, site.q)
+        C, d = contact_cones(site.robot, site.q)
         rows, cones = [], []
         for i in range(n):
             rows.append(equation_of_motion(x, qdd[:, i], tau[:, i], forces[:, i]))
@@ -117,7 +119,7 @@ class Capability(ObjectiveKind):
         (:func:`~optimizer.dynamics.capability.lp_pieces`.)
         """
         m = site.mapping
-        pieces = [*lp_pieces(site.problem.robot, site.q, m), m.Jq, m.qdd_vg]
+        pieces = [*lp_pieces(site.robot, site.q, m), m.Jq, m.qdd_vg]
         return ca.vertcat(*(ca.vec(ca.SX(piece).T) for piece in pieces))
 
     def _solved(self, problem, screened: np.ndarray, U: np.ndarray):

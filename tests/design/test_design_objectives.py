@@ -1,7 +1,8 @@
-"""A design maximises any registered objective its kind allows (issue 29, item 5, first part).
+"""A design maximises any registered objective its kind allows (issue 29, item 5).
 
 The planar RRR's lengths (each in [0.5, 1.5], summing to 3) over Example II's three targets, for
-s (eq 35) and for the volume √det A: the verified design optimum is at least the best of a
+s (eq 35), the volume √det A and the capability c (its torques, α and the equations of motion
+lifted into the joint NLP per task): the verified design optimum is at least the best of a
 15 × 15 grid sweep of the same tasks, and beats the nominal design.
 """
 
@@ -19,10 +20,12 @@ def _tasks(kind: str):
     design, tasks = rrr_design()
     if kind == "volume":
         return design, [t.maximize_volume() for t in tasks]
+    if kind == "capability":
+        return design, [t.maximize_capability(EXAMPLE2_DIRECTION) for t in tasks]
     return design, [t.maximize_projection(EXAMPLE2_DIRECTION) for t in tasks]
 
 
-@pytest.mark.parametrize("kind", ["projection", "volume"])
+@pytest.mark.parametrize("kind", ["projection", "volume", "capability"])
 def test_a_design_of_another_objective_beats_a_grid_sweep(kind):
     design, tasks = _tasks(kind)
     result = optimize_design(design, tasks)
@@ -36,10 +39,26 @@ def test_a_design_of_another_objective_beats_a_grid_sweep(kind):
     assert result.value >= best_value - 1e-9
 
 
-def test_a_design_refuses_an_objective_it_does_not_take_naming_those_it_does():
+def test_a_capability_design_refuses_the_mean_gears_and_a_mix_of_units():
     from optimizer.design import Design
+
+    design, tasks = _tasks("capability")
+    with pytest.raises(DesignError, match="give 'worst' for 'capability'"):
+        optimize_design(design, tasks, objective="mean")
+    geared = Design(design.robot, {"gear(joint1)": (0.5, 2.0)})
+    with pytest.raises(DesignError, match="drop the gears"):
+        optimize_design(geared, tasks)
+    _, lengths = rrr_design()
+    with pytest.raises(DesignError, match="different units"):
+        optimize_design(design, [tasks[0], lengths[1]])
+
+
+def test_a_design_refuses_an_objective_it_does_not_take_naming_those_it_does(monkeypatch):
+    from optimizer.design import Design
+    from optimizer.objectives.capability import Capability
     from problems.optimization import solo12_friction_problem
 
+    monkeypatch.setattr(Capability, "designs", False)
     problem = solo12_friction_problem()
     design = Design(problem.robot, {"mass(base_link)": (1.0, 2.0)})
     with pytest.raises(DesignError, match=r"takes the objectives \['length', 'projection', "):

@@ -126,7 +126,7 @@ class ConfigurationNLP:
         # The objective at (q, 0) (v = 0: the ellipsoid's shape does not depend on the velocity).
         xq = evaluate(robot, p.point, q, ca.DM.zeros(nv))
         m = torque_mapping(xq)
-        site = Site(p, q, xq, m, U, lambda: _manipulability(p, xq, m))
+        site = Site(p, q, xq, m, U, lambda: _manipulability(p, xq, m), robot)
         lift = kind.lift(site)
         w = lift.variables
         #: The objective's own variables (none for the ellipsoid's kinds), their bounds and
