@@ -6,6 +6,8 @@ lifted into the joint NLP per task): the verified design optimum is at least the
 15 × 15 grid sweep of the same tasks, and beats the nominal design.
 """
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -63,3 +65,44 @@ def test_a_design_refuses_an_objective_it_does_not_take_naming_those_it_does(mon
     design = Design(problem.robot, {"mass(base_link)": (1.0, 2.0)})
     with pytest.raises(DesignError, match=r"takes the objectives \['length', 'projection', "):
         optimize_design(design, [problem])
+
+
+@pytest.mark.slow
+def test_solo12_legs_designed_for_the_com_capability_over_three_stances():
+    """Issue 29's first new case: thigh and shank lengths, the four legs alike (tie budgets).
+
+    The CoM's capability along z (μ = 0.5, the feet held where each stance puts them, the CoM
+    kept there), worst over three stances; verified on a rebuilt model, better than the nominal
+    legs and at least the best of a 4 × 4 grid sweep of the same tasks.
+    """
+    import pinocchio as pin
+
+    from optimizer.design import Budget, Design
+    from problems.optimization import SOLO12_STANDING, solo12_friction_problem
+
+    legs = ("FL", "FR", "HL", "HR")
+    thighs = [f"length({leg}_KFE, stretch)" for leg in legs]
+    shanks = [f"length({leg}_FOOT, stretch)" for leg in legs]
+    base = solo12_friction_problem(0.5, (0.0, 0.0, 1.0))
+    model = base.robot.model
+
+    def stance(hfe, kfe):
+        q = SOLO12_STANDING.copy()
+        q[7:] = np.tile([0.0, hfe, kfe], 4)
+        data = model.createData()
+        pin.centerOfMass(model, data, q)
+        return base.start_from(q).hold_contacts().reach(data.com[0].copy())
+
+    tasks = [stance(0.8, -1.6), stance(0.6, -1.2), stance(1.0, -2.0)]
+    ties = [Budget((a, b), equal=0.0, weights=(1.0, -1.0))
+            for group in (thighs, shanks) for a, b in itertools.pairwise(group)]  # fmt: skip
+    design = Design(base.robot, {n: (0.12, 0.22) for n in thighs + shanks}, budgets=ties)
+    result = optimize_design(design, tasks, starts=4, verify_starts=2)
+    assert result.success, result.rejections
+    assert result.value > result.nominal_value
+    np.testing.assert_allclose(result.p[:4], result.p[0], atol=1e-9)  # the legs alike
+    np.testing.assert_allclose(result.p[4:], result.p[4], atol=1e-9)
+    grid = np.linspace(0.12, 0.22, 4)
+    points = np.array([[a] * 4 + [b] * 4 for a in grid for b in grid])
+    _, best_value = design_sweep(design, tasks, points, workers=2).best()
+    assert result.value >= best_value - 1e-9
