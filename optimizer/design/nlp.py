@@ -1,7 +1,10 @@
 """The symbolic NLP of a design over its tasks.
 
-Every task ``i`` (a :class:`~optimizer.optimize.problem.Problem` maximising d) has its own tangent
-vector ``x_i`` at its reference, ``q_i = q_ref,i ⊕ x_i``; all share the design parameters ``p``.
+Every task ``i`` (a :class:`~optimizer.optimize.problem.Problem` maximising d, s, the volume or the
+capability) has its own tangent vector ``x_i`` at its reference, ``q_i = q_ref,i ⊕ x_i``, and the
+objective's own variables ``w_i`` where its kind lifts some (the capability's torques, α, q̈ and
+forces, with its rows: :meth:`~optimizer.objectives.base.ObjectiveKind.lift`); all share the
+design parameters ``p``.
 The rigid-body quantities are the bridge's functions of ``(q, E p)``
 (:attr:`~optimizer.design.design.Design.selection`), so each task's constraints and
 ``log d_ij`` (eq 33, one per direction ``j``) are the configuration NLP's, written once
@@ -9,7 +12,8 @@ The rigid-body quantities are the bridge's functions of ``(q, E p)``
 gear
 factor ``g`` scales the torque limits: ``Wτ⁻¹ → G Wτ⁻¹ G``, ``G = diag(g)`` (eq 18).
 
-The objective, in epigraph form (``t_i ≤ log d_ij`` for every direction of task ``i``):
+The objective, in epigraph form (``t_i ≤ log d_ij`` for every direction of task ``i``; for the
+capability ``t_i ≤ α_ij``, its value itself):
 
 - ``worst``: ``max t`` with ``t ≤ t_i`` — the smallest d over the tasks;
 - ``mean``: ``max log(Σ exp t_i / n)`` — the log of the tasks' mean d.

@@ -258,9 +258,10 @@ def optimize_design(
     verify_starts: int = 4,
     cancel=None,
 ) -> DesignResult:
-    """The design within its bounds and budgets that maximises the worst (or mean) d over tasks.
+    """The design within its bounds and budgets that maximises the worst (or mean) value over tasks.
 
-    ``tasks``: problems on ``design.robot`` maximising d (each its point, weighting, direction(s),
+    ``tasks``: problems on ``design.robot`` maximising d, s, the volume or the capability (each
+    its point, weighting, direction(s),
     position target, orientation, held contacts and joint limits); each gets its own
     configuration, all share the design. ``starts`` joint solves: the nominal design, then
     designs drawn in the box (seeded by ``seed``), each with the tasks at their nominal optima;
