@@ -260,3 +260,32 @@ def test_a_start_that_misses_a_reachable_task_is_not_infeasible(method):
     assert far.status == Status.INFEASIBLE and "projected onto the task" in far.message
     beyond = optimize_configuration(example2("d1").reach([5.0, 5.0]), starts=4, method=method)
     assert beyond.status == Status.INFEASIBLE and "beyond the chain's reach" in beyond.message
+
+
+def test_a_best_optimum_that_fails_its_check_gives_way_to_the_next(monkeypatch):
+    """The result is the best optimum that passes the independent check, and says what it passed.
+
+    Regression: the best optimum alone was checked, so one whose check failed (Solo12's
+    unconstrained capability, seed 7: the base carried 17 m out of its box) made the whole
+    multi-start ``rejected`` though 29 other optima were there.
+    """
+    from optimizer.optimize.checks.verification import Verification
+    from optimizer.optimize.drivers import multistart
+
+    real, calls = multistart.check_optimum, []
+
+    def first_fails(problem, q, *args, **kwargs):
+        check = real(problem, q, *args, **kwargs)
+        calls.append(q)
+        if len(calls) == 1:
+            return Verification(check.residuals, ("planted failure",))
+        return check
+
+    monkeypatch.setattr(multistart, "check_optimum", first_fails)
+    problem = example2("d1")
+    result = optimize_configuration(problem, starts=16, seed=0)
+    assert result.status == "optimal", result.message
+    assert "failed its check" in result.message and "planted failure" in result.message
+    assert len(calls) == 2 and not np.allclose(calls[0], calls[1])
+    assert result.value == pytest.approx(objective_value(problem, calls[1]), rel=1e-12)
+    assert result.value <= result.optima[0].value + 1e-12  # not the best: that one failed

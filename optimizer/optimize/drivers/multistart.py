@@ -193,10 +193,10 @@ def optimize_configuration(
             closest.append((violation, outcome.q))
         if found:
             tag = f" ({name.upper()})"
-            result = _best(problem, found, parameters, metrics)
+            result, note = _best(problem, found, parameters, metrics)
             result.message = (
                 f"{len(found)} of {len(chosen)} starts converged{tag}; "
-                f"{len(result.optima)} distinct local optima{origin}"
+                f"{len(result.optima)} distinct local optima{origin}{note}"
             )
             result.iterations, result.wall_time = iterations, time.perf_counter() - t0
             result.starts, result.converged, result.warnings = len(chosen), len(found), failures
@@ -222,30 +222,36 @@ def _residual(name: str, outcome: Outcome) -> float | None:
     return outcome.violation if name == "ipopt" else None
 
 
-def _best(problem, found: list[tuple[LocalOptimum, Outcome]], parameters, metrics) -> Result:
-    """The best of the distinct optima, checked independently.
+def _best(
+    problem, found: list[tuple[LocalOptimum, Outcome]], parameters, metrics
+) -> tuple[Result, str]:
+    """The best of the distinct optima that passes the independent check.
 
-    Constraints by numeric pinocchio, and the solver's own value against the numeric core's (which
-    is the value reported).
+    Constraints by numeric pinocchio, the objective's own check, and the solver's own value
+    against the numeric core's (which is the value reported). Optima are checked best first; one
+    that fails (e.g. a free-flyer's base carried outside its box by the tangent bounds'
+    linearisation) is passed over, and the returned note says so. When none passes, the best
+    is reported ``rejected`` with its failures.
     """
     optima = distinct(problem, [optimum for optimum, _ in found])
-    best = optima[0]
-    outcome = next(o for optimum, o in found if optimum is best)
-    report = configuration_metrics(problem, best.q, parameters.first) if metrics else {}
-    numeric = objective_value(problem, best.q, parameters.columns)
-    check = check_optimum(problem, best.q, best.value, report, parameters, outcome.variables,
-                          recomputed=numeric)  # fmt: skip
-    return Result.checked(
-        best.q,
-        numeric,
-        report,
-        check,
-        Status(outcome.status),
-        optima=optima,
-        parameters=parameters,
-        _dual=outcome.dual,
-        _curvature=outcome.curvature,
-    )
+    passed_over, first = [], None
+    for best in optima:
+        outcome = next(o for optimum, o in found if optimum is best)
+        report = configuration_metrics(problem, best.q, parameters.first) if metrics else {}
+        numeric = objective_value(problem, best.q, parameters.columns)
+        check = check_optimum(problem, best.q, best.value, report, parameters, outcome.variables,
+                              recomputed=numeric)  # fmt: skip
+        result = Result.checked(best.q, numeric, report, check, Status(outcome.status),
+                                optima=optima, parameters=parameters, _dual=outcome.dual,
+                                _curvature=outcome.curvature)  # fmt: skip
+        if result.success:
+            break
+        first = first or result
+        passed_over.append(f"{best.value:.6g} ({'; '.join(check.failures)})")
+    else:
+        return first, ""
+    note = "; ".join(f"a better optimum, {p}, failed its check" for p in passed_over)
+    return result, (f"; {note}" if note else "")
 
 
 def _no_optimum(problem, compiled, parameters, closest, failures, iterations, starts, seed, t0):
