@@ -133,10 +133,8 @@ def check_tasks(design: Design, tasks: Sequence[Problem]) -> tuple[Problem, ...]
                 f"{[n for n in objective_names() if objective_kind(n).designs]}, not "
                 f"{task.objective.kind!r}; e.g. give maximize_length(direction)"
             )
-        kind = task.objective.spec
-        if kind.logarithmic != tasks[0].objective.spec.logarithmic or (
-            not kind.logarithmic and kind is not tasks[0].objective.spec
-        ):
+        kind, first = task.objective.spec, tasks[0].objective.spec
+        if not (kind is first or (kind.logarithmic and first.logarithmic)):
             raise DesignError(
                 f"tasks[{i}].objective: {kind.name!r} cannot be weighed against "
                 f"{tasks[0].objective.kind!r} (different units); give every task that kind"
@@ -227,9 +225,8 @@ class DesignNLP:
         self.logarithmic = self.tasks[0].objective.spec.logarithmic
 
     def value(self, t: float) -> float:
-        """A task's value from its epigraph variable ``t`` (``exp t`` for a log)."""
-        with np.errstate(over="ignore"):
-            return float(np.exp(t)) if self.logarithmic else float(t)
+        """A task's value from its epigraph variable ``t`` (its kind's metric of ``−t``)."""
+        return self.tasks[0].objective.spec.metric(-t)
 
     # -- the joint NLP ----------------------------------------------------------------------------
     def joint_problem(self) -> tuple[dict, np.ndarray, np.ndarray]:

@@ -96,6 +96,24 @@ class TorqueSet:
         x, flag = _lp.capability(self.Jp, self.center, u, self.lower, self.upper, self.G, self.h)
         return x if flag == 1 else None
 
+    def capability_lp(self, u: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Eq F3 along ``u`` as ``max cᵀx`` over ``x = (τ, α)``, in :func:`solve_lp`'s form.
+
+        Args:
+            u: the unit direction.
+
+        Returns:
+            ``(c, lower, upper, A, b, E, e)``: the torque box (α free), ``G τ ≤ h`` and
+            ``Jp τ − α u = −p̈vg``.
+        """
+        k = self.lower.size
+        c = np.zeros(k + 1)
+        c[-1] = 1.0
+        lower, upper = np.append(self.lower, -np.inf), np.append(self.upper, np.inf)
+        A = np.hstack([self.G, np.zeros((self.G.shape[0], 1))])
+        E = np.hstack([self.Jp, -u[:, None]])
+        return c, lower, upper, A, self.h, E, -self.center
+
     def capability(self, u: np.ndarray) -> Capability:
         """Eq F3 along the unit direction ``u`` (see :func:`capability`)."""
         k, m = self.lower.size, self.Jp.shape[0]
@@ -103,13 +121,7 @@ class TorqueSet:
         if x is not None:
             solution = LPSolution("optimal", x, float(x[-1]))
         else:  # the checked Python path (DAQP's package, then HiGHS)
-            c = np.zeros(k + 1)
-            c[-1] = 1.0
-            lower = np.append(self.lower, -np.inf)
-            upper = np.append(self.upper, np.inf)
-            A = np.hstack([self.G, np.zeros((self.G.shape[0], 1))])
-            E = np.hstack([self.Jp, -u[:, None]])
-            solution = solve_lp(c, lower, upper, A, self.h, E, -self.center)
+            solution = solve_lp(*self.capability_lp(u))
         if solution.status == "infeasible":
             empty = self.support(np.eye(m)[0]) is None
             return Capability(u, "empty" if empty else "unreachable")

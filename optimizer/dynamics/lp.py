@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import daqp
 import numpy as np
 
-__all__ = ["DenseLP", "LPSolution", "solve_lp"]
+__all__ = ["DenseLP", "LPSolution", "solve_lp", "solve_lp_highs"]
 
 #: Feasibility tolerance of a solution, relative to the size of the data.
 FEASIBILITY = 1e-9
@@ -69,7 +69,24 @@ def _polish(x: np.ndarray, lam: np.ndarray, K: np.ndarray, bl: np.ndarray, bu: n
         return x + np.linalg.lstsq(rows, residual, rcond=None)[0]
 
 
-def _scipy(c, lower, upper, A, b, E, e) -> LPSolution:
+def solve_lp_highs(c, lower, upper, A, b, E, e) -> LPSolution:
+    """:func:`solve_lp`'s LP by scipy's HiGHS alone.
+
+    The fallback's last resort, and a solver independent of the compiled simplex for checks.
+
+    Args:
+        c: the objective (maximised).
+        lower: the variables' lower bounds (may be infinite).
+        upper: their upper bounds.
+        A: the rows of ``A x ≤ b``.
+        b: their bounds.
+        E: the rows of ``E x = e``.
+        e: their values.
+
+    Returns:
+        The solution, or the status that says why there is none (``"failed"`` for HiGHS's other
+        outcomes).
+    """
     from scipy.optimize import linprog
 
     result = linprog(
@@ -121,7 +138,7 @@ class DenseLP:
             x, _, flag, info = daqp.solve(self.H, -c, self.M, self.bu, self.bl, self.sense,
                                           **_SETTINGS)  # fmt: skip
             solution = self._checked(c, x, np.asarray(info["lam"])) if flag == 1 else None
-            out.append(_scipy(c, *self.data) if solution is None else solution)
+            out.append(solve_lp_highs(c, *self.data) if solution is None else solution)
         return out
 
     def _slack(self, x: np.ndarray) -> float:

@@ -89,7 +89,6 @@ class ObjectiveKind:
         summary: one line for the schema and ``--help``.
         on_ellipsoid: a function of the manipulability matrix ``A`` alone (the configuration
             NLP's form, :meth:`log_values`); else it carries variables of its own.
-        compiled: the compiled SQP multi-start takes it.
         tracks: ``track`` takes it.
         realtime: the ``Resolver`` takes it.
         designs: ``optimize_design`` and design sweeps take it.
@@ -109,7 +108,6 @@ class ObjectiveKind:
     units: ClassVar[str]
     summary: ClassVar[str]
     on_ellipsoid: ClassVar[bool] = True
-    compiled: ClassVar[bool] = True
     tracks: ClassVar[bool] = True
     realtime: ClassVar[bool] = True
     designs: ClassVar[bool] = False
@@ -180,7 +178,7 @@ class ObjectiveKind:
         raise NotImplementedError
 
     def metric(self, minimised: float) -> float:
-        """Its value from what the NLP minimised (``exp(−f)`` for a log form).
+        """Its value from what the NLP minimised: ``exp(−f)`` if :attr:`logarithmic`, else ``−f``.
 
         Args:
             minimised: the NLP's objective at a point.
@@ -188,6 +186,8 @@ class ObjectiveKind:
         Returns:
             The value.
         """
+        if not self.logarithmic:
+            return float(-minimised)
         with np.errstate(over="ignore"):
             return float(np.exp(-minimised))
 

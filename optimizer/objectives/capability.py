@@ -37,6 +37,7 @@ import numpy as np
 from ..dynamics.capability import lp_pieces, torque_set, torque_set_of
 from ..dynamics.ellipsoid import state
 from ..dynamics.friction import contact_cones, reactions
+from ..dynamics.lp import solve_lp_highs
 from ..dynamics.mapping import (
     contact_acceleration,
     equation_of_motion,
@@ -136,11 +137,8 @@ class Capability(ObjectiveKind):
         rows = screened.size // (k + 1) - m - l - nv
         sizes = np.cumsum([m * k, m, rows * k, rows, l * k, l, nv * k])
         *pieces, Jq, qdd_vg = np.split(np.asarray(screened, dtype=float).ravel(), sizes)
-        data = torque_set_of(pieces, torque_box(robot, problem.weighting))
-        found = [data.capability(U[:, i]) for i in range(U.shape[1])]
-        if any(c.status != "optimal" for c in found):
-            return None
-        return found, Jq.reshape(nv, k), qdd_vg
+        found = _optimal(torque_set_of(pieces, torque_box(robot, problem.weighting)), U)
+        return None if found is None else (found, Jq.reshape(nv, k), qdd_vg)
 
     def certified(self, problem, screened: np.ndarray, U: np.ndarray) -> tuple[float, dict] | None:
         """The smallest capability over ``U``'s columns from :meth:`screened`'s numbers.
@@ -155,10 +153,6 @@ class Capability(ObjectiveKind):
         achieved = {"torques": np.array([c.torques for c in found]).T,
                     "reactions": [c.reactions for c in found]}  # fmt: skip
         return min(c.value for c in found), achieved
-
-    def metric(self, minimised: float) -> float:
-        """α from ``−α``."""
-        return float(-minimised)
 
     def start(self, problem, screened: np.ndarray, U: np.ndarray) -> np.ndarray | None:
         """Each direction's LP solution at ``q``, and its q̈ and forces (eqs 3 and 7).
@@ -180,9 +174,7 @@ class Capability(ObjectiveKind):
             s = state(problem.robot, problem.point, q)
         except DynmanipError:
             return None
-        data = torque_set(s, problem.weighting)
-        solutions = [data.capability(U[:, i]) for i in range(U.shape[1])]
-        return None if any(c.status != "optimal" for c in solutions) else solutions
+        return _optimal(torque_set(s, problem.weighting), U)
 
     def numeric(self, problem, q: np.ndarray, U: np.ndarray) -> float:
         """The smallest capability over ``U``'s columns, by the LP at ``q``.
@@ -214,6 +206,12 @@ class Capability(ObjectiveKind):
         raise NotImplementedError("the capability's value is its LP's (dynamics.capability)")
 
 
+def _optimal(data, U: np.ndarray) -> list | None:
+    """Eq F3 on ``data`` along each column of ``U``; ``None`` where one LP has no optimum."""
+    found = [data.capability(U[:, i]) for i in range(U.shape[1])]
+    return None if any(c.status != "optimal" for c in found) else found
+
+
 def check_capability(
     problem, q: np.ndarray, torques: np.ndarray, alphas: np.ndarray, U: np.ndarray
 ) -> tuple[list[str], dict]:
@@ -228,9 +226,6 @@ def check_capability(
     Jp, center, Jf, fvg, G, h = data.Jp, data.center, data.Jf, data.fvg, data.G, data.h
     if not all(np.all(np.isfinite(a)) for a in (Jp, center, Jf, fvg, G, h)):
         return ["the LP's data at q are not finite (the contacts lose rank there)"], {}
-    from scipy.optimize import linprog
-
-    k = tau_max.size
     failures, lp_values, pushed = [], [], []
     worst_cone = worst_box = worst_motion = 0.0
     for i in range(U.shape[1]):
@@ -242,20 +237,12 @@ def check_capability(
         motion = Jp @ tau + center - alpha * u
         worst_motion = max(worst_motion, float(np.abs(motion).max()) / max(1.0, abs(alpha)))
         pushed.append(reactions(Jf, fvg, tau))
-        lp = linprog(
-            np.r_[np.zeros(k), -1.0],
-            A_ub=np.hstack([G, np.zeros((len(G), 1))]) if G.size else None,
-            b_ub=h if G.size else None,
-            A_eq=np.hstack([Jp, -u[:, None]]),
-            b_eq=-center,
-            bounds=[*zip(-tau_max, tau_max, strict=True), (None, None)],
-            method="highs",
-        )
-        if lp.status != 0:
-            failures.append(f"direction {i}: the independent LP finds no capability ({lp.message})")
+        lp = solve_lp_highs(*data.capability_lp(u))  # not the compiled simplex the NLP used
+        if not lp.optimal:
+            failures.append(f"direction {i}: the independent LP finds no capability ({lp.status})")
             lp_values.append(None)
             continue
-        lp_values.append(float(-lp.fun))
+        lp_values.append(float(lp.value))
         if abs(alpha - lp_values[-1]) > VALUE_TOLERANCE * max(1.0, abs(alpha)):
             failures.append(
                 f"direction {i}: α = {alpha:.10g} differs from the independent LP's "

@@ -88,7 +88,8 @@ class Screen:
         batch = ca.Function("screen_batch", [q, u, goal], [projected, residual, f])
         self._batch = CompiledFunction(batch, cache_root() / robot.symbolic.key, "screen")
         self._problem = nlp.problem
-        self._numeric = nlp.n_w > 0  # ranked by the objective's numeric value (its LP, …)
+        # ranked by what the objective screens (its LP, …), not by exp(−f)
+        self._numeric = nlp.symbols["screened"] is not None
 
     def project(self, samples: np.ndarray, u: np.ndarray, target: np.ndarray):
         """``(q, residual, metric)`` for ``samples`` (``n × nq``).
