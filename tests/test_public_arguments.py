@@ -33,6 +33,7 @@ def _valid():
     point = rrr.point("tip", "xy")
     q = np.array([0.3, 0.2, 0.1])
     s = optimizer.state(rrr, point, q)
+    J = np.array([[1.0, 0.5, 0.2], [0.1, 1.0, 0.4]])
     w = TorqueBounds()
     problem = example2("d1")
     design, tasks = rrr_design()
@@ -47,6 +48,16 @@ def _valid():
         "feasible_accelerations": (optimizer.feasible_accelerations, (s,), {"tolerance": 1e-9}),
         "identity_weighting": (optimizer.identity_weighting, (rrr,), {}),
         "acceleration_polytope": (optimizer.acceleration_polytope, (np.eye(2, 3), np.ones(3)), {}),
+        "velocity_polytope": (optimizer.velocity_polytope, (J, np.ones(3)),
+                              {"velocity_min": -np.ones(3)}),
+        "velocity_ellipsoid": (optimizer.velocity_ellipsoid, (J,),
+                               {"velocity_limits": None, "weighting": np.eye(3), "contacts": None}),
+        "force_ellipsoid": (optimizer.force_ellipsoid, (J, np.ones(3)), {}),
+        "force_polytope": (optimizer.force_polytope, (J, np.ones(3)),
+                           {"torque_min": -np.ones(3), "torque_bias": np.zeros(3)}),
+        "force_polytope_intersection": (optimizer.force_polytope_intersection,
+                                        (J, J, np.ones(3), np.ones(3)), {}),
+        "force_polytope_sum": (optimizer.force_polytope_sum, (J, J, np.ones(3), np.ones(3)), {}),
         "build_scene": (optimizer.build_scene, (rrr, point, q), {}),
         "symbolic_model": (optimizer.symbolic_model, (rrr.model,), {}),
         "json_schema": (optimizer.json_schema, ("problem",), {}),

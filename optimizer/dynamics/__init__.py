@@ -17,7 +17,14 @@ from .ellipsoid import (
     minimum_torques,
     state,
 )
-from .polytope import Polytope, acceleration_polytope, torque_and_acceleration_region
+from .force_polytope import force_polytope, force_polytope_intersection, force_polytope_sum
+from .kinematic import force_ellipsoid, velocity_ellipsoid
+from .polytope import (
+    Polytope,
+    acceleration_polytope,
+    torque_and_acceleration_region,
+    velocity_polytope,
+)
 from .weighting import (
     AccelerationBounds,
     TorqueBounds,
@@ -42,9 +49,15 @@ __all__ = [
     "dynamic_manipulability",
     "ellipsoid",
     "feasible_accelerations",
+    "force_ellipsoid",
+    "force_polytope",
+    "force_polytope_intersection",
+    "force_polytope_sum",
     "identity_weighting",
     "manipulability_function",
     "minimum_torques",
     "state",
     "torque_and_acceleration_region",
+    "velocity_ellipsoid",
+    "velocity_polytope",
 ]

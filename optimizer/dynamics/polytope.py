@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..exceptions import DimensionError
+from ..exceptions import DimensionError, LimitError
 from ..validate import (
     MAX_NORM,
     MAX_TORQUE,
@@ -58,22 +58,55 @@ def _facet_normals(G: np.ndarray) -> np.ndarray:
 
 
 def acceleration_polytope(Jp: np.ndarray, torque_limits: np.ndarray, center=None) -> Polytope:
-    """The exact set ``{Jp τ + center : |τ_i| ≤ τ_i,max}`` for 2-D or 3-D task spaces."""
+    """The exact set ``{Jp τ + center : |τ_i| ≤ τ_i,max}`` for 2-D or 3-D task spaces.
+
+    Args:
+        Jp: the torque-to-acceleration map of eq 11 (``m × k``).
+        torque_limits: ``τ_max`` per actuator.
+        center: ``p̈vg`` (eq 13), or ``None`` for 0.
+
+    Returns:
+        The zonotope as a :class:`Polytope`.
+
+    Raises:
+        DimensionError: a bad argument, a task space that is not 2-D or 3-D, or a flat set.
+    """
     Jp = real_array(Jp, "Jp", (-1, -1), magnitude=1e12)
-    m, k = Jp.shape
-    if m not in (2, 3):
-        raise DimensionError(f"Jp: polytopes are computed for 2-D and 3-D task spaces, not {m}-D")
+    k = Jp.shape[1]
     tau = vector(torque_limits, "torque_limits", k, magnitude=None)
     if np.any(tau < MIN_TORQUE) or np.any(tau > MAX_TORQUE):
         raise DimensionError(
             f"torque_limits: give positive limits in [{MIN_TORQUE:g}, {MAX_TORQUE:g}], got "
             f"{tau.tolist()}"
         )
-    c = np.zeros(m) if center is None else vector(center, "center", m, magnitude=1e12)
-    G = Jp * tau  # generators
+    c = np.zeros(Jp.shape[0]) if center is None else vector(center, "center", Jp.shape[0],
+                                                              magnitude=1e12)  # fmt: skip
+    return zonotope(Jp * tau, c, "Jp")
+
+
+def zonotope(G: np.ndarray, c: np.ndarray, field: str = "G") -> Polytope:
+    """The zonotope ``{c + G x : |x_i| ≤ 1}`` (the image of a box) in 2-D or 3-D, exactly.
+
+    Its facets are normal to every ``m − 1`` independent generators (the columns of ``G``).
+
+    Args:
+        G: the generators as columns (``m × k``).
+        c: the centre.
+        field: the name errors give ``G``.
+
+    Returns:
+        The :class:`Polytope`.
+
+    Raises:
+        DimensionError: ``m`` is not 2 or 3, or the set is flat.
+    """
+    m = G.shape[0]
+    if m not in (2, 3):
+        raise DimensionError(f"{field}: polytopes are computed for 2-D and 3-D task spaces, not "
+                             f"{m}-D")  # fmt: skip
     normals = _facet_normals(G)
     if normals.size == 0 or np.linalg.matrix_rank(G, tol=1e-10 * np.abs(G).max()) < m:
-        raise DimensionError("the torque map Jp does not span the task space: the set is flat")
+        raise DimensionError(f"{field}: the map does not span the task space: the set is flat")
     support = np.abs(normals @ G).sum(axis=1)
     normals = np.vstack([normals, -normals])
     offsets = np.concatenate([support, support]) + normals @ c
@@ -93,10 +126,44 @@ def acceleration_polytope(Jp: np.ndarray, torque_limits: np.ndarray, center=None
         hull = ConvexHull(candidates)
     except QhullError as error:  # a degenerate or badly scaled set
         raise DimensionError(
-            f"Jp: the polytope is degenerate at this scale ({error!s:.80})"
+            f"{field}: the polytope is degenerate at this scale ({error!s:.80})"
         ) from None
     vertices = candidates[hull.vertices]
     return Polytope(vertices=vertices, normals=normals, offsets=offsets)
+
+
+def velocity_polytope(J: np.ndarray, velocity_max, velocity_min=None) -> Polytope:
+    """The exact set ``{J q̇ : q̇_min ≤ q̇ ≤ q̇_max}`` of the point's velocities (2-D or 3-D).
+
+    The image of the joint-velocity box, a zonotope (:func:`zonotope`) centred at
+    ``J (q̇_max + q̇_min) / 2``, as pycapacity's ``velocity_polytope``.
+
+    Args:
+        J: the task Jacobian (``m × n``).
+        velocity_max: ``q̇_max`` per joint.
+        velocity_min: ``q̇_min`` per joint, below ``q̇_max``; ``None`` for ``−q̇_max``.
+
+    Returns:
+        The :class:`Polytope`.
+
+    Raises:
+        DimensionError: a bad ``J``, a task space that is not 2-D or 3-D, or a flat set.
+        LimitError: a limit that is not finite, or a box that is empty (naming the joint).
+    """
+    J = real_array(J, "J", (-1, -1), magnitude=1e12)
+    n = J.shape[1]
+    hi = vector(velocity_max, "velocity_max", n, magnitude=None, finite=False)
+    lo = -hi if velocity_min is None else vector(velocity_min, "velocity_min", n, magnitude=None,
+                                                 finite=False)  # fmt: skip
+    bad = np.flatnonzero(~(np.isfinite(hi) & np.isfinite(lo) & (hi - lo > 1e-12)
+                           & (np.abs(hi) <= 1e6) & (np.abs(lo) <= 1e6)))  # fmt: skip
+    if bad.size:
+        i = int(bad[0])
+        raise LimitError(
+            f"velocity_max[{i}]: joint {i}'s velocity box [{lo[i]!r}, {hi[i]!r}] must be finite, "
+            "within ±1e6 and not empty (give q̇_max > q̇_min, e.g. a positive q̇_max alone)"
+        )
+    return zonotope(J * ((hi - lo) / 2), J @ ((hi + lo) / 2), "J")
 
 
 def torque_and_acceleration_region(

@@ -264,6 +264,21 @@ class ObjectiveKind:
         """
         return True
 
+    def flat(self, problem, q: np.ndarray) -> bool:
+        """Whether its value is 0 at ``q`` because the point does not move along all its axes.
+
+        A kind off the ellipsoid says so here (the ellipsoid's kinds by :meth:`defined`): one
+        flat at every start is refused before any solve. None is flat by default.
+
+        Args:
+            problem: the problem.
+            q: a configuration.
+
+        Returns:
+            True where the value is 0 for that reason.
+        """
+        return False
+
     def refuse(self, what: str, able: str, advice: str = "") -> ProblemError:
         """The error of a solver or driver that does not take this kind, naming those that do.
 

@@ -12,19 +12,21 @@ the numeric value (:meth:`Yoshikawa.numeric`) is the product of ``J``'s singular
 numeric pinocchio and numpy's SVD, continuous through the singularity and 0 on it, the
 independent recomputation every optimum is checked against.
 
-Robots with held contacts are refused: their task velocities live in the contacts' null space,
-which this index does not project onto yet.
+Contacts are held as for the dynamic family: ``J Jᵀ`` becomes ``J P Jᵀ``, the velocities the
+point reaches with the motions the contacts allow
+(:func:`~optimizer.dynamics.kinematic.velocity_matrix`); the numeric value is then the product of
+the singular values of ``J N``, ``N`` an orthonormal basis of the contacts' null space by SVD.
 """
 
 from __future__ import annotations
 
-import casadi as ca
 import numpy as np
 
 from ..dynamics import metrics
-from ..exceptions import ProblemError
+from ..dynamics.kinematic import gram_factor, velocity_matrix
 from .base import Lift, ObjectiveKind, Site, register
 from .oracle import numeric_quantities
+from .spectral import rank_deficient
 
 __all__ = ["Yoshikawa"]
 
@@ -40,22 +42,17 @@ class Yoshikawa(ObjectiveKind):
     on_ellipsoid = False
 
     def lift(self, site: Site) -> Lift:
-        """``−½ log det(J Jᵀ)`` minimised; no variables or rows of its own.
+        """``−½ log det(J P Jᵀ)`` minimised; no variables or rows of its own."""
+        x = site.quantities
+        return Lift(minimised=[-metrics.log_volume(velocity_matrix(x.J, None, x.Jc))])
 
-        Raises:
-            ProblemError: the robot holds contacts.
-        """
-        robot = site.problem.robot
-        if robot.contacts:
-            raise ProblemError(
-                f"objective: yoshikawa takes robots without contacts ({robot.name!r} holds "
-                f"{len(robot.contacts)}); maximise length, projection, volume or capability, "
-                "which hold them"
-            )
-        J = site.quantities.J
-        return Lift(minimised=[-metrics.log_volume(ca.mtimes(J, J.T))])
+    def flat(self, problem, q: np.ndarray) -> bool:
+        """``J P Jᵀ`` is singular at ``q``."""
+        return rank_deficient(problem, q)
 
     def numeric(self, problem, q: np.ndarray, U: np.ndarray) -> float:
-        """The product of the task Jacobian's singular values (numeric pinocchio, numpy SVD)."""
-        J = numeric_quantities(problem, q)[0].J.full()
-        return float(np.prod(np.linalg.svd(J, compute_uv=False)))
+        """The product of ``J N``'s singular values (numeric pinocchio, numpy SVD; module doc)."""
+        x = numeric_quantities(problem, q)[0]
+        F = gram_factor(x.J.full(), x.Jc.full())
+        s = np.linalg.svd(F, compute_uv=False) if F.size else np.zeros(0)
+        return float(np.prod(s)) if s.size == F.shape[0] else 0.0

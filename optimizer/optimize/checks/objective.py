@@ -63,9 +63,17 @@ def check_objective(
     kind = problem.objective.spec
     if not kind.on_ellipsoid:  # e.g. the capability, an LP at each q: defined wherever P is,
         first = next(iter(starts()), None)  # unless a contact holds the point (state() checks
-        if first is not None:  # that for the ellipsoid's kinds, below)
-            problem.robot.check_point_free(first, problem.point)
-        return
+        if first is None:  # that for the ellipsoid's kinds, below)
+            return
+        problem.robot.check_point_free(first, problem.point)
+        if not all(kind.flat(problem, q) for q in starts()):
+            return
+        raise ProblemError(
+            f"objective: {kind.name} of {problem.point.frame!r} on axes "
+            f"{''.join(problem.point.axes)} is 0 at every configuration tried (the point does "
+            "not move along all of them): use task axes the point moves in (e.g. 'xy' for a "
+            "planar robot)"
+        )
     for i, q in enumerate(starts()):
         try:
             e = numeric_ellipsoid(state(problem.robot, problem.point, q), problem.weighting)

@@ -1,0 +1,172 @@
+"""The contract of the objectives on a Gram matrix's extreme eigenvalues (the spectral indices).
+
+The minimum singular value, the inverse condition number and Asada's inertia index are functions
+of the smallest and largest eigenvalues of a Gram matrix ``G(q) = J P Jᵀ``
+(:func:`~optimizer.dynamics.kinematic.velocity_matrix`). Neither has a smooth closed form (and
+both are not differentiable where eigenvalues meet, which is where isotropy lies), so the NLP
+bounds them by smooth rows instead, a linear matrix inequality written as an equality:
+
+    ``G(q) − t I = L Lᵀ``  (so ``t ≤ λ_min``),   ``s I − G(q) = K Kᵀ``  (so ``s ≥ λ_max``),
+
+with ``L`` and ``K`` lower-triangular variables of the objective (any real ``L`` makes ``L Lᵀ``
+positive semidefinite, and every positive-semidefinite matrix has such a factor). Maximising
+``t`` (or ``t / s``) drives the bounds onto the eigenvalues: at a solution ``t = λ_min`` and
+``s = λ_max``, and the value is ``t^p`` (or ``(t / s)^p``). The NLP minimises its log.
+
+Every optimum is rechecked on numbers: numeric pinocchio's Jacobians and inertia, a null-space
+basis of the contacts by SVD, and the singular values of the factor
+(:func:`~optimizer.dynamics.kinematic.gram_factor`), not the bridge's expressions.
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import casadi as ca
+import numpy as np
+
+from ..dynamics.kinematic import gram_factor, velocity_matrix
+from ..exceptions import DynmanipError
+from .base import Lift, ObjectiveKind, Site
+from .oracle import numeric_quantities
+
+__all__ = ["SpectralIndex", "rank_deficient"]
+
+#: Bounds on ``t`` and ``s`` (the eigenvalues' units): far beyond any robot's, above 0 for the logs.
+SMALLEST, LARGEST = 1e-12, 1e12
+
+
+def _factor_rows(S: ca.SX, name: str) -> tuple[ca.SX, ca.SX]:
+    """A lower-triangular variable ``L`` and the rows ``vech(S − L Lᵀ)`` (``S ⪰ 0`` iff met)."""
+    m = S.shape[0]
+    entries = ca.SX.sym(name, m * (m + 1) // 2)
+    L, k = ca.SX.zeros(m, m), 0
+    for j in range(m):
+        for i in range(j, m):
+            L[i, j] = entries[k]
+            k += 1
+    residual = S - ca.mtimes(L, L.T)
+    rows = [residual[i, j] for j in range(m) for i in range(j, m)]
+    return entries, ca.vertcat(*rows)
+
+
+def _vech_cholesky(S: np.ndarray) -> np.ndarray:
+    """The lower Cholesky factor of ``S``'s positive-semidefinite part, column by column."""
+    eig, V = np.linalg.eigh((S + S.T) / 2)
+    S = (V * np.clip(eig, 0.0, None)) @ V.T
+    L = np.linalg.cholesky(S + 1e-14 * max(1.0, abs(eig).max()) * np.eye(len(S)))
+    return np.concatenate([L[j:, j] for j in range(len(S))])
+
+
+def rank_deficient(problem, q: np.ndarray, inertial: bool = False) -> bool:
+    """Whether ``J P Jᵀ`` is singular at ``q`` (numeric pinocchio, SVD), contacts held."""
+    x, _ = numeric_quantities(problem, q)
+    try:
+        F = gram_factor(x.J.full(), x.Jc.full(), x.M.full() if inertial else None)
+    except DynmanipError:  # the contacts lose rank here: no value
+        return True
+    s = np.linalg.svd(F, compute_uv=False) if F.size else np.zeros(0)
+    return s.size < F.shape[0] or s.min() <= 1e-10 * max(s.max(), 1e-300)
+
+
+class SpectralIndex(ObjectiveKind):
+    """An index ``λ_min(G)^p`` (or ``(λ_min / λ_max)^p``) of a Gram matrix (subclass it).
+
+    Attributes:
+        ratio: the index divides by ``λ_max`` (the inverse condition, Asada's); else not.
+        power: ``p``, the power of the eigenvalues (½ for singular values).
+        inertial: ``G`` is ``J P_M Jᵀ``, the inverse of the task-space inertia (Asada's); else
+            ``J P Jᵀ`` with the identity metric.
+    """
+
+    directions = "none"
+    on_ellipsoid = False
+    designs = True
+    ratio: ClassVar[bool] = False
+    power: ClassVar[float] = 0.5
+    inertial: ClassVar[bool] = False
+
+    def gram(self, site: Site) -> ca.SX:
+        """``G(q)`` on the site's symbols (the contacts held, as for the dynamic family)."""
+        x = site.quantities
+        return velocity_matrix(x.J, x.Minv if self.inertial else None, x.Jc)
+
+    def lift(self, site: Site) -> Lift:
+        """``t``, ``L`` (``s``, ``K``) and their rows; ``−p log t`` (``+ p log s``) minimised."""
+        G = self.gram(site)
+        m = G.shape[0]
+        t = ca.SX.sym("t")
+        L, rows = _factor_rows(G - t * ca.SX.eye(m), "L")
+        variables, equalities, minimised = [t, L], [rows], -self.power * ca.log(t)
+        n_factor = L.shape[0]
+        lower = [SMALLEST, *[-np.inf] * n_factor]
+        upper = [LARGEST, *[np.inf] * n_factor]
+        if self.ratio:
+            s = ca.SX.sym("s")
+            K, rows = _factor_rows(s * ca.SX.eye(m) - G, "K")
+            variables += [s, K]
+            equalities.append(rows)
+            minimised += self.power * ca.log(s)
+            lower += [SMALLEST, *[-np.inf] * n_factor]
+            upper += [LARGEST, *[np.inf] * n_factor]
+        n = len(lower)
+        return Lift(minimised=[minimised], variables=ca.vertcat(*variables),
+                    equalities=ca.vertcat(*equalities), lower=np.array(lower),
+                    upper=np.array(upper), curvature=np.ones(n))  # fmt: skip
+
+    def screened(self, site: Site) -> ca.SX:
+        """``G(q)``'s entries (column-major)."""
+        return ca.vec(self.gram(site))
+
+    def _eigenvalues(self, problem, screened: np.ndarray) -> np.ndarray | None:
+        m = problem.task_dimension
+        if screened.size != m * m or not np.all(np.isfinite(screened)):
+            return None
+        G = np.asarray(screened, dtype=float).reshape(m, m, order="F")
+        return np.linalg.eigvalsh((G + G.T) / 2)
+
+    def of_eigenvalues(self, eig: np.ndarray) -> float:
+        """The index from ``G``'s eigenvalues (ascending; 0 where ``G`` is singular).
+
+        Args:
+            eig: the eigenvalues.
+
+        Returns:
+            The value.
+        """
+        smallest, largest = max(float(eig[0]), 0.0), float(eig[-1])
+        if largest <= 0.0:
+            return 0.0
+        return float((smallest / largest if self.ratio else smallest) ** self.power)
+
+    def certified(self, problem, screened: np.ndarray, U: np.ndarray) -> tuple[float, dict] | None:
+        """The index from ``G``'s eigenvalues (numpy); ``None`` where ``G`` is not finite."""
+        eig = self._eigenvalues(problem, screened)
+        return None if eig is None else (self.of_eigenvalues(eig), {"torques": None})
+
+    def start(self, problem, screened: np.ndarray, U: np.ndarray) -> np.ndarray | None:
+        """``t = λ_min / 2`` (``s = 2 λ_max``) and the factors they leave, from ``G``'s numbers."""
+        eig = self._eigenvalues(problem, screened)
+        if eig is None:
+            return None
+        m = problem.task_dimension
+        G = np.asarray(screened, dtype=float).reshape(m, m, order="F")
+        t = float(np.clip(eig[0] / 2, SMALLEST, LARGEST))
+        parts = [[t], _vech_cholesky(G - t * np.eye(m))]
+        if self.ratio:
+            s = float(np.clip(2 * eig[-1], SMALLEST, LARGEST))
+            parts += [[s], _vech_cholesky(s * np.eye(m) - G)]
+        return np.concatenate(parts)
+
+    def flat(self, problem, q: np.ndarray) -> bool:
+        """``G`` is singular at ``q`` (the factor's rank is below the task's dimension)."""
+        return rank_deficient(problem, q, self.inertial)
+
+    def numeric(self, problem, q: np.ndarray, U: np.ndarray) -> float:
+        """The index from the singular values of :func:`gram_factor` on numeric pinocchio's data."""
+        x, _ = numeric_quantities(problem, q)
+        J, Jc = x.J.full(), x.Jc.full()
+        F = gram_factor(J, Jc, x.M.full() if self.inertial else None)
+        s = np.linalg.svd(F, compute_uv=False) if F.size else np.zeros(0)
+        s = np.concatenate([s, np.zeros(max(0, J.shape[0] - s.size))])
+        return self.of_eigenvalues(np.sort(s**2))
