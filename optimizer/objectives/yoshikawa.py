@@ -40,6 +40,7 @@ class Yoshikawa(ObjectiveKind):
     units = "(m/s)^m per (rad/s)^m"
     summary = "Yoshikawa's √det(J Jᵀ), the velocity ellipsoid's volume; no direction"
     on_ellipsoid = False
+    designs = True
 
     def lift(self, site: Site) -> Lift:
         """``−½ log det(J P Jᵀ)`` minimised; no variables or rows of its own."""

@@ -24,10 +24,15 @@ def _tasks(kind: str):
         return design, [t.maximize_volume() for t in tasks]
     if kind == "capability":
         return design, [t.maximize_capability(EXAMPLE2_DIRECTION) for t in tasks]
+    if kind in ("yoshikawa", "invcondition", "minsingular", "asada"):
+        return design, [t.maximize(kind) for t in tasks]
     return design, [t.maximize_projection(EXAMPLE2_DIRECTION) for t in tasks]
 
 
-@pytest.mark.parametrize("kind", ["projection", "volume", "capability"])
+@pytest.mark.parametrize(
+    "kind",
+    ["projection", "volume", "capability", "yoshikawa", "minsingular", "invcondition", "asada"],
+)
 def test_a_design_of_another_objective_beats_a_grid_sweep(kind):
     design, tasks = _tasks(kind)
     result = optimize_design(design, tasks)

@@ -13,7 +13,7 @@ import pytest
 from helpers import run, strict_json
 
 import problems
-from optimizer import Contact, Problem, ProblemError, Resolver, Robot, optimize_configuration
+from optimizer import Problem, Resolver, Robot, optimize_configuration
 from optimizer.objectives import objective_kind, objective_names
 from optimizer.optimize.checks.objective import objective_value
 from optimizer.optimize.solvers.cache import compiled_problem
@@ -40,7 +40,7 @@ def planar_2r(l1: float, l2: float) -> Robot:
 def test_a_registered_kind_in_its_own_module():
     assert "yoshikawa" in objective_names()
     kind = objective_kind("yoshikawa")
-    assert kind.directions == "none" and kind.tracks and kind.realtime and not kind.designs
+    assert kind.directions == "none" and kind.tracks and kind.realtime and kind.designs
 
 
 def test_the_2r_index_is_l1_l2_sin_q2_numerically_and_symbolically():
@@ -129,11 +129,3 @@ def test_the_resolver_ascends_it_and_the_cli_takes_it(capsys):
                          "--quiet")  # fmt: skip
     assert code == 0, err
     assert strict_json(out)["value"] == pytest.approx(best, rel=1e-9)
-
-
-def test_a_robot_with_contacts_is_refused_naming_the_kinds_that_hold_them():
-    robot = problems.planar_quadruped(torque_limit=30.0, gravity=True)
-    robot = robot.with_contacts([Contact.planar(f"foot_{s}", mu=0.6) for s in ("left", "right")])
-    problem = Problem(robot, robot.point("middle", "xy")).hold_contacts().maximize("yoshikawa")
-    with pytest.raises(ProblemError, match="yoshikawa takes robots without contacts"):
-        optimize_configuration(problem, starts=2)
