@@ -17,6 +17,7 @@ J2ᵀ f in their boxes}``; their **Minkowski sum** is the forces they exert toge
 
 from __future__ import annotations
 
+import functools
 import itertools
 
 import numpy as np
@@ -50,6 +51,15 @@ def _box(J: np.ndarray, t_max, t_min, t_bias, suffix: str) -> tuple[np.ndarray, 
     return lo - bias, hi - bias
 
 
+@functools.lru_cache(maxsize=64)
+def _patterns(n: int, m: int) -> tuple[np.ndarray, np.ndarray]:
+    """Every ``m`` of ``n`` joints, and each of their ``2^m`` choices of ``lo`` or ``hi``."""
+    rows = np.array(list(itertools.combinations(range(n), m)))
+    corners = np.array(list(itertools.product((0, 1), repeat=m))).T  # (m, 2^m)
+    rows.flags.writeable = corners.flags.writeable = False
+    return rows, corners
+
+
 def _halfspace_polytope(A: np.ndarray, lo: np.ndarray, hi: np.ndarray, field: str) -> Polytope:
     """``{f : lo ≤ A f ≤ hi}`` (``A``: ``n × m``, ``m`` = 2 or 3) with its exact vertices."""
     n, m = A.shape
@@ -63,10 +73,9 @@ def _halfspace_polytope(A: np.ndarray, lo: np.ndarray, hi: np.ndarray, field: st
             "along its null space needs no torque)"
         )
     size = max(1.0, np.abs(lo).max(), np.abs(hi).max())
-    rows = np.array(list(itertools.combinations(range(n), m)))
+    rows, corners = _patterns(n, m)
     rows = rows[np.abs(np.linalg.det(A[rows])) > 1e-12 * scale**m]  # independent planes
     K = A[rows]  # (C, m, m): each m joints' planes
-    corners = np.array(list(itertools.product((0, 1), repeat=m))).T  # (m, 2^m): lo or hi
     bounds = np.stack([lo, hi])  # (2, n)
     sides = bounds[corners[None, :, :], rows[:, :, None]]  # (C, m, 2^m)
     candidates = np.linalg.solve(K, sides).transpose(0, 2, 1).reshape(-1, m)
@@ -76,7 +85,18 @@ def _halfspace_polytope(A: np.ndarray, lo: np.ndarray, hi: np.ndarray, field: st
     if not len(vertices):
         raise DimensionError(f"{field}: the torque box cannot hold the bias here: no force is "
                              "feasible (the polytope is empty)")  # fmt: skip
-    return _from_points(vertices, field)
+    # a vertex on more than m planes comes once per m of them: keep one of each
+    gap = np.abs(vertices[:, None, :] - vertices[None, :, :]).max(axis=2)
+    repeated = np.triu(gap <= FEASIBLE * max(1.0, np.abs(vertices).max()), 1).any(axis=0)
+    vertices = vertices[~repeated]
+    if m == 2:  # counter-clockwise about the centroid
+        d = vertices - vertices.mean(axis=0)
+        vertices = vertices[np.argsort(np.arctan2(d[:, 1], d[:, 0]))]
+    norms = np.linalg.norm(A, axis=1)
+    keep = norms > 0
+    normals = np.vstack([A[keep], -A[keep]]) / np.r_[norms[keep], norms[keep]][:, None]
+    offsets = np.r_[hi[keep], -lo[keep]] / np.r_[norms[keep], norms[keep]]
+    return Polytope(vertices=vertices, normals=normals, offsets=offsets)
 
 
 def _from_points(points: np.ndarray, field: str) -> Polytope:

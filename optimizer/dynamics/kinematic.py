@@ -39,12 +39,15 @@ from .quantities import Matrix
 from .weighting import check_positive_definite
 
 __all__ = [
+    "INDEX_SHAPES",
+    "eigen_index",
     "force_ellipsoid",
     "force_matrix",
     "gram_factor",
     "inverse_condition",
     "minimum_singular_value",
     "restricted_inverse",
+    "singular_values",
     "velocity_ellipsoid",
     "velocity_matrix",
     "yoshikawa_index",
@@ -56,8 +59,18 @@ MAX_VELOCITY = 1e6
 SINGULAR_TOLERANCE = 1e-13
 
 
+def _numbers(x) -> bool:
+    return isinstance(x, np.ndarray)
+
+
+def _solve(A: Matrix, B: Matrix) -> Matrix:
+    return np.linalg.solve(A, B) if _numbers(A) else ca.solve(A, B)
+
+
 def restricted_inverse(Winv: Matrix, Jc: Matrix | None = None) -> Matrix:
     """``P = W⁻¹ − W⁻¹ Jcᵀ (Jc W⁻¹ Jcᵀ)⁻¹ Jc W⁻¹``: ``W⁻¹`` on the motions with ``Jc q̇ = 0``.
+
+    On CasADi types or numpy arrays alike (the same formula).
 
     Args:
         Winv: the inverse metric ``W⁻¹`` (``n × n``, symmetric positive definite).
@@ -68,14 +81,15 @@ def restricted_inverse(Winv: Matrix, Jc: Matrix | None = None) -> Matrix:
     """
     if Jc is None or Jc.shape[0] == 0:
         return Winv
-    WJcT = ca.mtimes(Winv, Jc.T)
-    return Winv - ca.mtimes(WJcT, ca.solve(ca.mtimes(Jc, WJcT), WJcT.T))
+    WJcT = Winv @ Jc.T
+    return Winv - WJcT @ _solve(Jc @ WJcT, WJcT.T)
 
 
 def velocity_matrix(J: Matrix, Winv: Matrix | None = None, Jc: Matrix | None = None) -> Matrix:
     """``V = J P Jᵀ``, the velocity ellipsoid's matrix ``{v : vᵀ V⁻¹ v ≤ 1}`` (Yoshikawa 1985).
 
-    With ``W = M`` it is the inverse of Asada's task-space inertia ``Λ``.
+    With ``W = M`` it is the inverse of Asada's task-space inertia ``Λ``. On CasADi types or
+    numpy arrays alike.
 
     Args:
         J: the task Jacobian (``m × n``).
@@ -85,15 +99,16 @@ def velocity_matrix(J: Matrix, Winv: Matrix | None = None, Jc: Matrix | None = N
     Returns:
         ``V`` (``m × m``).
     """
-    Winv = ca.DM.eye(J.shape[1]) if Winv is None else Winv
-    return ca.mtimes(ca.mtimes(J, restricted_inverse(Winv, Jc)), J.T)
+    if Winv is None:
+        Winv = np.eye(J.shape[1]) if _numbers(J) else ca.DM.eye(J.shape[1])
+    return J @ restricted_inverse(Winv, Jc) @ J.T
 
 
 def force_matrix(J: Matrix, torque_limits: Matrix) -> Matrix:
     """``F = (J T⁻² Jᵀ)⁻¹`` with ``T = diag(τ_max)``: the force ellipsoid ``{f : fᵀ F⁻¹ f ≤ 1}``.
 
     The forces at the point that torques with ``‖T⁻¹ τ‖ ≤ 1`` balance, ``τ = Jᵀ f`` (Yoshikawa
-    1985).
+    1985). On CasADi types or numpy arrays alike.
 
     Args:
         J: the task Jacobian (``m × n``, full row rank).
@@ -102,8 +117,11 @@ def force_matrix(J: Matrix, torque_limits: Matrix) -> Matrix:
     Returns:
         ``F`` (``m × m``).
     """
+    if _numbers(J):
+        JT = J / np.ravel(torque_limits)
+        return np.linalg.inv(JT @ JT.T)
     JT = J / ca.repmat(ca.vec(torque_limits).T, J.shape[0], 1)
-    return ca.inv(ca.mtimes(JT, JT.T))
+    return ca.inv(JT @ JT.T)
 
 
 def yoshikawa_index(V: Matrix) -> Matrix:
@@ -155,7 +173,48 @@ def gram_factor(J: np.ndarray, Jc: np.ndarray | None = None, M: np.ndarray | Non
     return np.linalg.solve(C, (J @ N).T).T
 
 
-def _singular_values(F: np.ndarray) -> np.ndarray:
+#: Each index as ``(ratio, power)`` of :func:`eigen_index` (``None``: the product, Yoshikawa's).
+INDEX_SHAPES = {
+    "yoshikawa": (None, 0.5),
+    "minsingular": (False, 0.5),
+    "invcondition": (True, 0.5),
+    "asada": (True, 1.0),
+}
+
+
+def eigen_index(eig: np.ndarray, ratio: bool | None, power: float) -> np.ndarray:
+    """An index from ``G``'s eigenvalues (ascending, last axis), vectorised and never NaN.
+
+    ``λ_min^p``, ``(λ_min / λ_max)^p`` with ``ratio``, or ``(Π λ_i)^p`` with ``ratio=None``;
+    eigenvalues below 0 (rounding at a singularity) count as 0, and so does ``G = 0``.
+
+    Args:
+        eig: the eigenvalues (``… × m``, ascending).
+        ratio: divide by ``λ_max``; ``None`` for the product.
+        power: ``p``.
+
+    Returns:
+        The index (``…``).
+    """
+    eig = np.clip(np.asarray(eig, dtype=float), 0.0, None)
+    if ratio is None:
+        return np.prod(eig, axis=-1) ** power
+    smallest, largest = eig[..., 0], eig[..., -1]
+    if not ratio:
+        return smallest**power
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(largest > 0.0, smallest / np.where(largest > 0, largest, 1.0), 0.0) ** power
+
+
+def singular_values(F: np.ndarray) -> np.ndarray:
+    """``F``'s ``m`` singular values (``m`` its rows; zeros where it has fewer columns), by SVD.
+
+    Args:
+        F: a matrix (:func:`gram_factor`).
+
+    Returns:
+        The singular values, largest first.
+    """
     s = np.linalg.svd(F, compute_uv=False) if F.size else np.zeros(0)
     return np.concatenate([s, np.zeros(max(0, F.shape[0] - s.size))])
 
@@ -169,7 +228,7 @@ def minimum_singular_value(F: np.ndarray) -> float:
     Returns:
         ``σ_min``.
     """
-    s = _singular_values(F)
+    s = singular_values(F)
     return float(s.min()) if s.size else 0.0
 
 
@@ -182,7 +241,7 @@ def inverse_condition(F: np.ndarray) -> float:
     Returns:
         The inverse condition number (0 for ``F = 0``).
     """
-    s = _singular_values(F)
+    s = singular_values(F)
     if not s.size or s.max() == 0.0:
         return 0.0
     smallest = s.min()
@@ -238,7 +297,7 @@ def velocity_ellipsoid(
     Jc = None if contacts is None else real_array(contacts, "contacts", (-1, n), magnitude=1e12)
     if Jc is not None and Jc.shape[0] and np.linalg.matrix_rank(Jc) < Jc.shape[0]:
         raise DimensionError("contacts: the contact Jacobian has dependent rows; give full rank")
-    V = velocity_matrix(ca.DM(J), ca.DM(Winv), None if Jc is None else ca.DM(Jc)).full()
+    V = velocity_matrix(J, Winv, Jc)
     return Ellipsoid(center=np.zeros(J.shape[0]), A=(V + V.T) / 2)
 
 
@@ -264,7 +323,7 @@ def force_ellipsoid(J, torque_limits: Sequence[float]) -> Ellipsoid:
     if s.size < J.shape[0] or s.min() <= 1e-12 * max(s.max(), 1e-300):
         raise DimensionError("J: the force ellipsoid is unbounded here (J loses rank: a force "
                              "along its null space needs no torque)")  # fmt: skip
-    F = force_matrix(ca.DM(J), ca.DM(tau)).full()
+    F = force_matrix(J, tau)
     if not np.all(np.isfinite(F)):
         raise WeightingError("J: the force ellipsoid's matrix is not finite here")
     return Ellipsoid(center=np.zeros(J.shape[0]), A=(F + F.T) / 2)

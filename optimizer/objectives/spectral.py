@@ -26,7 +26,7 @@ from typing import ClassVar
 import casadi as ca
 import numpy as np
 
-from ..dynamics.kinematic import gram_factor, velocity_matrix
+from ..dynamics.kinematic import eigen_index, gram_factor, singular_values, velocity_matrix
 from ..exceptions import DynmanipError
 from .base import Lift, ObjectiveKind, Site
 from .oracle import numeric_quantities
@@ -146,12 +146,9 @@ class SpectralIndex(ObjectiveKind):
             eig: the eigenvalues.
 
         Returns:
-            The value.
+            The value (:func:`~optimizer.dynamics.kinematic.eigen_index`).
         """
-        smallest, largest = max(float(eig[0]), 0.0), float(eig[-1])
-        if largest <= 0.0:
-            return 0.0
-        return float((smallest / largest if self.ratio else smallest) ** self.power)
+        return float(eigen_index(eig, self.ratio, self.power))
 
     def certified(self, problem, screened: np.ndarray, U: np.ndarray) -> tuple[float, dict] | None:
         """The index from ``G``'s eigenvalues (numpy); ``None`` where ``G`` is not finite."""
@@ -181,6 +178,4 @@ class SpectralIndex(ObjectiveKind):
         x, _ = numeric_quantities(problem, q)
         J, Jc = x.J.full(), x.Jc.full()
         F = gram_factor(J, Jc, x.M.full() if self.inertial else None)
-        s = np.linalg.svd(F, compute_uv=False) if F.size else np.zeros(0)
-        s = np.concatenate([s, np.zeros(max(0, J.shape[0] - s.size))])
-        return self.of_eigenvalues(np.sort(s**2))
+        return self.of_eigenvalues(np.sort(singular_values(F) ** 2))

@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..dynamics import metrics
-from ..dynamics.kinematic import gram_factor, velocity_matrix
+from ..dynamics.kinematic import gram_factor, singular_values, velocity_matrix
 from .base import Lift, ObjectiveKind, Site, register
 from .oracle import numeric_quantities
 from .spectral import rank_deficient
@@ -54,6 +54,4 @@ class Yoshikawa(ObjectiveKind):
     def numeric(self, problem, q: np.ndarray, U: np.ndarray) -> float:
         """The product of ``J N``'s singular values (numeric pinocchio, numpy SVD; module doc)."""
         x = numeric_quantities(problem, q)[0]
-        F = gram_factor(x.J.full(), x.Jc.full())
-        s = np.linalg.svd(F, compute_uv=False) if F.size else np.zeros(0)
-        return float(np.prod(s)) if s.size == F.shape[0] else 0.0
+        return float(np.prod(singular_values(gram_factor(x.J.full(), x.Jc.full()))))

@@ -89,3 +89,22 @@ def test_08_batch_refuses_bad_rows():
         d(np.zeros((2, 3, 3)), [1, 0])
     with pytest.raises(DimensionError, match="real numbers"):
         d(np.zeros((2, 3)) + 1j, [1, 0])
+
+
+@pytest.mark.parametrize("name, frame, axes, u", CASES)
+def test_batch_indices_equal_the_svd_of_numeric_pinocchios_jacobian(name, frame, axes, u):
+    """Each index of the family, batched, against the objectives' SVD oracle (issue 30)."""
+    from optimizer import Problem
+    from optimizer.dynamics.batch import INDICES
+
+    robot = ready_robot(name)
+    point = robot.point(frame, axes)
+    rng = np.random.default_rng(4)
+    Q = np.array([robot.random_configuration(rng) for _ in range(30)])
+    for metric in INDICES:
+        problem = Problem(robot, point).maximize(metric)
+        oracle = np.array([problem.objective.spec.numeric(problem, q, np.zeros((len(axes), 1)))
+                           for q in Q])  # fmt: skip
+        values = BatchMetric(robot, point, metric)(Q)
+        np.testing.assert_allclose(values, oracle, rtol=1e-9, atol=1e-12 * oracle.max())
+        assert np.all(np.isfinite(values))
