@@ -103,6 +103,8 @@ def parser() -> argparse.ArgumentParser:
     _numbers(p, "--direction", "desired direction u")
     _weighting_flags(p)
     p.add_argument("--polytope", action="store_true", help="also the exact polytope")
+    p.add_argument("--png", help="also draw the acceleration, velocity and force ellipses and "
+                   "polytopes in the plane of two task axes (.png, .svg or .pdf)")  # fmt: skip
     p.set_defaults(run="commands:cmd_metrics")
 
     for name, helptext, run in (

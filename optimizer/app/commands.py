@@ -83,10 +83,17 @@ def cmd_metrics(args) -> int:
     The ellipsoid, d, s, the volume and the minimum torques.
     """
     from ..dynamics.report import metrics_report
+    from ..optimize.problem import Problem
 
+    png = _output_path(args.png, "--png", PICTURES)
     robot, _ = robot_from_flags(args)
     point = robot.point(args.point, "xyz" if args.axes is None else args.axes)
     q = args.q if args.q is not None else robot.random_configuration(np.random.default_rng(0))
+    problem = Problem(robot, point, weighting_from_flags(args))
+    if args.direction is not None:
+        problem = problem.maximize_length(args.direction)
+    if png is not None:
+        _plot_plane(problem)
     report = metrics_report(
         robot, point, q, args.v, weighting_from_flags(args), args.direction, args.polytope
     )
@@ -100,6 +107,11 @@ def cmd_metrics(args) -> int:
         "axes_of_ellipsoid": axes,
     }
     _print(out)
+    if png is not None:
+        try:
+            plot_result(problem, robot.check_configuration(q, None)[0], png, "configuration")
+        except OSError as error:
+            raise DynmanipError(f"--png: cannot write {str(png)!r}: {error.strerror}") from None
     return 0
 
 

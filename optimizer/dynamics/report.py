@@ -1,8 +1,9 @@
 """The metrics report at one configuration, as plain data (numpy arrays and numbers).
 
 The ellipsoid (eq 31), its radii, axes and volume, and along a direction d (eq 33), s (eq 35), the
-minimum torques (eqs 15–16), the capability c(q, u) (eq F3) and the exact polytope (the torque box's
-zonotope, or with friction contacts eq F2's polytope). Shared by the CLI and the service.
+minimum torques (eqs 15–16), the capability c(q, u) (eq F3), the exact polytope (the torque box's
+zonotope, or with friction contacts eq F2's polytope) and the kinematic family's indices
+(Yoshikawa's, σ_min, σ_min/σ_max and Asada's, contacts held). Shared by the CLI and the service.
 
 A quantity that is not defined at this state (a direction off a flat ellipsoid, a flat polytope)
 is ``None`` beside ``<name>_status`` saying why: never NaN.
@@ -12,11 +13,14 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 
+import numpy as np
+
 from ..exceptions import DimensionError, DynmanipError
 from ..model.points import PointOfInterest
 from ..model.robot import Robot
 from .capability import FeasibleAccelerations, capability, exact_polytope
 from .ellipsoid import state
+from .kinematic import INDEX_SHAPES, eigen_index, gram_factor, singular_values
 from .snapshot import numbers
 from .weighting import Weighting
 
@@ -59,7 +63,19 @@ def metrics_report(
         _defined(out, "capability", lambda: _capability(robot, point, q, v, weighting, direction))
     if polytope:
         _polytope(out, robot, point, q, v, weighting, n.Jp, e.center)
+    _defined(out, "indices", lambda: _indices(robot, point, q))
     return out
+
+
+def _indices(robot: Robot, point: PointOfInterest, q) -> dict:
+    """The kinematic family's indices at ``q`` (contacts held), by SVD (module kinematic)."""
+    x = state(robot, point, q).quantities
+    J, Jc = x.J.full(), x.Jc.full()
+    s = singular_values(gram_factor(J, Jc))
+    inertial = np.sort(singular_values(gram_factor(J, Jc, x.M.full())) ** 2)
+    eig = np.sort(s**2)
+    return {name: float(eigen_index(inertial if name == "asada" else eig, *shape))
+            for name, shape in INDEX_SHAPES.items()}  # fmt: skip
 
 
 def _capability(robot, point, q, v, weighting, direction) -> dict:

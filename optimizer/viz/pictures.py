@@ -1,7 +1,8 @@
 """The pictures the CLI writes with ``--png``, at :data:`DPI` (or as SVG or PDF by the suffix).
 
-An optimum drawn in 2-D (a planar task: the ellipse, the exact polytope and the direction, beside
-a stick figure) or in 3-D (a spatial point: :func:`~optimizer.viz.plotting.draw_scene`), its
+An optimum drawn in 2-D (a planar task: the acceleration ellipse, the exact polytope and the
+direction, the velocity and force ellipses and polytopes, each in its own units, and a stick
+figure) or in 3-D (a spatial point: :func:`~optimizer.viz.plotting.draw_scene`), its
 title giving d along the direction; and a tracked path (:func:`plot_path`): the point's path with
 the ellipsoids at a few steps, and d along the path.
 """
@@ -14,8 +15,8 @@ import numpy as np
 DPI = 200
 
 
-def plot_result(problem, q, path) -> None:
-    """The picture ``--png`` writes.
+def plot_result(problem, q, path, title: str = "optimal configuration") -> None:
+    """The picture ``--png`` writes (``title`` names the configuration drawn).
 
     The ellipsoid and the robot at ``q`` (a 3-D picture for a spatial point, the ellipse and a stick
     figure in a plane otherwise).
@@ -25,12 +26,13 @@ def plot_result(problem, q, path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    q = np.asarray(q, dtype=float)
     if sum(a in "xyz" for a in problem.point.axes) == 3:  # a spatial point: a 3-D picture
         _plot_spatial(problem, q, path, plt)
         return
 
-    from ..dynamics.ellipsoid import ellipsoid, state
-    from .plotting import draw_direction, draw_ellipse, draw_robot
+    from .family_picture import draw_force, draw_velocity
+    from .plotting import draw_robot
 
     # The drawing plane: the two translational task axes the first direction uses most.
     translational = [a for a in problem.point.axes if a in "xyz"] or ["x", "y"]
@@ -38,33 +40,43 @@ def plot_result(problem, q, path) -> None:
         u = dict(zip(problem.point.axes, problem.objective.directions[0], strict=True))
         translational = sorted(sorted(translational, key=lambda a: -abs(u[a]))[:2])
     axes = "".join(translational[:2])
-    fig, (left, right) = plt.subplots(1, 2, figsize=(9, 4.5))
-    e = ellipsoid(state(problem.robot, problem.point, q), problem.weighting)
     rows = [problem.point.axes.index(a) for a in axes]
-    draw_ellipse(left, e.project(rows), color="tab:orange", lw=1.8, label="ellipsoid (eq 31)")
-    polygon = _polygon(problem, q, rows, e.center[rows])
-    if polygon is not None:
-        left.fill(*polygon.T, color="tab:blue", alpha=0.15, label="exact polytope")
-        left.plot(*np.vstack([polygon, polygon[:1]]).T, color="tab:blue", lw=1)
-    lengths = []
-    for u in problem.objective.directions:  # an arrow of length d (eq 33) along each direction
-        lengths.append(e.length(u))
-        draw_direction(left, e.center[rows], np.array(u)[rows], lengths[-1], color="tab:red")
-    left.set_aspect("equal")
-    left.legend(loc="lower right", fontsize=7)
-    pairs = zip(lengths, problem.objective.directions, strict=True)
-    along = "; ".join(f"d = {d:.4g} m/s² along {np.round(u, 3).tolist()}" for d, u in pairs)
-    left.set_title(along or "the ellipsoid (task-acceleration space)", fontsize=9)
-    left.set_xlabel(f"p̈{axes[0]} (m/s²)")
-    left.set_ylabel(f"p̈{axes[1]} (m/s²)")
+    fig, panels = plt.subplots(2, 2, figsize=(9, 9))
+    _draw_acceleration(panels[0, 0], problem, q, rows, axes)
+    draw_velocity(panels[0, 1], problem, q, rows, axes)
+    draw_force(panels[1, 0], problem, q, rows, axes)
     marker = problem.point.frame if problem.point.frame != "com" else None
-    draw_robot(right, problem.robot, q, axes=axes, marker=marker)
-    right.set_title(f"optimal configuration ({axes} plane)")
-    right.set_xlabel(f"{axes[0]} (m)")
-    right.set_ylabel(f"{axes[1]} (m)")
+    draw_robot(panels[1, 1], problem.robot, q, axes=axes, marker=marker)
+    panels[1, 1].set_title(f"{title} ({axes} plane)")
+    panels[1, 1].set_xlabel(f"{axes[0]} (m)")
+    panels[1, 1].set_ylabel(f"{axes[1]} (m)")
     fig.tight_layout()
     fig.savefig(path, dpi=DPI)
     plt.close(fig)
+
+
+def _draw_acceleration(ax, problem, q, rows: list[int], axes: str) -> None:
+    """The acceleration ellipse (eq 31), the exact polytope and d along each direction."""
+    from ..dynamics.ellipsoid import ellipsoid, state
+    from .plotting import draw_direction, draw_ellipse
+
+    e = ellipsoid(state(problem.robot, problem.point, q), problem.weighting)
+    draw_ellipse(ax, e.project(rows), color="tab:orange", lw=1.8, label="ellipsoid (eq 31)")
+    polygon = _polygon(problem, q, rows, e.center[rows])
+    if polygon is not None:
+        ax.fill(*polygon.T, color="tab:blue", alpha=0.15, label="exact polytope")
+        ax.plot(*np.vstack([polygon, polygon[:1]]).T, color="tab:blue", lw=1)
+    lengths = []
+    for u in problem.objective.directions:  # an arrow of length d (eq 33) along each direction
+        lengths.append(e.length(u))
+        draw_direction(ax, e.center[rows], np.array(u)[rows], lengths[-1], color="tab:red")
+    ax.set_aspect("equal")
+    ax.legend(loc="lower right", fontsize=7)
+    pairs = zip(lengths, problem.objective.directions, strict=True)
+    along = "; ".join(f"d = {d:.4g} m/s² along {np.round(u, 3).tolist()}" for d, u in pairs)
+    ax.set_title(along or "accelerations (the ellipsoid, eq 31)", fontsize=9)
+    ax.set_xlabel(f"p̈{axes[0]} (m/s²)")
+    ax.set_ylabel(f"p̈{axes[1]} (m/s²)")
 
 
 def _polygon(problem, q, rows, center) -> np.ndarray | None:

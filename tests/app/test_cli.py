@@ -194,7 +194,10 @@ def test_optimize_from_flags(capsys):
 
 
 def test_plots_of_planar_and_spatial_points(tmp_path):
-    """A planar task is drawn in its plane (2 panels); a spatial point in 3-D (one 3-D axis)."""
+    """A planar task is drawn in its plane (4 panels), a spatial point in 3-D (one 3-D axis).
+
+    The planar panels: accelerations, velocities, forces and the robot.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -216,7 +219,7 @@ def test_plots_of_planar_and_spatial_points(tmp_path):
         plot_result(panda_problem(), PANDA_READY, tmp_path / "panda.png")
     finally:
         plt.Figure.savefig = original
-    assert made == [["rectilinear", "rectilinear"], ["3d"]]
+    assert made == [["rectilinear"] * 4, ["3d"]]
     for name in ("rrr.png", "panda.png"):
         path = tmp_path / name
         assert path.read_bytes()[:4] == b"\x89PNG" and path.stat().st_size > 10_000

@@ -52,8 +52,8 @@ def test_the_planar_picture_draws_the_exact_polytope_at_200_dpi(capsys, tmp_path
     code, _, err = run(capsys, "optimize", "example2_d1", "--png", out, "--quiet")
     assert code == 0, err
     image = imread(out)[:, :, :3]
-    assert image.shape[:2] == (4.5 * DPI, 9 * DPI)
-    left = image[:, : image.shape[1] // 2]
+    assert image.shape[:2] == (9 * DPI, 9 * DPI)
+    left = image[: image.shape[0] // 2, : image.shape[1] // 2]  # the acceleration panel
     edge = (np.abs(left - [0.122, 0.467, 0.706]) < 0.08).all(axis=2)  # the polytope's outline
     orange = (left[..., 0] > 0.9) & (np.abs(left[..., 1] - 0.5) < 0.1) & (left[..., 2] < 0.2)
     assert edge.mean() > 1e-4 and orange.mean() > 1e-4
