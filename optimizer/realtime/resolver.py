@@ -158,8 +158,8 @@ class Resolver:
         """The compiled tick from the current state; ``None`` when its QP failed twice."""
         try:
             return self._tick(np.r_[self.q, self._w], u, goal, self._H, self._lam, step)
-        except BridgeError:  # the QP failed (an ill-conditioned state): forget the curvature
-            self.reset()
+        except BridgeError:  # the QP failed (an ill-conditioned state): forget the curvature,
+            self.reset(self.q)  # and take the objective's own variables anew from q
             try:
                 return self._tick(np.r_[self.q, self._w], u, goal, self._H, self._lam, step)
             except BridgeError:
@@ -216,7 +216,10 @@ class Resolver:
         """
         p = self.problem
         if q is not None:
-            self.q = p.robot.check_configuration(q)[0]
+            measured = p.robot.check_configuration(q)[0]
+            if not np.array_equal(measured, self.q):  # the objective's own variables follow it
+                self._w = self._nlp.start(measured, self.parameters)
+            self.q = measured
         goal = (
             self.parameters.target
             if target is None

@@ -157,6 +157,28 @@ def test_the_capability_over_track_and_the_websocket_resolver(server):
                 assert failures == [], failures
 
 
+@pytest.mark.parametrize("kind", ["yoshikawa", "minsingular", "invcondition", "asada"])
+def test_the_manipulability_indices_over_optimize_track_and_the_resolver(server, kind):
+    """Issue 30: each index through /v1/optimize, /v1/track and a WebSocket resolver session."""
+    from optimizer import Resolver, optimize_configuration, track
+
+    url, _ = server
+    problem = example2("d1").maximize(kind).start_from(np.array([0.3, 0.8, 0.5]))
+    local = optimize_configuration(problem, starts=8)
+    targets = [[0.5, 1.5], [0.52, 1.48]]
+    with Client(url) as client:
+        remote = client.optimize_configuration(problem, starts=8)
+        assert remote.status == "optimal" and remote.value == pytest.approx(local.value, rel=1e-9)
+        path = client.track(problem, targets, starts=4)
+        mine = track(problem, targets=targets, starts=4)
+        assert [r.value for r in path] == pytest.approx([r.value for r in mine], rel=1e-9)
+        here = Resolver(problem)
+        with client.resolver(problem) as resolver:
+            for _ in range(20):
+                there, tick = resolver.step(), here.step()
+                assert there.value == pytest.approx(tick.value, rel=1e-12, abs=1e-15)
+
+
 def test_malformed_bodies(server):
     url, _ = server
     r = httpx.post(url + "/v1/metrics", content=b'{"robot": NaN}', timeout=10,

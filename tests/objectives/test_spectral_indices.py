@@ -175,6 +175,24 @@ def test_the_resolver_and_track_ascend_it_and_the_cli_and_schema_take_it(kind, c
     assert doc.objective.type == kind
 
 
+def test_a_failed_tick_takes_the_objectives_variables_anew_and_moves_on():
+    """From Example II's singular reference (the arm straight up, 1.5 m from the target).
+
+    Asada's third tick's QP failed twice and every later tick held still ("failed", no value)
+    while the resolver kept the bounds' factors of the old configuration; taken anew from q, the
+    ticks move on. (From a singular state the bounds hold the ticks "relaxed": λ_min cannot fall
+    below t, so these ticks approach the target without meeting it; from a regular state the
+    ticks converge, above.)
+    """
+    from problems.optimization import example2
+
+    resolver = Resolver(example2("d1").maximize("asada"))  # from q = (π/2, 0, 0)
+    ticks = [resolver.step() for _ in range(30)]
+    assert all(t.status in ("sqp", "relaxed") for t in ticks), [t.status for t in ticks]
+    assert all(np.isfinite(t.value) for t in ticks)
+    assert ticks[-1].task_error < ticks[0].task_error
+
+
 def test_contacts_are_held_and_a_flat_task_is_refused():
     robot = problems.planar_quadruped(torque_limit=30.0, gravity=True)
     robot = robot.with_contacts([Contact.planar(f"foot_{s}", mu=0.6) for s in ("left", "right")])
