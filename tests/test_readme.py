@@ -51,6 +51,18 @@ def test_the_design_snippet_runs_and_gives_the_numbers_it_states():
     assert result.sensitivities.shape == (3, 3) and result.gradient.shape == (3,)
 
 
+def test_the_family_snippet_runs_and_gives_the_numbers_it_states():
+    import pycapacity.robot as pyc
+
+    (snippet,) = [b for b in _blocks("python") if "velocity_polytope(" in b]
+    namespace: dict = {}
+    exec(compile(snippet, "README.md", "exec"), namespace)
+    J, result = namespace["J"], namespace["result"]
+    radii = namespace["velocity_ellipsoid"](J, velocity_limits=np.ones(7)).radii
+    np.testing.assert_allclose(radii, pyc.velocity_ellipsoid(J, np.ones(7)).radii, rtol=1e-12)
+    assert result.success and f"{result.value:.4f}" == "0.5518"  # "σmin/σmax = 0.5518"
+
+
 def test_the_toml_document_is_example_ii():
     (document,) = [b for b in _blocks("toml") if "[objective]" in b]
     problem = Problem.from_dict(tomllib.loads(document), ROBOTS)
