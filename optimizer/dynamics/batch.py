@@ -91,7 +91,8 @@ def metric_function(
         q0 = robot.random_configuration(np.random.default_rng(0))
         reduction = weighting.reduction_at(robot, point, q0)
     if metric in SPECTRAL:
-        value = ca.vec(velocity_matrix(x.J, x.Minv if metric == "asada" else None, x.Jc))
+        inertial = INDEX_SHAPES[metric].inertial
+        value = ca.vec(velocity_matrix(x.J, x.Minv if inertial else None, x.Jc))
     elif metric == "yoshikawa":
         value = yoshikawa_index(velocity_matrix(x.J, None, x.Jc))
     elif metric == "torque_norm":
@@ -205,12 +206,12 @@ class BatchMetric:
 
         for i in np.flatnonzero(~np.isfinite(G).all(axis=(1, 2))):
             x = state(self.robot, self.point, Q[i]).quantities
-            M = x.M.full() if self.metric == "asada" else None
+            M = x.M.full() if INDEX_SHAPES[self.metric].inertial else None
             F = gram_factor(x.J.full(), x.Jc.full(), M)
             G[i] = F @ F.T
         eig = np.linalg.eigvalsh((G + G.transpose(0, 2, 1)) / 2)
-        ratio, power = INDEX_SHAPES[self.metric]
-        return eigen_index(eig, ratio, power)
+        shape = INDEX_SHAPES[self.metric]
+        return eigen_index(eig, shape.ratio, shape.power)
 
     def _check_units(self, Q: np.ndarray) -> None:
         """Quaternions and (cos, sin) pairs in every row have unit norm."""

@@ -28,6 +28,7 @@ objectives bound them by smooth rows (:mod:`optimizer.objectives.spectral`).
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import casadi as ca
 import numpy as np
@@ -40,6 +41,7 @@ from .weighting import check_positive_definite
 
 __all__ = [
     "INDEX_SHAPES",
+    "IndexShape",
     "eigen_index",
     "force_ellipsoid",
     "force_matrix",
@@ -173,12 +175,26 @@ def gram_factor(J: np.ndarray, Jc: np.ndarray | None = None, M: np.ndarray | Non
     return np.linalg.solve(C, (J @ N).T).T
 
 
-#: Each index as ``(ratio, power)`` of :func:`eigen_index` (``None``: the product, Yoshikawa's).
+class IndexShape(NamedTuple):
+    """An index of ``G``'s eigenvalues: :func:`eigen_index`'s arguments, and which ``G``.
+
+    Attributes:
+        ratio: divide by ``λ_max``; ``None`` for the product (Yoshikawa's).
+        power: the eigenvalues' power.
+        inertial: ``G = J P_M Jᵀ`` (the metric ``M``, Asada's); else the identity metric.
+    """
+
+    ratio: bool | None
+    power: float
+    inertial: bool = False
+
+
+#: Each index of the family by its objective's name.
 INDEX_SHAPES = {
-    "yoshikawa": (None, 0.5),
-    "minsingular": (False, 0.5),
-    "invcondition": (True, 0.5),
-    "asada": (True, 1.0),
+    "yoshikawa": IndexShape(None, 0.5),
+    "minsingular": IndexShape(False, 0.5),
+    "invcondition": IndexShape(True, 0.5),
+    "asada": IndexShape(True, 1.0, inertial=True),
 }
 
 

@@ -71,10 +71,9 @@ def _indices(robot: Robot, point: PointOfInterest, q) -> dict:
     """The kinematic family's indices at ``q`` (contacts held), by SVD (module kinematic)."""
     x = state(robot, point, q).quantities
     J, Jc = x.J.full(), x.Jc.full()
-    s = singular_values(gram_factor(J, Jc))
-    inertial = np.sort(singular_values(gram_factor(J, Jc, x.M.full())) ** 2)
-    eig = np.sort(s**2)
-    return {name: float(eigen_index(inertial if name == "asada" else eig, *shape))
+    eig = {inertial: np.sort(singular_values(gram_factor(J, Jc, x.M.full() if inertial else None))
+                             ** 2) for inertial in (False, True)}  # fmt: skip
+    return {name: float(eigen_index(eig[shape.inertial], shape.ratio, shape.power))
             for name, shape in INDEX_SHAPES.items()}  # fmt: skip
 
 

@@ -13,6 +13,7 @@ the dynamically consistent inertia rather than RTB's pseudo-inverse form. The ei
 
 from __future__ import annotations
 
+from ..dynamics.kinematic import INDEX_SHAPES
 from .base import register
 from .spectral import SpectralIndex
 
@@ -26,6 +27,4 @@ class AsadaIndex(SpectralIndex):
     name = "asada"
     units = "1"
     summary = "Asada's inertia isotropy λ_min/λ_max of the task-space inertia (1: isotropic)"
-    ratio = True
-    power = 1.0
-    inertial = True
+    shape = INDEX_SHAPES["asada"]

@@ -8,6 +8,7 @@ Bounded in the NLP by :class:`~optimizer.objectives.spectral.SpectralIndex`'s tw
 
 from __future__ import annotations
 
+from ..dynamics.kinematic import INDEX_SHAPES
 from .base import register
 from .spectral import SpectralIndex
 
@@ -21,4 +22,4 @@ class InverseCondition(SpectralIndex):
     name = "invcondition"
     units = "1"
     summary = "the task Jacobian's inverse condition number σ_min/σ_max (1: isotropic)"
-    ratio = True
+    shape = INDEX_SHAPES["invcondition"]

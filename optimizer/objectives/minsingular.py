@@ -10,6 +10,7 @@ they allow. 0 at a singularity, continuous through it. Bounded in the NLP by
 
 from __future__ import annotations
 
+from ..dynamics.kinematic import INDEX_SHAPES
 from .base import register
 from .spectral import SpectralIndex
 
@@ -23,3 +24,4 @@ class MinimumSingularValue(SpectralIndex):
     name = "minsingular"
     units = "m/s (or rad/s) per rad/s"
     summary = "the smallest singular value of the task Jacobian (shortest velocity semi-axis)"
+    shape = INDEX_SHAPES["minsingular"]

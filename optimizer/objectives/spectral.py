@@ -26,7 +26,13 @@ from typing import ClassVar
 import casadi as ca
 import numpy as np
 
-from ..dynamics.kinematic import eigen_index, gram_factor, singular_values, velocity_matrix
+from ..dynamics.kinematic import (
+    IndexShape,
+    eigen_index,
+    gram_factor,
+    singular_values,
+    velocity_matrix,
+)
 from ..exceptions import DynmanipError
 from .base import Lift, ObjectiveKind, Site
 from .oracle import numeric_quantities
@@ -87,18 +93,30 @@ class SpectralIndex(ObjectiveKind):
     """An index ``λ_min(G)^p`` (or ``(λ_min / λ_max)^p``) of a Gram matrix (subclass it).
 
     Attributes:
-        ratio: the index divides by ``λ_max`` (the inverse condition, Asada's); else not.
-        power: ``p``, the power of the eigenvalues (½ for singular values).
-        inertial: ``G`` is ``J P_M Jᵀ``, the inverse of the task-space inertia (Asada's); else
-            ``J P Jᵀ`` with the identity metric.
+        shape: its :class:`~optimizer.dynamics.kinematic.IndexShape` (whether it divides by
+            ``λ_max``, the power ``p``, and whether ``G`` is ``J P_M Jᵀ``, the inverse of the
+            task-space inertia, or ``J P Jᵀ`` with the identity metric), the batch's too.
     """
 
     directions = "none"
     on_ellipsoid = False
     designs = True
-    ratio: ClassVar[bool] = False
-    power: ClassVar[float] = 0.5
-    inertial: ClassVar[bool] = False
+    shape: ClassVar[IndexShape]
+
+    @property
+    def ratio(self) -> bool:
+        """The index divides by ``λ_max``."""
+        return bool(self.shape.ratio)
+
+    @property
+    def power(self) -> float:
+        """The eigenvalues' power ``p``."""
+        return self.shape.power
+
+    @property
+    def inertial(self) -> bool:
+        """``G = J P_M Jᵀ`` (Asada's)."""
+        return self.shape.inertial
 
     def gram(self, site: Site) -> ca.SX:
         """``G(q)`` on the site's symbols (the contacts held, as for the dynamic family)."""

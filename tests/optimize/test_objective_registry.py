@@ -6,6 +6,7 @@ the solvers ask it. No objective name is compared as a string outside its own mo
 
 import ast
 import pathlib
+import re
 
 import numpy as np
 import pytest
@@ -18,7 +19,8 @@ from optimizer.optimize.checks.objective import objective_value
 from problems.optimization import example2
 
 ROOT = pathlib.Path(__file__).resolve().parents[2] / "optimizer"
-BUILT_IN = ["length", "projection", "volume", "capability", "yoshikawa"]
+BUILT_IN = ["length", "projection", "volume", "capability", "yoshikawa", "minsingular",
+            "invcondition", "asada"]  # fmt: skip
 
 
 def test_the_registry_holds_the_built_in_kinds_and_the_schema_reads_it():
@@ -99,7 +101,7 @@ def test_drivers_refuse_a_kind_they_do_not_take_naming_those_they_do(monkeypatch
     monkeypatch.setattr(Capability, "tracks", False)
     monkeypatch.setattr(Capability, "realtime", False)
     problem = solo12_friction_problem()
-    taken = r"\['length', 'projection', 'volume', 'yoshikawa'\]"
+    taken = re.escape(str([n for n in BUILT_IN if n != "capability"]))
     with pytest.raises(ProblemError, match="track takes " + taken):
         track(problem, targets=[problem.parameters().target])
     with pytest.raises(ProblemError, match="resolver takes " + taken):
