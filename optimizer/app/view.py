@@ -32,6 +32,8 @@ ROBOT, ELLIPSOID, POLYTOPE, DIRECTION = (
     "/dynmanip-direction",
 )
 GRID, WORLD, POINT = "/dynmanip-grid", "/dynmanip-world", "/dynmanip-point"
+#: The family the view shows first (the paper's); the others are a scene's ``families``.
+ACCELERATION = "acceleration"
 #: The arrow is drawn at least this fraction of the ellipsoid's largest drawn radius long (with a
 #: label giving its true length), so a small d next to a large radius stays visible.
 MIN_ARROW = 0.25
@@ -114,8 +116,19 @@ class View:
                 "step", min=1, max=len(self.frames), step=1, initial_value=1
             )
             slider.on_update(lambda event: self.show(int(event.target.value) - 1))
+        self.family, self._index = ACCELERATION, 0
+        names = sorted({name for f in self.frames for name in f.families})
+        if names:
+            choice = self.server.gui.add_dropdown("family", (ACCELERATION, *names),
+                                                  initial_value=ACCELERATION)  # fmt: skip
+            choice.on_update(lambda event: self.show_family(str(event.target.value)))
         self._robot_shown = True
         self.show(0)
+
+    def show_family(self, family: str) -> None:
+        """Draw the ellipsoid and polytope of ``family`` (accelerations, velocities or forces)."""
+        self.family = family
+        self.show(self._index)
 
     def _show_robot(self, visible: bool) -> None:
         """Show or hide the robot (its meshes or skeleton), to see an ellipsoid inside it."""
@@ -156,26 +169,9 @@ class View:
                     point_shape="circle",
                 )
             )
-        handles.append(
-            add.add_mesh_simple(
-                ELLIPSOID,
-                scene.ellipsoid_vertices,
-                scene.ellipsoid_faces,
-                color=(255, 140, 0),
-                opacity=0.45,
-                side="double",
-            )
-        )
-        if scene.polytope_vertices is not None:
-            handles.append(
-                add.add_mesh_simple(
-                    POLYTOPE,
-                    scene.polytope_vertices,
-                    scene.polytope_faces,
-                    color=(40, 90, 220),
-                    wireframe=True,
-                )
-            )
+        shown = scene if self.family == ACCELERATION else scene.families.get(self.family)
+        if shown is not None:
+            handles += self._sets(shown)
         largest = float(np.max(scene.radii)) * scene.scale if len(scene.radii) else 0.0
         handles.append(
             add.add_frame(
@@ -185,7 +181,8 @@ class View:
                 position=tuple(scene.point),
             )
         )
-        if scene.arrow is not None and np.linalg.norm(scene.arrow[1] - scene.arrow[0]) > 1e-9:
+        if (self.family == ACCELERATION and scene.arrow is not None
+                and np.linalg.norm(scene.arrow[1] - scene.arrow[0]) > 1e-9):  # fmt: skip
             start, end = scene.arrow
             size = np.linalg.norm(end - start)
             if size < MIN_ARROW * largest:  # drawn longer, and labelled with its true length
@@ -206,17 +203,37 @@ class View:
             handles.append(
                 add.add_mesh_simple(f"{DIRECTION}/head", vertices, faces, color=(220, 30, 30))
             )
-        self._handles = handles
+        self._handles, self._index = handles, index
         self._show_robot(self._robot_shown)
-        radii = ", ".join(f"{r:.4g}" for r in scene.radii)
-        along = (
-            "" if scene.length is None else f"d along the arrow: **{scene.length:.4g} m/s²**  \n"
-        )
-        self._text.content = (
-            f"**{self.robot.name}**, step {index + 1} of {len(self.frames)}  \n{along}"
-            f"radii: {radii} m/s²  \nscale: 1 m drawn = {1 / scene.scale:.4g} m/s²  \n"
-            "orange: ellipsoid, blue: polytope, red: direction"
-        )
+        step = f"**{self.robot.name}**, step {index + 1} of {len(self.frames)}  \n"
+        self._text.content = step + _caption(scene, shown, self.family)
+
+    def _sets(self, shown) -> list:
+        """The ellipsoid's mesh and the polytope's wireframe of a scene or one of its families."""
+        add = self.server.scene
+        handles = [add.add_mesh_simple(ELLIPSOID, shown.ellipsoid_vertices,
+                                       shown.ellipsoid_faces, color=(255, 140, 0), opacity=0.45,
+                                       side="double")]  # fmt: skip
+        if shown.polytope_vertices is not None:
+            handles.append(add.add_mesh_simple(POLYTOPE, shown.polytope_vertices,
+                                               shown.polytope_faces, color=(40, 90, 220),
+                                               wireframe=True))  # fmt: skip
+        return handles
+
+
+def _caption(scene: Scene, shown, family: str) -> str:
+    """What the view shows of ``family`` (its radii, units and scale), in markdown."""
+    if shown is None:
+        return f"the {family} family is not defined at this step"
+    unit = "m/s²" if family == ACCELERATION else shown.unit
+    radii = ", ".join(f"{r:.4g}" for r in shown.radii)
+    along = ""
+    if family == ACCELERATION and scene.length is not None:
+        along = f"d along the arrow: **{scene.length:.4g} m/s²**  \n"
+    bounds = "" if family == ACCELERATION else f"bounded by {shown.bounds}  \n"
+    return (f"{family}s: {along}{bounds}radii: {radii} {unit}  \nscale: 1 m drawn = "
+            f"{1 / shown.scale:.4g} {unit}  \norange: ellipsoid, blue: polytope"
+            + (", red: direction" if family == ACCELERATION else ""))
 
 
 def frames_of(robot, point, configurations, weighting=None, direction=None) -> list[Scene]:

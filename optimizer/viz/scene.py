@@ -1,7 +1,8 @@
 """What a 3-D picture of one state shows, as world-frame geometry (numpy only).
 
 The robot as a skeleton, the ellipsoid (eq 31) and the exact polytope drawn at the point of
-interest, and the direction arrow of length d (eq 33). :mod:`optimizer.app.view` puts it in a
+interest, and the direction arrow of length d (eq 33); the velocity and force ellipsoids and
+polytopes beside them (:mod:`~optimizer.viz.family_scene`). :mod:`optimizer.app.view` puts it in a
 browser scene (viser) and :func:`optimizer.viz.plotting.draw_scene` in a matplotlib 3-D picture.
 
 Accelerations (m/s²) are drawn at the point (m) with one scale, ``scale`` metres per m/s²,
@@ -12,18 +13,20 @@ axes are left out of the picture (the ellipsoid's shadow on the translational on
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
 
 from ..dynamics.capability import exact_polytope
+from ..dynamics.ellipsoid import state
 from ..dynamics.snapshot import numbers
 from ..dynamics.weighting import Weighting
 from ..exceptions import DimensionError, DynmanipError
 from ..model.points import AXES, COM, PointOfInterest
 from ..model.robot import Robot
 from ..validate import accepts
+from .family_scene import family_geometry
 
 #: The ellipsoid's largest radius as drawn, as a fraction of the robot's size.
 DRAWN_RADIUS = 0.35
@@ -44,6 +47,9 @@ class Scene:
     scale: float  # metres drawn per m/s²
     length: float | None  # d along the direction (m/s²)
     radii: np.ndarray  # the ellipsoid's semi-axes (m/s²), largest first
+    #: The velocity and force families by name (:mod:`~optimizer.viz.family_scene`), those
+    #: defined here, each at its own scale.
+    families: dict = field(default_factory=dict)
 
 
 def skeleton(robot: Robot, q: np.ndarray) -> np.ndarray:
@@ -63,6 +69,11 @@ def skeleton(robot: Robot, q: np.ndarray) -> np.ndarray:
             )
     segments = np.array(segments, dtype=float).reshape(-1, 2, 3)
     return segments[np.linalg.norm(segments[:, 1] - segments[:, 0], axis=1) > 1e-9]
+
+
+def size_of(segments: np.ndarray) -> float:
+    """The robot's size (m): its skeleton's largest extent, at least 0.1."""
+    return float(max(np.ptp(segments.reshape(-1, 3), axis=0).max(), 0.1))
 
 
 def _sphere(resolution: int = 24) -> tuple[np.ndarray, np.ndarray]:
@@ -134,8 +145,7 @@ def build_scene(
     else:
         origin = data.oMf[robot.model.getFrameId(point.frame)].translation.copy()
     if scale is None:
-        size = max(np.ptp(segments.reshape(-1, 3), axis=0).max(), 0.1)
-        scale = DRAWN_RADIUS * size / max(shadow.radii[0], 1e-12)
+        scale = DRAWN_RADIUS * size_of(segments) / max(shadow.radii[0], 1e-12)
     sphere, faces = _sphere()
     radii, axes = shadow.radii, shadow.axes
     if len(translational) == 2:  # a planar task: an ellipse in its plane (a flat disc mesh)
@@ -166,6 +176,14 @@ def build_scene(
                     poly_vertices, poly_faces = hull
         except DynmanipError:
             pass  # a flat polytope: drawn without it
+    quantities = state(robot, point, q).quantities
+    J = quantities.J.full()[translational]
+
+    def place(values, scale_of):
+        return origin + scale_of * _embed(world_rows, values)
+
+    families = family_geometry(robot, J, quantities.Jc.full(), q, place,
+                               DRAWN_RADIUS * size_of(segments), _sphere())  # fmt: skip
     return Scene(
         q=q,
         segments=segments,
@@ -178,4 +196,5 @@ def build_scene(
         scale=float(scale),
         length=length,
         radii=shadow.radii,
+        families=families,
     )

@@ -248,3 +248,37 @@ def test_the_view_s_grid_frames_camera_arrow_and_robot_toggle():
         assert all(h.visible for h in view._handles if h.name.startswith(ROBOT))
     finally:
         view.server.stop()
+
+
+def test_the_view_switches_between_the_families():
+    """Issue 30: a dropdown shows the velocity or the force ellipsoid and polytope instead."""
+    from optimizer import velocity_ellipsoid
+    from optimizer.app.view import ELLIPSOID, POLYTOPE, View, frames_of
+    from optimizer.objectives.oracle import numeric_quantities
+
+    problem = example2("d1")
+    q = np.array([2.3, -0.9, -1.5])
+    frames = frames_of(problem.robot, problem.point, [q], problem.weighting, [0.5, 0.8660254])
+    scene = frames[0]
+    assert set(scene.families) == {"velocity", "force"}
+    velocity = scene.families["velocity"]
+    J = numeric_quantities(problem, q)[0].J.full()
+    expected = velocity_ellipsoid(J, np.ones(3))  # the RRR's model gives no velocity limits
+    np.testing.assert_allclose(velocity.radii, expected.radii, rtol=1e-12)
+    drawn = (velocity.ellipsoid_vertices - scene.point)[:, :2] / velocity.scale
+    assert np.all(expected.contains(drawn, 1e-9))  # on the ellipse, at its own scale
+    assert velocity.unit == "m/s" and scene.families["force"].unit == "N"
+    view = View(problem.robot, frames, port=free_port())
+    try:
+        meshes = {h.name: h for h in view._handles}
+        assert np.allclose(meshes[ELLIPSOID].vertices, scene.ellipsoid_vertices)
+        for family in ("velocity", "force"):
+            view.show_family(family)
+            meshes = {h.name: h for h in view._handles}
+            shown = scene.families[family]
+            assert np.allclose(meshes[ELLIPSOID].vertices, shown.ellipsoid_vertices)
+            assert np.allclose(meshes[POLYTOPE].vertices, shown.polytope_vertices)
+            assert f"{family}s:" in view._text.content and shown.unit in view._text.content
+            assert "/dynmanip-direction/shaft" not in meshes  # the arrow is the acceleration's
+    finally:
+        view.server.stop()
