@@ -28,6 +28,7 @@ from .kinematic import (
     eigen_index,
     gram_factor,
     singular_values,
+    symmetric_eigenvalues,
     velocity_matrix,
     yoshikawa_index,
 )
@@ -37,8 +38,8 @@ from .weighting import AccelerationBounds, TorqueBounds, Weighting, identity_wei
 
 METRICS = ("length", "projection", "volume", "torque_norm")
 #: The manipulability family's indices of extreme eigenvalues (:mod:`optimizer.dynamics.kinematic`):
-#: the loop gives the entries of ``G = J P Jᵀ`` (``J P_M Jᵀ`` for ``asada``), numpy's batched
-#: ``eigvalsh`` the index. Yoshikawa's ``√det G`` is compiled whole.
+#: compiled whole, ``G = J P Jᵀ`` (``J P_M Jᵀ`` for ``asada``) and its eigenvalues by Jacobi
+#: rotations (:func:`~optimizer.dynamics.kinematic.symmetric_eigenvalues`). Yoshikawa's ``√det G``.
 SPECTRAL = ("minsingular", "invcondition", "asada")
 INDICES = ("yoshikawa", *SPECTRAL)
 
@@ -57,7 +58,7 @@ int dynmanip_batch(const casadi_real* q, long long q_stride, const casadi_real* 
   for (i = 0; i < n; ++i) {
     arg[0] = q + i * q_stride;
     arg[1] = u + i * u_stride;
-    res[0] = out + i * N_OUT;
+    res[0] = out + i;
     if (metric(arg, res, iw, w, 0)) return 2;
   }
   return 0;
@@ -77,7 +78,6 @@ def metric_function(
 
     ``(q, u) -> value`` of ``metric`` (d, s, volume, or ``‖τ‖`` of the ``Wτ = I`` minimum torques),
     at zero velocity, from the same formulation as the numeric core.
-    For an index of :data:`SPECTRAL`: ``(q, u) -> vec G`` (the matrix its eigenvalues come from).
     """
     if metric not in METRICS + INDICES:
         raise DimensionError(f"unknown metric {metric!r}; choose one of {METRICS + INDICES}")
@@ -91,8 +91,9 @@ def metric_function(
         q0 = robot.random_configuration(np.random.default_rng(0))
         reduction = weighting.reduction_at(robot, point, q0)
     if metric in SPECTRAL:
-        inertial = INDEX_SHAPES[metric].inertial
-        value = ca.vec(velocity_matrix(x.J, x.Minv if inertial else None, x.Jc))
+        shape = INDEX_SHAPES[metric]
+        G = velocity_matrix(x.J, x.Minv if shape.inertial else None, x.Jc)
+        value = eigen_index(symmetric_eigenvalues(G), shape.ratio, shape.power)
     elif metric == "yoshikawa":
         value = yoshikawa_index(velocity_matrix(x.J, None, x.Jc))
     elif metric == "torque_norm":
@@ -136,9 +137,7 @@ class BatchMetric:
         )
         if not self.library.exists():
             work = max(1, int(self.function.sz_w()))
-            loop = _LOOP.replace("WORK_SIZE", str(work))
-            loop = loop.replace("N_OUT", str(self.function.numel_out(0)))
-            compile_library(self.function, self.library, loop)
+            compile_library(self.function, self.library, _LOOP.replace("WORK_SIZE", str(work)))
         self._lib = ctypes.CDLL(str(self.library))
         self._batch = self._lib.dynmanip_batch
         pointer = ctypes.POINTER(ctypes.c_double)
@@ -170,7 +169,7 @@ class BatchMetric:
             U = np.ascontiguousarray(U)
             if self.metric != "volume" and not np.all(np.linalg.norm(U.reshape(-1, m), axis=1) > 0):
                 raise DimensionError("direction: give directions with a non-zero entry")
-        out = np.empty((len(Q), self.function.numel_out(0)))
+        out = np.empty(len(Q))
         chunks = np.array_split(np.arange(len(Q)), self.threads if len(Q) >= 4096 else 1)
         jobs = [(c[0], len(c)) for c in chunks if len(c)]
         if len(jobs) == 1:
@@ -179,9 +178,6 @@ class BatchMetric:
             statuses = list(_pool().map(lambda job: self._run(Q, U, stride, out, *job), jobs))
         if any(statuses):
             raise BridgeError(f"the compiled batch metric failed (status {max(statuses)})")
-        if self.metric in SPECTRAL:
-            return self._indices(Q, out)
-        out = out[:, 0]
         for i in np.flatnonzero(~np.isfinite(out)):
             out[i] = self._core(Q[i], U if stride == 0 else U[i])
         return out
@@ -198,21 +194,6 @@ class BatchMetric:
             count,
         )
 
-    def _indices(self, Q: np.ndarray, out: np.ndarray) -> np.ndarray:
-        """An index from each row's ``G`` (numpy); rows not finite by :func:`gram_factor`."""
-        m = len(self.point.axes)
-        G = out.reshape(len(Q), m, m).transpose(0, 2, 1)
-        from .ellipsoid import state
-
-        for i in np.flatnonzero(~np.isfinite(G).all(axis=(1, 2))):
-            x = state(self.robot, self.point, Q[i]).quantities
-            M = x.M.full() if INDEX_SHAPES[self.metric].inertial else None
-            F = gram_factor(x.J.full(), x.Jc.full(), M)
-            G[i] = F @ F.T
-        eig = np.linalg.eigvalsh((G + G.transpose(0, 2, 1)) / 2)
-        shape = INDEX_SHAPES[self.metric]
-        return eigen_index(eig, shape.ratio, shape.power)
-
     def _check_units(self, Q: np.ndarray) -> None:
         """Quaternions and (cos, sin) pairs in every row have unit norm."""
         check_units(self.robot.model, Q, "configurations")
@@ -222,9 +203,10 @@ class BatchMetric:
         from .ellipsoid import ellipsoid, minimum_torques, state
 
         s = state(self.robot, self.point, q)
-        if self.metric == "yoshikawa":
-            F = gram_factor(s.quantities.J.full(), s.quantities.Jc.full())
-            return float(np.prod(singular_values(F)))
+        if self.metric in INDICES:
+            shape, x = INDEX_SHAPES[self.metric], s.quantities
+            F = gram_factor(x.J.full(), x.Jc.full(), x.M.full() if shape.inertial else None)
+            return float(eigen_index(singular_values(F) ** 2, shape.ratio, shape.power))
         if self.metric == "torque_norm":
             return minimum_torques(s, u, identity_weighting(self.robot)).norm
         e = ellipsoid(s, self.weighting)

@@ -50,6 +50,7 @@ __all__ = [
     "minimum_singular_value",
     "restricted_inverse",
     "singular_values",
+    "symmetric_eigenvalues",
     "velocity_ellipsoid",
     "velocity_matrix",
     "yoshikawa_index",
@@ -198,28 +199,62 @@ INDEX_SHAPES = {
 }
 
 
-def eigen_index(eig: np.ndarray, ratio: bool | None, power: float) -> np.ndarray:
-    """An index from ``G``'s eigenvalues (ascending, last axis), vectorised and never NaN.
+def eigen_index(eig: Matrix, ratio: bool | None, power: float) -> Matrix:
+    """An index from ``G``'s eigenvalues (a column), on CasADi types; never NaN.
 
     ``λ_min^p``, ``(λ_min / λ_max)^p`` with ``ratio``, or ``(Π λ_i)^p`` with ``ratio=None``;
     eigenvalues below 0 (rounding at a singularity) count as 0, and so does ``G = 0``.
 
     Args:
-        eig: the eigenvalues (``… × m``, ascending).
+        eig: the eigenvalues (numbers or symbols, any order).
         ratio: divide by ``λ_max``; ``None`` for the product.
         power: ``p``.
 
     Returns:
-        The index (``…``).
+        The index.
     """
-    eig = np.clip(np.asarray(eig, dtype=float), 0.0, None)
+    eig = ca.fmax(ca.vec(ca.DM(eig) if isinstance(eig, np.ndarray) else eig), 0)
     if ratio is None:
-        return np.prod(eig, axis=-1) ** power
-    smallest, largest = eig[..., 0], eig[..., -1]
+        product = 1
+        for i in range(eig.shape[0]):
+            product = product * eig[i]
+        return product**power
+    smallest, largest = ca.mmin(eig), ca.mmax(eig)
     if not ratio:
         return smallest**power
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(largest > 0.0, smallest / np.where(largest > 0, largest, 1.0), 0.0) ** power
+    return ca.if_else(largest > 0, smallest / ca.fmax(largest, 1e-300), 0) ** power
+
+
+def symmetric_eigenvalues(G: Matrix, sweeps: int | None = None) -> Matrix:
+    """The eigenvalues of a symmetric ``G`` by cyclic Jacobi rotations, on CasADi types.
+
+    Each rotation zeroes one off-diagonal pair (``θ = ½ atan2(2 g_pq, g_pp − g_qq)``, its cosine
+    and sine from ``cos 2θ`` by square roots; none where the pair is already 0). ``m + 1`` sweeps
+    (one for a 2 × 2) take a 2 × 2 to 6 × 6 ``G`` to its eigenvalues within a few ``ε ‖G‖``
+    (as LAPACK's). Smooth where they are distinct, defined everywhere.
+
+    Args:
+        G: a symmetric ``m × m`` matrix (numbers or symbols).
+        sweeps: the sweeps; ``None`` for ``m + 1`` (one for a 2 × 2, exact).
+
+    Returns:
+        The eigenvalues (a column, unordered).
+    """
+    m = G.shape[0]
+    A = (G + G.T) / 2
+    for _ in range((1 if m <= 2 else m + 1) if sweeps is None else sweeps):
+        for p in range(m - 1):
+            for q in range(p + 1, m):
+                # cos 2θ and sin 2θ from the pair, then θ's cosine and sine without trig
+                b, gap = A[p, q], A[p, p] - A[q, q]
+                r = ca.sqrt(4 * b * b + gap * gap)
+                cos2 = ca.if_else(b == 0, 1, gap / ca.fmax(r, 1e-300))
+                c = ca.sqrt((1 + cos2) / 2)
+                s = ca.sign(b) * ca.sqrt(ca.fmax((1 - cos2) / 2, 0))
+                R = ca.SX.eye(m) if isinstance(A, ca.SX) else ca.DM.eye(m)
+                R[p, p], R[q, q], R[p, q], R[q, p] = c, c, -s, s
+                A = ca.mtimes([R.T, A, R])
+    return ca.diag(A)
 
 
 def singular_values(F: np.ndarray) -> np.ndarray:

@@ -217,3 +217,20 @@ def test_bad_inputs_are_typed_errors_naming_the_field():
     with pytest.raises(WeightingError, match="M: the inertia"):
         gram_factor(J, None, np.zeros((7, 7)))
     assert issubclass(LimitError, DynmanipError)
+
+
+def test_jacobi_eigenvalues_match_lapack_also_where_they_meet():
+    from optimizer.dynamics.kinematic import symmetric_eigenvalues
+
+    for m in (2, 3, 6):
+        G = ca.SX.sym("G", m, m)
+        f = ca.Function("eig", [G], [symmetric_eigenvalues(G)])
+        Q, _ = np.linalg.qr(RNG.normal(size=(m, m)))
+        cases = [RNG.normal(size=(m, 9)) for _ in range(20)]
+        cases = [J @ J.T for J in cases] + [2.0 * np.eye(m), np.zeros((m, m)),
+                                            Q @ np.diag([1.0] * (m - 1) + [0.0]) @ Q.T]  # fmt: skip
+        for S in cases:
+            ours = np.sort(np.asarray(f(S)).ravel())
+            assert np.all(np.isfinite(ours))
+            scale = max(1.0, np.abs(S).max())
+            np.testing.assert_allclose(ours, np.linalg.eigvalsh(S), rtol=0, atol=1e-14 * scale)
