@@ -16,7 +16,7 @@ Every row measures dynmanip and its baseline in the same run:
 - each index's optimisation with the default starts over ``--seeds`` seeds against the best
   optimum of one 300-start run.
 
-    python benchmarks/family.py [--n 20000] [--seeds 20]
+    python benchmarks/family.py [--n 50000] [--seeds 20]
 """
 
 from __future__ import annotations
@@ -165,7 +165,7 @@ def optimisation_rows(seeds: int) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--n", type=int, default=20_000)
+    parser.add_argument("--n", type=int, default=50_000)
     parser.add_argument("--seeds", type=int, default=20)
     args = parser.parse_args()
     robot = panda_problem().robot
