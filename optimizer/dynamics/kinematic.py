@@ -228,8 +228,9 @@ def eigen_index(eig: Matrix, ratio: bool | None, power: float) -> Matrix:
 def symmetric_eigenvalues(G: Matrix, sweeps: int | None = None) -> Matrix:
     """The eigenvalues of a symmetric ``G`` by cyclic Jacobi rotations, on CasADi types.
 
-    Each rotation zeroes one off-diagonal pair (``θ = ½ atan2(2 g_pq, g_pp − g_qq)``, its cosine
-    and sine from ``cos 2θ`` by square roots; none where the pair is already 0). ``m + 1`` sweeps
+    Each rotation zeroes one off-diagonal pair (Rutishauser's form: ``t = tan θ`` the smaller root
+    of ``t² + 2τt − 1 = 0``, ``τ = (g_qq − g_pp) / 2g_pq``; none where the pair is already 0),
+    updating only the rows and columns it touches. ``m + 1`` sweeps
     (one for a 2 × 2) take a 2 × 2 to 6 × 6 ``G`` to its eigenvalues within a few ``ε ‖G‖``
     (as LAPACK's). Smooth where they are distinct, defined everywhere.
 
@@ -241,20 +242,25 @@ def symmetric_eigenvalues(G: Matrix, sweeps: int | None = None) -> Matrix:
         The eigenvalues (a column, unordered).
     """
     m = G.shape[0]
-    A = (G + G.T) / 2
+    A = [[(G[i, j] + G[j, i]) / 2 for j in range(m)] for i in range(m)]
     for _ in range((1 if m <= 2 else m + 1) if sweeps is None else sweeps):
         for p in range(m - 1):
             for q in range(p + 1, m):
-                # cos 2θ and sin 2θ from the pair, then θ's cosine and sine without trig
-                b, gap = A[p, q], A[p, p] - A[q, q]
-                r = ca.sqrt(4 * b * b + gap * gap)
-                cos2 = ca.if_else(b == 0, 1, gap / ca.fmax(r, 1e-300))
-                c = ca.sqrt((1 + cos2) / 2)
-                s = ca.sign(b) * ca.sqrt(ca.fmax((1 - cos2) / 2, 0))
-                R = ca.SX.eye(m) if isinstance(A, ca.SX) else ca.DM.eye(m)
-                R[p, p], R[q, q], R[p, q], R[q, p] = c, c, -s, s
-                A = ca.mtimes([R.T, A, R])
-    return ca.diag(A)
+                # Rutishauser's rotation: t = tan θ, the smaller root; none where g_pq = 0
+                b = A[p][q]
+                tau = (A[q][q] - A[p][p]) / ca.if_else(b == 0, 1, 2 * b)
+                t = ca.if_else(b == 0, 0, ca.sign(tau) / (ca.fabs(tau) + ca.sqrt(1 + tau * tau)))
+                t = ca.if_else(tau == 0, ca.if_else(b == 0, 0, 1), t)  # sign(0) = 0
+                c = 1 / ca.sqrt(1 + t * t)
+                s = t * c
+                A[p][p], A[q][q] = A[p][p] - t * b, A[q][q] + t * b
+                A[p][q] = A[q][p] = 0
+                for r in range(m):
+                    if r not in (p, q):
+                        rp, rq = A[r][p], A[r][q]
+                        A[r][p] = A[p][r] = c * rp - s * rq
+                        A[r][q] = A[q][r] = s * rp + c * rq
+    return ca.vertcat(*[A[i][i] for i in range(m)])
 
 
 def singular_values(F: np.ndarray) -> np.ndarray:
