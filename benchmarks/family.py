@@ -5,7 +5,8 @@ ManipulabilityTask, and each index's optimisation over seeds.
 
 Every row measures dynmanip and its baseline in the same run:
 
-- batch Yoshikawa (and σ_min, σ_min/σ_max) over ``--n`` configurations: ``BatchMetric`` against a
+- batch Yoshikawa (and σ_min, σ_min/σ_max), and batch velocity and force ellipsoids (radii and
+  axes), over ``--n`` configurations: ``BatchMetric`` against a
   numeric pinocchio + numpy SVD loop and against pycapacity's ``velocity_ellipsoid`` (its radii's
   product) on pinocchio's Jacobian, per configuration;
 - the velocity and force ellipsoids per configuration from J: ours against pycapacity's;
@@ -76,6 +77,37 @@ def batch_rows(robot, n: int) -> None:
               f"{t_loop * 1e6:7.1f} µs ({t_loop / t_ours:5.0f}×); pycapacity {t_pyc * 1e6:7.1f} µs "
               f"({t_pyc / t_ours:5.0f}×); largest relative difference {error:.1e}")  # fmt: skip
         assert len(loop) == loop_n
+
+
+def batch_ellipsoid_rows(robot, n: int) -> None:
+    import pycapacity.robot as pyc
+
+    from optimizer.dynamics.batch_ellipsoid import BatchEllipsoid
+
+    point = robot.point(HAND, "xyz")
+    Q = robot.random_configurations(np.random.default_rng(2), n)
+    dq, tau = np.asarray(robot.model.velocityLimit), robot.torque_limits
+    loop_n = min(n, 2000)
+    cases = (("velocity", dq, lambda J: pyc.velocity_ellipsoid(J, dq)),
+             ("force", tau, lambda J: pyc.force_ellipsoid(J, tau)))  # fmt: skip
+    for family, limits, oracle in cases:
+        batch = BatchEllipsoid(robot, point, family, limits)
+        batch(Q[:10])
+        t0 = time.perf_counter()
+        batch(Q)
+        t_ours = (time.perf_counter() - t0) / n
+        scale = np.diag(dq) if family == "velocity" else np.diag(1 / tau)
+        t0 = time.perf_counter()
+        for J, _, _ in _jacobians(robot.model, Q[:loop_n]):
+            np.linalg.svd(J @ scale)
+        t_loop = (time.perf_counter() - t0) / loop_n
+        t0 = time.perf_counter()
+        for J, _, _ in _jacobians(robot.model, Q[:loop_n]):
+            oracle(J)
+        t_pyc = (time.perf_counter() - t0) / loop_n
+        print(f"batch {family} ellipsoid: {t_ours * 1e6:6.2f} µs/config (radii and axes); "
+              f"pinocchio+numpy SVD {t_loop * 1e6:6.1f} µs ({t_loop / t_ours:4.0f}×); "
+              f"pycapacity {t_pyc * 1e6:6.1f} µs ({t_pyc / t_ours:4.0f}×)")  # fmt: skip
 
 
 def ellipsoid_and_polytope_rows(robot) -> None:
@@ -170,6 +202,7 @@ def main() -> None:
     args = parser.parse_args()
     robot = panda_problem().robot
     batch_rows(robot, args.n)
+    batch_ellipsoid_rows(robot, args.n)
     ellipsoid_and_polytope_rows(robot)
     resolver_row()
     optimisation_rows(args.seeds)

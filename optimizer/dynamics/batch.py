@@ -23,15 +23,8 @@ from ..model.points import PointOfInterest
 from ..model.robot import Robot
 from ..validate import real_array
 from . import metrics
-from .kinematic import (
-    INDEX_SHAPES,
-    eigen_index,
-    gram_factor,
-    singular_values,
-    symmetric_eigenvalues,
-    velocity_matrix,
-    yoshikawa_index,
-)
+from .eigen import INDEX_SHAPES, eigen_index, symmetric_eigenvalues
+from .kinematic import gram_factor, singular_values, velocity_matrix, yoshikawa_index
 from .mapping import torque_mapping
 from .quantities import evaluate
 from .weighting import AccelerationBounds, TorqueBounds, Weighting, identity_weighting
@@ -39,7 +32,7 @@ from .weighting import AccelerationBounds, TorqueBounds, Weighting, identity_wei
 METRICS = ("length", "projection", "volume", "torque_norm")
 #: The manipulability family's indices of extreme eigenvalues (:mod:`optimizer.dynamics.kinematic`):
 #: compiled whole, ``G = J P Jᵀ`` (``J P_M Jᵀ`` for ``asada``) and its eigenvalues by Jacobi
-#: rotations (:func:`~optimizer.dynamics.kinematic.symmetric_eigenvalues`). Yoshikawa's ``√det G``.
+#: rotations (:func:`~optimizer.dynamics.eigen.symmetric_eigenvalues`). Yoshikawa's ``√det G``.
 SPECTRAL = ("minsingular", "invcondition", "asada")
 INDICES = ("yoshikawa", *SPECTRAL)
 
@@ -58,7 +51,7 @@ int dynmanip_batch(const casadi_real* q, long long q_stride, const casadi_real* 
   for (i = 0; i < n; ++i) {
     arg[0] = q + i * q_stride;
     arg[1] = u + i * u_stride;
-    res[0] = out + i;
+    res[0] = out + i * N_OUT;
     if (metric(arg, res, iw, w, 0)) return 2;
   }
   return 0;
@@ -69,6 +62,58 @@ int dynmanip_batch(const casadi_real* q, long long q_stride, const casadi_real* 
 @functools.cache
 def _pool() -> ThreadPoolExecutor:
     return ThreadPoolExecutor(os.cpu_count() or 1, thread_name_prefix="dynmanip-batch")
+
+
+def batch_loop(function: ca.Function, library) -> ctypes._CFuncPtr:
+    """The compiled loop over rows of ``function(q, u)`` (its one output per row), built once.
+
+    Args:
+        function: ``metric(q, u) -> out`` (named ``metric``; a column of numbers per row).
+        library: the shared library's path (compiled here when it does not exist).
+
+    Returns:
+        The loaded ``dynmanip_batch``.
+    """
+    if not library.exists():
+        work = max(1, int(function.sz_w()))
+        loop = _LOOP.replace("WORK_SIZE", str(work)).replace("N_OUT", str(function.numel_out(0)))
+        compile_library(function, library, loop)
+    batch = ctypes.CDLL(str(library)).dynmanip_batch
+    pointer, size = ctypes.POINTER(ctypes.c_double), ctypes.c_longlong
+    batch.argtypes = [pointer, size, pointer, size, pointer, size]
+    batch.restype = ctypes.c_int
+    return batch
+
+
+def run_rows(batch, Q: np.ndarray, U: np.ndarray, stride: int, out: np.ndarray, threads: int):
+    """``batch`` over the rows of ``Q`` into ``out`` (rows × outputs), on ``threads`` threads.
+
+    Batches of 4096 rows or more are split across the threads (ctypes releases the GIL).
+
+    Args:
+        batch: :func:`batch_loop`'s function.
+        Q: the configurations (C-contiguous rows).
+        U: the directions (one row, ``stride`` 0, or one per configuration).
+        stride: ``U``'s row stride.
+        out: the results (C-contiguous, one row per configuration).
+        threads: the threads at most.
+
+    Raises:
+        BridgeError: the compiled loop failed.
+    """
+    pointer = ctypes.POINTER(ctypes.c_double)
+
+    def run(job) -> int:
+        start, count = job
+        return batch(Q[start:].ctypes.data_as(pointer), Q.shape[1],
+                     (U[start:] if stride else U).ctypes.data_as(pointer), stride,
+                     out[start:].ctypes.data_as(pointer), count)  # fmt: skip
+
+    chunks = np.array_split(np.arange(len(Q)), threads if len(Q) >= 4096 else 1)
+    jobs = [(int(c[0]), len(c)) for c in chunks if len(c)]
+    statuses = [run(jobs[0])] if len(jobs) == 1 else list(_pool().map(run, jobs))
+    if any(statuses):
+        raise BridgeError(f"the compiled batch failed (status {max(statuses)})")
 
 
 def metric_function(
@@ -135,21 +180,7 @@ class BatchMetric:
         self.library = library_path(
             self.function, cache_root() / robot.symbolic.key, f"batch_{metric}"
         )
-        if not self.library.exists():
-            work = max(1, int(self.function.sz_w()))
-            compile_library(self.function, self.library, _LOOP.replace("WORK_SIZE", str(work)))
-        self._lib = ctypes.CDLL(str(self.library))
-        self._batch = self._lib.dynmanip_batch
-        pointer = ctypes.POINTER(ctypes.c_double)
-        self._batch.argtypes = [
-            pointer,
-            ctypes.c_longlong,
-            pointer,
-            ctypes.c_longlong,
-            pointer,
-            ctypes.c_longlong,
-        ]
-        self._batch.restype = ctypes.c_int
+        self._batch = batch_loop(self.function, self.library)
 
     def __call__(self, Q: np.ndarray, u: np.ndarray | None = None) -> np.ndarray:
         """The metric at each row of ``Q`` (N×nq, finite) along ``u`` (m, or N×m; non-zero).
@@ -170,29 +201,10 @@ class BatchMetric:
             if self.metric != "volume" and not np.all(np.linalg.norm(U.reshape(-1, m), axis=1) > 0):
                 raise DimensionError("direction: give directions with a non-zero entry")
         out = np.empty(len(Q))
-        chunks = np.array_split(np.arange(len(Q)), self.threads if len(Q) >= 4096 else 1)
-        jobs = [(c[0], len(c)) for c in chunks if len(c)]
-        if len(jobs) == 1:
-            statuses = [self._run(Q, U, stride, out, *jobs[0])]
-        else:  # ctypes releases the GIL: the chunks run on all cores at once
-            statuses = list(_pool().map(lambda job: self._run(Q, U, stride, out, *job), jobs))
-        if any(statuses):
-            raise BridgeError(f"the compiled batch metric failed (status {max(statuses)})")
+        run_rows(self._batch, Q, U, stride, out, self.threads)
         for i in np.flatnonzero(~np.isfinite(out)):
             out[i] = self._core(Q[i], U if stride == 0 else U[i])
         return out
-
-    def _run(self, Q, U, stride: int, out, start: int, count: int) -> int:
-        """The compiled loop over rows ``start … start + count − 1``."""
-        pointer = ctypes.POINTER(ctypes.c_double)
-        return self._batch(
-            Q[start:].ctypes.data_as(pointer),
-            self.robot.nq,
-            (U[start:] if stride else U).ctypes.data_as(pointer),
-            stride,
-            out[start:].ctypes.data_as(pointer),
-            count,
-        )
 
     def _check_units(self, Q: np.ndarray) -> None:
         """Quaternions and (cos, sin) pairs in every row have unit norm."""

@@ -28,7 +28,6 @@ objectives bound them by smooth rows (:mod:`optimizer.objectives.spectral`).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import NamedTuple
 
 import casadi as ca
 import numpy as np
@@ -40,9 +39,7 @@ from .quantities import Matrix
 from .weighting import check_positive_definite
 
 __all__ = [
-    "INDEX_SHAPES",
-    "IndexShape",
-    "eigen_index",
+    "check_limits",
     "force_ellipsoid",
     "force_matrix",
     "gram_factor",
@@ -50,7 +47,6 @@ __all__ = [
     "minimum_singular_value",
     "restricted_inverse",
     "singular_values",
-    "symmetric_eigenvalues",
     "velocity_ellipsoid",
     "velocity_matrix",
     "yoshikawa_index",
@@ -176,93 +172,6 @@ def gram_factor(J: np.ndarray, Jc: np.ndarray | None = None, M: np.ndarray | Non
     return np.linalg.solve(C, (J @ N).T).T
 
 
-class IndexShape(NamedTuple):
-    """An index of ``G``'s eigenvalues: :func:`eigen_index`'s arguments, and which ``G``.
-
-    Attributes:
-        ratio: divide by ``λ_max``; ``None`` for the product (Yoshikawa's).
-        power: the eigenvalues' power.
-        inertial: ``G = J P_M Jᵀ`` (the metric ``M``, Asada's); else the identity metric.
-    """
-
-    ratio: bool | None
-    power: float
-    inertial: bool = False
-
-
-#: Each index of the family by its objective's name.
-INDEX_SHAPES = {
-    "yoshikawa": IndexShape(None, 0.5),
-    "minsingular": IndexShape(False, 0.5),
-    "invcondition": IndexShape(True, 0.5),
-    "asada": IndexShape(True, 1.0, inertial=True),
-}
-
-
-def eigen_index(eig: Matrix, ratio: bool | None, power: float) -> Matrix:
-    """An index from ``G``'s eigenvalues (a column), on CasADi types; never NaN.
-
-    ``λ_min^p``, ``(λ_min / λ_max)^p`` with ``ratio``, or ``(Π λ_i)^p`` with ``ratio=None``;
-    eigenvalues below 0 (rounding at a singularity) count as 0, and so does ``G = 0``.
-
-    Args:
-        eig: the eigenvalues (numbers or symbols, any order).
-        ratio: divide by ``λ_max``; ``None`` for the product.
-        power: ``p``.
-
-    Returns:
-        The index.
-    """
-    eig = ca.fmax(ca.vec(ca.DM(eig) if isinstance(eig, np.ndarray) else eig), 0)
-    if ratio is None:
-        product = 1
-        for i in range(eig.shape[0]):
-            product = product * eig[i]
-        return product**power
-    smallest, largest = ca.mmin(eig), ca.mmax(eig)
-    if not ratio:
-        return smallest**power
-    return ca.if_else(largest > 0, smallest / ca.fmax(largest, 1e-300), 0) ** power
-
-
-def symmetric_eigenvalues(G: Matrix, sweeps: int | None = None) -> Matrix:
-    """The eigenvalues of a symmetric ``G`` by cyclic Jacobi rotations, on CasADi types.
-
-    Each rotation zeroes one off-diagonal pair (Rutishauser's form: ``t = tan θ`` the smaller root
-    of ``t² + 2τt − 1 = 0``, ``τ = (g_qq − g_pp) / 2g_pq``; none where the pair is already 0),
-    updating only the rows and columns it touches. ``m + 1`` sweeps
-    (one for a 2 × 2) take a 2 × 2 to 6 × 6 ``G`` to its eigenvalues within a few ``ε ‖G‖``
-    (as LAPACK's). Smooth where they are distinct, defined everywhere.
-
-    Args:
-        G: a symmetric ``m × m`` matrix (numbers or symbols).
-        sweeps: the sweeps; ``None`` for ``m + 1`` (one for a 2 × 2, exact).
-
-    Returns:
-        The eigenvalues (a column, unordered).
-    """
-    m = G.shape[0]
-    A = [[(G[i, j] + G[j, i]) / 2 for j in range(m)] for i in range(m)]
-    for _ in range((1 if m <= 2 else m + 1) if sweeps is None else sweeps):
-        for p in range(m - 1):
-            for q in range(p + 1, m):
-                # Rutishauser's rotation: t = tan θ, the smaller root; none where g_pq = 0
-                b = A[p][q]
-                tau = (A[q][q] - A[p][p]) / ca.if_else(b == 0, 1, 2 * b)
-                t = ca.if_else(b == 0, 0, ca.sign(tau) / (ca.fabs(tau) + ca.sqrt(1 + tau * tau)))
-                t = ca.if_else(tau == 0, ca.if_else(b == 0, 0, 1), t)  # sign(0) = 0
-                c = 1 / ca.sqrt(1 + t * t)
-                s = t * c
-                A[p][p], A[q][q] = A[p][p] - t * b, A[q][q] + t * b
-                A[p][q] = A[q][p] = 0
-                for r in range(m):
-                    if r not in (p, q):
-                        rp, rq = A[r][p], A[r][q]
-                        A[r][p] = A[p][r] = c * rp - s * rq
-                        A[r][q] = A[q][r] = s * rp + c * rq
-    return ca.vertcat(*[A[i][i] for i in range(m)])
-
-
 def singular_values(F: np.ndarray) -> np.ndarray:
     """``F``'s ``m`` singular values (``m`` its rows; zeros where it has fewer columns), by SVD.
 
@@ -305,14 +214,33 @@ def inverse_condition(F: np.ndarray) -> float:
     return float(0.0 if smallest <= SINGULAR_TOLERANCE * s.max() else smallest / s.max())
 
 
-def _limits(values, field: str, size: int, low: float, high: float, unit: str) -> np.ndarray:
+def check_limits(
+    values, field: str, size: int, low: float, high: float, unit: str = ""
+) -> np.ndarray:
+    """Per-joint limits as a float vector, or a :class:`LimitError` naming the first bad joint.
+
+    Args:
+        values: the limits.
+        field: their name in errors.
+        size: how many.
+        low: the smallest accepted.
+        high: the largest accepted.
+        unit: their unit, for the message.
+
+    Returns:
+        The limits.
+
+    Raises:
+        LimitError: a limit that is not a finite number in ``[low, high]``.
+        DimensionError: not ``size`` numbers.
+    """
     x = vector(values, field, size, magnitude=None, finite=False)
     bad = np.flatnonzero(~(np.isfinite(x) & (x >= low) & (x <= high)))
     if bad.size:
         i = int(bad[0])
         raise LimitError(
-            f"{field}[{i}]: joint {i}'s limit must be a positive number in [{low:g}, {high:g}] "
-            f"{unit}, got {x[i]!r}"
+            f"{field}[{i}]: joint {i}'s limit must be a positive number in [{low:g}, {high:g}]"
+            f"{' ' + unit if unit else ''}, got {x[i]!r}"
         )
     return x
 
@@ -347,7 +275,7 @@ def velocity_ellipsoid(
         raise DimensionError("weighting: give velocity_limits or a weighting, not both")
     Winv = np.eye(n)
     if velocity_limits is not None:
-        Winv = np.diag(_limits(velocity_limits, "velocity_limits", n, 1e-9, MAX_VELOCITY,
+        Winv = np.diag(check_limits(velocity_limits, "velocity_limits", n, 1e-9, MAX_VELOCITY,
                                "(rad/s or m/s)") ** 2)  # fmt: skip
     elif weighting is not None:
         Winv = np.linalg.inv(check_positive_definite(weighting, n, "weighting"))
@@ -374,7 +302,8 @@ def force_ellipsoid(J, torque_limits: Sequence[float]) -> Ellipsoid:
         LimitError: a limit that is not a positive number (naming the joint).
     """
     J = real_array(J, "J", (-1, -1), magnitude=1e12)
-    tau = _limits(torque_limits, "torque_limits", J.shape[1], MIN_TORQUE, MAX_TORQUE, "(N m or N)")
+    tau = check_limits(torque_limits, "torque_limits", J.shape[1], MIN_TORQUE, MAX_TORQUE,
+                       "(N m or N)")  # fmt: skip
     scaled = J / tau
     s = np.linalg.svd(scaled, compute_uv=False)
     if s.size < J.shape[0] or s.min() <= 1e-12 * max(s.max(), 1e-300):

@@ -19,8 +19,9 @@ from ..exceptions import DimensionError, DynmanipError
 from ..model.points import PointOfInterest
 from ..model.robot import Robot
 from .capability import FeasibleAccelerations, capability, exact_polytope
+from .eigen import INDEX_SHAPES, eigen_index
 from .ellipsoid import state
-from .kinematic import INDEX_SHAPES, eigen_index, gram_factor, singular_values
+from .kinematic import gram_factor, singular_values
 from .snapshot import numbers
 from .weighting import Weighting
 

@@ -13,7 +13,7 @@ the dynamically consistent inertia rather than RTB's pseudo-inverse form. The ei
 
 from __future__ import annotations
 
-from ..dynamics.kinematic import INDEX_SHAPES
+from ..dynamics.eigen import INDEX_SHAPES
 from .base import register
 from .spectral import SpectralIndex
 

@@ -8,7 +8,7 @@ Bounded in the NLP by :class:`~optimizer.objectives.spectral.SpectralIndex`'s tw
 
 from __future__ import annotations
 
-from ..dynamics.kinematic import INDEX_SHAPES
+from ..dynamics.eigen import INDEX_SHAPES
 from .base import register
 from .spectral import SpectralIndex
 

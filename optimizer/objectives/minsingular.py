@@ -10,7 +10,7 @@ they allow. 0 at a singularity, continuous through it. Bounded in the NLP by
 
 from __future__ import annotations
 
-from ..dynamics.kinematic import INDEX_SHAPES
+from ..dynamics.eigen import INDEX_SHAPES
 from .base import register
 from .spectral import SpectralIndex
 

@@ -26,13 +26,8 @@ from typing import ClassVar
 import casadi as ca
 import numpy as np
 
-from ..dynamics.kinematic import (
-    IndexShape,
-    eigen_index,
-    gram_factor,
-    singular_values,
-    velocity_matrix,
-)
+from ..dynamics.eigen import IndexShape, eigen_index
+from ..dynamics.kinematic import gram_factor, singular_values, velocity_matrix
 from ..exceptions import DynmanipError
 from .base import Lift, ObjectiveKind, Site
 from .oracle import numeric_quantities
@@ -93,7 +88,7 @@ class SpectralIndex(ObjectiveKind):
     """An index ``λ_min(G)^p`` (or ``(λ_min / λ_max)^p``) of a Gram matrix (subclass it).
 
     Attributes:
-        shape: its :class:`~optimizer.dynamics.kinematic.IndexShape` (whether it divides by
+        shape: its :class:`~optimizer.dynamics.eigen.IndexShape` (whether it divides by
             ``λ_max``, the power ``p``, and whether ``G`` is ``J P_M Jᵀ``, the inverse of the
             task-space inertia, or ``J P Jᵀ`` with the identity metric), the batch's too.
     """
@@ -164,7 +159,7 @@ class SpectralIndex(ObjectiveKind):
             eig: the eigenvalues.
 
         Returns:
-            The value (:func:`~optimizer.dynamics.kinematic.eigen_index`).
+            The value (:func:`~optimizer.dynamics.eigen.eigen_index`).
         """
         return float(eigen_index(eig, self.ratio, self.power))
 

@@ -220,7 +220,7 @@ def test_bad_inputs_are_typed_errors_naming_the_field():
 
 
 def test_jacobi_eigenvalues_match_lapack_also_where_they_meet():
-    from optimizer.dynamics.kinematic import symmetric_eigenvalues
+    from optimizer.dynamics.eigen import symmetric_eigenvalues
 
     for m in (2, 3, 6):
         G = ca.SX.sym("G", m, m)
@@ -234,3 +234,47 @@ def test_jacobi_eigenvalues_match_lapack_also_where_they_meet():
             assert np.all(np.isfinite(ours))
             scale = max(1.0, np.abs(S).max())
             np.testing.assert_allclose(ours, np.linalg.eigvalsh(S), rtol=0, atol=1e-14 * scale)
+
+
+def test_batch_ellipsoids_are_pycapacitys_on_panda_and_hold_contacts():
+    import pinocchio as pin
+
+    from optimizer import Contact
+    from optimizer.dynamics.batch_ellipsoid import BatchEllipsoid
+
+    robot = problems.load_robot("panda")
+    point = robot.point("panda_hand", "xyz")
+    Q = robot.random_configurations(np.random.default_rng(8), 40)
+    model, data = robot.model, robot.model.createData()
+    fid = model.getFrameId("panda_hand")
+    dq, tau = np.asarray(model.velocityLimit), robot.torque_limits
+    cases = (("velocity", dq, lambda J: pyc.velocity_ellipsoid(J, dq)),
+             ("force", tau, lambda J: pyc.force_ellipsoid(J, tau)))  # fmt: skip
+    for family, limits, oracle in cases:
+        radii, axes = BatchEllipsoid(robot, point, family, limits)(Q)
+        for i, q in enumerate(Q):
+            J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)[:3]
+            theirs = oracle(J)
+            order = np.argsort(theirs.radii)[::-1]
+            np.testing.assert_allclose(radii[i], theirs.radii[order], rtol=1e-12)
+            np.testing.assert_allclose(_axes_match(axes[i], theirs.rotation[:, order]), 1.0,
+                                       atol=1e-10)  # fmt: skip
+    quadruped = problems.planar_quadruped(torque_limit=30.0, gravity=True)
+    quadruped = quadruped.with_contacts([Contact.planar(f"foot_{s}") for s in ("left", "right")])
+    middle = quadruped.point("middle", "xy")
+    Q = quadruped.random_configurations(np.random.default_rng(9), 10)
+    radii, _ = BatchEllipsoid(quadruped, middle, "velocity")(Q)
+    from optimizer import Problem
+    from optimizer.objectives.oracle import numeric_quantities
+
+    problem = Problem(quadruped, middle)
+    for i, q in enumerate(Q):
+        x, _ = numeric_quantities(problem, q)
+        e = velocity_ellipsoid(x.J.full(), contacts=x.Jc.full())
+        np.testing.assert_allclose(radii[i], e.radii, rtol=1e-10, atol=1e-12)
+    with pytest.raises(DimensionError, match="family: the force ellipsoid needs"):
+        BatchEllipsoid(quadruped, middle, "force")
+    with pytest.raises(DimensionError, match="family: give one of"):
+        BatchEllipsoid(robot, point, "speed")
+    with pytest.raises(LimitError, match=r"limits\[3\]: joint 3"):
+        BatchEllipsoid(robot, point, "velocity", [1, 1, 1, 0, 1, 1, 1])
