@@ -3,13 +3,14 @@
 :func:`numbers`, in one CasADi call where it applies (:func:`snapshot`), else by the numeric path.
 Every caller (the objective's value, the report, the scene) takes them from :func:`numbers`.
 
-The numeric path (:func:`~optimizer.ellipsoid.state` and friends) evaluates each equation on
-``casadi.DM`` numbers, one Python call per matrix product (1.5–2.5 ms for a report). Here the same
-equations (eqs 1–17, 22, 31, 15–16) are written once on symbols, as one Function of ``(q, v, u)``
-per robot, point and weighting (built on first use, kept in a bounded cache), and evaluated in a
-single call (30–50 µs). It covers the regular case only: a robot without held contacts, whose
-ellipsoids are not flat and whose numbers are finite. Elsewhere :func:`snapshot` returns ``None``
-and the numeric path, with its singular-state handling and its typed errors, takes over.
+The numeric path (:func:`~optimizer.dynamics.ellipsoid.state` and friends) evaluates each equation
+on ``casadi.DM`` numbers, one Python call per matrix product (1.5–2.5 ms for a report). Here the
+same equations (eqs 1–17, 22, 31, 15–16) are written once on symbols, as one Function of
+``(q, v, u)`` per robot, point and weighting (built on first use, kept in a bounded cache), and
+evaluated in a single call (30–50 µs). It covers the regular case only: a robot without held
+contacts, whose ellipsoids are not flat and whose numbers are finite. Elsewhere :func:`snapshot`
+returns ``None`` and the numeric path, with its singular-state handling and its typed errors,
+takes over.
 """
 
 from __future__ import annotations

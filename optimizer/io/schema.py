@@ -241,7 +241,7 @@ class MetricsComputeDoc(Document):
 
 
 class OptimizeComputeDoc(Document):
-    """A full :func:`~optimizer.solver.optimize_configuration` at each design point."""
+    """A :func:`~optimizer.optimize.drivers.multistart.optimize_configuration` at each point."""
 
     kind: Literal["optimize"]
     problem: ProblemBodyDoc

@@ -1,7 +1,7 @@
 """Symbolic rigid-body quantities.
 
-Pinocchio's algorithms run on ``casadi::SX`` in the compiled extension ``optimizer._bridge`` and
-come back as CasADi Functions, cached in memory and on disk.
+Pinocchio's algorithms run on ``casadi::SX`` in the compiled extension
+``optimizer.model._bridge`` and come back as CasADi Functions, cached in memory and on disk.
 
 Every function takes the configuration ``q`` (size ``nq``) and, where relevant, the velocity
 ``v`` (size ``nv``):
@@ -43,18 +43,18 @@ try:
     from . import _bridge
 except ImportError as error:  # pragma: no cover - only without a built extension
     raise BridgeError(
-        "the compiled extension optimizer._bridge is missing: reinstall dynmanip with "
+        "the compiled extension optimizer.model._bridge is missing: reinstall dynmanip with "
         "`pip install -e .[test]`"
     ) from error
 
 if _bridge.casadi_version != ca.__version__:  # pragma: no cover - guarded by the pins
     raise BridgeError(
-        f"optimizer._bridge was built against casadi {_bridge.casadi_version} but casadi "
+        f"optimizer.model._bridge was built against casadi {_bridge.casadi_version} but casadi "
         f"{ca.__version__} is installed: reinstall dynmanip"
     )
 if _bridge.pinocchio_version != pin.__version__:  # pragma: no cover - guarded by the pins
     raise BridgeError(
-        f"optimizer._bridge was built against pinocchio {_bridge.pinocchio_version} but "
+        f"optimizer.model._bridge was built against pinocchio {_bridge.pinocchio_version} but "
         f"pinocchio {pin.__version__} is installed: reinstall dynmanip"
     )
 

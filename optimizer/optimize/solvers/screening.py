@@ -66,7 +66,7 @@ def _projection_function(nlp: ConfigurationNLP):
             current = robot.symbolic.integrate(current, delta)
         current = ca.fmin(ca.fmax(current, clip_lo), clip_hi)
     f, g, _, branch = local(current, u, goal, zero)
-    # off the half-turn branches of an orientation error (see optimizer.nlp)
+    # off the half-turn branches of an orientation error (see optimizer.optimize.solvers.nlp)
     residual = ca.mmax(ca.vertcat(ca.fabs(g), ca.fmax(branch, 0), 0))
     return ca.Function("screen", [q, u, goal], [current, residual, f])
 
