@@ -94,8 +94,8 @@ class Screen:
     def project(self, samples: np.ndarray, u: np.ndarray, target: np.ndarray):
         """``(q, residual, metric)`` for ``samples`` (``n × nq``).
 
-        Projected configurations, their largest task residuals and the metric there (``exp(−f)``, 0
-        where not defined).
+        Projected configurations, their largest task residuals and the metric there (the kind's
+        value from the NLP's ``f``: ``exp(−f)`` for a log kind; 0 where not defined).
         """
         n, nq = samples.shape
         qs, residuals, metrics = np.empty((n, nq)), np.empty(n), np.empty(n)
@@ -107,9 +107,10 @@ class Screen:
             qs[start : start + k], residuals[start : start + k] = q.T[:k], r.ravel()[:k]
             if self._numeric:
                 metric = self._rank(np.asarray(f)[:, :k], r.ravel()[:k], u)
-            else:
+            else:  # the kind's value from what the NLP minimises (exp(−f) for the log kinds)
+                kind = self._problem.objective.spec
                 with np.errstate(over="ignore", invalid="ignore"):
-                    metric = np.exp(-f.ravel()[:k])
+                    metric = np.array([kind.metric(v) for v in np.asarray(f).ravel()[:k]])
             metrics[start : start + k] = np.where(np.isfinite(metric), metric, 0.0)
         return qs, residuals, metrics
 
