@@ -37,8 +37,10 @@ __all__ = ["METHODS", "optimize_configuration"]
 #: :data:`PARALLEL_FROM` starts on.
 THREADS = min(os.cpu_count() or 1, 8)
 PARALLEL_FROM = 8
-#: The local solvers each ``method`` tries in turn (the next only when no start converged).
-METHODS = {"auto": ("sqp", "ipopt"), "sqp": ("sqp", "ipopt"), "ipopt": ("ipopt",)}
+#: The local solvers each ``method`` tries in turn (the next only when no start converged);
+#: ``"auto"``: the objective kind's own (``ObjectiveKind.local_solvers``), IPOPT alone for a
+#: max-min.
+METHODS = {"auto": None, "sqp": ("sqp", "ipopt"), "ipopt": ("ipopt",)}
 HALF_TURN = "SQP converged on a half-turn orientation branch"
 
 
@@ -168,9 +170,10 @@ def optimize_configuration(
         return Result.failed(Status.INFEASIBLE, beyond, problem.reference.copy(), check,
                              starts=0, parameters=parameters)  # fmt: skip
     t0 = time.perf_counter()
-    names = problem.objective.spec.local_solvers if method == "auto" else METHODS[method]
-    if method == "auto" and compiled.nlp.symbols["f"] is None:
-        names = ("ipopt",)  # the max-min's epigraph form is IPOPT's
+    names = METHODS[method]
+    if names is None:  # "auto"
+        max_min = compiled.nlp.symbols["f"] is None  # the epigraph form is IPOPT's
+        names = ("ipopt",) if max_min else problem.objective.spec.local_solvers
     iterations, failures, closest = 0, [], []
     for name in names:
         kind = problem.objective.spec
