@@ -78,22 +78,70 @@ class Field:
 
 
 def length(name: str, axis: str | None = None, stretch: bool = False) -> Field:
-    """The length from the parent joint to the joint or frame ``name`` (or its ``axis`` entry)."""
+    """The length from the parent joint to the joint or frame ``name`` (or its ``axis`` entry).
+
+    Args:
+        name: a joint's or a leaf frame's name.
+        axis: one entry of its placement (``"x"``, ``"y"`` or ``"z"``), or ``None`` for the whole
+            placement scaled along itself.
+        stretch: the link it ends stretches too, at constant mass (its CoM and inertia follow).
+
+    Returns:
+        The :class:`Field`.
+
+    Raises:
+        DesignError: no name, or an axis that is not x, y or z (a name the robot lacks is
+            refused by the :class:`~optimizer.design.design.Design`).
+    """
     return Field("length", name, axis, stretch)
 
 
 def mass(body: str) -> Field:
-    """The mass of ``body`` (a body frame or a joint's body), its inertia scaled with it."""
+    """The mass of ``body`` (a body frame or a joint's body), its inertia scaled with it.
+
+    Args:
+        body: a body frame's name, or a joint's (its body).
+
+    Returns:
+        The :class:`Field`.
+
+    Raises:
+        DesignError: no name (a body the robot lacks is refused by the
+            :class:`~optimizer.design.design.Design`).
+    """
     return Field("mass", body)
 
 
 def com(body: str, axis: str) -> Field:
-    """One entry of the centre of mass of ``body``, in its frame."""
+    """One entry of the centre of mass of ``body``, in its frame.
+
+    Args:
+        body: a body frame's name, or a joint's (its body).
+        axis: ``"x"``, ``"y"`` or ``"z"``.
+
+    Returns:
+        The :class:`Field`.
+
+    Raises:
+        DesignError: no name, or an axis that is not x, y or z (a name the robot lacks is
+            refused by the :class:`~optimizer.design.design.Design`).
+    """
     return Field("com", body, axis)
 
 
 def gear(joint: str) -> Field:
-    """A factor on the gear ratio of ``joint``: its torque limit ×factor, its armature ×factor²."""
+    """A factor on the gear ratio of ``joint``: its torque limit ×factor, its armature ×factor².
+
+    Args:
+        joint: an actuated joint's name.
+
+    Returns:
+        The :class:`Field`.
+
+    Raises:
+        DesignError: no name (a joint the robot lacks is refused by the
+            :class:`~optimizer.design.design.Design`).
+    """
     return Field("gear", joint)
 
 

@@ -269,6 +269,22 @@ def optimize_design(
     :class:`threading.Event`) stops the work between solves with
     :class:`~optimizer.exceptions.CancelledError`. The module's docstring says how the result is
     checked before it is called optimal.
+
+    Args:
+        design: the :class:`~optimizer.design.design.Design` (its parameters, bounds and budgets).
+        tasks: the tasks, problems on ``design.robot``.
+        objective: ``"worst"`` (the smallest task value) or ``"mean"``.
+        starts: joint solves.
+        seed: the draws' seed.
+        verify_starts: starts of each independent re-solve on the rebuilt model.
+        cancel: a :class:`threading.Event` that stops the work between solves, or ``None``.
+
+    Returns:
+        The :class:`~optimizer.design.result.DesignResult`: ``optimal`` only after the verification.
+
+    Raises:
+        DesignError: bad arguments (naming the field), before any work.
+        CancelledError: ``cancel`` was set.
     """
     tasks = check_tasks(design, tasks)
     objective = check_objective(objective)

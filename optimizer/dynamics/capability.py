@@ -222,6 +222,18 @@ def feasible_accelerations(
 
     ``tolerance`` is relative to the polytope's size; the result's is absolute. A flat set raises
     :class:`~optimizer.exceptions.DimensionError`.
+
+    Args:
+        s: the :class:`~optimizer.dynamics.ellipsoid.State` (a point with 2 or 3 task axes).
+        weighting: the torque box's weighting, or ``None`` for the robot's torque limits.
+        tolerance: the projection's tolerance, relative to the polytope's size.
+
+    Returns:
+        The :class:`FeasibleAccelerations` (``status`` ``"exact"``, or ``"empty"`` when the stance
+        cannot be held).
+
+    Raises:
+        DimensionError: a point that is not 2-D or 3-D, or a flat set.
     """
     m = s.mapping.Jp.shape[0]
     if m not in (2, 3):
@@ -312,6 +324,17 @@ def capability(
     """Eq F3: ``max α`` s.t. ``α u = Jp τ + p̈vg``, the torque box and the cones (one LP).
 
     For many directions at one state, :meth:`TorqueSet.capability` on :func:`torque_set`'s data.
+
+    Args:
+        s: the :class:`~optimizer.dynamics.ellipsoid.State`.
+        direction: ``u``, the direction of the point's acceleration (non-zero).
+        weighting: the torque box's weighting, or ``None`` for the robot's torque limits.
+
+    Returns:
+        The :class:`Capability` (its value, the torques and reactions achieving it, its status).
+
+    Raises:
+        DimensionError: a bad direction.
     """
     u = unit_direction(direction, s.mapping.Jp.shape[0])
     return torque_set(s, weighting).capability(u)

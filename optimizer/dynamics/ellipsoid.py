@@ -165,6 +165,19 @@ def state(robot: Robot, point: PointOfInterest, q, v=None) -> State:
     Raises :class:`~optimizer.exceptions.ModelError` naming the contact when the contacts are
     rank deficient at ``q`` or one of them holds the point of interest, and
     :class:`~optimizer.exceptions.NumericalError` when a quantity overflows.
+
+    Args:
+        robot: the robot.
+        point: the point of interest.
+        q: the configuration.
+        v: the velocity, or ``None`` for zero.
+
+    Returns:
+        The :class:`State`.
+
+    Raises:
+        ModelError: the contacts are rank deficient at ``q``, or one holds the point.
+        NumericalError: a quantity overflows.
     """
     if not isinstance(robot, Robot) or not isinstance(point, PointOfInterest):
         raise DimensionError("give a Robot and a point of interest from robot.point(frame, axes)")
@@ -179,7 +192,18 @@ def state(robot: Robot, point: PointOfInterest, q, v=None) -> State:
 
 @accepts(s=State, weighting=(Weighting, None))
 def ellipsoid(s: State, weighting: Weighting | None = None) -> Ellipsoid:
-    """The dynamic manipulability ellipsoid (eq 17 or 27) at a :class:`State`."""
+    """The dynamic manipulability ellipsoid (eq 17 or 27) at a :class:`State`.
+
+    Args:
+        s: the :class:`State`.
+        weighting: the weighting, or ``None`` for :class:`TorqueBounds`.
+
+    Returns:
+        The :class:`Ellipsoid`.
+
+    Raises:
+        WeightingError: the weighting does not fit the robot.
+    """
     weighting = TorqueBounds() if weighting is None else weighting
     if not isinstance(weighting, Weighting):
         raise DimensionError(
@@ -198,6 +222,20 @@ def dynamic_manipulability(
     """The dynamic manipulability ellipsoid of ``point`` at ``(q, v)`` for ``weighting``.
 
     Default :class:`TorqueBounds`, eq 18.
+
+    Args:
+        robot: the robot.
+        point: the point of interest.
+        q: the configuration.
+        v: the velocity, or ``None`` for zero.
+        weighting: the weighting, or ``None`` for :class:`TorqueBounds`.
+
+    Returns:
+        The :class:`Ellipsoid`.
+
+    Raises:
+        ModelError: the contacts are rank deficient at ``q``, or one holds the point.
+        WeightingError: the weighting does not fit the robot.
     """
     return ellipsoid(state(robot, point, q, v), weighting)
 
@@ -218,6 +256,18 @@ def minimum_torques(s: State, u: Sequence[float], weighting: Weighting) -> Minim
     The ``Wτ``-minimal torques that accelerate the point by one unit along ``u`` (eq 15–16) and
     their ``Wτ`` norm: ``Wτ = I`` gives ``‖τ‖`` of Table 1, ``AccelerationBounds()`` gives
     ``‖τ‖_M⁻¹`` of Table 2 (``Jqᵀ M Jq = M⁻¹`` for a fully actuated robot without contacts).
+
+    Args:
+        s: the :class:`State`.
+        u: the direction (non-zero).
+        weighting: ``Wτ``'s weighting.
+
+    Returns:
+        The :class:`MinimumTorques`.
+
+    Raises:
+        DimensionError: a bad direction.
+        SingularError: the direction is off a flat ellipsoid.
     """
     u = unit_direction(u, s.mapping.Jp.shape[0])
     Wtau_inv = weighting.torque_weight_inverse(s.robot, s.quantities, s.mapping)
@@ -251,6 +301,15 @@ def manipulability_function(
 
     For rank-deficient acceleration bounds, ``reduction`` is ``V`` of ``Jqc = Jq V`` (see
     :meth:`AccelerationBounds.reduction`).
+
+    Args:
+        robot: the robot.
+        point: the point of interest.
+        weighting: the weighting, or ``None`` for :class:`TorqueBounds`.
+        reduction: ``V`` for rank-deficient acceleration bounds, or ``None``.
+
+    Returns:
+        The CasADi Function.
     """
     weighting = TorqueBounds() if weighting is None else weighting
     q = ca.SX.sym("q", robot.nq)

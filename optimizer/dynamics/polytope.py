@@ -184,6 +184,22 @@ def torque_and_acceleration_region(
 
     The set is convex; each boundary point maximises ``nᵀ Jp τ`` for one of ``directions`` unit
     vectors ``n`` (a small convex program). Returned counter-clockwise, ``directions × 2``.
+
+    Args:
+        Jp: eq 11's torque-to-acceleration map (``2 × k``).
+        torque_limits: ``τ_max`` per actuator.
+        Jq: eq 7's torque-to-joint-acceleration map (``n × k``).
+        Wq: the joint-acceleration weighting (``n × n``).
+        norm: the bound ``c``.
+        offset: ``b``, or ``None`` for zero.
+        center: ``p̈vg``, or ``None`` for zero.
+        directions: how many boundary points.
+
+    Returns:
+        The boundary points (``directions × 2``), counter-clockwise.
+
+    Raises:
+        DimensionError: a bad argument, or an empty region.
     """
     Jp = real_array(Jp, "Jp", (2, -1), magnitude=None)
     directions = integer(directions, "directions", low=3, high=100_000)

@@ -118,7 +118,14 @@ class TorqueWeighting(Weighting):
 
 @accepts(robot=Robot)
 def identity_weighting(robot: Robot) -> TorqueWeighting:
-    """``Wτ = I``: the plain torque norm ``‖τ‖`` of Table 1."""
+    """``Wτ = I``: the plain torque norm ``‖τ‖`` of Table 1.
+
+    Args:
+        robot: the robot.
+
+    Returns:
+        The :class:`TorqueWeighting`.
+    """
     return TorqueWeighting(np.eye(robot.k))
 
 

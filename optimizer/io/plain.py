@@ -14,6 +14,12 @@ def plain(x):
 
     Numpy arrays and scalars become lists and numbers, keys strings, and a non-finite float ``None``
     (strict JSON has no NaN; the fields beside it say why).
+
+    Args:
+        x: any value.
+
+    Returns:
+        Its JSON-ready copy.
     """
     if isinstance(x, dict):
         return {str(k): plain(v) for k, v in x.items()}

@@ -361,6 +361,18 @@ def parse(model: type[T], data, what: str, error: type[SchemaError] = SchemaErro
     """``data`` validated against ``model``, or :class:`SchemaError` listing every problem.
 
     As ``field: what is wrong`` (the field as a dotted path).
+
+    Args:
+        model: the document's pydantic model.
+        data: the document (a mapping).
+        what: what the document is, for the message.
+        error: the error type to raise.
+
+    Returns:
+        The validated document.
+
+    Raises:
+        SchemaError: every problem found, as ``field: what is wrong``.
     """
     if not (isinstance(error, type) and issubclass(error, SchemaError)):
         raise SchemaError(f"error: give a SchemaError subclass, got {error!r}")
@@ -389,7 +401,17 @@ def parse(model: type[T], data, what: str, error: type[SchemaError] = SchemaErro
 
 @accepts(name=str)
 def json_schema(name: str) -> dict:
-    """The JSON Schema of the ``problem`` or ``sweep`` document."""
+    """The JSON Schema of the ``problem`` or ``sweep`` document.
+
+    Args:
+        name: ``"problem"``, ``"sweep"`` or ``"design"``.
+
+    Returns:
+        The JSON Schema.
+
+    Raises:
+        SchemaError: an unknown name.
+    """
     if name not in SCHEMAS:
         raise SchemaError(f"schema: give one of {sorted(SCHEMAS)}, got {name!r}")
     return SCHEMAS[name].model_json_schema()

@@ -70,7 +70,11 @@ _builds = 0
 
 
 def build_count() -> int:
-    """Number of times this process ran the C++ symbolic build (zero when all came from cache)."""
+    """Number of times this process ran the C++ symbolic build (zero when all came from cache).
+
+    Returns:
+        The count.
+    """
     return _builds
 
 
@@ -187,6 +191,17 @@ def symbolic_model(model: pin.Model, key: str | None = None, slots: Slots = ()) 
     """The (cached) :class:`SymbolicModel` of ``model``, with design ``slots`` if any.
 
     ``key``: its :func:`model_key`, when the caller has it.
+
+    Args:
+        model: the pinocchio model.
+        key: its :func:`model_key`, or ``None``.
+        slots: the design slots, if any.
+
+    Returns:
+        The :class:`SymbolicModel`.
+
+    Raises:
+        BridgeError: the compiled extension is missing or was built against other versions.
     """
     key, slots = model_key(model) if key is None else key, tuple(slots)
 

@@ -337,5 +337,9 @@ def objective_kind(name: str) -> ObjectiveKind:
 
 
 def objective_names() -> list[str]:
-    """The registered kinds' names, in the order they were registered."""
+    """The registered kinds' names, in the order they were registered.
+
+    Returns:
+        The names.
+    """
     return list(_REGISTRY)

@@ -78,6 +78,21 @@ def design_sweep(
     """Every design of ``points`` (N × parameters, within the bounds) with its tasks solved.
 
     ``workers`` processes (default: the CPUs, at most 2 per run of points; 1 runs here).
+
+    Args:
+        design: the :class:`~optimizer.design.design.Design`.
+        tasks: the tasks.
+        points: the designs (N × parameters, within the bounds).
+        objective: ``"worst"`` or ``"mean"``.
+        starts: starts of each task at each point.
+        seed: the seed.
+        workers: worker processes, or ``None`` for the CPUs.
+
+    Returns:
+        The :class:`DesignSweep`.
+
+    Raises:
+        DesignError: bad arguments (naming the field).
     """
     tasks = check_tasks(design, tasks)
     objective = check_objective(objective)

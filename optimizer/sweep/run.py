@@ -113,6 +113,19 @@ def run_sweep(
     its error (``error`` in the Dataset, NaN values) and the others go on. Ctrl-C (or SIGTERM)
     stops the pool within seconds, keeps the stored points and raises :class:`SweepError`; a
     rerun computes only the missing points.
+
+    Args:
+        spec: the :class:`SweepSpec`.
+        out: the output path (``.nc`` or ``.zarr``).
+        scheduler: a Dask scheduler address or ``distributed.Client``, or ``None`` for a local pool.
+        workers: local worker processes, or ``None`` for the CPUs.
+        progress: report progress on stderr.
+
+    Returns:
+        The xarray Dataset.
+
+    Raises:
+        SweepError: a bad spec or output, or the sweep was interrupted.
     """
     from tqdm import tqdm
 

@@ -126,6 +126,20 @@ def build_scene(
 
     ``scale`` fixed, e.g. along a path, or chosen from the robot's size. :class:`DimensionError` for
     a point with fewer than two translational task axes.
+
+    Args:
+        robot: the robot.
+        point: the point of interest (two or three translational task axes).
+        q: the configuration.
+        weighting: the weighting, or ``None`` for :class:`TorqueBounds`.
+        direction: the direction drawn with its d, or ``None``.
+        scale: metres drawn per m/s², or ``None`` to choose it from the robot's size.
+
+    Returns:
+        The :class:`Scene`.
+
+    Raises:
+        DimensionError: a point with fewer than two translational task axes.
     """
     q = robot.check_configuration(q)[0]
     translational = [i for i, a in enumerate(point.axes) if AXES[a] < 3]

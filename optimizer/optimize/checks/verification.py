@@ -112,6 +112,17 @@ def verify(
 
     Finite numbers, every residual within :data:`VERIFY_TOLERANCE`, and the reported ``value`` equal
     (to 1e-9 relative) to ``recomputed``, the metric evaluated anew.
+
+    Args:
+        problem: the problem.
+        q: the result's configuration.
+        value: the result's value, or ``None``.
+        metrics: the result's metrics, or ``None``.
+        target: the target it was solved for, or ``None`` for the problem's.
+        recomputed: the value evaluated anew, or ``None``.
+
+    Returns:
+        The :class:`Verification`: the residuals and what failed.
     """
     failures = []
     try:

@@ -148,6 +148,25 @@ def optimize_configuration(
 
     ``cancel`` (a :class:`threading.Event`): once set, the work stops before its next start and
     raises :class:`~optimizer.exceptions.CancelledError`.
+
+    Args:
+        problem: the problem.
+        starts: the starts (the reference and seeded draws).
+        seed: the draws' seed.
+        target: a target overriding the problem's, or ``None``.
+        directions: directions overriding the problem's, or ``None``.
+        method: ``"auto"``, ``"sqp"`` or ``"ipopt"``.
+        metrics: compute the report's metrics.
+        screen: samples screened per start (SQP).
+        parameters: :class:`Parameters` in place of ``target`` and ``directions``, or ``None``.
+        cancel: a :class:`threading.Event` that stops the work, or ``None``.
+
+    Returns:
+        The :class:`Result`.
+
+    Raises:
+        ProblemError: bad arguments, or an objective singular at every start.
+        CancelledError: ``cancel`` was set.
     """
     starts = integer(starts, "starts", low=1, high=MAX_STARTS)
     seed = integer(seed, "seed", low=0, high=MAX_SEED)

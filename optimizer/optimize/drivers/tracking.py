@@ -177,6 +177,26 @@ def track(
     local solver (SQP for d, s and the volume; IPOPT for the capability and any max-min).
     ``cancel`` (a :class:`threading.Event`): once set, the work stops before its next step or
     start and raises :class:`~optimizer.exceptions.CancelledError`.
+
+    Args:
+        problem: the problem.
+        targets: the targets, one row per step, or ``None``.
+        directions: the directions, one row per step, or ``None``.
+        warm: start each step from the previous optimum's primal and dual values.
+        starts: the multi-start's starts.
+        seed: the draws' seed.
+        allow_switch: also multi-start at every step and take a better branch.
+        metrics: compute the report's metrics of the warm steps.
+        method: ``"auto"``, ``"sqp"`` or ``"ipopt"``.
+        cancel: a :class:`threading.Event` that stops the work, or ``None``.
+
+    Returns:
+        One :class:`Result` per step.
+
+    Raises:
+        DimensionError: targets and directions of different lengths, or too many steps.
+        ProblemError: bad arguments, or an objective the tracker does not take.
+        CancelledError: ``cancel`` was set.
     """
     if method not in ("auto", "sqp", "ipopt"):
         raise ProblemError(f"method: give 'auto', 'sqp' or 'ipopt', got {method!r}")
