@@ -202,3 +202,32 @@ def test_the_sweep_picture_draws_the_variable_asked_for(tmp_path, capsys):
     err = capsys.readouterr().err
     assert code == EXIT_ERROR and "--var: give one of" in err and "length_max" in err
     assert not (tmp_path / "t.nc.parts").exists()  # refused before any point ran
+
+
+def test_an_index_sweep_over_a_mass_gives_each_point_s_own_optimum(tmp_path):
+    """Issue 30: a sweep takes the indices like any objective (Asada's depends on the masses)."""
+    from optimizer import Problem, optimize_configuration
+    from problems import planar_rrr_design
+
+    masses = [0.5, 2.0]
+    spec = SweepSpec(
+        factory="problems:planar_rrr_design",
+        parameters={"m3": masses},
+        compute={
+            "kind": "optimize",
+            "starts": 8,
+            "problem": {
+                "point": {"frame": "tip", "axes": "xy"},
+                "objective": {"type": "asada"},
+                "position": {"target": [0.5, 1.5]},
+            },
+        },
+    )
+    ds = run_sweep(spec, tmp_path / "asada.nc", workers=1, progress=False)
+    assert list(ds["status"].values) == ["optimal", "optimal"]
+    for i, m3 in enumerate(masses):
+        robot = planar_rrr_design(m3=m3)
+        problem = Problem(robot, robot.point("tip", "xy")).maximize("asada").reach([0.5, 1.5])
+        assert ds["value"].values[i] == pytest.approx(optimize_configuration(problem, starts=8)
+                                                      .value, rel=1e-9)  # fmt: skip
+    assert ds["value"].values[0] != pytest.approx(ds["value"].values[1], rel=1e-3)
