@@ -31,7 +31,8 @@ def _weighting_document(args) -> dict:
 def weighting_from_flags(args):
     """The weighting of ``--weighting``, ``--norm`` and ``--unit-normalization``."""
     from ..dynamics.weighting import weighting_of
-    from ..io.schema import AccelerationBoundsDoc, TorqueBoundsDoc, parse
+    from ..io.parsing import parse
+    from ..io.schema import AccelerationBoundsDoc, TorqueBoundsDoc
 
     doc = _weighting_document(args)
     model = TorqueBoundsDoc if doc["type"] == "torque_bounds" else AccelerationBoundsDoc
@@ -87,7 +88,8 @@ def _robot(args):
     from problems import load_robot
 
     from ..io.documents import read_text
-    from ..io.schema import RobotDoc, parse
+    from ..io.parsing import parse
+    from ..io.schema import RobotDoc
     from ..validate import MAX_URDF_BYTES
     from .robots import find_robot
 

@@ -8,7 +8,8 @@ from dataclasses import dataclass
 
 from ..exceptions import DesignError, InputError
 from ..io.documents import read_document
-from ..io.schema import DesignDoc, RobotDoc, parse
+from ..io.parsing import parse
+from ..io.schema import DesignDoc, RobotDoc
 from ..model.robot import Robot
 from ..optimize.problem import Problem
 from .design import Budget, Design

@@ -17,7 +17,8 @@ import numpy as np
 
 from ..exceptions import DynmanipError, InputError, SweepError
 from ..io.documents import read_document
-from ..io.schema import GridDoc, SampleDoc, SweepDoc, parse
+from ..io.parsing import parse
+from ..io.schema import GridDoc, SampleDoc, SweepDoc
 from ..validate import MAX_CONFIGURATIONS
 
 __all__ = ["ALLOWED_MODULES", "STATISTICS", "SweepSpec"]

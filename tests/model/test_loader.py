@@ -72,7 +72,7 @@ def test_robots_from_a_document_entry():
     with pytest.raises(ModelError, match="urdf: cannot parse"):
         load_robot(RobotDoc(urdf="<robot name='x'><link name="))
     from optimizer import SchemaError
-    from optimizer.io.schema import ProblemDoc, parse
+    from optimizer.io import ProblemDoc, parse
 
     with pytest.raises(SchemaError, match="exactly one of 'name', 'urdf' and 'mjcf'"):
         parse(ProblemDoc, {"robot": {"name": "ur5", "urdf": "<robot/>"}, "point": {"frame": "x"},

@@ -13,7 +13,7 @@ import pytest
 from helpers import run, strict_json
 
 from optimizer import ProblemError, Resolver, dynamic_manipulability, track
-from optimizer.io.schema import ProblemDoc, json_schema, parse
+from optimizer.io import ProblemDoc, json_schema, parse
 from optimizer.objectives import ObjectiveKind, objective_kind, objective_names
 from optimizer.optimize.checks.objective import objective_value
 from problems.optimization import example2

@@ -26,12 +26,8 @@ from ...dynamics.weighting import (
 )
 from ...exceptions import DimensionError, InputError, LimitError, ProblemError
 from ...io.documents import read_document
-from ...io.schema import (
-    ProblemBodyDoc,
-    ProblemDoc,
-    RobotDoc,
-    parse,
-)
+from ...io.parsing import parse
+from ...io.schema import ProblemBodyDoc, ProblemDoc, RobotDoc
 from ...model.bounds import bounded
 from ...model.limits import inside_limits
 from ...model.points import COM, PointOfInterest
