@@ -24,7 +24,7 @@ from ..model.robot import Robot
 from ..validate import real_array
 from . import metrics
 from .eigen import INDEX_SHAPES, eigen_index, symmetric_eigenvalues
-from .kinematic import gram_factor, singular_values, velocity_matrix, yoshikawa_index
+from .kinematic import gram_eigenvalues, velocity_matrix, yoshikawa_index
 from .mapping import torque_mapping
 from .quantities import evaluate
 from .weighting import AccelerationBounds, TorqueBounds, Weighting, identity_weighting
@@ -217,8 +217,8 @@ class BatchMetric:
         s = state(self.robot, self.point, q)
         if self.metric in INDICES:
             shape, x = INDEX_SHAPES[self.metric], s.quantities
-            F = gram_factor(x.J.full(), x.Jc.full(), x.M.full() if shape.inertial else None)
-            return float(eigen_index(singular_values(F) ** 2, shape.ratio, shape.power))
+            eig = gram_eigenvalues(x.J.full(), x.Jc.full(), x.M.full() if shape.inertial else None)
+            return float(eigen_index(eig, shape.ratio, shape.power))
         if self.metric == "torque_norm":
             return minimum_torques(s, u, identity_weighting(self.robot)).norm
         e = ellipsoid(s, self.weighting)

@@ -23,7 +23,7 @@ from ..model.robot import Robot
 from ..validate import MAX_TORQUE, MIN_TORQUE, real_array
 from .batch import batch_loop, run_rows
 from .eigen import symmetric_eigen
-from .kinematic import MAX_VELOCITY, check_limits, velocity_matrix
+from .kinematic import MAX_VELOCITY, check_limits, takes_force_family, velocity_matrix
 from .quantities import evaluate
 
 __all__ = ["BatchEllipsoid"]
@@ -62,7 +62,7 @@ class BatchEllipsoid:
         robot.point(point.frame, point.axes)
         if family not in FAMILIES:
             raise DimensionError(f"family: give one of {FAMILIES}, got {family!r}")
-        if family == "force" and (robot.k != robot.nv or robot.contacts):
+        if family == "force" and not takes_force_family(robot):
             raise DimensionError("family: the force ellipsoid needs a robot whose every joint is "
                                  "actuated and that holds no contact")  # fmt: skip
         if limits is None:

@@ -22,9 +22,9 @@ import itertools
 
 import numpy as np
 
-from ..exceptions import DimensionError, LimitError
+from ..exceptions import DimensionError
 from ..validate import MAX_TORQUE, real_array, vector
-from .polytope import Polytope
+from .polytope import Polytope, check_box
 
 __all__ = ["force_polytope", "force_polytope_intersection", "force_polytope_sum"]
 
@@ -35,20 +35,18 @@ FEASIBLE = 1e-9
 def _box(J: np.ndarray, t_max, t_min, t_bias, suffix: str) -> tuple[np.ndarray, np.ndarray]:
     """The box of ``Jᵀ f``: ``(τ_min − τ_bias, τ_max − τ_bias)``, checked."""
     n = J.shape[1]
-    hi = vector(t_max, f"torque_max{suffix}", n, magnitude=None, finite=False)
-    lo = -hi if t_min is None else vector(t_min, f"torque_min{suffix}", n, magnitude=None,
-                                          finite=False)  # fmt: skip
+    lo, hi = check_box(t_max, t_min, (f"torque_max{suffix}", f"torque_min{suffix}"), n, "torque",
+                       MAX_TORQUE, 0.0, "give τ_max > τ_min")  # fmt: skip
     bias = np.zeros(n) if t_bias is None else vector(t_bias, f"torque_bias{suffix}", n,
                                                       magnitude=MAX_TORQUE)  # fmt: skip
-    ok = np.isfinite(hi) & np.isfinite(lo) & (np.abs(hi) <= MAX_TORQUE) & (np.abs(lo) <= MAX_TORQUE)
-    bad = np.flatnonzero(~(ok & (hi > lo)))
-    if bad.size:
-        i = int(bad[0])
-        raise LimitError(
-            f"torque_max{suffix}[{i}]: joint {i}'s torque box [{lo[i]!r}, {hi[i]!r}] must be "
-            f"finite, within ±{MAX_TORQUE:g} and not empty (give τ_max > τ_min)"
-        )
     return lo - bias, hi - bias
+
+
+def _two_arms(J1, J2, box1: tuple, box2: tuple) -> tuple:
+    """Two arms' Jacobians (on the same task axes) and their boxes of ``Jᵀ f``, checked."""
+    J1 = real_array(J1, "J1", (-1, -1), magnitude=1e12)
+    J2 = real_array(J2, "J2", (J1.shape[0], -1), magnitude=1e12)
+    return J1, J2, _box(J1, *box1, "1"), _box(J2, *box2, "2")
 
 
 @functools.lru_cache(maxsize=64)
@@ -156,10 +154,8 @@ def force_polytope_intersection(
         DimensionError: bad Jacobians (or of different task sizes), or an empty or unbounded set.
         LimitError: a bad torque box (naming the arm's joint).
     """
-    J1 = real_array(J1, "J1", (-1, -1), magnitude=1e12)
-    J2 = real_array(J2, "J2", (J1.shape[0], -1), magnitude=1e12)
-    lo1, hi1 = _box(J1, torque_max1, torque_min1, torque_bias1, "1")
-    lo2, hi2 = _box(J2, torque_max2, torque_min2, torque_bias2, "2")
+    boxes = (torque_max1, torque_min1, torque_bias1), (torque_max2, torque_min2, torque_bias2)
+    J1, J2, (lo1, hi1), (lo2, hi2) = _two_arms(J1, J2, *boxes)
     A = np.vstack([J1.T, J2.T])
     return _halfspace_polytope(A, np.r_[lo1, lo2], np.r_[hi1, hi2], "J1, J2")
 
@@ -187,10 +183,8 @@ def force_polytope_sum(
         DimensionError: bad Jacobians (or of different task sizes), or an empty or unbounded set.
         LimitError: a bad torque box (naming the arm's joint).
     """
-    J1 = real_array(J1, "J1", (-1, -1), magnitude=1e12)
-    J2 = real_array(J2, "J2", (J1.shape[0], -1), magnitude=1e12)
-    lo1, hi1 = _box(J1, torque_max1, torque_min1, torque_bias1, "1")
-    lo2, hi2 = _box(J2, torque_max2, torque_min2, torque_bias2, "2")
+    boxes = (torque_max1, torque_min1, torque_bias1), (torque_max2, torque_min2, torque_bias2)
+    J1, J2, (lo1, hi1), (lo2, hi2) = _two_arms(J1, J2, *boxes)
     P1 = _halfspace_polytope(J1.T, lo1, hi1, "J1").vertices
     P2 = _halfspace_polytope(J2.T, lo2, hi2, "J2").vertices
     return _from_points((P1[:, None, :] + P2[None, :, :]).reshape(-1, J1.shape[0]), "J1, J2")

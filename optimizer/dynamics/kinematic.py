@@ -42,11 +42,14 @@ __all__ = [
     "check_limits",
     "force_ellipsoid",
     "force_matrix",
+    "gram_eigenvalues",
     "gram_factor",
     "inverse_condition",
     "minimum_singular_value",
+    "model_velocity_limits",
     "restricted_inverse",
     "singular_values",
+    "takes_force_family",
     "velocity_ellipsoid",
     "velocity_matrix",
     "yoshikawa_index",
@@ -64,6 +67,35 @@ def _numbers(x) -> bool:
 
 def _solve(A: Matrix, B: Matrix) -> Matrix:
     return np.linalg.solve(A, B) if _numbers(A) else ca.solve(A, B)
+
+
+def takes_force_family(robot) -> bool:
+    """Whether the force ellipsoid and polytope fit ``robot``: every joint actuated, no contact.
+
+    Args:
+        robot: the robot.
+
+    Returns:
+        True where ``τ = Jᵀ f`` spans the torques (the force family's premise).
+    """
+    return robot.k == robot.nv and not robot.contacts
+
+
+def model_velocity_limits(robot) -> tuple[np.ndarray, str]:
+    """The model's joint-velocity limits where they are finite and at most :data:`MAX_VELOCITY`.
+
+    Else unit limits.
+
+    Args:
+        robot: the robot.
+
+    Returns:
+        The limits, and which they are in words.
+    """
+    limits = np.asarray(robot.model.velocityLimit, dtype=float)
+    if limits.size == robot.nv and np.all((limits > 0) & (limits <= MAX_VELOCITY)):
+        return limits, "the model's joint-velocity limits"
+    return np.ones(robot.nv), "|q̇_i| ≤ 1"
 
 
 def restricted_inverse(Winv: Matrix, Jc: Matrix | None = None) -> Matrix:
@@ -183,6 +215,28 @@ def singular_values(F: np.ndarray) -> np.ndarray:
     """
     s = np.linalg.svd(F, compute_uv=False) if F.size else np.zeros(0)
     return np.concatenate([s, np.zeros(max(0, F.shape[0] - s.size))])
+
+
+def gram_eigenvalues(J: np.ndarray, Jc: np.ndarray | None = None, M: np.ndarray | None = None):
+    """The eigenvalues of ``J P Jᵀ`` in numbers, ascending, as the squares of SVD singular values.
+
+    Of :func:`gram_factor`'s factor (``W = M``, or the identity), zeros where it has fewer
+    columns than rows: the numbers every index of the family is recomputed from
+    (:func:`~optimizer.dynamics.eigen.eigen_index`).
+
+    Args:
+        J: the task Jacobian (``m × n``).
+        Jc: the held contacts' Jacobian, or ``None``.
+        M: the joint-space inertia, or ``None`` for the identity metric.
+
+    Returns:
+        The ``m`` eigenvalues, ascending.
+
+    Raises:
+        DimensionError: the contacts lose rank.
+        WeightingError: ``M`` is not positive definite on the allowed motions.
+    """
+    return np.sort(singular_values(gram_factor(J, Jc, M)) ** 2)
 
 
 def minimum_singular_value(F: np.ndarray) -> float:

@@ -151,19 +151,48 @@ def velocity_polytope(J: np.ndarray, velocity_max, velocity_min=None) -> Polytop
         LimitError: a limit that is not finite, or a box that is empty (naming the joint).
     """
     J = real_array(J, "J", (-1, -1), magnitude=1e12)
-    n = J.shape[1]
-    hi = vector(velocity_max, "velocity_max", n, magnitude=None, finite=False)
-    lo = -hi if velocity_min is None else vector(velocity_min, "velocity_min", n, magnitude=None,
-                                                 finite=False)  # fmt: skip
-    bad = np.flatnonzero(~(np.isfinite(hi) & np.isfinite(lo) & (hi - lo > 1e-12)
-                           & (np.abs(hi) <= 1e6) & (np.abs(lo) <= 1e6)))  # fmt: skip
+    lo, hi = check_box(velocity_max, velocity_min, ("velocity_max", "velocity_min"), J.shape[1],
+                       "velocity", 1e6, 1e-12,
+                       "give q̇_max > q̇_min, e.g. a positive q̇_max alone")  # fmt: skip
+    return zonotope(J * ((hi - lo) / 2), J @ ((hi + lo) / 2), "J")
+
+
+def check_box(
+    maximum, minimum, fields: tuple[str, str], size: int, what: str, bound: float, gap: float,
+    hint: str,
+) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """A per-joint box ``[minimum, maximum]`` as ``(lo, hi)``, or a :class:`LimitError`.
+
+    Args:
+        maximum: the upper ends.
+        minimum: the lower ends, or ``None`` for ``−maximum``.
+        fields: the two arguments' names, for the messages.
+        size: how many joints.
+        what: what the box bounds (``"velocity"``, ``"torque"``), for the message.
+        bound: the largest magnitude of an end.
+        gap: each box's least width (above it, not at it).
+        hint: what to give instead.
+
+    Returns:
+        ``(lo, hi)``.
+
+    Raises:
+        LimitError: an end that is not finite or beyond ``bound``, or a box narrower than
+            ``gap``, naming the first such joint.
+        DimensionError: not ``size`` numbers.
+    """
+    hi = vector(maximum, fields[0], size, magnitude=None, finite=False)
+    lo = -hi if minimum is None else vector(minimum, fields[1], size, magnitude=None,
+                                            finite=False)  # fmt: skip
+    bad = np.flatnonzero(~(np.isfinite(hi) & np.isfinite(lo) & (hi - lo > gap)
+                           & (np.abs(hi) <= bound) & (np.abs(lo) <= bound)))  # fmt: skip
     if bad.size:
         i = int(bad[0])
         raise LimitError(
-            f"velocity_max[{i}]: joint {i}'s velocity box [{lo[i]!r}, {hi[i]!r}] must be finite, "
-            "within ±1e6 and not empty (give q̇_max > q̇_min, e.g. a positive q̇_max alone)"
+            f"{fields[0]}[{i}]: joint {i}'s {what} box [{lo[i]:g}, {hi[i]:g}] must be finite, "
+            f"within ±{bound:g} and not empty ({hint})"
         )
-    return zonotope(J * ((hi - lo) / 2), J @ ((hi + lo) / 2), "J")
+    return lo, hi
 
 
 def torque_and_acceleration_region(

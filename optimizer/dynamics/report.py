@@ -13,15 +13,13 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 
-import numpy as np
-
 from ..exceptions import DimensionError, DynmanipError
 from ..model.points import PointOfInterest
 from ..model.robot import Robot
 from .capability import FeasibleAccelerations, capability, exact_polytope
 from .eigen import INDEX_SHAPES, eigen_index
 from .ellipsoid import state
-from .kinematic import gram_factor, singular_values
+from .kinematic import gram_eigenvalues
 from .snapshot import numbers
 from .weighting import Weighting
 
@@ -72,8 +70,8 @@ def _indices(robot: Robot, point: PointOfInterest, q) -> dict:
     """The kinematic family's indices at ``q`` (contacts held), by SVD (module kinematic)."""
     x = state(robot, point, q).quantities
     J, Jc = x.J.full(), x.Jc.full()
-    eig = {inertial: np.sort(singular_values(gram_factor(J, Jc, x.M.full() if inertial else None))
-                             ** 2) for inertial in (False, True)}  # fmt: skip
+    eig = {inertial: gram_eigenvalues(J, Jc, x.M.full() if inertial else None)
+           for inertial in (False, True)}  # fmt: skip
     return {name: float(eigen_index(eig[shape.inertial], shape.ratio, shape.power))
             for name, shape in INDEX_SHAPES.items()}  # fmt: skip
 

@@ -27,7 +27,7 @@ import casadi as ca
 import numpy as np
 
 from ..dynamics.eigen import IndexShape, eigen_index
-from ..dynamics.kinematic import gram_factor, singular_values, velocity_matrix
+from ..dynamics.kinematic import gram_eigenvalues, velocity_matrix
 from ..exceptions import DynmanipError
 from .base import Lift, ObjectiveKind, Site
 from .oracle import numeric_quantities
@@ -77,11 +77,10 @@ def rank_deficient(problem, q: np.ndarray, inertial: bool = False) -> bool:
     """Whether ``J P Jᵀ`` is singular at ``q`` (numeric pinocchio, SVD), contacts held."""
     x, _ = numeric_quantities(problem, q)
     try:
-        F = gram_factor(x.J.full(), x.Jc.full(), x.M.full() if inertial else None)
+        eig = gram_eigenvalues(x.J.full(), x.Jc.full(), x.M.full() if inertial else None)
     except DynmanipError:  # the contacts lose rank here: no value
         return True
-    s = np.linalg.svd(F, compute_uv=False) if F.size else np.zeros(0)
-    return s.size < F.shape[0] or s.min() <= 1e-10 * max(s.max(), 1e-300)
+    return bool(eig[0] <= 1e-20 * max(eig[-1], 1e-300))  # σ_min ≤ 1e-10 σ_max
 
 
 class SpectralIndex(ObjectiveKind):
@@ -187,8 +186,7 @@ class SpectralIndex(ObjectiveKind):
         return rank_deficient(problem, q, self.inertial)
 
     def numeric(self, problem, q: np.ndarray, U: np.ndarray) -> float:
-        """The index from the singular values of :func:`gram_factor` on numeric pinocchio's data."""
+        """The index from :func:`gram_eigenvalues` (an SVD) on numeric pinocchio's data."""
         x, _ = numeric_quantities(problem, q)
-        J, Jc = x.J.full(), x.Jc.full()
-        F = gram_factor(J, Jc, x.M.full() if self.inertial else None)
-        return self.of_eigenvalues(np.sort(singular_values(F) ** 2))
+        M = x.M.full() if self.inertial else None
+        return self.of_eigenvalues(gram_eigenvalues(x.J.full(), x.Jc.full(), M))

@@ -23,7 +23,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..dynamics import metrics
-from ..dynamics.kinematic import gram_factor, singular_values, velocity_matrix
+from ..dynamics.eigen import INDEX_SHAPES, eigen_index
+from ..dynamics.kinematic import gram_eigenvalues, velocity_matrix
 from .base import Lift, ObjectiveKind, Site, register
 from .oracle import numeric_quantities
 from .spectral import rank_deficient
@@ -54,4 +55,6 @@ class Yoshikawa(ObjectiveKind):
     def numeric(self, problem, q: np.ndarray, U: np.ndarray) -> float:
         """The product of ``J N``'s singular values (numeric pinocchio, numpy SVD; module doc)."""
         x = numeric_quantities(problem, q)[0]
-        return float(np.prod(singular_values(gram_factor(x.J.full(), x.Jc.full()))))
+        shape = INDEX_SHAPES[self.name]
+        return float(eigen_index(gram_eigenvalues(x.J.full(), x.Jc.full()), shape.ratio,
+                                 shape.power))  # fmt: skip

@@ -12,20 +12,18 @@ import numpy as np
 import pinocchio as pin
 
 from ..dynamics.force_polytope import force_polytope
-from ..dynamics.kinematic import MAX_VELOCITY, force_ellipsoid, velocity_ellipsoid
+from ..dynamics.kinematic import (
+    force_ellipsoid,
+    model_velocity_limits,
+    takes_force_family,
+    velocity_ellipsoid,
+)
 from ..dynamics.polytope import velocity_polytope
 from ..exceptions import DynmanipError
 from ..objectives.oracle import numeric_quantities
 from .plotting import draw_ellipse
 
 __all__ = ["draw_force", "draw_velocity"]
-
-
-def _velocity_limits(robot) -> tuple[np.ndarray, str]:
-    limits = np.asarray(robot.model.velocityLimit, dtype=float)
-    if limits.size == robot.nv and np.all((limits > 0) & (limits <= MAX_VELOCITY)):
-        return limits, "the model's |q̇_i| limits"
-    return np.ones(robot.nv), "|q̇_i| ≤ 1"
 
 
 def _outline(ax, vertices: np.ndarray, color: str, label: str) -> None:
@@ -55,7 +53,7 @@ def draw_velocity(ax, problem, q: np.ndarray, rows: list[int], axes: str) -> Non
     """
     x, _ = numeric_quantities(problem, q)
     J, Jc = x.J.full()[rows], x.Jc.full()
-    limits, words = _velocity_limits(problem.robot)
+    limits, words = model_velocity_limits(problem.robot)
     try:
         e = velocity_ellipsoid(J, limits, contacts=Jc if Jc.shape[0] else None)
         draw_ellipse(ax, e, color="tab:green", lw=1.8, label="velocity ellipse")
@@ -78,7 +76,7 @@ def draw_force(ax, problem, q: np.ndarray, rows: list[int], axes: str) -> None:
         axes: their names.
     """
     robot = problem.robot
-    if robot.k != robot.nv or robot.contacts:
+    if not takes_force_family(robot):
         ax.text(0.5, 0.5, "force ellipse and polytope: drawn for robots whose every joint is "
                 "actuated, without contacts", ha="center", fontsize=7, wrap=True,
                 transform=ax.transAxes)  # fmt: skip

@@ -19,7 +19,12 @@ import pinocchio as pin
 
 from ..dynamics.ellipsoid import Ellipsoid
 from ..dynamics.force_polytope import force_polytope
-from ..dynamics.kinematic import MAX_VELOCITY, force_ellipsoid, velocity_ellipsoid
+from ..dynamics.kinematic import (
+    force_ellipsoid,
+    model_velocity_limits,
+    takes_force_family,
+    velocity_ellipsoid,
+)
 from ..dynamics.polytope import velocity_polytope
 from ..exceptions import DynmanipError
 
@@ -49,13 +54,6 @@ class Family:
     scale: float
     radii: np.ndarray
     bounds: str
-
-
-def _limits(robot) -> tuple[np.ndarray, str]:
-    limits = np.asarray(robot.model.velocityLimit, dtype=float)
-    if limits.size == robot.nv and np.all((limits > 0) & (limits <= MAX_VELOCITY)):
-        return limits, "the model's joint-velocity limits"
-    return np.ones(robot.nv), "|q̇_i| ≤ 1"
 
 
 def _drawn(mesh, e: Ellipsoid, vertices, draw) -> tuple:
@@ -93,14 +91,14 @@ def family_geometry(robot, J: np.ndarray, Jc: np.ndarray, q, place, drawn: float
         Each family by name.
     """
     out = {}
-    limits, words = _limits(robot)
+    limits, words = model_velocity_limits(robot)
     try:
         e = velocity_ellipsoid(J, limits, contacts=Jc if Jc.shape[0] else None)
         polytope = None if Jc.shape[0] else velocity_polytope(J, limits).vertices
         out["velocity"] = _family(e, polytope, place, drawn, mesh, "m/s", words)
     except DynmanipError:
         pass
-    if robot.k == robot.nv and not robot.contacts:
+    if takes_force_family(robot):
         tau = np.asarray(robot.torque_limits, dtype=float)
         gravity = pin.computeGeneralizedGravity(robot.model, robot.model.createData(), q)
         try:
