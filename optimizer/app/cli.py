@@ -113,19 +113,7 @@ def parser() -> argparse.ArgumentParser:
         ("view", "a 3-D view in the browser of a problem, a result or a path", "view:cmd_view"),
     ):
         p = sub.add_parser(name, help=helptext)
-        p.add_argument(
-            "problem",
-            nargs="?",
-            help="a problem file (.json/.toml) or a ready problem: example2_d1, example2_d2, "
-            "panda, solo12, talos; or build one with --robot, --point, --direction [--target]",
-        )
-        _robot_flags(p)
-        p.add_argument("--point", help="a frame name or 'com'")
-        p.add_argument("--axes", help="task coordinates (default xyz)")
-        _numbers(p, "--direction", "maximise d along it")
-        _numbers(p, "--target", "hold the point here")
-        _numbers(p, "--q", "reference (first start)")
-        _weighting_flags(p)
+        _problem_flags(p)
         p.set_defaults(run=run)
         if name == "view":
             p.add_argument("--result", help="JSON printed by dynmanip optimize or track")
@@ -156,6 +144,17 @@ def parser() -> argparse.ArgumentParser:
             _numbers(p, "--end", "last target", required=True)
             p.add_argument("--steps", type=int, default=50, help="2 to 10000 (default 50)")
             p.add_argument("--cold", action="store_true", help="no warm start")
+
+    p = sub.add_parser("export", help="the resolver as C for a controller (a CMake project)")
+    p.add_argument("what", choices=["resolver"], help="what to export: resolver")
+    _problem_flags(p)
+    p.add_argument("--objective", help="with --robot: the objective kind (default length)")
+    p.add_argument("--out", required=True, help="the folder to write")
+    _numbers(p, "--velocity-limits", "nv limits on the tangent velocity (with --dt)")
+    p.add_argument("--dt", type=float, help="the control period (s)")
+    p.add_argument("--trust-region", type=float, default=0.2,
+                   help="the largest step of a tick in any coordinate (default 0.2)")  # fmt: skip
+    p.set_defaults(run="export:cmd_export")
 
     p = sub.add_parser("sweep", help="run a design-space sweep from a spec file")
     p.add_argument("spec", help="sweep spec (.toml or .json)")
@@ -208,6 +207,23 @@ def parser() -> argparse.ArgumentParser:
                 "--quiet", action="store_true", help="no progress on standard error"
             )
     return top
+
+
+def _problem_flags(p: argparse.ArgumentParser) -> None:
+    """The problem argument and the flags that build or vary one (optimize, track, view, export)."""
+    p.add_argument(
+        "problem",
+        nargs="?",
+        help="a problem file (.json/.toml) or a ready problem: example2_d1, example2_d2, "
+        "panda, solo12, talos; or build one with --robot, --point, --direction [--target]",
+    )
+    _robot_flags(p)
+    p.add_argument("--point", help="a frame name or 'com'")
+    p.add_argument("--axes", help="task coordinates (default xyz)")
+    _numbers(p, "--direction", "maximise d along it")
+    _numbers(p, "--target", "hold the point here")
+    _numbers(p, "--q", "reference (first start)")
+    _weighting_flags(p)
 
 
 def _command(name: str):

@@ -92,6 +92,62 @@ def compile_estimate(size: int) -> float:
     return COMPILE_SECONDS + COMPILE_SECONDS_PER_MB[optimisation_level(size)] * size / 1e6
 
 
+def compiler() -> str:
+    """The machine's C compiler (``$CC``, else ``cc`` or ``gcc``).
+
+    Raises:
+        BridgeError: where there is none.
+    """
+    found = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    if found is None:
+        raise BridgeError("compiled functions need a C compiler (cc or gcc, or $CC)")
+    return found
+
+
+def daqp_flags(code: str) -> list[str]:
+    """The compiler flags of casadi's DAQP headers and static library, where ``code`` needs them."""
+    if "daqp/api.h" not in code:
+        return []
+    home = pathlib.Path(ca.__file__).parent
+    return [f"-I{home / 'include'}", f"-L{home}", "-l:libdaqpstat.a"]
+
+
+def build_library(
+    sources: dict[str, str], library: pathlib.Path, level: str, flags: list[str], name: str
+) -> None:
+    """Compile the C ``sources`` (file name to text) into the shared ``library`` with ``cc``.
+
+    ``flags`` follow the sources on the command line (includes, libraries). The library is
+    published atomically: concurrent processes never see half of it.
+
+    Raises:
+        BridgeError: where the compiler fails (its last messages).
+    """
+    cc = compiler()
+    library.parent.mkdir(parents=True, exist_ok=True)
+    size = sum(len(text) for text in sources.values())
+    with tempfile.TemporaryDirectory(dir=library.parent) as scratch:
+        paths = []
+        for file, text in sources.items():
+            path = pathlib.Path(scratch) / file
+            path.write_text(text)
+            if file.endswith(".c"):
+                paths.append(str(path))
+        report(
+            "compile",
+            f"compiling {name}: {size / 1e6:.2f} MB of C, about {compile_estimate(size):.0f} s "
+            f"(once: later calls and processes reuse {library.parent.parent})",
+        )
+        t0 = time.perf_counter()
+        built = pathlib.Path(scratch) / library.name
+        command = [cc, level, "-shared", "-fPIC", f"-I{scratch}", *paths, "-o", str(built)]
+        done = subprocess.run([*command, *flags, "-lm"], capture_output=True, text=True)
+        if done.returncode != 0:
+            raise BridgeError(f"compiling {name} failed: {done.stderr[-2000:]}")
+        report("compile", f"compiled {name} in {time.perf_counter() - t0:.1f} s")
+        os.replace(built, library)
+
+
 def compile_library(
     f: ca.Function, library: pathlib.Path, extra: str = "", tolerate: tuple[str, ...] = ()
 ) -> None:
@@ -99,36 +155,11 @@ def compile_library(
 
     The QP solvers named in ``tolerate`` return when they fail (:func:`tolerate_failures`).
     """
-    compiler = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
-    if compiler is None:
-        raise BridgeError("compiled functions need a C compiler (cc or gcc, or $CC)")
-    library.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=library.parent) as scratch:
-        source = pathlib.Path(scratch) / f"{f.name()}.c"
-        generator = ca.CodeGenerator(source.name, {"with_header": False})
-        generator.add(f)
-        generator.generate(scratch + "/")
-        code = tolerate_failures(source.read_text(), tolerate)
-        source.write_text(code + extra)
-        size = len(code) + len(extra)
-        report(
-            "compile",
-            f"compiling {f.name()}: {size / 1e6:.2f} MB of C, about {compile_estimate(size):.0f} s "
-            f"(once: later calls and processes reuse {library.parent.parent})",
-        )
-        t0 = time.perf_counter()
-        built = pathlib.Path(scratch) / library.name
-        level = optimisation_level(size)
-        command = [compiler, level, "-shared", "-fPIC", str(source), "-o", str(built)]
-        if "daqp/api.h" in code:  # the daqp QP solver: headers and static library in casadi
-            home = pathlib.Path(ca.__file__).parent
-            command += [f"-I{home / 'include'}", f"-L{home}", "-l:libdaqpstat.a"]
-        command.append("-lm")
-        done = subprocess.run(command, capture_output=True, text=True)
-        if done.returncode != 0:
-            raise BridgeError(f"compiling {f.name()} failed: {done.stderr[-2000:]}")
-        report("compile", f"compiled {f.name()} in {time.perf_counter() - t0:.1f} s")
-        os.replace(built, library)  # atomic: concurrent processes never see half a library
+    generator = ca.CodeGenerator(f"{f.name()}.c", {"with_header": False})
+    generator.add(f)
+    code = tolerate_failures(generator.dump(), tolerate) + extra
+    level = optimisation_level(len(code))
+    build_library({f"{f.name()}.c": code}, library, level, daqp_flags(code), f.name())
 
 
 #: Loaded copies of one compiled library at most (the callers beyond it wait for a free one):
@@ -239,6 +270,20 @@ def _library(function: ca.Function, library: pathlib.Path) -> _Library:
         return found
 
 
+def densified(f: ca.Function, name: str | None = None) -> ca.Function:
+    """``f`` with dense outputs (named ``name``, default its own), for C callers' plain arrays.
+
+    Raises:
+        BridgeError: where an input of ``f`` is sparse.
+    """
+    for i in range(f.n_in()):
+        if not f.sparsity_in(i).is_dense():
+            raise BridgeError(f"{f.name()}: input {f.name_in(i)} must be dense")
+    inputs = f.mx_in()  # once: an SX Function's mx_in() are new symbols at every call
+    outputs = [ca.densify(y) for y in f.call(inputs)]
+    return ca.Function(name or f.name(), inputs, outputs, f.name_in(), f.name_out())
+
+
 class CompiledFunction:
     """``f`` (dense inputs and outputs) compiled to C, called on numpy arrays.
 
@@ -250,17 +295,7 @@ class CompiledFunction:
     def __init__(
         self, f: ca.Function, directory: pathlib.Path, tag: str, tolerate: tuple[str, ...] = ()
     ) -> None:
-        for i in range(f.n_in()):
-            if not f.sparsity_in(i).is_dense():
-                raise BridgeError(f"{f.name()}: input {f.name_in(i)} must be dense")
-        inputs = f.mx_in()  # once: an SX Function's mx_in() are new symbols at every call
-        dense = ca.Function(
-            f.name(),
-            inputs,
-            [ca.densify(y) for y in f.call(inputs)],
-            f.name_in(),
-            f.name_out(),
-        )
+        dense = densified(f)
         self.function = dense
         self.library = library_path(dense, directory, tag, tolerate)
         if not self.library.exists():

@@ -1,9 +1,12 @@
 """Real-time redundancy resolution.
 
 The resolver, one compiled QP per control tick, with the joint, velocity and trust-region limits
-held at every tick.
+held at every tick; its C program (:mod:`.program`, the same from Python and from a controller),
+the library it is compiled into (:mod:`.library`), and its export as a CMake project
+(:mod:`.export`).
 """
 
+from .export import export
 from .resolver import Resolver, Tick
 
-__all__ = ["Resolver", "Tick"]
+__all__ = ["Resolver", "Tick", "export"]

@@ -1,4 +1,8 @@
-"""The real-time resolver: one SQP iteration per control tick, compiled to C.
+"""The real-time resolver: one SQP iteration per control tick, in C.
+
+The tick is the resolver's C program (:mod:`optimizer.realtime.program`), the same one
+:func:`~optimizer.realtime.export` gives a controller: this class is a thin wrapper over its
+``dm_resolver_step``, so the two give the same configurations, bit for bit.
 
 Each tick is one step of the compiled SQP (:mod:`optimizer.optimize.solvers.sqp`): its QP
 linearised at
@@ -20,27 +24,21 @@ is least, the nearest point they can hold.
 
 from __future__ import annotations
 
+import ctypes
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
-from ..exceptions import BridgeError, DynmanipError, ProblemError
+from ..exceptions import DynmanipError, ProblemError
 from ..optimize.checks.objective import objective_value
 from ..optimize.problem import Problem
 from ..optimize.solvers.cache import compiled_problem
-from ..optimize.solvers.qps import PENALTY
-from ..optimize.solvers.sqp import TRUST_REGION, damped_bfgs, initial_curvature, step_bounds
+from ..optimize.solvers.sqp import TRUST_REGION
 from ..validate import accepts, scalar, unit_vector, vector
+from .library import START, resolver_library
+from .program import HALVINGS, HELD, STATUS
 
-__all__ = ["HALVINGS", "HELD", "Resolver", "Tick"]
-
-#: Held contacts stay within this at every tick (m, rad); a step that would leave them is halved,
-#: at most HALVINGS times (0.2 → 2e-4 rad), before the tick holds still.
-HELD = 1e-8
-HALVINGS = 10
-#: The smallest trust region of relaxed ticks toward one target, as a fraction of the step bound.
-MIN_SCALE = 1e-6
+__all__ = ["HALVINGS", "HELD", "Resolver", "Tick", "step_bound"]
 
 
 @dataclass(frozen=True)
@@ -67,12 +65,30 @@ class Tick:
     torques: np.ndarray | None = None
 
 
+def step_bound(nv: int, trust_region: float, velocity_limits, dt) -> np.ndarray:
+    """Each tangent coordinate's largest step: ``min(trust region, v_max Δt)``.
+
+    Args:
+        nv: the tangent dimension.
+        trust_region: the largest step in any coordinate.
+        velocity_limits: nv positive limits, or ``None``.
+        dt: the control period, or ``None`` (with ``velocity_limits``, both or neither count).
+
+    Returns:
+        The nv bounds.
+    """
+    step = np.full(nv, float(trust_region))
+    if velocity_limits is not None and dt is not None:
+        step = np.minimum(step, np.asarray(velocity_limits, dtype=float) * dt)
+    return step
+
+
 class Resolver:
     """Real-time redundancy resolution of ``problem``.
 
     Build once, then call :meth:`step` every control tick. A resolver holds one controller's state
     (the configuration, the curvature): use one per control loop (its compiled tick is shared and
-    thread-safe).
+    thread-safe: it keeps no state of its own).
 
     Args:
         problem: a single-direction objective of a kind the resolver takes (``length``,
@@ -81,6 +97,9 @@ class Resolver:
         velocity_limits: nv limits (rad/s or m/s) on the tangent velocity, used with ``dt``.
         dt: the control period (s); with ``velocity_limits`` it bounds each step.
         trust_region: the largest step of a tick in any coordinate.
+
+    Raises:
+        ProblemError: an objective the resolver does not take, or bad options.
 
     The first resolver of a problem structure compiles the tick to C (cached on disk).
     """
@@ -94,15 +113,7 @@ class Resolver:
         dt: float | None = None,
         trust_region: float = TRUST_REGION,
     ) -> None:
-        if not problem.objective.spec.realtime:
-            raise problem.objective.spec.refuse(
-                "resolver", "realtime", "resolve d (maximize_length) and score the ticks by "
-                "capability()"
-            )
-        compiled = compiled_problem(problem)
-        if compiled.nlp.symbols["f"] is None:
-            raise ProblemError("resolver: give a single-direction objective (no max-min)")
-        self._nlp = compiled.nlp
+        check_resolvable(problem)
         nv = problem.robot.nv
         self.problem = problem
         self.trust_region = scalar(trust_region, "trust_region", low=1e-6, high=10.0)
@@ -114,16 +125,41 @@ class Resolver:
         if self.velocity_limits is not None and np.any(self.velocity_limits <= 0):
             raise ProblemError("velocity_limits: give positive limits")
         self.dt = None if dt is None else scalar(dt, "dt", low=1e-6, high=10.0)
-        self._limits, self._n_eq = compiled.nlp.limits, compiled.nlp.n_eq
-        self._tick = compiled.tick
+        self._nlp = compiled_problem(problem).nlp
         #: The problem's own parameters: the default target and direction of every tick.
         self.parameters = problem.parameters()
-        step = np.full(nv, self.trust_region)
-        if self.velocity_limits is not None and self.dt is not None:
-            step = np.minimum(step, self.velocity_limits * self.dt)
-        self._step = step
-        self._scale, self._merit = 1.0, None  # the relaxed ticks' trust region (see step)
+        self._step = step_bound(nv, self.trust_region, self.velocity_limits, self.dt)
+        self._lib = lib = resolver_library(problem)
+        self._state = lib.state()
+        self._address = self._state.ctypes.data
+        self._q = np.ascontiguousarray(problem.reference, dtype=float)
+        self._u = np.ascontiguousarray(self.parameters.direction, dtype=float)
+        goal = np.ascontiguousarray(self.parameters.target, dtype=float)
+        self._check(lib.start(self._address, lib.size, self._q, goal, self._u, self._step))
+        self._start = None
+        if self._nlp.n_w:  # the objective's own variables start from each measured q
+            self._start = START(self._start_w)
+            self._check(lib.set_start(self._address, self._start, None))
         self.reset(problem.reference)
+
+    def _check(self, status: int) -> None:
+        if status < 0:  # the inputs were checked here first: a negative status is a defect
+            raise ProblemError(f"resolver: the C tick refused its input (status {status})")
+
+    def _start_w(self, _context, q, w) -> int:
+        """The objective's own variables for ``q`` (the C program's start function)."""
+        try:
+            nq, n_w = self.problem.robot.nq, self._nlp.n_w
+            found = self._nlp.start(np.ctypeslib.as_array(q, (nq,)).copy(), self.parameters)
+            np.ctypeslib.as_array(w, (n_w,))[:] = found
+            return 0
+        except Exception:  # an error cannot cross the C tick: it holds still and says so
+            return 1
+
+    @property
+    def q(self) -> np.ndarray:
+        """The configuration the next tick starts from."""
+        return self._q.copy()
 
     @property
     def directions(self) -> np.ndarray:
@@ -131,16 +167,20 @@ class Resolver:
         return self.parameters.direction
 
     def reset(self, q=None) -> None:
-        """Forget the Hessian approximation; start the next tick from ``q`` (default the last)."""
-        nlp = self._nlp
+        """Forget the Hessian approximation; start the next tick from ``q`` (default the last).
+
+        Args:
+            q: a configuration (nq), or ``None``.
+
+        Raises:
+            DimensionError: a configuration of the wrong size, not finite or with a non-unit
+                quaternion.
+        """
+        address = None
         if q is not None:
-            self.q = self.problem.robot.check_configuration(q)[0]
-            self._w = nlp.start(self.q, self.parameters)  # the objective's own variables
-        self._H = initial_curvature(nlp)
-        self._s = np.zeros(nlp.nv + nlp.n_w)
-        self._grad = None
-        self._lam = np.zeros(self._n_eq + nlp.n_rows)
-        self._scale, self._merit = 1.0, None
+            self._q = np.ascontiguousarray(self.problem.robot.check_configuration(q)[0])
+            address = self._q.ctypes.data
+        self._check(self._lib.reset(self._address, address))
 
     def _numeric_value(self, q: np.ndarray, u: np.ndarray) -> float | None:
         """The metric at ``q`` by the numeric core, where the compiled tick has none.
@@ -154,57 +194,6 @@ class Resolver:
             return None
         return float(value) if np.isfinite(value) else None
 
-    def _run(self, u: np.ndarray, goal: np.ndarray, step: np.ndarray):
-        """The compiled tick from the current state; ``None`` when its QP failed twice."""
-        try:
-            return self._tick(np.r_[self.q, self._w], u, goal, self._H, self._lam, step)
-        except BridgeError:  # the QP failed (an ill-conditioned state): forget the curvature,
-            self.reset(self.q)  # and take the objective's own variables anew from q
-            try:
-                return self._tick(np.r_[self.q, self._w], u, goal, self._H, self._lam, step)
-            except BridgeError:
-                return None
-
-    def _held_tick(self, u: np.ndarray, goal: np.ndarray):
-        """A tick whose held contacts stay within :data:`HELD` (a shorter step where not).
-
-        From a state off its contacts (a measured one), a tick that halves their error is taken.
-        ``None`` when no step of :data:`HALVINGS` halvings keeps them (or the QP failed): the
-        caller holds still. The tick's outputs, then the step bound it used.
-        """
-        step = self._step * self._scale
-        for _ in range(HALVINGS + 1):
-            out = self._run(u, goal, step)
-            if out is None:
-                return None
-            before, after = out[8].item(), out[9].item()
-            if after <= HELD or after <= 0.5 * before:
-                return (*out, step)
-            step = 0.5 * step
-        return None
-
-    def _adapt(self, status: str, merit: float, goal: np.ndarray, u: np.ndarray) -> None:
-        """The trust region of relaxed ticks toward one target: how they settle.
-
-        While the task is out of reach, each tick's ℓ1 merit ``f + PENALTY · |g|`` (at the
-        configuration it started from) is compared with the last one's: where it did not fall,
-        the region halves (down to :data:`MIN_SCALE` of the step bound), so the ticks settle
-        where the merit stops falling: the nearest point they can hold. A tick that meets the
-        task, a new target or direction, and a merit that is not finite start again from the
-        whole bound.
-        """
-        key = (goal.tobytes(), u.tobytes())
-        if status != "relaxed" or not np.isfinite(merit):
-            self._scale, self._merit = 1.0, None
-            return
-        if self._merit is not None and self._merit[0] == key:
-            worse = merit >= self._merit[1] - 1e-12 * abs(self._merit[1])
-            if worse:
-                self._scale = max(MIN_SCALE, 0.5 * self._scale)
-        else:
-            self._scale = 1.0
-        self._merit = (key, merit)
-
     def step(self, target=None, q=None, direction=None) -> Tick:
         """One tick toward ``target`` from ``q``.
 
@@ -213,13 +202,20 @@ class Resolver:
         metric along ``direction`` (default the problem's; normalised: only its direction counts).
         Each coordinate moves at most ``min(trust region, v_max Δt)``, and never beyond a joint
         limit it is inside; a coordinate outside its limits moves back toward them at that rate.
+
+        Args:
+            target: the task's target, or ``None``.
+            q: the measured configuration, or ``None``.
+            direction: the direction, or ``None``.
+
+        Returns:
+            The :class:`Tick`.
+
+        Raises:
+            DimensionError: a target, configuration or direction of the wrong size or not finite.
         """
-        p = self.problem
-        if q is not None:
-            measured = p.robot.check_configuration(q)[0]
-            if not np.array_equal(measured, self.q):  # the objective's own variables follow it
-                self._w = self._nlp.start(measured, self.parameters)
-            self.q = measured
+        p, lib = self.problem, self._lib
+        measured = None if q is None else np.ascontiguousarray(p.robot.check_configuration(q)[0])
         goal = (
             self.parameters.target
             if target is None
@@ -230,38 +226,52 @@ class Resolver:
             if direction is None
             else unit_vector(direction, "direction", len(self.directions))
         )
-        start = self.q
-        out = self._held_tick(u, goal)
-        if out is None:  # hold still rather than move anywhere unchecked
-            return Tick(q=self.q.copy(), value=None, task_error=None, status="failed")
-        point, delta, lam, grad_old, grad_new, value, task, slack = out[:8]
-        nq, nv = p.robot.nq, p.robot.nv
-        delta, point = delta.ravel(), point.ravel()
-        q_next, w_next = point[:nq], point[nq:]
-        certified = None
-        if self._nlp.symbols["screened"] is not None:  # the objective's own LP at q_next
-            certified = p.objective.spec.certified(p, out[11], u[:, None])
-            if certified is None:  # the stance cannot be held there: hold still
-                return Tick(q=self.q.copy(), value=None, task_error=None, status="empty")
-        # The QP meets its bounds to its tolerance (~1e-12); limits are limits: clip onto them.
-        lb, ub = step_bounds(*self._limits.at(self.q), out[-1])
-        clipped = np.clip(delta[:nv], lb, ub)
-        if np.any(clipped != delta[:nv]):  # by the QP's ~1e-12: move by the difference
-            q_next = pin.integrate(p.robot.model, q_next, clipped - delta[:nv])
-            delta = np.r_[clipped, delta[nv:]]
-        # BFGS on the step that led here: y = ∇L(q, λ_prev) − ∇L(q_prev, λ_prev).
-        if self._grad is not None:
-            updated = damped_bfgs(self._H, self._s, grad_old.ravel() - self._grad)
-            self._H = initial_curvature(self._nlp) if updated is None else updated
-        self.q, self._w = q_next, w_next
-        self._s, self._lam, self._grad = delta, lam.ravel(), grad_new.ravel()
-        metric = self._nlp.metric(value.item()) if np.isfinite(value.item()) else None
-        if metric is None:  # a singular state: the numeric core's defined value (or None)
-            metric = self._numeric_value(start, u)
+        if not np.array_equal(u, self._u):
+            self._u = np.ascontiguousarray(u, dtype=float)
+            self._check(lib.set_direction(self._address, self._u))
+        start = self._q if measured is None else measured
+        certify = self._nlp.symbols["screened"] is not None
+        before = self._state.copy() if certify else None
+        out = np.empty(p.robot.nq)
+        status = lib.step(self._address, np.ascontiguousarray(goal, dtype=float),
+                          None if measured is None else measured.ctypes.data, out)  # fmt: skip
+        self._check(status)
+        if STATUS[status] == "failed":  # the tick held still
+            self._q = out
+            return Tick(q=out.copy(), value=None, task_error=None, status="failed")
         torques = None
-        if certified is not None:
-            metric, torques = certified[0], certified[1]["torques"]
-        status = "sqp" if slack.item() <= 1e-9 * max(1.0, task.item()) else "relaxed"
-        self._adapt(status, value.item() + PENALTY * task.item(), goal, u)
-        return Tick(q=self.q.copy(), value=metric, task_error=out[10].item(), status=status,
-                    torques=torques)  # fmt: skip
+        if certify:  # the objective's own LP at the configuration reached
+            n = self._lib.program.n_screened
+            screened = np.ctypeslib.as_array(lib.screened(self._address), (n,)).copy()
+            certified = p.objective.spec.certified(p, screened, u[:, None])
+            if certified is None:  # the stance cannot be held there: hold still
+                self._state[:] = before
+                self._q = start.copy()
+                return Tick(q=start.copy(), value=None, task_error=None, status="empty")
+            value, torques = certified[0], certified[1]["torques"]
+        else:
+            found = ctypes.c_double()
+            value = found.value if lib.value(self._address, ctypes.byref(found)) else None
+            if value is None:  # a singular state: the numeric core's defined value (or None)
+                value = self._numeric_value(start, u)
+        self._q = out
+        return Tick(q=out.copy(), value=value, task_error=float(lib.task_error(self._address)),
+                    status=STATUS[status], torques=torques)  # fmt: skip
+
+
+def check_resolvable(problem: Problem) -> None:
+    """Refuse a problem the resolver does not take, with the reason and what to give instead.
+
+    Args:
+        problem: the problem.
+
+    Raises:
+        ProblemError: an objective kind the resolver does not take, or a max-min one.
+    """
+    if not problem.objective.spec.realtime:
+        raise problem.objective.spec.refuse(
+            "resolver", "realtime", "resolve d (maximize_length) and score the ticks by "
+            "capability()"
+        )
+    if compiled_problem(problem).nlp.symbols["f"] is None:
+        raise ProblemError("resolver: give a single-direction objective (no max-min)")

@@ -14,7 +14,14 @@ import numpy as np
 import pytest
 
 from optimizer.optimize.solvers.cache import compiled_problem
-from optimizer.optimize.solvers.sqp import converge_function, damped_bfgs, tick_function
+from optimizer.optimize.solvers.sqp import (
+    MAX_CURVATURE,
+    MIN_CURVATURE,
+    bfgs_function,
+    converge_function,
+    positive_definite,
+    tick_function,
+)
 from problems.optimization import example2
 
 
@@ -43,6 +50,86 @@ def test_an_sqp_iteration_evaluates_the_quantities_once():
         converge = converge_function(nlp, tick, iterations)
         assert evaluations(converge, "resolver_tick") == iterations
         assert evaluations(converge, "local") == iterations
+
+
+def damped_bfgs(H: np.ndarray, s: np.ndarray, y: np.ndarray) -> np.ndarray | None:
+    """Powell's damped BFGS update of ``H``, or ``None`` when not safely positive definite.
+
+    Powell's damped BFGS update of ``H`` with step ``s`` and gradient change ``y``, or ``None`` when
+    the result is not safely positive definite (an eigenvalue below ``MIN_CURVATURE``, a trace above
+    ``MAX_CURVATURE``, or not finite). Steps below 1e-6 carry no curvature information above the
+    rounding of ``y``: ``H`` is returned as it is.
+    """
+    if s @ s <= 1e-12:
+        return H
+    Hs = H @ s
+    sHs, sy = s @ Hs, s @ y
+    theta = 1.0 if sy >= 0.2 * sHs else 0.8 * sHs / (sHs - sy)
+    r = theta * y + (1.0 - theta) * Hs
+    updated = H + (np.outer(r, r) / (s @ r) - np.outer(Hs, Hs) / sHs)
+    trace = np.trace(updated)
+    if not (np.isfinite(trace) and trace <= MAX_CURVATURE):
+        return None
+    try:  # positive definite with margin: a Cholesky factorisation exists
+        np.linalg.cholesky(updated - MIN_CURVATURE * np.eye(len(s)))
+    except np.linalg.LinAlgError:
+        return None
+    return updated
+
+
+
+def test_the_positive_definite_check_is_choleskys():
+    """The unrolled LDLᵀ test of A − MIN_CURVATURE·I agrees with numpy's Cholesky factorisation.
+
+    Symmetric matrices around the threshold (shifted by random multiples of I), and a NaN one.
+    """
+    n = 5
+    check = positive_definite(n)
+    rng = np.random.default_rng(0)
+    outcomes = set()
+    for _ in range(300):
+        A = rng.normal(size=(n, n))
+        A = A + A.T + rng.normal(scale=3.0) * np.eye(n)
+        try:
+            np.linalg.cholesky(A - MIN_CURVATURE * np.eye(n))
+            expected = 1
+        except np.linalg.LinAlgError:
+            expected = 0
+        outcomes.add(expected)
+        assert int(check(A)) == expected
+    assert outcomes == {0, 1}
+    assert int(check(np.full((n, n), np.nan))) == 0
+
+
+def test_the_checked_bfgs_restarts_where_the_numeric_one_refuses():
+    """The resolver's update (:func:`bfgs_function`) is damped_bfgs, its ``None`` the restart.
+
+    An update that would lose positive definiteness (a tiny H with a huge step against a
+    negative curvature pair can only be kept by damping; a nearly singular H with a step along
+    its small eigenvector loses its margin) restarts at the initial curvature.
+    """
+    from problems.optimization import example2
+
+    from optimizer.optimize.solvers.cache import compiled_problem
+    from optimizer.optimize.solvers.sqp import initial_curvature
+
+    nlp = compiled_problem(example2("d1")).nlp
+    n = nlp.nv + nlp.n_w
+    update = bfgs_function(nlp)
+    rng = np.random.default_rng(4)
+    refused = 0
+    for k in range(400):
+        A = rng.normal(size=(n, n))
+        H0 = A @ A.T + 10.0 ** rng.uniform(-5, 1) * np.eye(n)
+        step, change = rng.normal(size=n), rng.normal(size=n) * 10.0 ** rng.uniform(-3, 3)
+        expected = damped_bfgs(H0, step, change)
+        refused += expected is None
+        got = np.asarray(update(H0, step, change))
+        if expected is None:
+            np.testing.assert_array_equal(got, initial_curvature(nlp))
+        else:
+            np.testing.assert_allclose(got, expected, rtol=1e-10, atol=1e-12)
+    assert refused > 0  # the check was exercised
 
 
 def test_the_graph_bfgs_is_the_numeric_one():

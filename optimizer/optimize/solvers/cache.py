@@ -45,7 +45,7 @@ PROBLEM_CACHE = 32
 CACHE_MEMORY = 4096
 T = TypeVar("T")
 #: The parts compiled to C (the others run in CasADi's virtual machine).
-_COMPILED = ("sqp", "screen", "tick")
+_COMPILED = ("sqp", "screen", "tick", "resolver")
 
 
 def first_call_estimate(nv: int) -> float:
@@ -82,7 +82,19 @@ class CompiledProblem:
         self._checked: set[bytes] = set()
         self._announced = False
 
-    def _part(self, name: str, build: Callable[[], T]) -> T:
+    def part(self, name: str, build: Callable[[], T]) -> T:
+        """The part ``name`` of this structure, built by ``build`` on first use (once).
+
+        Parts build side by side (a lock each); a higher layer's part (the resolver's library)
+        is held here too, bounded with the entry.
+
+        Args:
+            name: the part's name.
+            build: what builds it.
+
+        Returns:
+            The part.
+        """
         with self._lock:
             lock = self._locks.setdefault(name, threading.Lock())
             announce = name in _COMPILED and not self._announced
@@ -129,19 +141,19 @@ class CompiledProblem:
     @property
     def sqp(self) -> SQPEngine:
         """The compiled SQP engine (compiled to C on first use, cached on disk)."""
-        return self._part("sqp", lambda: SQPEngine(self.nlp))
+        return self.part("sqp", lambda: SQPEngine(self.nlp))
 
     @property
     def screen(self):
         """The compiled screening of samples (:class:`~.screening.Screen`)."""
         from .screening import Screen
 
-        return self._part("screen", lambda: Screen(self.nlp))
+        return self.part("screen", lambda: Screen(self.nlp))
 
     @property
     def ipopt(self) -> IpoptPool:
         """IPOPT's solvers of this NLP, one set per thread (:meth:`IpoptPool.checkout`)."""
-        return self._part("ipopt", lambda: IpoptPool(self.nlp))
+        return self.part("ipopt", lambda: IpoptPool(self.nlp))
 
     @property
     def tick(self):
@@ -158,7 +170,7 @@ class CompiledProblem:
             tolerate = tolerated_qps(nlp.n_eq, True, nlp.n_held, nlp.n_task)
             return CompiledFunction(tick, directory, "resolver", tolerate=tolerate)
 
-        return self._part("tick", build)
+        return self.part("tick", build)
 
     def check_objective(self, U: np.ndarray) -> None:
         """:func:`~optimizer.optimize.checks.objective.check_objective` for the directions ``U``.

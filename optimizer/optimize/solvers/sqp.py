@@ -40,38 +40,16 @@ MIN_CURVATURE, MAX_CURVATURE = 1e-4, 1e8
 STUCK_STEP = 1e-8
 
 
-def damped_bfgs(H: np.ndarray, s: np.ndarray, y: np.ndarray) -> np.ndarray | None:
-    """Powell's damped BFGS update of ``H``, or ``None`` when not safely positive definite.
+def _bfgs_graph(H, s, y, restart, checked=None):
+    """Powell's damped BFGS update of ``H`` (step ``s``, gradient change ``y``) on CasADi types.
 
-    Powell's damped BFGS update of ``H`` with step ``s`` and gradient change ``y``, or ``None`` when
-    the result is not safely positive definite (an eigenvalue below ``MIN_CURVATURE``, a trace above
-    ``MAX_CURVATURE``, or not finite). Steps below 1e-6 carry no curvature information above the
-    rounding of ``y``: ``H`` is returned as it is.
-    """
-    if s @ s <= 1e-12:
-        return H
-    Hs = H @ s
-    sHs, sy = s @ Hs, s @ y
-    theta = 1.0 if sy >= 0.2 * sHs else 0.8 * sHs / (sHs - sy)
-    r = theta * y + (1.0 - theta) * Hs
-    updated = H + (np.outer(r, r) / (s @ r) - np.outer(Hs, Hs) / sHs)
-    trace = np.trace(updated)
-    if not (np.isfinite(trace) and trace <= MAX_CURVATURE):
-        return None
-    try:  # positive definite with margin: a Cholesky factorisation exists
-        np.linalg.cholesky(updated - MIN_CURVATURE * np.eye(len(s)))
-    except np.linalg.LinAlgError:
-        return None
-    return updated
-
-
-def _bfgs_graph(H, s, y, restart):
-    """:func:`damped_bfgs` on CasADi expressions.
-
-    No eigenvalue check: a non-finite update or one whose trace exceeds ``MAX_CURVATURE`` restarts
-    at ``restart`` (the initial approximation). The guards are plain ``if_else`` (both sides
-    computed, the other's NaN not passed on): a short-circuit one puts its branch in a Function of
-    its own, which recomputes whatever the branch reads, here the whole tick.
+    A non-finite update or one whose trace exceeds ``MAX_CURVATURE`` restarts at ``restart`` (the
+    initial approximation); with ``checked`` (a Function of :func:`positive_definite`), so does
+    one with an eigenvalue below ``MIN_CURVATURE``. Steps below 1e-6 carry no curvature
+    information above the rounding of ``y``: ``H`` is kept. The guards are
+    plain ``if_else`` (both sides computed, the other's NaN not passed on): a short-circuit one
+    puts its branch in a Function of its own, which recomputes whatever the branch reads, here
+    the whole tick.
     """
     Hs = ca.mtimes(H, s)
     sHs, sy = ca.dot(s, Hs), ca.dot(s, y)
@@ -81,8 +59,43 @@ def _bfgs_graph(H, s, y, restart):
     trace = ca.trace(updated)
     sane = ca.logic_and(trace <= MAX_CURVATURE, ca.fabs(trace) < 1e300)
     sane = ca.logic_and(sane, ca.logic_and(sHs > 0, ca.dot(s, r) > 0))
+    if checked is not None:
+        sane = ca.logic_and(sane, checked(updated))
     kept = ca.if_else(sane, updated, restart)
     return ca.if_else(ca.dot(s, s) > 1e-12, kept, H)
+
+
+def positive_definite(n: int) -> ca.Function:
+    """``A ↦ 1`` where ``A − MIN_CURVATURE · I`` (n × n, symmetric) is positive definite, else 0.
+
+    Every pivot of its LDLᵀ factorisation (no pivoting, the Cholesky factorisation's test) is
+    positive; a NaN fails the comparisons. Unrolled on SX: about n³/3 operations.
+    """
+    A = ca.SX.sym("A", n, n)
+    B = A - MIN_CURVATURE * ca.SX.eye(n)
+    L = [[ca.SX(0)] * n for _ in range(n)]
+    d = [ca.SX(0)] * n
+    ok = ca.SX(1)
+    for j in range(n):
+        d[j] = B[j, j] - sum((L[j][k] * L[j][k] * d[k] for k in range(j)), ca.SX(0))
+        ok = ca.logic_and(ok, d[j] > 0)
+        for i in range(j + 1, n):
+            row = B[i, j] - sum((L[i][k] * L[j][k] * d[k] for k in range(j)), ca.SX(0))
+            L[i][j] = row / d[j]
+    return ca.Function("positive_definite", [A], [ok])
+
+
+def bfgs_function(nlp: ConfigurationNLP) -> ca.Function:
+    """``(H, s, y) ↦ H⁺``: the real-time tick's damped BFGS update, checked.
+
+    Where the update is not safely positive definite (an eigenvalue below ``MIN_CURVATURE``, a
+    trace above ``MAX_CURVATURE``, not finite), the restart :func:`initial_curvature`.
+    """
+    n = nlp.nv + nlp.n_w
+    H, s, y = ca.MX.sym("H", n, n), ca.MX.sym("s", n), ca.MX.sym("y", n)
+    restart = ca.DM(initial_curvature(nlp))
+    updated = _bfgs_graph(H, s, y, restart, positive_definite(n))
+    return ca.Function("dm_bfgs", [H, s, y], [updated], ["H", "s", "y"], ["H_next"])
 
 
 def initial_curvature(nlp: ConfigurationNLP) -> np.ndarray:

@@ -1,0 +1,252 @@
+"""The resolver's C program: the generated functions of a problem and the hand-written tick.
+
+One program runs every tick, from Python and from a controller: the CasADi-generated
+``dm_tick`` (the SQP step, the corrections, the integration on the configuration manifold),
+``dm_clip`` (the clip onto the limits) and ``dm_bfgs`` (the damped BFGS update, its positive
+definiteness checked), driven by the hand-written ``dm_resolver.c`` (the halvings, the retry
+after a failed QP, the trust region of relaxed ticks) against the sizes and constants of
+``dm_config.h``. The generated code keeps no memory between calls (:func:`per_call_memory`) and
+DAQP's allocations come from the resolver's own arena (``dm_arena.c``).
+"""
+
+from __future__ import annotations
+
+import pathlib
+import re
+import shutil
+import subprocess
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..exceptions import BridgeError
+from ..model.codegen import densified, tolerate_failures
+from ..model.joints import joint_layouts
+from ..optimize.problem import Problem
+from ..optimize.solvers.cache import compiled_problem
+from ..optimize.solvers.nlp import ConfigurationNLP
+from ..optimize.solvers.qps import PENALTY, tolerated_qps
+from ..optimize.solvers.sqp import bfgs_function, initial_curvature, step_bounds, tick_function
+from ..validate import MAX_MAGNITUDE, UNIT_TOLERANCE
+
+__all__ = ["HALVINGS", "HELD", "MIN_SCALE", "Program", "program", "daqp_archive"]
+
+#: Held contacts stay within this at every tick (m, rad); a step that would leave them is halved,
+#: at most HALVINGS times (0.2 → 2e-4 rad), before the tick holds still.
+HELD = 1e-8
+HALVINGS = 10
+#: The smallest trust region of relaxed ticks toward one target, as a fraction of the step bound.
+MIN_SCALE = 1e-6
+#: The hand-written C: the tick, the arena, the API, the C++ wrapper, the example and the tests.
+SOURCES = pathlib.Path(__file__).parent / "c"
+#: The statuses of ``dm_resolver_step`` (``enum dm_status`` in ``dm_resolver.h``) as Tick.status.
+STATUS = {0: "sqp", 1: "relaxed", 2: "failed"}
+
+
+@dataclass(frozen=True)
+class Program:
+    """The C of one problem structure's tick: file names to text, and what the build needs.
+
+    Attributes:
+        files: ``dm_generated.c`` and ``dm_config.h``; the hand-written files are in
+            :data:`SOURCES`.
+        level: the compiler's optimisation flag (the same for the library and an export: the
+            results are bit-identical).
+        nq, nv, n_w, n_u, n_target, n_screened: the sizes.
+    """
+
+    files: dict[str, str]
+    level: str
+    nq: int
+    nv: int
+    n_w: int
+    n_u: int
+    n_target: int
+    n_screened: int
+
+
+def clip_function(nlp: ConfigurationNLP) -> ca.Function:
+    """``(q, q⁺, δ, Δ) ↦ (q⁺', δ')``: the tick's step clipped onto its bounds at ``q``.
+
+    The QP meets its bounds to its tolerance (~1e-12); limits are limits: where the step's
+    tangent part ``δ`` leaves :func:`~optimizer.optimize.solvers.sqp.step_bounds` at ``q``, ``q⁺``
+    moves by the difference (on the manifold) and ``δ`` is the clipped step.
+    """
+    robot, limits = nlp.problem.robot, nlp.limits
+    nq, nv = robot.nq, robot.nv
+    q, q_next = ca.MX.sym("q", nq), ca.MX.sym("q_next", nq)
+    delta, bound = ca.MX.sym("delta", nv), ca.MX.sym("bound", nv)
+    qv = ca.mtimes(ca.DM(limits.select), q)
+    lb, ub = step_bounds(
+        ca.DM(np.maximum(limits.lower, -1e20)) - qv,
+        ca.DM(np.minimum(limits.upper, 1e20)) - qv,
+        bound,
+        ca.fmin,
+        ca.fmax,
+    )
+    clipped = ca.fmin(ca.fmax(delta, lb), ub)
+    changed = ca.sum1(ca.if_else(clipped != delta, 1, 0))
+    moved = robot.symbolic.integrate(q_next, clipped - delta)
+    return ca.Function(
+        "dm_clip",
+        [q, q_next, delta, bound],
+        [ca.if_else(changed > 0, moved, q_next), clipped],
+        ["q", "q_next", "delta", "bound"],
+        ["q_clipped", "delta_clipped"],
+    )
+
+
+def per_call_memory(code: str) -> str:
+    """``code`` (CasADi's C) with every QP solver's memory on the caller's stack.
+
+    CasADi's generated solvers keep their data in static arrays handed out by a checkout
+    counter: state shared by every caller in the process. Their data is rebuilt at every call,
+    so each call gets its own on the stack instead, and the static arrays and counters go.
+
+    Raises:
+        BridgeError: where the generated code is not of the expected form.
+    """
+    solvers = sorted(set(re.findall(r"struct casadi_daqp_data\* d=&(casadi_f\d+)_mem\[mem\];", code)))
+    for name in solvers:
+        code = code.replace(
+            f"struct casadi_daqp_data* d=&{name}_mem[mem];",
+            "struct casadi_daqp_data d_call;\n  struct casadi_daqp_data* d=&d_call;\n  (void) mem;",
+        )
+        code, count = re.subn(rf"^static [^\n]*\b{name}_(mem_counter|unused_stack_counter|"
+                              rf"unused_stack|mem|ref_counter)\b[^\n]*;\n", "", code,
+                              flags=re.M)  # fmt: skip
+        if count != 5:
+            raise BridgeError(f"generated C: {name}'s static memory is not of the expected form")
+        for part, body in (("alloc_mem", "return 0;"), ("init_mem", "(void) mem;\n  return 0;"),
+                           ("free_mem", "(void) mem;"), ("checkout", "return 0;"),
+                           ("release", "(void) mem;"), ("incref", ""), ("decref", "")):  # fmt: skip
+            code, count = re.subn(rf"^((?:int|void) {name}_{part}\((?:void|int mem)\) \{{\n)"
+                                  rf".*?^\}}\n", lambda m, b=body: f"{m.group(1)}  {b}\n}}\n",
+                                  code, flags=re.M | re.S)  # fmt: skip
+            if count != 1:
+                raise BridgeError(f"generated C: no {name}_{part} to make per call")
+    return code
+
+
+def _qp_sizes(code: str) -> list[tuple[int, int]]:
+    """``(variables, linear rows)`` of every QP in the generated ``code`` (from its comments)."""
+    found = re.findall(r"/\* \w+:\(h\[(\d+)x\d+[^\]]*\],g\[\d+\],a\[(\d+)x\d+", code)
+    return [(int(n), int(m)) for n, m in found]
+
+
+def arena_bytes(code: str) -> int:
+    """The arena DAQP's workspace fits in, for the largest QP of ``code`` (bytes).
+
+    DAQP holds a few dense arrays of its problem's size: ``M`` (rows × variables), the
+    triangular inverse factor and the LDLᵀ factor of the working set (variables² each), and
+    vectors of variables and rows. Twice that, plus rounding for every block: the peak use is
+    checked against it by the tests.
+    """
+    largest = 0
+    for n, na in _qp_sizes(code):
+        m = n + na
+        doubles = m * n + 2 * (n + 2) ** 2 + 16 * (n + m)
+        largest = max(largest, 8 * doubles)
+    return 2 * largest + 64 * 32
+
+
+def _array(name: str, values, kind: str = "double") -> str:
+    values = list(values)
+    if kind == "double":
+        text = ", ".join("-INFINITY" if v == -np.inf else "INFINITY" if v == np.inf
+                         else repr(float(v)) for v in values) or "0"  # fmt: skip
+    else:
+        text = ", ".join(str(int(v)) for v in values) or "0"
+    return f"static const {kind} {name}[{max(1, len(values))}] = {{{text}}};\n"
+
+
+def _config(nlp: ConfigurationNLP, tick: ca.Function, functions, arena: int) -> str:
+    """``dm_config.h``: the structure's sizes and constants (nothing of one problem's values)."""
+    robot = nlp.problem.robot
+    nq, nv, n_w = robot.nq, robot.nv, nlp.n_w
+    n_screened = tick.size1_out(11) if tick.n_out() > 11 else 0
+    sizes = {
+        "DM_NQ": nq, "DM_NV": nv, "DM_NW": n_w, "DM_N": nv + n_w,
+        "DM_NLAM": nlp.n_eq + nlp.n_rows, "DM_NU": nlp.symbols["U"].shape[0],
+        "DM_NT": nlp.symbols["target"].shape[0], "DM_NSCREENED": n_screened,
+        "DM_NOUT": sum(tick.numel_out(i) for i in range(tick.n_out())),
+        "DM_SZ_ARG": max(f.sz_arg() for f in functions),
+        "DM_SZ_RES": max(12, *(f.sz_res() for f in functions)),
+        "DM_SZ_IW": max(1, *(f.sz_iw() for f in functions)),
+        "DM_SZ_W": max(1, *(f.sz_w() for f in functions)),
+        "DM_ARENA_BYTES": arena,
+        "DM_LOGARITHMIC": int(nlp.kind.logarithmic), "DM_HALVINGS": HALVINGS,
+        "DM_DIRECTED": int(nlp.kind.directions != "none"),
+    }  # fmt: skip
+    reals = {"DM_HELD": HELD, "DM_MIN_SCALE": MIN_SCALE, "DM_PENALTY": PENALTY,
+             "DM_MAX_MAGNITUDE": MAX_MAGNITUDE, "DM_UNIT_TOLERANCE": UNIT_TOLERANCE}  # fmt: skip
+    units = [layout.unit for layout in joint_layouts(robot.model) if layout.unit_kind]
+    lines = ["/* The resolver's sizes and constants: written by dynmanip, do not edit. */",
+             "#ifndef DM_CONFIG_H", "#define DM_CONFIG_H", "#include <math.h>"]  # fmt: skip
+    lines += [f"#define {k} {v}" for k, v in sizes.items()]
+    lines += [f"#define {k} {float(v)!r}" for k, v in reals.items()]
+    lines.append(f"#define DM_N_UNITS {len(units)}")
+    text = "\n".join(lines) + "\n"
+    text += _array("DM_UNIT_START", [u.start for u in units], "int")
+    text += _array("DM_UNIT_SIZE", [u.stop - u.start for u in units], "int")
+    text += _array("DM_CURVATURE", np.diag(initial_curvature(nlp)))
+    return text + "#endif\n"
+
+
+def program(problem: Problem) -> Program:
+    """The C program of ``problem``'s structure (the compiled cache's NLP; generated once a call).
+
+    Args:
+        problem: a problem the :class:`~optimizer.realtime.Resolver` takes.
+
+    Returns:
+        The generated files and the sizes.
+
+    Raises:
+        BridgeError: where CasADi's C is not of the form the program needs.
+    """
+    nlp = compiled_problem(problem).nlp
+    tick = densified(tick_function(nlp, nlp.limits, correct=True), "dm_tick")
+    functions = [tick, densified(clip_function(nlp)), densified(bfgs_function(nlp))]
+    generator = ca.CodeGenerator("dm_generated.c", {"with_header": False})
+    for f in functions:
+        generator.add(f)
+    code = generator.dump()
+    tolerate = tolerated_qps(nlp.n_eq, True, nlp.n_held, nlp.n_task)
+    code = per_call_memory(tolerate_failures(code, tolerate))
+    size = len(code)
+    from ..model.codegen import optimisation_level
+
+    config = _config(nlp, tick, functions, arena_bytes(code))
+    n_screened = tick.size1_out(11) if tick.n_out() > 11 else 0
+    return Program(
+        files={"dm_generated.c": code, "dm_config.h": config},
+        level=optimisation_level(size),
+        nq=problem.robot.nq,
+        nv=problem.robot.nv,
+        n_w=nlp.n_w,
+        n_u=nlp.symbols["U"].shape[0],
+        n_target=nlp.symbols["target"].shape[0],
+        n_screened=n_screened,
+    )
+
+
+def daqp_archive(destination: pathlib.Path) -> pathlib.Path:
+    """casadi's DAQP archive with its ``malloc`` and ``free`` renamed to the arena's.
+
+    ``objcopy --redefine-sym`` on ``libdaqpstat.a``, written to ``destination``.
+
+    Raises:
+        BridgeError: without objcopy (binutils, beside the C compiler).
+    """
+    objcopy = shutil.which("objcopy")
+    if objcopy is None:
+        raise BridgeError("the resolver's C needs objcopy (binutils, installed with gcc)")
+    source = pathlib.Path(ca.__file__).parent / "libdaqpstat.a"
+    command = [objcopy, "--redefine-sym", "malloc=dm_daqp_malloc",
+               "--redefine-sym", "free=dm_daqp_free", str(source), str(destination)]  # fmt: skip
+    done = subprocess.run(command, capture_output=True, text=True)
+    if done.returncode != 0:
+        raise BridgeError(f"objcopy on DAQP's archive failed: {done.stderr[-1000:]}")
+    return destination
