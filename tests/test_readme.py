@@ -117,3 +117,19 @@ def test_the_sweep_spec_runs_as_the_readme_says(tmp_path, capsys):
     assert summary["points"] == 25 and summary["failed"] == 0
     assert (tmp_path / "sweep.png").read_bytes()[:4] == b"\x89PNG"
     assert (tmp_path / "sweep.parquet").exists()
+
+
+@pytest.mark.slow
+def test_the_export_commands_run_as_the_readme_says(tmp_path):
+    """The README's three lines: export, the two CMake commands, the 1 kHz example (issue 31)."""
+    import os
+    import subprocess
+    import sys
+
+    (block,) = [b for b in _blocks("bash") if "dynmanip export resolver" in b]
+    env = {**os.environ, "PATH": f"{pathlib.Path(sys.executable).parent}:{os.environ['PATH']}"}
+    for line in block.strip().splitlines():
+        done = subprocess.run(line, shell=True, cwd=tmp_path, env=env, capture_output=True,
+                              text=True, timeout=900)  # fmt: skip
+        assert done.returncode == 0, (line, done.stdout[-2000:], done.stderr[-2000:])
+    assert "ticks at 1 kHz" in done.stdout and "failed 0" in done.stdout

@@ -22,7 +22,7 @@ from ..exceptions import BridgeError, ProblemError
 from ..optimize.solvers.cache import compiled_problem
 from ..progress import report
 from .library import FLAGS, hand_written
-from .program import SOURCES, _array, daqp_archive, program
+from .program import SOURCES, c_array, daqp_archive, program
 from .resolver import Resolver
 
 __all__ = ["export"]
@@ -63,11 +63,12 @@ def _problem_header(resolver: Resolver, name: str) -> str:
     ]  # fmt: skip
     text = "\n".join(lines) + "\n"
     text += "/* The limits the tick enforces (nq; +-INFINITY where none), its step bound (nv). */\n"
-    text += _array("DM_Q_LOWER", lower) + _array("DM_Q_UPPER", upper)
-    text += _array("DM_STEP_BOUND", resolver._step)
+    text += c_array("DM_Q_LOWER", lower) + c_array("DM_Q_UPPER", upper)
+    text += c_array("DM_STEP_BOUND", resolver.step_bound)
     text += "/* The problem's defaults: where a resolver starts, toward what, along what. */\n"
-    text += _array("DM_Q_REFERENCE", p.reference) + _array("DM_TARGET", resolver.parameters.target)
-    text += _array("DM_DIRECTION", resolver.parameters.direction)
+    text += c_array("DM_Q_REFERENCE", p.reference)
+    text += c_array("DM_TARGET", resolver.parameters.target)
+    text += c_array("DM_DIRECTION", resolver.parameters.direction)
     text += (
         "/* A resolver at the problem's reference configuration, toward its target. */\n"
         "static inline int dm_resolver_init(dm_resolver *r) {\n"

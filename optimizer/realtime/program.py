@@ -21,7 +21,7 @@ import casadi as ca
 import numpy as np
 
 from ..exceptions import BridgeError
-from ..model.codegen import densified, tolerate_failures
+from ..model.codegen import densified, optimisation_level, tolerate_failures
 from ..model.joints import joint_layouts
 from ..optimize.problem import Problem
 from ..optimize.solvers.cache import compiled_problem
@@ -30,7 +30,7 @@ from ..optimize.solvers.qps import PENALTY, tolerated_qps
 from ..optimize.solvers.sqp import bfgs_function, initial_curvature, step_bounds, tick_function
 from ..validate import MAX_MAGNITUDE, UNIT_TOLERANCE
 
-__all__ = ["HALVINGS", "HELD", "MIN_SCALE", "Program", "program", "daqp_archive"]
+__all__ = ["HALVINGS", "HELD", "MIN_SCALE", "Program", "daqp_archive", "program"]
 
 #: Held contacts stay within this at every tick (m, rad); a step that would leave them is halved,
 #: at most HALVINGS times (0.2 → 2e-4 rad), before the tick holds still.
@@ -107,7 +107,8 @@ def per_call_memory(code: str) -> str:
     Raises:
         BridgeError: where the generated code is not of the expected form.
     """
-    solvers = sorted(set(re.findall(r"struct casadi_daqp_data\* d=&(casadi_f\d+)_mem\[mem\];", code)))
+    pattern = r"struct casadi_daqp_data\* d=&(casadi_f\d+)_mem\[mem\];"
+    solvers = sorted(set(re.findall(pattern, code)))
     for name in solvers:
         code = code.replace(
             f"struct casadi_daqp_data* d=&{name}_mem[mem];",
@@ -151,7 +152,17 @@ def arena_bytes(code: str) -> int:
     return 2 * largest + 64 * 32
 
 
-def _array(name: str, values, kind: str = "double") -> str:
+def c_array(name: str, values, kind: str = "double") -> str:
+    """``static const kind name[n] = {...};`` (at least one element; ±INFINITY spelled out).
+
+    Args:
+        name: the C name.
+        values: the numbers.
+        kind: ``"double"`` or ``"int"``.
+
+    Returns:
+        The C declaration.
+    """
     values = list(values)
     if kind == "double":
         text = ", ".join("-INFINITY" if v == -np.inf else "INFINITY" if v == np.inf
@@ -188,9 +199,9 @@ def _config(nlp: ConfigurationNLP, tick: ca.Function, functions, arena: int) -> 
     lines += [f"#define {k} {float(v)!r}" for k, v in reals.items()]
     lines.append(f"#define DM_N_UNITS {len(units)}")
     text = "\n".join(lines) + "\n"
-    text += _array("DM_UNIT_START", [u.start for u in units], "int")
-    text += _array("DM_UNIT_SIZE", [u.stop - u.start for u in units], "int")
-    text += _array("DM_CURVATURE", np.diag(initial_curvature(nlp)))
+    text += c_array("DM_UNIT_START", [u.start for u in units], "int")
+    text += c_array("DM_UNIT_SIZE", [u.stop - u.start for u in units], "int")
+    text += c_array("DM_CURVATURE", np.diag(initial_curvature(nlp)))
     return text + "#endif\n"
 
 
@@ -216,8 +227,6 @@ def program(problem: Problem) -> Program:
     tolerate = tolerated_qps(nlp.n_eq, True, nlp.n_held, nlp.n_task)
     code = per_call_memory(tolerate_failures(code, tolerate))
     size = len(code)
-    from ..model.codegen import optimisation_level
-
     config = _config(nlp, tick, functions, arena_bytes(code))
     n_screened = tick.size1_out(11) if tick.n_out() > 11 else 0
     return Program(
@@ -233,7 +242,7 @@ def program(problem: Problem) -> Program:
 
 
 def daqp_archive(destination: pathlib.Path) -> pathlib.Path:
-    """casadi's DAQP archive with its ``malloc`` and ``free`` renamed to the arena's.
+    """Casadi's DAQP archive with its ``malloc`` and ``free`` renamed to the arena's.
 
     ``objcopy --redefine-sym`` on ``libdaqpstat.a``, written to ``destination``.
 

@@ -128,14 +128,15 @@ class Resolver:
         self._nlp = compiled_problem(problem).nlp
         #: The problem's own parameters: the default target and direction of every tick.
         self.parameters = problem.parameters()
-        self._step = step_bound(nv, self.trust_region, self.velocity_limits, self.dt)
+        #: Each coordinate's largest step: ``min(trust region, v_max Δt)``.
+        self.step_bound = step_bound(nv, self.trust_region, self.velocity_limits, self.dt)
         self._lib = lib = resolver_library(problem)
         self._state = lib.state()
         self._address = self._state.ctypes.data
         self._q = np.ascontiguousarray(problem.reference, dtype=float)
         self._u = np.ascontiguousarray(self.parameters.direction, dtype=float)
         goal = np.ascontiguousarray(self.parameters.target, dtype=float)
-        self._check(lib.start(self._address, lib.size, self._q, goal, self._u, self._step))
+        self._check(lib.start(self._address, lib.size, self._q, goal, self._u, self.step_bound))
         self._start = None
         if self._nlp.n_w:  # the objective's own variables start from each measured q
             self._start = START(self._start_w)

@@ -108,17 +108,16 @@ def test_the_checked_bfgs_restarts_where_the_numeric_one_refuses():
     negative curvature pair can only be kept by damping; a nearly singular H with a step along
     its small eigenvector loses its margin) restarts at the initial curvature.
     """
-    from problems.optimization import example2
-
     from optimizer.optimize.solvers.cache import compiled_problem
     from optimizer.optimize.solvers.sqp import initial_curvature
+    from problems.optimization import example2
 
     nlp = compiled_problem(example2("d1")).nlp
     n = nlp.nv + nlp.n_w
     update = bfgs_function(nlp)
     rng = np.random.default_rng(4)
     refused = 0
-    for k in range(400):
+    for _k in range(400):
         A = rng.normal(size=(n, n))
         H0 = A @ A.T + 10.0 ** rng.uniform(-5, 1) * np.eye(n)
         step, change = rng.normal(size=n), rng.normal(size=n) * 10.0 ** rng.uniform(-3, 3)

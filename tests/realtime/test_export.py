@@ -19,12 +19,12 @@ from optimizer.realtime import export
 from problems.optimization import example2, panda_problem, solo12_problem
 
 TICKS = 1000
-CMAKE = shutil.which("cmake")
-pytestmark = pytest.mark.skipif(CMAKE is None, reason="cmake (the test extra installs it)")
+CMAKE = shutil.which("cmake")  # the test extra installs it (PyPI's cmake)
 
 
 def build(folder: pathlib.Path) -> pathlib.Path:
     """``cmake -S folder -B folder/build && cmake --build folder/build``: the build folder."""
+    assert CMAKE is not None, "cmake: install the test extra (pip install -e '.[test]')"
     out = folder / "build"
     for command in ([CMAKE, "-S", str(folder), "-B", str(out)],
                     [CMAKE, "--build", str(out), "-j2"]):  # fmt: skip
@@ -69,11 +69,11 @@ def run_python(resolver, ticks):
 def run_c(out: pathlib.Path, rows, ticks, nq: int, scratch: pathlib.Path) -> np.ndarray:
     data = [float(len(ticks))]
     for (target, _), (_, measured) in zip(ticks, rows, strict=True):
-        data += list(target) + [0.0 if measured is None else 1.0]
+        data += [*list(target), 0.0 if measured is None else 1.0]
         data += list(np.zeros(nq) if measured is None else measured)
     (scratch / "in.bin").write_bytes(np.asarray(data, dtype=np.float64).tobytes())
-    done = subprocess.run([str(out / "dm_replay"), str(scratch / "in.bin"), str(scratch / "out.bin")],
-                          capture_output=True, text=True, timeout=600)  # fmt: skip
+    command = [str(out / "dm_replay"), str(scratch / "in.bin"), str(scratch / "out.bin")]
+    done = subprocess.run(command, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr
     return np.frombuffer((scratch / "out.bin").read_bytes(), dtype=np.float64).reshape(
         len(ticks), nq + 4
@@ -182,7 +182,7 @@ def test_the_package_is_found_by_another_cmake_project(panda_build, tmp_path):
 def test_an_export_the_resolver_refuses_is_refused_with_its_message(tmp_path, capsys):
     from optimizer.app.cli import main
 
-    two = panda_problem().maximize_length([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])  # a max-min
+    two = panda_problem().maximize_length([1.0, 0.0, 0.0], [0.0, 1.0, 0.0])  # a max-min
     with pytest.raises(ProblemError) as refused:
         Resolver(two)
     path = two.save(tmp_path / "two.json")

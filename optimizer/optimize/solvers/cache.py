@@ -4,7 +4,8 @@ What the solvers build for one problem structure, owned by the library and share
 of that structure.
 
 A :class:`CompiledProblem` holds the symbolic NLP and, built on first use, the compiled SQP
-engine, the compiled screening, the real-time tick and the IPOPT solvers. Problems with equal
+engine, the compiled screening and the IPOPT solvers, and the parts higher layers attach
+(:meth:`CompiledProblem.part`: the real-time resolver's library). Problems with equal
 :meth:`~optimizer.optimize.problem.Problem.structure_key` share one entry; what differs between
 them (the target and the directions) is passed to every solve as
 :class:`~optimizer.optimize.problem.parameters.Parameters`, never read from the entry. The cache
@@ -45,7 +46,7 @@ PROBLEM_CACHE = 32
 CACHE_MEMORY = 4096
 T = TypeVar("T")
 #: The parts compiled to C (the others run in CasADi's virtual machine).
-_COMPILED = ("sqp", "screen", "tick", "resolver")
+_COMPILED = ("sqp", "screen", "resolver")
 
 
 def first_call_estimate(nv: int) -> float:
@@ -154,23 +155,6 @@ class CompiledProblem:
     def ipopt(self) -> IpoptPool:
         """IPOPT's solvers of this NLP, one set per thread (:meth:`IpoptPool.checkout`)."""
         return self.part("ipopt", lambda: IpoptPool(self.nlp))
-
-    @property
-    def tick(self):
-        """The real-time tick compiled to C (shared: compiled functions are thread-safe)."""
-        from ...model.bridge import cache_root
-        from ...model.codegen import CompiledFunction
-        from .qps import tolerated_qps
-        from .sqp import tick_function
-
-        def build():
-            directory = cache_root() / self.problem.robot.symbolic.key
-            tick = tick_function(self.nlp, self.nlp.limits, correct=True)
-            nlp = self.nlp
-            tolerate = tolerated_qps(nlp.n_eq, True, nlp.n_held, nlp.n_task)
-            return CompiledFunction(tick, directory, "resolver", tolerate=tolerate)
-
-        return self.part("tick", build)
 
     def check_objective(self, U: np.ndarray) -> None:
         """:func:`~optimizer.optimize.checks.objective.check_objective` for the directions ``U``.
