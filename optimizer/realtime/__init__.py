@@ -3,10 +3,10 @@
 The resolver, one compiled QP per control tick, with the joint, velocity and trust-region limits
 held at every tick; its C program (:mod:`.program`, the same from Python and from a controller),
 the library it is compiled into (:mod:`.library`), and its export as a CMake project
-(:mod:`.export`).
+(:mod:`.project`).
 """
 
-from .export import export
+from .project import export
 from .resolver import Resolver, Tick
 
 __all__ = ["Resolver", "Tick", "export"]
