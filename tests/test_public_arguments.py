@@ -66,6 +66,8 @@ def _valid():
         "track": (optimizer.track, (problem, [[0.5, 1.5], [0.55, 1.45]]),
                   {"starts": 1, "cancel": threading.Event()}),
         "Resolver": (optimizer.Resolver, (problem,), {}),
+        "export": (optimizer.realtime.export, (optimizer.Resolver(problem),
+                                               pathlib.Path(tempfile.mkdtemp()) / "rrr"), {}),
         "Robot": (optimizer.Robot, (rrr.model,), {"torque_limits": [1.0, 1.0, 1.0]}),
         "Budget": (optimizer.Budget, (list(design.names),), {"upper": 3.5}),
         "optimize_design": (optimizer.optimize_design, (design, tasks),
@@ -104,6 +106,8 @@ def _cases():
     for name, (function, args, kwargs) in VALID.items():
         names = list(inspect.signature(function).parameters)
         slots = [(i, names[i]) for i in range(len(args))] + [(None, k) for k in kwargs]
+        if name == "export":  # any string is a folder it may write: its folder is tested apart
+            slots = slots[:1]
         if name in FIRST_ONLY:
             slots = slots[:2] + [s for s in slots if s[1] in ("starts", "seed", "workers",
                                                               "cancel", "objective")]  # fmt: skip

@@ -10,6 +10,7 @@ a static and a shared library and a CMake package ``dynmanip_<name>``.
 from __future__ import annotations
 
 import hashlib
+import os
 import pathlib
 import re
 import shutil
@@ -113,7 +114,8 @@ def export(resolver: Resolver, directory) -> pathlib.Path:
 
     Raises:
         ProblemError: an objective whose tick needs Python (its own variables start by an LP or
-            an eigen-decomposition in Python: the capability, the spectral indices).
+            an eigen-decomposition in Python: the capability, the spectral indices), or a
+            directory that is not a folder's path.
     """
     if not isinstance(resolver, Resolver):
         raise ProblemError(f"resolver: give a Resolver, got {type(resolver).__name__}")
@@ -125,8 +127,12 @@ def export(resolver: Resolver, directory) -> pathlib.Path:
             "certifies them) in Python, so it cannot run without it; export a resolver of "
             "length, projection, volume or yoshikawa"
         )
-    built = program(p)
+    if not isinstance(directory, str | os.PathLike) or not str(directory):
+        raise ProblemError(f"directory: give a folder's path, got {directory!r}")
     out = pathlib.Path(directory)
+    if out.exists() and not out.is_dir():
+        raise ProblemError(f"directory: {str(out)!r} is a file; give a folder (new or existing)")
+    built = program(p)
     name = _name(p.robot.name)
     report("export", f"writing the resolver of {p.robot.name} ({p.objective.kind} at "
            f"{p.point.frame}) to {out}")  # fmt: skip

@@ -196,3 +196,13 @@ def test_an_objective_whose_tick_needs_python_is_refused(tmp_path):
     with pytest.raises(ProblemError, match="export a resolver of length, projection, volume"):
         export(resolver, tmp_path / "x")
     assert not (tmp_path / "x").exists()
+
+
+def test_the_folder_must_be_a_folder(tmp_path):
+    resolver = Resolver(example2("d1"))
+    for bad in (None, 3, ""):
+        with pytest.raises(ProblemError, match="directory: give a folder's path"):
+            export(resolver, bad)
+    (tmp_path / "file").write_text("")
+    with pytest.raises(ProblemError, match="is a file"):
+        export(resolver, tmp_path / "file")
