@@ -87,11 +87,14 @@ def clip_function(nlp: ConfigurationNLP) -> ca.Function:
     )
     clipped = ca.fmin(ca.fmax(delta, lb), ub)
     changed = ca.sum1(ca.if_else(clipped != delta, 1, 0))
-    moved = robot.symbolic.integrate(q_next, clipped - delta)
+    at, by = ca.MX.sym("q", nq), ca.MX.sym("difference", nv)
+    keep = ca.Function("dm_clip_keep", [at, by], [at])
+    move = ca.Function("dm_clip_move", [at, by], [robot.symbolic.integrate(at, by)])
+    moved = ca.Function.conditional("dm_clip_if_changed", [keep], move)  # integrated only then
     return ca.Function(
         "dm_clip",
         [q, q_next, delta, bound],
-        [ca.if_else(changed > 0, moved, q_next), clipped],
+        [moved(ca.if_else(changed > 0, 1, 0), q_next, clipped - delta), clipped],
         ["q", "q_next", "delta", "bound"],
         ["q_clipped", "delta_clipped"],
     )

@@ -27,7 +27,7 @@ import numpy as np
 
 from ...model.limits import TangentLimits
 from .nlp import ConfigurationNLP
-from .qps import CORRECTIONS, correction_qp, step_qp
+from .qps import CORRECTED, CORRECTIONS, correction_qp, step_qp
 
 #: Largest step of a tick in any tangent coordinate (rad or m) when no velocity limit binds.
 TRUST_REGION = 0.2
@@ -95,7 +95,8 @@ def bfgs_function(nlp: ConfigurationNLP) -> ca.Function:
     H, s, y = ca.MX.sym("H", n, n), ca.MX.sym("s", n), ca.MX.sym("y", n)
     restart = ca.DM(initial_curvature(nlp))
     updated = _bfgs_graph(H, s, y, restart, positive_definite(n))
-    return ca.Function("dm_bfgs", [H, s, y], [updated], ["H", "s", "y"], ["H_next"])
+    update = ca.Function("dm_bfgs", [H, s, y], [updated], ["H", "s", "y"], ["H_next"])
+    return update.expand()  # scalar code: no dense products of MX in the generated C
 
 
 def initial_curvature(nlp: ConfigurationNLP) -> np.ndarray:
@@ -135,6 +136,32 @@ def _local(nlp: ConfigurationNLP) -> ca.Function:
         [sym["f"], ca.gradient(sym["f"], z), rows, ca.jacobian(rows, z)],
     )
     return local
+
+
+def _correction_function(nlp: ConfigurationNLP, n_held: int) -> ca.Function:
+    """One second-order correction of ``(q, δ)`` (:func:`correction_qp`), skipped once done.
+
+    ``(done, q, δ, target, lb, ub) -> (q ⊕ δ₂, δ + δ₂, met)``: at ``done = 0`` the task's rows at
+    ``q``, the correction and whether the rows were already met within :data:`CORRECTED` (then
+    ``δ₂ = 0``: no later correction can change anything); at ``done = 1`` its inputs back (a
+    conditional in the generated C: the rows are not evaluated again).
+    """
+    sym, robot = nlp.symbols, nlp.problem.robot
+    nv, nq, n = robot.nv, robot.nq, nlp.nv + nlp.n_w
+    rows_of = ca.Function("task", [sym["q_ref"], sym["target"], sym["x"]],
+                          [sym["task"], ca.jacobian(sym["task"], sym["x"])])  # fmt: skip
+    correction = correction_qp(nv, nlp.n_task, rows_of.sparsity_out(1), n_held)
+    q, delta = ca.MX.sym("q", nq), ca.MX.sym("delta", n)
+    goal = ca.MX.sym("target", sym["target"].shape[0])
+    lb, ub = ca.MX.sym("lb", nv), ca.MX.sym("ub", nv)
+    g1, J1 = rows_of(q, goal, ca.DM.zeros(nv))
+    back = correction(J1, g1, lb - delta[:nv], ub - delta[:nv])
+    inputs = [q, delta, goal, lb, ub]
+    once = ca.Function("tick_correction", inputs, [robot.symbolic.integrate(q, back),
+                       ca.vertcat(delta[:nv] + back, delta[nv:]),
+                       ca.mmax(ca.fabs(g1)) <= CORRECTED])  # fmt: skip
+    stay = ca.Function("tick_corrected", inputs, [q, delta, ca.MX(1)])
+    return ca.Function.conditional("tick_correct_unless_done", [once], stay)
 
 
 def tick_function(
@@ -184,14 +211,10 @@ def tick_function(
     q_next = robot.symbolic.integrate(q, delta[:nv])
     w_next = w + delta[nv:]
     if correct and n_task:
-        rows_of = ca.Function("task", [sym["q_ref"], sym["target"], sym["x"]],
-                              [sym["task"], ca.jacobian(sym["task"], sym["x"])])  # fmt: skip
-        correction = correction_qp(nv, n_task, rows_of.sparsity_out(1), n_held)
+        step_or_stay = _correction_function(nlp, n_held)
+        done = ca.MX(0)  # once the task is met within CORRECTED, the later corrections are skipped
         for _ in range(CORRECTIONS):
-            g1, J1 = rows_of(q_next, goal, ca.DM.zeros(nv))
-            back = correction(J1, g1, lb[:nv] - delta[:nv], ub[:nv] - delta[:nv])
-            q_next = robot.symbolic.integrate(q_next, back)
-            delta = ca.vertcat(delta[:nv] + back, delta[nv:])
+            q_next, delta, done = step_or_stay(done, q_next, delta, goal, lb[:nv], ub[:nv])
     outputs = [ca.vertcat(q_next, w_next), delta, lam, grad + ca.mtimes(Jg.T, lam_prev),
                grad + ca.mtimes(Jg.T, lam), value, task, slack]  # fmt: skip
     names = ["q_next", "delta", "lam", "gradL_prev_lam", "gradL", "f", "task", "slack"]

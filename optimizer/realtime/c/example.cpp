@@ -1,6 +1,8 @@
 // The exported resolver in a fixed-rate 1 kHz loop: the target moves on a circle (5 cm) around
 // the problem's own, each tick is timed, and the tick times are summarised at the end.
 //   ./dm_example [ticks=5000]
+#include <sched.h>
+#include <sys/mman.h>
 #include <time.h>
 
 #include <algorithm>
@@ -37,6 +39,12 @@ int main(int argc, char **argv) {
     std::fprintf(stderr, "usage: %s [ticks > 0]\n", argv[0]);
     return 2;
   }
+  // A real-time loop's usual set-up, where the process may: its memory locked (no page faults in
+  // a tick) and a FIFO priority. Without the privileges it runs on, and says so.
+  const bool locked = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
+  sched_param priority{};
+  priority.sched_priority = 80;
+  const bool fifo = sched_setscheduler(0, SCHED_FIFO, &priority) == 0;
   auto resolver = std::make_unique<dynmanip::Resolver>();  // every buffer, before the loop
   if (resolver->status() != 0) {
     std::fprintf(stderr, "dm_resolver_init failed: status %d\n", resolver->status());
@@ -44,8 +52,9 @@ int main(int argc, char **argv) {
   }
   std::vector<double> times(ticks), target(DM_LEN(DM_NT)), q(DM_NQ);
   long counts[3] = {0, 0, 0}, missed = 0;
-  std::printf("%s: %s at %s, nq %d, nv %d; %ld ticks at 1 kHz\n", DM_ROBOT, DM_OBJECTIVE,
-              DM_POINT, DM_NQ, DM_NV, ticks);
+  std::printf("%s: %s at %s, nq %d, nv %d; %ld ticks at 1 kHz (memory %s, %s scheduling)\n",
+              DM_ROBOT, DM_OBJECTIVE, DM_POINT, DM_NQ, DM_NV, ticks,
+              locked ? "locked" : "not locked", fifo ? "FIFO" : "default");
   timespec next;
   clock_gettime(CLOCK_MONOTONIC, &next);
   for (long k = 0; k < ticks; ++k) {
