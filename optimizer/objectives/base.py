@@ -204,6 +204,32 @@ class ObjectiveKind:
         """
         return np.zeros(0)
 
+    def start_graph(self, problem, screened):
+        """:meth:`start` on CasADi types: the resolver's C start of its own variables.
+
+        Args:
+            problem: the problem.
+            screened: :meth:`screened`'s expressions at a configuration.
+
+        Returns:
+            The variables' expressions, or ``None`` for a kind that starts them by numbers only
+            (the capability's LP): its resolver then starts them from Python, and its resolver
+            cannot be exported.
+        """
+        return None
+
+    def value_graph(self, problem, screened):
+        """:meth:`certified`'s value on CasADi types: the resolver's C value at its ``q``.
+
+        Args:
+            problem: the problem.
+            screened: :meth:`screened`'s expressions at a configuration.
+
+        Returns:
+            The value's expression, or ``None`` for a kind certified by numbers only.
+        """
+        return None
+
     def numeric(self, problem, q: np.ndarray, U: np.ndarray) -> float:
         """Its numeric value at ``q`` by the numeric core (the smallest over ``U``'s columns).
 

@@ -21,12 +21,13 @@ basis of the contacts by SVD, and the singular values of the factor
 
 from __future__ import annotations
 
+import functools
 from typing import ClassVar
 
 import casadi as ca
 import numpy as np
 
-from ..dynamics.eigen import IndexShape, eigen_index
+from ..dynamics.eigen import IndexShape, eigen_index, symmetric_eigen, symmetric_eigenvalues
 from ..dynamics.kinematic import gram_eigenvalues, velocity_matrix
 from ..exceptions import DynmanipError
 from .base import Lift, ObjectiveKind, Site
@@ -65,12 +66,58 @@ def _factor_bounds(m: int) -> tuple[list, list]:
     return lower, [np.inf] * len(lower)
 
 
-def _vech_cholesky(S: np.ndarray) -> np.ndarray:
-    """The lower Cholesky factor of ``S``'s positive-semidefinite part, column by column."""
-    eig, V = np.linalg.eigh((S + S.T) / 2)
-    S = (V * np.clip(eig, 0.0, None)) @ V.T
-    L = np.linalg.cholesky(S + 1e-14 * max(1.0, abs(eig).max()) * np.eye(len(S)))
-    return np.concatenate([L[j:, j] for j in range(len(S))])
+def _cholesky_vech(S: ca.SX) -> ca.SX:
+    """The lower Cholesky factor of a positive-definite ``S`` (m × m), column by column (SX)."""
+    m = S.shape[0]
+    L = [[ca.SX(0)] * m for _ in range(m)]
+    for j in range(m):
+        pivot = S[j, j] - sum((L[j][k] * L[j][k] for k in range(j)), ca.SX(0))
+        L[j][j] = ca.sqrt(ca.fmax(pivot, 0))
+        for i in range(j + 1, m):
+            row = S[i, j] - sum((L[i][k] * L[j][k] for k in range(j)), ca.SX(0))
+            L[i][j] = row / L[j][j]
+    return ca.vertcat(*[L[i][j] for j in range(m) for i in range(j, m)])
+
+
+def _psd_factor(V: ca.SX, eig: ca.SX) -> ca.SX:
+    """``vech`` of the Cholesky factor of ``V diag(max(eig, 0)) Vᵀ + ε I``.
+
+    ``ε = 1e-14 max(1, |eig|)``. The positive-semidefinite part of a symmetric matrix whose
+    eigen-decomposition is ``V``, ``eig``, made definite by a rounding-sized ``ε``: a factor
+    exists wherever ``eig`` is finite.
+    """
+    m = V.shape[0]
+    kept = ca.fmax(eig, 0)
+    S = ca.mtimes(ca.mtimes(V, ca.diag(kept)), V.T)
+    scale = 1e-14 * ca.fmax(1.0, ca.mmax(ca.fabs(eig)))
+    return _cholesky_vech(S + scale * ca.SX.eye(m))
+
+
+@functools.lru_cache(maxsize=16)
+def start_function(m: int, ratio: bool) -> ca.Function:
+    """``vec G ↦ (t, vech L[, s, vech K])``: the variables a solve starts from, on SX.
+
+    ``t = λ_min / 2`` and ``s = 2 λ_max`` (within ``[SMALLEST, LARGEST]``), and the Cholesky
+    factors of ``G − t I`` and ``s I − G``'s positive-semidefinite parts, from ``G``'s Jacobi
+    eigen-decomposition (:func:`~optimizer.dynamics.eigen.symmetric_eigen`). The numeric start and
+    the resolver's C start are this one Function.
+
+    Args:
+        m: the task's dimension.
+        ratio: the index divides by ``λ_max`` (``s`` and ``K`` too).
+
+    Returns:
+        The Function.
+    """
+    screened = ca.SX.sym("G", m * m)
+    G = ca.reshape(screened, m, m)
+    eig, V = symmetric_eigen((G + G.T) / 2)
+    t = ca.fmin(ca.fmax(ca.mmin(eig) / 2, SMALLEST), LARGEST)
+    parts = [t, _psd_factor(V, eig - t)]
+    if ratio:
+        s = ca.fmin(ca.fmax(2 * ca.mmax(eig), SMALLEST), LARGEST)
+        parts += [s, _psd_factor(V, s - eig)]
+    return ca.Function("spectral_start", [screened], [ca.vertcat(*parts)])
 
 
 def rank_deficient(problem, q: np.ndarray, inertial: bool = False) -> bool:
@@ -168,18 +215,24 @@ class SpectralIndex(ObjectiveKind):
         return None if eig is None else (self.of_eigenvalues(eig), {"torques": None})
 
     def start(self, problem, screened: np.ndarray, U: np.ndarray) -> np.ndarray | None:
-        """``t = λ_min / 2`` (``s = 2 λ_max``) and the factors they leave, from ``G``'s numbers."""
-        eig = self._eigenvalues(problem, screened)
-        if eig is None:
+        """``t = λ_min / 2`` (``s = 2 λ_max``) and the factors they leave, from ``G``'s numbers.
+
+        :func:`start_function` on the numbers; ``None`` where ``G`` is not finite.
+        """
+        if self._eigenvalues(problem, screened) is None:
             return None
+        function = start_function(problem.task_dimension, self.ratio)
+        return np.asarray(function(np.asarray(screened, dtype=float))).ravel()
+
+    def start_graph(self, problem, screened: ca.SX) -> ca.SX:
+        """:func:`start_function` on the expressions (the resolver's C start)."""
+        return start_function(problem.task_dimension, self.ratio)(screened)
+
+    def value_graph(self, problem, screened: ca.SX) -> ca.SX:
+        """The index from ``G``'s Jacobi eigenvalues (the resolver's C value at its ``q``)."""
         m = problem.task_dimension
-        G = np.asarray(screened, dtype=float).reshape(m, m, order="F")
-        t = float(np.clip(eig[0] / 2, SMALLEST, LARGEST))
-        parts = [[t], _vech_cholesky(G - t * np.eye(m))]
-        if self.ratio:
-            s = float(np.clip(2 * eig[-1], SMALLEST, LARGEST))
-            parts += [[s], _vech_cholesky(s * np.eye(m) - G)]
-        return np.concatenate(parts)
+        G = ca.reshape(screened, m, m)
+        return eigen_index(symmetric_eigenvalues((G + G.T) / 2), self.ratio, self.power)
 
     def flat(self, problem, q: np.ndarray) -> bool:
         """``G`` is singular at ``q`` (the factor's rank is below the task's dimension)."""

@@ -2,11 +2,13 @@
 
 One program runs every tick, from Python and from a controller: the CasADi-generated
 ``dm_tick`` (the SQP step, the corrections, the integration on the configuration manifold),
-``dm_clip`` (the clip onto the limits) and ``dm_bfgs`` (the damped BFGS update, its positive
-definiteness checked), driven by the hand-written ``dm_resolver.c`` (the halvings, the retry
-after a failed QP, the trust region of relaxed ticks) against the sizes and constants of
-``dm_config.h``. The generated code keeps no memory between calls (:func:`per_call_memory`) and
-DAQP's allocations come from the resolver's own arena (``dm_arena.c``).
+``dm_clip`` (the clip onto the limits), ``dm_bfgs`` (the damped BFGS update, its positive
+definiteness checked) and, for an objective with variables of its own, ``dm_start`` and
+``dm_value`` (the spectral indices' start and value at a configuration), driven by the
+hand-written ``dm_resolver.c`` (the halvings, the retry after a failed QP, the trust region of
+relaxed ticks) against the sizes and constants of ``dm_config.h``. The generated code keeps no
+memory between calls (:func:`per_call_memory`) and DAQP's allocations come from the resolver's
+own arena (``dm_arena.c``).
 """
 
 from __future__ import annotations
@@ -54,6 +56,10 @@ class Program:
         level: the compiler's optimisation flag (the same for the library and an export: the
             results are bit-identical).
         nq, nv, n_w, n_u, n_target, n_screened: the sizes.
+        has_start: the objective's own variables start in C (``dm_start``); else from a start
+            function the caller gives (the capability's LP, from Python).
+        has_value: the value at the tick's ``q`` is computed in C (``dm_value``, the spectral
+            indices); else from what the tick minimised, or by the caller (the capability).
     """
 
     files: dict[str, str]
@@ -64,6 +70,8 @@ class Program:
     n_u: int
     n_target: int
     n_screened: int
+    has_start: bool
+    has_value: bool
 
 
 def clip_function(nlp: ConfigurationNLP) -> ca.Function:
@@ -98,6 +106,45 @@ def clip_function(nlp: ConfigurationNLP) -> ca.Function:
         ["q", "q_next", "delta", "bound"],
         ["q_clipped", "delta_clipped"],
     )
+
+
+def start_function(nlp: ConfigurationNLP) -> ca.Function | None:
+    """``q ↦ w``: the objective's own variables a tick starts from, as the numeric start gives.
+
+    The kind's :meth:`~optimizer.objectives.base.ObjectiveKind.start_graph` on its screened
+    expressions at ``q``, zeros where those are not finite, within the variables' bounds; ``None``
+    for a kind without variables or without a start on CasADi types (the capability's LP).
+    """
+    sym = nlp.symbols
+    if not nlp.n_w or sym["screened"] is None:
+        return None
+    q = ca.MX.sym("q", nlp.problem.robot.nq)
+    at = ca.Function("dm_screened", [sym["q_ref"], sym["x"]], [sym["screened"]])
+    screened = ca.SX.sym("screened", sym["screened"].shape[0])
+    graph = nlp.kind.start_graph(nlp.problem, screened)
+    if graph is None:
+        return None
+    finite = ca.logic_and(1, ca.sum1(ca.if_else(ca.fabs(screened) < 1e300, 0, 1)) == 0)
+    w = ca.if_else(finite, graph, ca.DM.zeros(nlp.n_w))
+    lower, upper = np.maximum(nlp.w_lower, -1e300), np.minimum(nlp.w_upper, 1e300)
+    w = ca.fmin(ca.fmax(w, ca.DM(lower)), ca.DM(upper))
+    start = ca.Function("dm_start_of_screened", [screened], [w])
+    return ca.Function("dm_start", [q], [start(at(q, ca.DM.zeros(nlp.nv)))], ["q"], ["w"])
+
+
+def value_function(nlp: ConfigurationNLP) -> ca.Function | None:
+    """``screened ↦ value``: the objective's value at the tick's ``q`` from its screened numbers.
+
+    The kind's :meth:`~optimizer.objectives.base.ObjectiveKind.value_graph`; ``None`` for a kind
+    without screened numbers or certified by numbers only (the capability's LP).
+    """
+    if nlp.symbols["screened"] is None:
+        return None
+    screened = ca.SX.sym("screened", nlp.symbols["screened"].shape[0])
+    graph = nlp.kind.value_graph(nlp.problem, screened)
+    if graph is None:
+        return None
+    return ca.Function("dm_value", [screened], [graph], ["screened"], ["value"])
 
 
 def per_call_memory(code: str) -> str:
@@ -175,7 +222,9 @@ def c_array(name: str, values, kind: str = "double") -> str:
     return f"static const {kind} {name}[{max(1, len(values))}] = {{{text}}};\n"
 
 
-def _config(nlp: ConfigurationNLP, tick: ca.Function, functions, arena: int) -> str:
+def _config(
+    nlp: ConfigurationNLP, tick: ca.Function, functions, arena: int, start: bool, value: bool
+) -> str:
     """``dm_config.h``: the structure's sizes and constants (nothing of one problem's values)."""
     robot = nlp.problem.robot
     nq, nv, n_w = robot.nq, robot.nv, nlp.n_w
@@ -192,6 +241,7 @@ def _config(nlp: ConfigurationNLP, tick: ca.Function, functions, arena: int) -> 
         "DM_ARENA_BYTES": arena,
         "DM_LOGARITHMIC": int(nlp.kind.logarithmic), "DM_HALVINGS": HALVINGS,
         "DM_DIRECTED": int(nlp.kind.directions != "none"),
+        "DM_HAS_START": int(start), "DM_HAS_VALUE": int(value),
     }  # fmt: skip
     reals = {"DM_HELD": HELD, "DM_MIN_SCALE": MIN_SCALE, "DM_PENALTY": PENALTY,
              "DM_MAX_MAGNITUDE": MAX_MAGNITUDE, "DM_UNIT_TOLERANCE": UNIT_TOLERANCE}  # fmt: skip
@@ -223,6 +273,8 @@ def program(problem: Problem) -> Program:
     nlp = compiled_problem(problem).nlp
     tick = densified(tick_function(nlp, nlp.limits, correct=True), "dm_tick")
     functions = [tick, densified(clip_function(nlp)), densified(bfgs_function(nlp))]
+    start, value = start_function(nlp), value_function(nlp)
+    functions += [densified(f) for f in (start, value) if f is not None]
     generator = ca.CodeGenerator("dm_generated.c", {"with_header": False})
     for f in functions:
         generator.add(f)
@@ -230,7 +282,7 @@ def program(problem: Problem) -> Program:
     tolerate = tolerated_qps(nlp.n_eq, True, nlp.n_held, nlp.n_task)
     code = per_call_memory(tolerate_failures(code, tolerate))
     size = len(code)
-    config = _config(nlp, tick, functions, arena_bytes(code))
+    config = _config(nlp, tick, functions, arena_bytes(code), start is not None, value is not None)
     n_screened = tick.size1_out(11) if tick.n_out() > 11 else 0
     return Program(
         files={"dm_generated.c": code, "dm_config.h": config},
@@ -241,6 +293,8 @@ def program(problem: Problem) -> Program:
         n_u=nlp.symbols["U"].shape[0],
         n_target=nlp.symbols["target"].shape[0],
         n_screened=n_screened,
+        has_start=start is not None,
+        has_value=value is not None,
     )
 
 

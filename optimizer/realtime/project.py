@@ -113,26 +113,26 @@ def export(resolver: Resolver, directory) -> pathlib.Path:
         The folder.
 
     Raises:
-        ProblemError: an objective whose tick needs Python (its own variables start by an LP or
-            an eigen-decomposition in Python: the capability, the spectral indices), or a
-            directory that is not a folder's path.
+        ProblemError: an objective whose tick needs Python (the capability: its own variables
+            start by an LP in Python), or a directory that is not a folder's path.
     """
     if not isinstance(resolver, Resolver):
         raise ProblemError(f"resolver: give a Resolver, got {type(resolver).__name__}")
     p = resolver.problem
     nlp = compiled_problem(p).nlp
-    if nlp.n_w or nlp.symbols["screened"] is not None:
+    built = program(p)
+    if (nlp.n_w and not built.has_start) or (built.n_screened and not built.has_value):
         raise ProblemError(
-            f"export: the {p.objective.kind!r} objective's tick starts its own variables (and "
-            "certifies them) in Python, so it cannot run without it; export a resolver of "
-            "length, projection, volume or yoshikawa"
+            f"export: the {p.objective.kind!r} objective's tick starts its own variables by an "
+            "LP solved in Python (and certifies its value by it), so it cannot run without "
+            "Python; export a resolver of any other kind (length, projection, volume, "
+            "yoshikawa, minsingular, invcondition, asada) and score its ticks by capability()"
         )
     if not isinstance(directory, str | os.PathLike) or not str(directory):
         raise ProblemError(f"directory: give a folder's path, got {directory!r}")
     out = pathlib.Path(directory)
     if out.exists() and not out.is_dir():
         raise ProblemError(f"directory: {str(out)!r} is a file; give a folder (new or existing)")
-    built = program(p)
     name = _name(p.robot.name)
     report("export", f"writing the resolver of {p.robot.name} ({p.objective.kind} at "
            f"{p.point.frame}) to {out}")  # fmt: skip

@@ -138,7 +138,7 @@ class Resolver:
         goal = np.ascontiguousarray(self.parameters.target, dtype=float)
         self._check(lib.start(self._address, lib.size, self._q, goal, self._u, self.step_bound))
         self._start = None
-        if self._nlp.n_w:  # the objective's own variables start from each measured q
+        if self._nlp.n_w and not lib.program.has_start:  # started by numbers (an LP) only
             self._start = START(self._start_w)
             self._check(lib.set_start(self._address, self._start, None))
         self.reset(problem.reference)
@@ -231,7 +231,7 @@ class Resolver:
             self._u = np.ascontiguousarray(u, dtype=float)
             self._check(lib.set_direction(self._address, self._u))
         start = self._q if measured is None else measured
-        certify = self._nlp.symbols["screened"] is not None
+        certify = self._nlp.symbols["screened"] is not None and not lib.program.has_value
         before = self._state.copy() if certify else None
         out = np.empty(p.robot.nq)
         status = lib.step(self._address, np.ascontiguousarray(goal, dtype=float),
@@ -253,8 +253,8 @@ class Resolver:
         else:
             found = ctypes.c_double()
             value = found.value if lib.value(self._address, ctypes.byref(found)) else None
-            if value is None:  # a singular state: the numeric core's defined value (or None)
-                value = self._numeric_value(start, u)
+            if value is None and not lib.program.has_value:  # a singular state: the numeric
+                value = self._numeric_value(start, u)  # core's defined value (or None)
         self._q = out
         return Tick(q=out.copy(), value=value, task_error=float(lib.task_error(self._address)),
                     status=STATUS[status], torques=torques)  # fmt: skip

@@ -89,8 +89,10 @@ STATUS = {"sqp": 0, "relaxed": 1, "failed": 2}
         (panda_problem, {"velocity_limits": np.full(7, 2.0), "dt": 1e-3}),
         (solo12_problem, {}),
         (lambda: example2("d1"), {"trust_region": 0.05}),
+        (lambda: panda_problem().maximize("asada"), {}),  # its own variables, started in C
+        (lambda: example2("d1").maximize("invcondition"), {"trust_region": 0.05}),
     ],
-    ids=["panda", "solo12", "planar_rrr"],
+    ids=["panda", "solo12", "planar_rrr", "panda_asada", "planar_rrr_invcondition"],
 )
 def test_the_exported_tick_is_the_python_resolvers_bit_for_bit(make, options, tmp_path):
     problem = make()
@@ -192,8 +194,8 @@ def test_an_export_the_resolver_refuses_is_refused_with_its_message(tmp_path, ca
 
 
 def test_an_objective_whose_tick_needs_python_is_refused(tmp_path):
-    resolver = Resolver(panda_problem().maximize("asada"))  # its own variables start in Python
-    with pytest.raises(ProblemError, match="export a resolver of length, projection, volume"):
+    resolver = Resolver(panda_problem().maximize_capability([0.0, 0.0, 1.0]))  # its LP: Python's
+    with pytest.raises(ProblemError, match="LP solved in Python"):
         export(resolver, tmp_path / "x")
     assert not (tmp_path / "x").exists()
 

@@ -12,6 +12,12 @@
 int dm_tick(const double **arg, double **res, long long *iw, double *w, int mem);
 int dm_clip(const double **arg, double **res, long long *iw, double *w, int mem);
 int dm_bfgs(const double **arg, double **res, long long *iw, double *w, int mem);
+#if DM_HAS_START
+int dm_start(const double **arg, double **res, long long *iw, double *w, int mem);
+#endif
+#if DM_HAS_VALUE
+int dm_value(const double **arg, double **res, long long *iw, double *w, int mem);
+#endif
 void dm_arena_enter(dm_arena *arena);
 void dm_arena_leave(void);
 
@@ -47,10 +53,32 @@ static int valid_q(const double *q) {
   return 1;
 }
 
+/* The objective's own variables for the current q: generated (dm_start) or the caller's. */
 static int start_w(dm_resolver *r) {
   if (DM_NW == 0) return 0;
+#if DM_HAS_START
+  r->arg[0] = r->q;
+  r->res[0] = r->q + DM_NQ;
+  return dm_start(r->arg, r->res, r->iw, r->w, 0) ? DM_NO_START : 0;
+#else
   if (r->start == 0) return DM_NO_START;
   return r->start(r->start_context, r->q, r->q + DM_NQ) ? DM_NO_START : 0;
+#endif
+}
+
+/* The metric of the last tick: at the q it reached from its screened numbers (dm_value), else
+ * from what it minimised at the q it started from. */
+static double metric(dm_resolver *r, double f) {
+#if DM_HAS_VALUE
+  double value = NAN;
+  (void)f;
+  r->arg[0] = r->screened;
+  r->res[0] = &value;
+  if (dm_value(r->arg, r->res, r->iw, r->w, 0) != 0) return NAN;
+  return value;
+#else
+  return DM_LOGARITHMIC ? exp(-f) : -f;
+#endif
 }
 
 /* Forget the curvature and the relaxed ticks' history; the objective's variables anew from q. */
@@ -243,9 +271,9 @@ int dm_resolver_step(dm_resolver *r, const double *target, const double *measure
   memcpy(r->screened, r->out + O_SCREENED, DM_NSCREENED * sizeof(double));
   commit(r);
   double f = r->out[O_F], task = r->out[O_TASK], slack = r->out[O_SLACK];
-  double value = DM_LOGARITHMIC ? exp(-f) : -f;
+  double value = metric(r, f);
   r->f = f;
-  r->has_value = isfinite(f) && isfinite(value);
+  r->has_value = (DM_HAS_VALUE || isfinite(f)) && isfinite(value);
   r->value = r->has_value ? value : 0.0;
   r->task_error = r->out[O_TASK_ERROR];
   r->status = slack <= 1e-9 * fmax(1.0, task) ? DM_SQP : DM_RELAXED;

@@ -106,8 +106,9 @@ int dm_resolver_set_step_bound(dm_resolver *r, const double *bound);
 /* The start function of an objective with variables of its own. */
 int dm_resolver_set_start(dm_resolver *r, dm_start_fn start, void *context);
 
-/* The last tick's metric at the configuration it started from: 1 and *value where defined,
- * 0 where not (a singular configuration; a failed tick). */
+/* The last tick's metric: 1 and *value where defined, 0 where not (a singular configuration; a
+ * failed tick). At the configuration the tick started from; for an objective with variables of
+ * its own (DM_HAS_VALUE: the spectral indices), its exact value at the one it reached. */
 int dm_resolver_value(const dm_resolver *r, double *value);
 
 /* The largest task residual at the configuration the last tick started from (-1: none). */
