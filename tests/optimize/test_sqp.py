@@ -177,3 +177,25 @@ def test_the_step_meets_the_task_or_relaxes_it():
     delta, _, s = nothing(np.eye(2), ca.DM([1.0, -1.0]), ca.DM(0, 2), ca.DM(0, 1), -box, box)
     np.testing.assert_allclose(np.asarray(delta).ravel(), [-0.3, 0.3], atol=1e-12)
     assert float(s) == 0.0
+
+
+def test_the_closed_form_correction_is_the_least_norm_step():
+    """least_norm: −Jᵀ(JJᵀ)⁻¹g is numpy's minimum-norm solution of J δ = −g; NaN on dependent rows.
+
+    The correction takes it where it meets the bounds (the QP's answer when no bound is active).
+    """
+    from optimizer.optimize.solvers.qps import least_norm
+
+    rng = np.random.default_rng(7)
+    J = rng.normal(size=(3, 7))
+    J[0, 2] = 0.0  # a structural zero: the sparsity is kept
+    sparsity = ca.DM(J).sparsity()
+    f = least_norm(sparsity)
+    for _ in range(10):
+        g = rng.normal(size=3)
+        expected = np.linalg.lstsq(J, -g, rcond=None)[0]
+        np.testing.assert_allclose(np.asarray(f(J, g)).ravel(), expected, rtol=1e-11, atol=1e-13)
+    dependent = J.copy()
+    dependent[2] = dependent[0] + dependent[1]
+    dependent[0, 2] = 0.0
+    assert np.isnan(np.asarray(f(dependent, np.ones(3)))).all()

@@ -193,13 +193,59 @@ def step_qp(
     return ca.Function("step_qp", inputs, out)
 
 
+def least_norm(jacobian: ca.Sparsity) -> ca.Function:
+    """``(J, g) ↦ −Jᵀ (J Jᵀ)⁻¹ g``: the least step onto ``J δ = −g`` where no bound is active.
+
+    By the LDLᵀ factorisation of ``J Jᵀ`` unrolled on SX (the task's rows are few); NaN where a
+    pivot is not above ``1e-12 ·`` the largest diagonal (rows dependent to rounding), so that the
+    caller's check fails and the QP decides.
+
+    Args:
+        jacobian: the sparsity of ``J`` (rows × nv).
+
+    Returns:
+        The Function.
+    """
+    J = ca.SX.sym("J", jacobian)
+    m = jacobian.size1()
+    g = ca.SX.sym("g", m)
+    A = ca.densify(ca.mtimes(J, J.T))
+    floor = 1e-12 * ca.mmax(ca.diag(A))
+    L = [[ca.SX(0)] * m for _ in range(m)]
+    d = [ca.SX(0)] * m
+    for j in range(m):
+        d[j] = A[j, j] - sum((L[j][k] * L[j][k] * d[k] for k in range(j)), ca.SX(0))
+        d[j] = ca.if_else(d[j] > floor, d[j], np.nan)
+        for i in range(j + 1, m):
+            L[i][j] = (A[i, j] - sum((L[i][k] * L[j][k] * d[k] for k in range(j)), ca.SX(0))) / d[j]
+    y = [ca.SX(0)] * m
+    for i in range(m):  # L z = g, then D Lᵀ y = z
+        y[i] = g[i] - sum((L[i][k] * y[k] for k in range(i)), ca.SX(0))
+    for i in reversed(range(m)):
+        y[i] = y[i] / d[i] - sum((L[k][i] * y[k] for k in range(i + 1, m)), ca.SX(0))
+    step = -ca.mtimes(J.T, ca.vertcat(*y))
+    return ca.Function("least_norm_step", [J, g], [step])
+
+
 def _least_step(name: str, J, residual, lb, ub):
-    """The least step back onto ``J δ = −g`` within the bounds, or 0 where it cannot be met."""
+    """The least step back onto ``J δ = −g`` within the bounds, or 0 where it cannot be met.
+
+    The closed form :func:`least_norm` where it meets the bounds (no bound active: the QP's
+    answer), else the QP (a conditional: solved only then).
+    """
     nv = lb.shape[0]
+    Js = ca.MX.sym("J", J.sparsity())
+    gs, lo, hi = ca.MX.sym("g", residual.shape[0]), ca.MX.sym("lb", nv), ca.MX.sym("ub", nv)
+    inputs, d0 = [Js, gs, lo, hi], ca.MX.sym("free", nv)
     qp = ca.conic(name, "daqp", {"h": ca.Sparsity.dense(nv, nv), "a": J.sparsity()}, _QP_OPTIONS)
-    sol = qp(h=ca.DM.eye(nv), g=ca.DM.zeros(nv), a=J, lba=-residual, uba=-residual, lbx=lb, ubx=ub)
-    met = _meets(J, sol["x"], residual, lb, ub)
-    return ca.if_else(met, sol["x"], 0), met
+    sol = qp(h=ca.DM.eye(nv), g=ca.DM.zeros(nv), a=Js, lba=-gs, uba=-gs, lbx=lo, ubx=hi)
+    by_qp = ca.Function(f"{name}_solved", [*inputs, d0], [sol["x"]])
+    closed = ca.Function(f"{name}_closed", [*inputs, d0], [d0])
+    choose = ca.Function.conditional(f"{name}_closed_or_solved", [by_qp], closed)
+    free = least_norm(J.sparsity())(J, residual)
+    delta = choose(ca.if_else(_meets(J, free, residual, lb, ub), 1, 0), J, residual, lb, ub, free)
+    met = _meets(J, delta, residual, lb, ub)
+    return ca.if_else(met, delta, 0), met
 
 
 def correction_qp(nv: int, n_eq: int, jacobian: ca.Sparsity, n_held: int = 0) -> ca.Function:
