@@ -1,6 +1,8 @@
 """Eigenvalues on CasADi types, and the indices of the manipulability family made of them.
 
-:func:`symmetric_eigen` (cyclic Jacobi rotations: numbers or symbols, defined everywhere) and
+:func:`symmetric_eigen` (cyclic Jacobi rotations: numbers or symbols, defined everywhere),
+:func:`ldl` (the LDLᵀ factorisation the positive-definiteness tests and the least-norm step
+share) and
 :func:`eigen_index` (an index of a Gram matrix's eigenvalues, never NaN), with each index's
 :class:`IndexShape` by its objective's name (:data:`INDEX_SHAPES`): one table the objectives,
 the batch and the report read.
@@ -15,7 +17,14 @@ import numpy as np
 
 from .quantities import Matrix
 
-__all__ = ["INDEX_SHAPES", "IndexShape", "eigen_index", "symmetric_eigen", "symmetric_eigenvalues"]
+__all__ = [
+    "INDEX_SHAPES",
+    "IndexShape",
+    "eigen_index",
+    "ldl",
+    "symmetric_eigen",
+    "symmetric_eigenvalues",
+]
 
 
 class IndexShape(NamedTuple):
@@ -120,3 +129,26 @@ def symmetric_eigenvalues(G: Matrix, sweeps: int | None = None) -> Matrix:
         The eigenvalues (a column, unordered).
     """
     return symmetric_eigen(G, sweeps)[0]
+
+
+def ldl(A: ca.SX) -> tuple[list[list[ca.SX]], list[ca.SX]]:
+    """The LDLᵀ factorisation of a symmetric ``A`` (m × m), unrolled on SX, without pivoting.
+
+    ``A = L D Lᵀ`` with ``L`` unit lower-triangular. ``A`` is positive definite exactly where
+    every pivot ``d_j`` is positive (the Cholesky factorisation's test; its factor is
+    ``L √D``); a zero pivot makes the entries below it NaN or infinite. About m³/3 operations.
+
+    Args:
+        A: a symmetric matrix of symbols.
+
+    Returns:
+        ``L`` (rows of entries; the diagonal 1, above it 0) and the pivots ``d``.
+    """
+    m = A.shape[0]
+    L = [[ca.SX(1) if i == j else ca.SX(0) for j in range(m)] for i in range(m)]
+    d = [ca.SX(0)] * m
+    for j in range(m):
+        d[j] = A[j, j] - sum((L[j][k] * L[j][k] * d[k] for k in range(j)), ca.SX(0))
+        for i in range(j + 1, m):
+            L[i][j] = (A[i, j] - sum((L[i][k] * L[j][k] * d[k] for k in range(j)), ca.SX(0))) / d[j]
+    return L, d

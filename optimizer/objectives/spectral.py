@@ -27,7 +27,13 @@ from typing import ClassVar
 import casadi as ca
 import numpy as np
 
-from ..dynamics.eigen import IndexShape, eigen_index, symmetric_eigen, symmetric_eigenvalues
+from ..dynamics.eigen import (
+    IndexShape,
+    eigen_index,
+    ldl,
+    symmetric_eigen,
+    symmetric_eigenvalues,
+)
 from ..dynamics.kinematic import gram_eigenvalues, velocity_matrix
 from ..exceptions import DynmanipError
 from .base import Lift, ObjectiveKind, Site
@@ -67,16 +73,10 @@ def _factor_bounds(m: int) -> tuple[list, list]:
 
 
 def _cholesky_vech(S: ca.SX) -> ca.SX:
-    """The lower Cholesky factor of a positive-definite ``S`` (m × m), column by column (SX)."""
+    """The lower Cholesky factor ``L √D`` of a positive-definite ``S`` (its LDLᵀ), by columns."""
+    L, d = ldl(S)
     m = S.shape[0]
-    L = [[ca.SX(0)] * m for _ in range(m)]
-    for j in range(m):
-        pivot = S[j, j] - sum((L[j][k] * L[j][k] for k in range(j)), ca.SX(0))
-        L[j][j] = ca.sqrt(ca.fmax(pivot, 0))
-        for i in range(j + 1, m):
-            row = S[i, j] - sum((L[i][k] * L[j][k] for k in range(j)), ca.SX(0))
-            L[i][j] = row / L[j][j]
-    return ca.vertcat(*[L[i][j] for j in range(m) for i in range(j, m)])
+    return ca.vertcat(*[L[i][j] * ca.sqrt(ca.fmax(d[j], 0)) for j in range(m) for i in range(j, m)])
 
 
 def _psd_factor(V: ca.SX, eig: ca.SX) -> ca.SX:

@@ -29,7 +29,7 @@ from ..optimize.problem import Problem
 from ..optimize.solvers.cache import compiled_problem
 from ..optimize.solvers.nlp import ConfigurationNLP
 from ..optimize.solvers.qps import PENALTY, tolerated_qps
-from ..optimize.solvers.sqp import bfgs_function, initial_curvature, step_bounds, tick_function
+from ..optimize.solvers.sqp import bfgs_function, initial_curvature, tangent_bounds, tick_function
 from ..validate import MAX_MAGNITUDE, UNIT_TOLERANCE
 
 __all__ = ["HALVINGS", "HELD", "MIN_SCALE", "Program", "daqp_archive", "program"]
@@ -55,7 +55,8 @@ class Program:
             :data:`SOURCES`.
         level: the compiler's optimisation flag (the same for the library and an export: the
             results are bit-identical).
-        nq, nv, n_w, n_u, n_target, n_screened: the sizes.
+        n_w: the objective's own variables.
+        n_screened: the numbers the objective is certified by at the tick's ``q``.
         has_start: the objective's own variables start in C (``dm_start``); else from a start
             function the caller gives (the capability's LP, from Python).
         has_value: the value at the tick's ``q`` is computed in C (``dm_value``, the spectral
@@ -64,11 +65,7 @@ class Program:
 
     files: dict[str, str]
     level: str
-    nq: int
-    nv: int
     n_w: int
-    n_u: int
-    n_target: int
     n_screened: int
     has_start: bool
     has_value: bool
@@ -78,21 +75,14 @@ def clip_function(nlp: ConfigurationNLP) -> ca.Function:
     """``(q, q⁺, δ, Δ) ↦ (q⁺', δ')``: the tick's step clipped onto its bounds at ``q``.
 
     The QP meets its bounds to its tolerance (~1e-12); limits are limits: where the step's
-    tangent part ``δ`` leaves :func:`~optimizer.optimize.solvers.sqp.step_bounds` at ``q``, ``q⁺``
-    moves by the difference (on the manifold) and ``δ`` is the clipped step.
+    tangent part ``δ`` leaves :func:`~optimizer.optimize.solvers.sqp.tangent_bounds` at ``q``,
+    ``q⁺`` moves by the difference (on the manifold) and ``δ`` is the clipped step.
     """
-    robot, limits = nlp.problem.robot, nlp.limits
+    robot = nlp.problem.robot
     nq, nv = robot.nq, robot.nv
     q, q_next = ca.MX.sym("q", nq), ca.MX.sym("q_next", nq)
     delta, bound = ca.MX.sym("delta", nv), ca.MX.sym("bound", nv)
-    qv = ca.mtimes(ca.DM(limits.select), q)
-    lb, ub = step_bounds(
-        ca.DM(np.maximum(limits.lower, -1e20)) - qv,
-        ca.DM(np.minimum(limits.upper, 1e20)) - qv,
-        bound,
-        ca.fmin,
-        ca.fmax,
-    )
+    lb, ub = tangent_bounds(nlp.limits, q, bound)
     clipped = ca.fmin(ca.fmax(delta, lb), ub)
     changed = ca.sum1(ca.if_else(clipped != delta, 1, 0))
     at, by = ca.MX.sym("q", nq), ca.MX.sym("difference", nv)
@@ -222,13 +212,18 @@ def c_array(name: str, values, kind: str = "double") -> str:
     return f"static const {kind} {name}[{max(1, len(values))}] = {{{text}}};\n"
 
 
+def _screened_size(tick: ca.Function) -> int:
+    """How many screened numbers the tick returns (its last output, where it has one)."""
+    return tick.size1_out(11) if tick.n_out() > 11 else 0
+
+
 def _config(
     nlp: ConfigurationNLP, tick: ca.Function, functions, arena: int, start: bool, value: bool
 ) -> str:
     """``dm_config.h``: the structure's sizes and constants (nothing of one problem's values)."""
     robot = nlp.problem.robot
     nq, nv, n_w = robot.nq, robot.nv, nlp.n_w
-    n_screened = tick.size1_out(11) if tick.n_out() > 11 else 0
+    n_screened = _screened_size(tick)
     sizes = {
         "DM_NQ": nq, "DM_NV": nv, "DM_NW": n_w, "DM_N": nv + n_w,
         "DM_NLAM": nlp.n_eq + nlp.n_rows, "DM_NU": nlp.symbols["U"].shape[0],
@@ -283,16 +278,11 @@ def program(problem: Problem) -> Program:
     code = per_call_memory(tolerate_failures(code, tolerate))
     size = len(code)
     config = _config(nlp, tick, functions, arena_bytes(code), start is not None, value is not None)
-    n_screened = tick.size1_out(11) if tick.n_out() > 11 else 0
     return Program(
         files={"dm_generated.c": code, "dm_config.h": config},
         level=optimisation_level(size),
-        nq=problem.robot.nq,
-        nv=problem.robot.nv,
         n_w=nlp.n_w,
-        n_u=nlp.symbols["U"].shape[0],
-        n_target=nlp.symbols["target"].shape[0],
-        n_screened=n_screened,
+        n_screened=_screened_size(tick),
         has_start=start is not None,
         has_value=value is not None,
     )

@@ -20,10 +20,9 @@ import casadi as ca
 import numpy as np
 
 from ..exceptions import BridgeError, ProblemError
-from ..optimize.solvers.cache import compiled_problem
 from ..progress import report
 from .library import FLAGS, hand_written
-from .program import SOURCES, c_array, daqp_archive, program
+from .program import SOURCES, c_array, daqp_archive
 from .resolver import Resolver
 
 __all__ = ["export"]
@@ -118,10 +117,8 @@ def export(resolver: Resolver, directory) -> pathlib.Path:
     """
     if not isinstance(resolver, Resolver):
         raise ProblemError(f"resolver: give a Resolver, got {type(resolver).__name__}")
-    p = resolver.problem
-    nlp = compiled_problem(p).nlp
-    built = program(p)
-    if (nlp.n_w and not built.has_start) or (built.n_screened and not built.has_value):
+    p, built = resolver.problem, resolver.program
+    if (built.n_w and not built.has_start) or (built.n_screened and not built.has_value):
         raise ProblemError(
             f"export: the {p.objective.kind!r} objective's tick starts its own variables by an "
             "LP solved in Python (and certifies its value by it), so it cannot run without "

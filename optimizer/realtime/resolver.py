@@ -158,6 +158,11 @@ class Resolver:
             return 1
 
     @property
+    def program(self):
+        """The C program this resolver ticks (:class:`~optimizer.realtime.program.Program`)."""
+        return self._lib.program
+
+    @property
     def q(self) -> np.ndarray:
         """The configuration the next tick starts from."""
         return self._q.copy()

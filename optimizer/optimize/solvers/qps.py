@@ -15,6 +15,8 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ...dynamics.eigen import ldl
+
 __all__ = ["correction_qp", "step_qp", "tolerated_qps"]
 
 #: ℓ1 penalty on the task rows the linearised step cannot meet (above any multiplier of a
@@ -196,9 +198,9 @@ def step_qp(
 def least_norm(jacobian: ca.Sparsity) -> ca.Function:
     """``(J, g) ↦ −Jᵀ (J Jᵀ)⁻¹ g``: the least step onto ``J δ = −g`` where no bound is active.
 
-    By the LDLᵀ factorisation of ``J Jᵀ`` unrolled on SX (the task's rows are few); NaN where a
-    pivot is not above ``1e-12 ·`` the largest diagonal (rows dependent to rounding), so that the
-    caller's check fails and the QP decides.
+    By the LDLᵀ factorisation of ``J Jᵀ`` (:func:`~optimizer.dynamics.eigen.ldl`; the task's rows
+    are few); NaN where a pivot is not above ``1e-12 ·`` the largest diagonal (rows dependent to
+    rounding), so that the caller's check fails and the QP decides.
 
     Args:
         jacobian: the sparsity of ``J`` (rows × nv).
@@ -211,20 +213,17 @@ def least_norm(jacobian: ca.Sparsity) -> ca.Function:
     g = ca.SX.sym("g", m)
     A = ca.densify(ca.mtimes(J, J.T))
     floor = 1e-12 * ca.mmax(ca.diag(A))
-    L = [[ca.SX(0)] * m for _ in range(m)]
-    d = [ca.SX(0)] * m
-    for j in range(m):
-        d[j] = A[j, j] - sum((L[j][k] * L[j][k] * d[k] for k in range(j)), ca.SX(0))
-        d[j] = ca.if_else(d[j] > floor, d[j], np.nan)
-        for i in range(j + 1, m):
-            L[i][j] = (A[i, j] - sum((L[i][k] * L[j][k] * d[k] for k in range(j)), ca.SX(0))) / d[j]
+    L, d = ldl(A)
+    solvable = ca.SX(1)
+    for pivot in d:
+        solvable = ca.logic_and(solvable, pivot > floor)
     y = [ca.SX(0)] * m
     for i in range(m):  # L z = g, then D Lᵀ y = z
         y[i] = g[i] - sum((L[i][k] * y[k] for k in range(i)), ca.SX(0))
     for i in reversed(range(m)):
         y[i] = y[i] / d[i] - sum((L[k][i] * y[k] for k in range(i + 1, m)), ca.SX(0))
     step = -ca.mtimes(J.T, ca.vertcat(*y))
-    return ca.Function("least_norm_step", [J, g], [step])
+    return ca.Function("least_norm_step", [J, g], [ca.if_else(solvable, step, np.nan)])
 
 
 def _least_step(name: str, J, residual, lb, ub):

@@ -25,6 +25,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ...dynamics.eigen import ldl
 from ...model.limits import TangentLimits
 from .nlp import ConfigurationNLP
 from .qps import CORRECTED, CORRECTIONS, correction_qp, step_qp
@@ -72,16 +73,10 @@ def positive_definite(n: int) -> ca.Function:
     positive; a NaN fails the comparisons. Unrolled on SX: about n³/3 operations.
     """
     A = ca.SX.sym("A", n, n)
-    B = A - MIN_CURVATURE * ca.SX.eye(n)
-    L = [[ca.SX(0)] * n for _ in range(n)]
-    d = [ca.SX(0)] * n
+    _, pivots = ldl(A - MIN_CURVATURE * ca.SX.eye(n))
     ok = ca.SX(1)
-    for j in range(n):
-        d[j] = B[j, j] - sum((L[j][k] * L[j][k] * d[k] for k in range(j)), ca.SX(0))
-        ok = ca.logic_and(ok, d[j] > 0)
-        for i in range(j + 1, n):
-            row = B[i, j] - sum((L[i][k] * L[j][k] * d[k] for k in range(j)), ca.SX(0))
-            L[i][j] = row / d[j]
+    for d in pivots:
+        ok = ca.logic_and(ok, d > 0)
     return ca.Function("positive_definite", [A], [ok])
 
 
@@ -118,6 +113,26 @@ def step_bounds(lower, upper, step, fmin=np.minimum, fmax=np.maximum):
     """
     lb = fmin(fmax(lower, -step), step)
     return lb, fmax(fmin(upper, step), lb)
+
+
+def tangent_bounds(limits: TangentLimits, q, step):
+    """:func:`step_bounds` at a configuration ``q`` on CasADi types (the tick's and its clip's).
+
+    The joint limits' ``lower − q``, ``upper − q`` on the Euclidean coordinates (infinite ones
+    held at ±1e20, so the generated C holds finite numbers), with the step bound ``step``.
+
+    Args:
+        limits: the tangent limits.
+        q: the configuration (nq symbols).
+        step: the per-coordinate step bound (nv symbols).
+
+    Returns:
+        ``(lb, ub)``.
+    """
+    qv = ca.mtimes(ca.DM(limits.select), q)
+    lower = ca.DM(np.maximum(limits.lower, -1e20)) - qv
+    upper = ca.DM(np.minimum(limits.upper, 1e20)) - qv
+    return step_bounds(lower, upper, step, ca.fmin, ca.fmax)
 
 
 def _local(nlp: ConfigurationNLP) -> ca.Function:
@@ -191,14 +206,7 @@ def tick_function(
     finite = ca.if_else(ca.fabs(grad) < 1e300, 0, 1)  # comparisons are false for NaN and inf
     broken = ca.sum1(finite) + ca.if_else(ca.fabs(value) < 1e300, 0, 1)
     grad = ca.if_else(broken == 0, grad, ca.DM.zeros(n))  # not short-circuit: see _bfgs_graph
-    qv = ca.mtimes(ca.DM(limits.select), q)
-    lb, ub = step_bounds(
-        ca.DM(np.maximum(limits.lower, -1e20)) - qv,
-        ca.DM(np.minimum(limits.upper, 1e20)) - qv,
-        step,
-        ca.fmin,
-        ca.fmax,
-    )
+    lb, ub = tangent_bounds(limits, q, step)
     if n_w:  # the objective's variables: within their own bounds, no trust region
         lb = ca.vertcat(lb, ca.DM(nlp.w_lower) - w)
         ub = ca.vertcat(ub, ca.fmax(ca.DM(nlp.w_upper) - w, lb[nv:]))

@@ -241,7 +241,7 @@ static void adapt(dm_resolver *r, const double *target, double merit) {
 }
 
 static int hold(dm_resolver *r, double *out_q, int status) {
-  if (out_q != 0 && r != 0 && ready(r)) memcpy(out_q, r->q, DM_NQ * sizeof(double));
+  if (out_q != 0 && ready(r)) memcpy(out_q, r->q, DM_NQ * sizeof(double));
   return status;
 }
 
